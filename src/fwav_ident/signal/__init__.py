@@ -1,0 +1,1 @@
+"""fwav_ident.signal."""
