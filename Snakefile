@@ -1,0 +1,41 @@
+# fwav-ident: lab logs -> fitted sub-models -> coupled simulation -> validation report.
+# Data flow and layers: docs/architecture.md. Run `snakemake` (profile profiles/default).
+from snakemake.utils import min_version
+
+min_version("8.0")
+
+
+configfile: "config/config.yaml"
+configfile: "config/vehicle.yaml"
+configfile: "config/mission.yaml"
+configfile: "config/driveline.yaml"
+configfile: "config/flight.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/ingest.smk"
+include: "workflow/rules/fit.smk"
+include: "workflow/rules/vehicle.smk"
+include: "workflow/rules/driveline.smk"
+include: "workflow/rules/flight.smk"
+include: "workflow/rules/report.smk"
+
+
+rule all:
+    input:
+        "results/qc/inventory.tsv",
+        "results/qc/summary.json",
+        fit_targets(),
+        rules.vehicle_all.input,
+        rules.driveline_all.input,
+        flight_targets(),
+        "reports/validation/index.html",
+    default_target: True
+
+
+onsuccess:
+    print(summary_line())
+
+
+onerror:
+    print(summary_line())

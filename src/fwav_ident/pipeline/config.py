@@ -1,0 +1,52 @@
+"""Load and validate the workflow configuration against strict JSON schemas.
+
+The main file is checked by ``schemas/config.json``; each stage section (``vehicle``, ``mission``,
+``driveline``, ``flight``) by ``schemas/config_<section>.json`` and each ``fit.<model>`` by
+``schemas/fit_<model>.json`` when those schemas exist. Every error is reported, with its path.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+from importlib import resources
+from typing import Any
+
+from fwav_ident.exceptions import ConfigError
+
+STAGE_SECTIONS = ("vehicle", "mission", "driveline", "flight", "report")
+
+
+@lru_cache(maxsize=None)
+def load_schema(name: str) -> dict[str, Any] | None:
+    """A schema shipped in ``fwav_ident/schemas`` (``None`` if the package has no such file)."""
+    path = resources.files("fwav_ident").joinpath("schemas", name)
+    if not path.is_file():
+        return None
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def _errors(instance: Any, schema: dict[str, Any], where: str) -> list[str]:
+    from jsonschema import Draft202012Validator
+
+    validator = Draft202012Validator(schema)
+    out = []
+    for err in sorted(validator.iter_errors(instance), key=lambda e: list(e.absolute_path)):
+        path = ".".join(str(p) for p in err.absolute_path)
+        out.append(f"{where}{'.' + path if path else ''}: {err.message}")
+    return out
+
+
+def validate_config(config: dict[str, Any], *, source: str = "config") -> None:
+    """Raise :class:`ConfigError` listing every schema violation of ``config``."""
+    errors = _errors(config, load_schema("config.json"), source)
+    for section in STAGE_SECTIONS:
+        schema = load_schema(f"config_{section}.json")
+        if section in config and schema is not None:
+            errors += _errors({section: config[section]}, schema, source)
+    for model, options in (config.get("fit") or {}).items():
+        schema = load_schema(f"fit_{model}.json")
+        if schema is not None:
+            errors += _errors(options, schema, f"{source}.fit.{model}")
+    if errors:
+        raise ConfigError("invalid configuration:\n  " + "\n  ".join(errors))

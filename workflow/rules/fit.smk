@@ -1,0 +1,66 @@
+# Fit: one sub-model per kind with lmfit -> results/params/<model>/{runs/<run>,<group>}.json.
+# One group-fit rule per model (generated below), because the alternative forms a model writes
+# are fixed outputs of its rule.
+
+
+rule fit_run:
+    input:
+        unpack(run_inputs),
+    output:
+        "results/params/{model}/runs/{run_id}.json",
+    params:
+        options=fit_options,
+    log:
+        "logs/fit/{model}/runs/{run_id}.log",
+    benchmark:
+        "benchmarks/results/fit/{model}/runs/{run_id}.tsv"
+    script:
+        "../scripts/fit_run.py"
+
+
+for _model in MODELS:
+
+    rule:
+        name:
+            f"fit_group_{_model}"
+        input:
+            unpack(group_members_of(_model)),
+        output:
+            default=f"results/params/{_model}/{{group}}.json",
+            alternatives=[
+                f"results/params/{_model}/{{group}}.{form}.json"
+                for form in alternative_forms(_model)
+            ],
+        params:
+            model=_model,
+            forms=alternative_forms(_model),
+            options=(config.get("fit") or {}).get(_model, {}),
+        log:
+            f"logs/fit/{_model}/{{group}}.log",
+        benchmark:
+            f"benchmarks/results/fit/{_model}/{{group}}.tsv"
+        script:
+            "../scripts/fit_group.py"
+
+
+rule fit_figures:
+    input:
+        unpack(group_members),
+        params="results/params/{model}/{group}.json",
+    output:
+        directory("results/figures/{model}/{group}"),
+    log:
+        "logs/fit/{model}/{group}.figures.log",
+    script:
+        "../scripts/fit_figures.py"
+
+
+rule select_group:
+    input:
+        selected_group_file,
+    output:
+        "results/params/{model}.json",
+    log:
+        "logs/fit/{model}.select.log",
+    script:
+        "../scripts/select_group.py"
