@@ -1,0 +1,44 @@
+# Two commands on a fresh machine with Python 3.11:
+#   make run    create .venv, install everything, run the whole workflow on raw_data/
+#   make test   the same install, the system browser for the report test, then every test suite
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+
+.PHONY: run test test-fast lint browser examples bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+run: $(STAMP)
+	$(BIN)/snakemake --profile profiles/default
+
+# Headless Chromium for the report test (Debian package; Playwright drives it, no browser download).
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; \
+	  else echo "install Chromium first: sudo apt-get install -y chromium"; exit 1; fi; }
+
+test: $(STAMP) browser
+	$(BIN)/python -m pytest -m "slow or not slow" -n 2
+
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest
+
+lint: $(STAMP)
+	$(BIN)/ruff check src tests benchmarks workflow/scripts
+	$(BIN)/snakemake --lint
+
+# Regenerate the shipped example logs (raw_data/ is otherwise never written).
+examples: $(STAMP)
+	$(BIN)/fwav-ident synth --out raw_data --realdata tests/data/realdata
+
+bench: $(STAMP)
+	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+clean:
+	rm -rf results reports/validation .snakemake logs benchmarks/results
