@@ -34,7 +34,8 @@ CONDITIONS = ("voltage_V", "flap_frequency_Hz", "airspeed_m_s", "pitch_rad", "pl
 
 
 def load_flight_config(path: str | Path) -> dict[str, Any]:
-    """Read ``config/flight.yaml`` and validate it against ``schemas/config_flight.json``.
+    """Read ``config/flight.yaml``, validate it against ``schemas/config_flight.json`` and return
+    its ``flight`` section (what :func:`analyse_flight_log` and :func:`validate_flight_log` take).
 
     Raises
     ------
@@ -57,7 +58,7 @@ def load_flight_config(path: str | Path) -> dict[str, Any]:
         e = errors[0]
         where = ".".join(str(p) for p in e.path) or "(top level)"
         raise ConfigError(f"{path}: {where}: {e.message}")
-    return cfg
+    return cfg.get("flight", {})
 
 
 def _bands(cfg: dict) -> SteadyBands:

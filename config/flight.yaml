@@ -1,0 +1,34 @@
+# Flight-recorder analysis and validation (issue 6). Validated by src/fwav_ident/schemas/config_flight.json.
+# All values SI (rad, m/s, s, Hz).
+
+flight:
+  segments:                       # a steady-cruise stretch keeps every available state inside its band
+    max_abs_roll_rad: 0.15        # |bank| <= 8.6 deg
+    pitch_min_rad: -0.3
+    pitch_max_rad: 0.7            # the seed's flights trim near 0.35 rad
+    max_abs_heading_rate_rad_s: 0.15   # a turn exceeds it
+    max_abs_climb_m_s: 0.6
+    min_duration_s: 5.0           # >= 20 cycles at 4 Hz
+    smooth_s: 1.0                 # moving mean over several flapping periods before the bands
+    edge_s: 0.5                   # removed at each end of a stretch
+    grid_Hz: 20.0
+
+  plunge:                         # harmonic fit of each wing's plunge angle at its spectral peak
+    f_min_Hz: 0.5
+    f_max_Hz: 30.0
+    n_harmonics: 3
+    min_cycles: 5.0
+    min_airspeed_m_s: 0.5         # no Strouhal number below it
+    cycle_points: 100
+
+  # Semi-span R (root hinge to tip) of each wing, for St = f * 2 R cos(phi_mean) sin(Phi) / U.
+  # Seed 000 Table 1 was not recovered; wing C (the flight-test wing) follows equations.md 8.2
+  # (Robo Raven span about 1.1-1.2 m). Keep these equal to the vehicle model's wing geometry.
+  wings:
+    C: {semi_span_m: 0.58}
+
+  validation:                     # coupled model at each segment's measured conditions
+    enabled: true
+    max_segments: 5               # solve_cycle runs per log
+    allow_failed_fits: false      # refuse servo/geartrain files whose fit did not succeed
+    cycle: {}                     # options passed to simulation.cycle.solve_cycle
