@@ -1,0 +1,78 @@
+"""Discovery of logs under raw_data/: ids, ignored files, collisions, groups (data-contract.md 1)."""
+
+from __future__ import annotations
+
+from fwav_ident.pipeline.discover import discover, groups, sanitize_group, sanitize_id
+
+
+def _touch(path, text=""):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return path
+
+
+def test_ids_are_sanitised_and_flight_ids_carry_the_extension(tmp_path):
+    raw = tmp_path / "raw_data"
+    _touch(raw / "flight" / "2023-04-18 11-03-34.tlog")
+    _touch(raw / "flight" / "2023-04-18 11-03-34.bin")
+    _touch(raw / "flight" / "2023-04-18 11-03-34.yaml", "kind: flight\n")
+    _touch(raw / "discharge" / "pack a (4 Hz).csv")
+    entries = {e.path: e for e in discover(raw)}
+    assert entries["raw_data/flight/2023-04-18 11-03-34.tlog"].run_id == "2023-04-18_11-03-34_tlog"
+    assert entries["raw_data/flight/2023-04-18 11-03-34.bin"].run_id == "2023-04-18_11-03-34_bin"
+    # both flight logs share the one sidecar, which gets no row of its own
+    assert entries["raw_data/flight/2023-04-18 11-03-34.bin"].sidecar == "raw_data/flight/2023-04-18 11-03-34.yaml"
+    assert "raw_data/flight/2023-04-18 11-03-34.yaml" not in entries
+    assert entries["raw_data/discharge/pack a (4 Hz).csv"].run_id == "pack_a__4_Hz_"
+
+
+def test_non_logs_are_ignored_hidden_and_lock_files_skipped_subfolders_not_searched(tmp_path):
+    raw = tmp_path / "raw_data"
+    _touch(raw / "discharge" / "LICENSE.pybamm")
+    _touch(raw / "discharge" / "photo.jpg")
+    _touch(raw / "discharge" / ".hidden.csv")
+    _touch(raw / "discharge" / "~$lock.csv")
+    _touch(raw / "discharge" / "run.csv~")
+    _touch(raw / "discharge" / "orphan.yaml")
+    _touch(raw / "discharge" / "old" / "nested.csv")
+    _touch(raw / "README.md")
+    entries = {e.path: e for e in discover(raw)}
+    assert entries["raw_data/discharge/LICENSE.pybamm"].status == "ignored"
+    assert entries["raw_data/discharge/LICENSE.pybamm"].run_id == "LICENSE.pybamm"
+    assert entries["raw_data/discharge/photo.jpg"].status == "ignored"
+    assert "sidecar without a log" in entries["raw_data/discharge/orphan.yaml"].reason
+    assert entries["raw_data/README.md"].status == "ignored"
+    for skipped in (".hidden.csv", "~$lock.csv", "run.csv~", "old/nested.csv"):
+        assert f"raw_data/discharge/{skipped}" not in entries
+
+
+def test_two_files_mapping_to_one_run_id_are_both_rejected_naming_each_other(tmp_path):
+    raw = tmp_path / "raw_data"
+    _touch(raw / "discharge" / "pack a.csv")
+    _touch(raw / "discharge" / "pack_a.csv")
+    _touch(raw / "flight" / "f1.bin")
+    _touch(raw / "flight" / "f1.BIN")
+    entries = {e.path: e for e in discover(raw)}
+    a, b = entries["raw_data/discharge/pack a.csv"], entries["raw_data/discharge/pack_a.csv"]
+    assert a.status == b.status == "rejected"
+    assert "raw_data/discharge/pack_a.csv" in a.reason and "raw_data/discharge/pack a.csv" in b.reason
+    assert entries["raw_data/flight/f1.bin"].status == "rejected"
+    assert "f1.BIN" in entries["raw_data/flight/f1.bin"].reason
+
+
+def test_groups_read_from_sidecars_and_defaults(tmp_path):
+    raw = tmp_path / "raw_data"
+    _touch(raw / "discharge" / "a.csv")
+    _touch(raw / "discharge" / "a.yaml", "kind: discharge\nbattery: {type: pack.370 v2}\n")
+    _touch(raw / "discharge" / "b.csv")  # no sidecar: the defaults name the group
+    _touch(raw / "discharge" / "c.csv")
+    _touch(raw / "discharge" / "c.yaml", "kind: [unclosed\n")  # unreadable: falls back to defaults
+    g = groups(discover(raw), tmp_path, {"discharge": {"battery": {"type": "lab-default"}}})
+    assert g["battery"] == {"lab-default": ["b", "c"], "pack_370_v2": ["a"]}
+    assert g["servo"] == {}
+
+
+def test_sanitisers():
+    assert sanitize_id("a b/c:d.e-f_g") == "a_b_c_d.e-f_g"
+    assert sanitize_group("example.pack v1") == "example_pack_v1"
+    assert sanitize_group("runs") != "runs"
