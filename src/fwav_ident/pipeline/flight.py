@@ -286,3 +286,21 @@ def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate
             "wing": flight.get("wing"), "params": {"servo": str(servo_path), "geartrain": str(geartrain_path)},
             "segments": rows, "cycle": first_cycle,
             "lift_metrics": metrics.summary(*zip(*lm, strict=True)) if lm else None}
+
+
+def flight_figures(flight_path: str | Path, validation_path: str | Path, plunge_png: str | Path,
+                   lift_png: str | Path) -> None:
+    """Render the Fig. 19 and Table 3 analogues of one flight log as PNG files (nothing computed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from fwav_ident.plotting.flight_figures import lift_figure, plunge_cycle_figure
+
+    flight = json.loads(Path(flight_path).read_text(encoding="utf-8"))
+    validation = json.loads(Path(validation_path).read_text(encoding="utf-8"))
+    for fig, path in ((plunge_cycle_figure(flight, validation), plunge_png),
+                      (lift_figure(validation, flight), lift_png)):
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(path).with_name(f".{Path(path).name}.tmp.png")
+        fig.savefig(tmp, dpi=110)
+        tmp.replace(path)

@@ -1,0 +1,64 @@
+# Flight: steady cruise segments of each flight log -> results/flight/<run_id>.json; the coupled
+# vehicle model at the measured conditions -> results/validation/flight/<run_id>.json; figures.
+# Logic: fwav_ident.pipeline.flight. Config: config/flight.yaml (section `flight`).
+
+
+def flight_params(wildcards):
+    """The fitted servo and geartrain files the coupled model needs (when config selects them)."""
+    models = config.get("models") or {}
+    return {m: f"results/params/{m}.json" for m in ("servo", "geartrain") if m in models}
+
+
+def flight_targets():
+    """Every flight log's segments file, validation file and figures."""
+    targets = []
+    for r in runs_of("flight"):
+        targets += [f"results/flight/{r}.json", f"results/validation/flight/{r}.json",
+                    f"results/figures/flight/{r}/plunge_cycle.png",
+                    f"results/figures/flight/{r}/lift.png"]
+    return targets
+
+
+rule flight_analyse:
+    input:
+        table="results/ingest/flight/{run_id}.parquet",
+        qc="results/qc/flight/{run_id}.json",
+    output:
+        "results/flight/{run_id}.json",
+    log:
+        "logs/flight/{run_id}.analyse.log",
+    benchmark:
+        "benchmarks/results/flight/{run_id}.analyse.tsv"
+    script:
+        "../scripts/flight_analyse.py"
+
+
+rule flight_validate:
+    input:
+        unpack(flight_params),
+        flight="results/flight/{run_id}.json",
+    output:
+        "results/validation/flight/{run_id}.json",
+    log:
+        "logs/flight/{run_id}.validate.log",
+    benchmark:
+        "benchmarks/results/flight/{run_id}.validate.tsv"
+    script:
+        "../scripts/flight_validate.py"
+
+
+rule flight_figures:
+    input:
+        flight="results/flight/{run_id}.json",
+        validation="results/validation/flight/{run_id}.json",
+    output:
+        plunge=report("results/figures/flight/{run_id}/plunge_cycle.png",
+                      caption="../report/flight_plunge.rst", category="6 Flight validation",
+                      subcategory="{run_id}"),
+        lift=report("results/figures/flight/{run_id}/lift.png",
+                    caption="../report/flight_lift.rst", category="6 Flight validation",
+                    subcategory="{run_id}"),
+    log:
+        "logs/flight/{run_id}.figures.log",
+    script:
+        "../scripts/flight_figures.py"

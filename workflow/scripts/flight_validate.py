@@ -1,0 +1,7 @@
+from fwav_ident.pipeline.flight import validate_flight_log
+from fwav_ident.pipeline.joblog import job_log
+
+with job_log(snakemake.log[0]):
+    validate_flight_log(snakemake.input.flight, snakemake.input.get("servo"),
+                        snakemake.input.get("geartrain"), snakemake.config.get("flight", {}),
+                        snakemake.output[0])
