@@ -1,0 +1,267 @@
+"""Cycle averages and the two ways of getting them during a mission (design.md, "Two time scales").
+
+The battery discharges over minutes while the wing flaps at a few hertz. A mission step needs only
+the averages of one converged flapping cycle (lift, thrust, drag, power, current moments, achieved
+amplitude, Strouhal number). This module turns a :class:`~fwav_ident.simulation.cycle.CycleResult`
+into those averages (:class:`CycleAverages`) and offers two evaluators with one call signature
+``evaluator(key, point, voltage_V) -> CycleAverages``:
+
+* :class:`DirectEvaluator` solves the cycle at the exact voltage on every call (the paper's way:
+  a cycle inside every battery step and every trim iteration);
+* :class:`VoltageTable` solves converged cycles only at voltage nodes ``V_j = j*dV`` and
+  interpolates every average linearly in voltage between the two bracketing nodes. Each
+  (trim point, node) pair is solved once and reused for every later mission step and trim
+  iteration that needs it (the fast path).
+
+Battery moments. The polarisation of the rate-kernel battery is driven by ``<g(i)>``, the cycle
+mean of the nonlinear rate term, not ``g(<i>)`` (models.md section 5). Because
+``g(i) = K1*sign(i)*|i/Q_Ah|**K2 = K1*Q_Ah**(-K2) * sign(i)*|i|**K2``, the capacity-independent
+moment ``<sign(i)*|i|**K2>`` is stored for the fitted ``K2``; :meth:`CycleAverages.rate_term_mean`
+scales it by ``K1*Q_Ah**(-K2)``. ``<i>`` and ``<i**2>`` are stored too.
+
+Stated error of the table: linear interpolation in voltage has an error bounded by
+``dV**2/8 * max|d2y/dV2|`` for each smooth average ``y``; where the servo bandwidth switches a
+trim point between saturated and unsaturated the averages have a kink and the error is first order
+in ``dV`` over one node interval. :func:`interpolation_error` measures it against direct solves at
+mid-node voltages (benchmarks/bench_vehicle.py prints it; tests/test_mission.py bounds the effect
+on a truncated mission to 2 %).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Hashable, Mapping
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+
+#: Averages interpolated linearly in voltage by the table.
+_NUMERIC = ("lift_N", "thrust_N", "drag_N", "mean_current_A", "mean_current_sq_A2",
+            "rate_moment", "mean_power_W", "strouhal", "achieved_amplitude_rad", "torque_peak_Nm")
+
+
+@dataclass(frozen=True)
+class CycleAverages:
+    """Averages of one converged flapping cycle, all that a mission step needs.
+
+    Attributes
+    ----------
+    lift_N, thrust_N, drag_N : float
+        Cycle-mean lift, wing thrust and body/tail drag. [N]
+    mean_current_A : float
+        Cycle-mean pack current of both servos ``<i>``. [A]
+    mean_current_sq_A2 : float
+        Cycle mean of the squared pack current ``<i**2>``. [A^2]
+    rate_moment : float
+        ``<sign(i)*|i|**K2>`` for the battery's fitted ``K2``. [A^K2]
+    K2 : float
+        The exponent the moment was taken with. [-]
+    mean_power_W : float
+        Cycle-mean electrical power. [W]
+    strouhal : float
+        Strouhal number on the achieved amplitude (models.md section 5). [-]
+    achieved_amplitude_rad : float
+        Achieved half-amplitude of the flapping angle. [rad]
+    torque_peak_Nm : float
+        Largest absolute servo torque over the cycle. [N m]
+    feasible, converged : bool
+        Actuator feasibility and convergence flags of the cycle solver.
+    """
+
+    lift_N: float
+    thrust_N: float
+    drag_N: float
+    mean_current_A: float
+    mean_current_sq_A2: float
+    rate_moment: float
+    K2: float
+    mean_power_W: float
+    strouhal: float
+    achieved_amplitude_rad: float
+    torque_peak_Nm: float
+    feasible: bool
+    converged: bool
+
+    def rate_term_mean(self, Q_Ah: float, K1: float) -> float:
+        """``<g(i)> = K1*Q_Ah**(-K2)*<sign(i)|i|**K2>`` for a pack of capacity ``Q_Ah``. [V]"""
+        return float(K1 * Q_Ah ** (-self.K2) * self.rate_moment)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dict of the fields (for JSON histories)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def cycle_mean(y, t_s) -> float:
+    """Mean of a periodic signal over one cycle sampled at ``t_s``.
+
+    Parameters
+    ----------
+    y : array_like
+        Samples over one cycle. [any]
+    t_s : array_like
+        Sample times. [s]
+
+    Returns
+    -------
+    float
+        Trapezoidal mean if the samples close the period (the last sample repeats the first
+        phase), otherwise the plain sample mean of uniformly spaced samples.
+    """
+    y = np.asarray(y, dtype=float)
+    t = np.asarray(t_s, dtype=float)
+    if y.size == 0:
+        return float("nan")
+    if y.size == 1 or t.size != y.size:
+        return float(np.mean(y))
+    dt = np.diff(t)
+    if np.allclose(dt, dt[0], rtol=1e-6):
+        # uniform samples: a closed period has y[-1] == y[0] in phase; use trapezoid then
+        if np.isclose(y[0], y[-1], rtol=1e-9, atol=1e-12) and y.size > 2:
+            return float(np.trapezoid(y, t) / (t[-1] - t[0]))
+        return float(np.mean(y))
+    return float(np.trapezoid(y, t) / (t[-1] - t[0]))
+
+
+def averages_from_result(result: Any, K2: float) -> CycleAverages:
+    """Turn a cycle solver's result into :class:`CycleAverages`.
+
+    Parameters
+    ----------
+    result : CycleResult
+        Result of :func:`fwav_ident.simulation.cycle.solve_cycle` (or a test double with the same
+        fields: ``t_s, current_A, lift_N, thrust_N, drag_N, mean_power_W, strouhal,
+        achieved_amplitude_rad, torque_Nm, feasible, converged``).
+    K2 : float
+        Rate exponent of the battery fit. [-]
+
+    Returns
+    -------
+    CycleAverages
+    """
+    i = np.asarray(result.current_A, dtype=float)
+    t = np.asarray(result.t_s, dtype=float)
+    mean_i = getattr(result, "mean_current_A", None)
+    if mean_i is None or not np.isfinite(mean_i):
+        mean_i = cycle_mean(i, t)
+    torque = np.asarray(getattr(result, "torque_Nm", np.zeros(1)), dtype=float)
+    return CycleAverages(
+        lift_N=float(result.lift_N), thrust_N=float(result.thrust_N), drag_N=float(result.drag_N),
+        mean_current_A=float(mean_i),
+        mean_current_sq_A2=cycle_mean(i * i, t),
+        rate_moment=cycle_mean(np.sign(i) * np.abs(i) ** K2, t),
+        K2=float(K2),
+        mean_power_W=float(result.mean_power_W), strouhal=float(result.strouhal),
+        achieved_amplitude_rad=float(result.achieved_amplitude_rad),
+        torque_peak_Nm=float(np.max(np.abs(torque))) if torque.size else 0.0,
+        feasible=bool(result.feasible), converged=bool(result.converged),
+    )
+
+
+def interpolate(a: CycleAverages, b: CycleAverages, w: float) -> CycleAverages:
+    """Linear interpolation ``(1-w)*a + w*b`` of every average; flags must hold at both ends."""
+    vals = {name: (1.0 - w) * getattr(a, name) + w * getattr(b, name) for name in _NUMERIC}
+    return CycleAverages(K2=a.K2, feasible=a.feasible and b.feasible,
+                         converged=a.converged and b.converged, **vals)
+
+
+Solver = Callable[[Mapping[str, float], float], CycleAverages]
+
+
+class DirectEvaluator:
+    """Solve the flapping cycle at the exact voltage on every call (the paper's direct path).
+
+    Parameters
+    ----------
+    solve : callable
+        ``solve(point, voltage_V) -> CycleAverages``.
+    """
+
+    def __init__(self, solve: Solver):
+        self._solve = solve
+        self.n_solves = 0
+
+    def __call__(self, key: Hashable, point: Mapping[str, float], voltage_V: float) -> CycleAverages:
+        self.n_solves += 1
+        return self._solve(point, voltage_V)
+
+
+class VoltageTable:
+    """Cycle averages tabulated at voltage nodes and interpolated linearly in between (fast path).
+
+    Parameters
+    ----------
+    solve : callable
+        ``solve(point, voltage_V) -> CycleAverages``.
+    voltage_step_V : float
+        Node spacing ``dV``; nodes sit at integer multiples of it. [V]
+
+    Notes
+    -----
+    Entries are keyed by the trim point's lattice key and the node index, so the table is exact
+    at the nodes and its content does not depend on the order of the calls (deterministic).
+    """
+
+    def __init__(self, solve: Solver, voltage_step_V: float):
+        if not voltage_step_V > 0:
+            raise ValueError(f"VoltageTable: voltage_step_V must be > 0 [V], got {voltage_step_V!r}")
+        self._solve = solve
+        self.dV = float(voltage_step_V)
+        self._table: dict[tuple[Hashable, int], CycleAverages] = {}
+        self.n_solves = 0
+        self.n_calls = 0
+
+    def node(self, key: Hashable, point: Mapping[str, float], j: int) -> CycleAverages:
+        """Averages at node ``j`` (voltage ``j*dV``), solved on first use."""
+        entry = self._table.get((key, j))
+        if entry is None:
+            entry = self._solve(point, j * self.dV)
+            self._table[(key, j)] = entry
+            self.n_solves += 1
+        return entry
+
+    def __call__(self, key: Hashable, point: Mapping[str, float], voltage_V: float) -> CycleAverages:
+        self.n_calls += 1
+        x = voltage_V / self.dV
+        j = math.floor(x)
+        w = x - j
+        if w < 1e-9:
+            return self.node(key, point, j)
+        return interpolate(self.node(key, point, j), self.node(key, point, j + 1), w)
+
+    def __len__(self) -> int:
+        return len(self._table)
+
+
+def interpolation_error(solve: Solver, points: list[Mapping[str, float]], voltages_V,
+                        voltage_step_V: float) -> dict[str, float]:
+    """Largest relative error of the table at mid-node voltages, per average.
+
+    Parameters
+    ----------
+    solve : callable
+        ``solve(point, voltage_V) -> CycleAverages``.
+    points : list of dict
+        Trim points to test.
+    voltages_V : array_like
+        Voltages at which to compare (typically mid-node). [V]
+    voltage_step_V : float
+        Node spacing of the table. [V]
+
+    Returns
+    -------
+    dict
+        ``{average name: max |table - direct| / max(|direct|, tiny)}`` over the feasible pairs.
+    """
+    table = VoltageTable(solve, voltage_step_V)
+    worst = {name: 0.0 for name in ("lift_N", "mean_current_A", "mean_power_W", "strouhal")}
+    for k, p in enumerate(points):
+        for v in np.atleast_1d(voltages_V):
+            ref = solve(p, float(v))
+            est = table(k, p, float(v))
+            if not (ref.feasible and est.feasible):
+                continue
+            for name in worst:
+                r = getattr(ref, name)
+                worst[name] = max(worst[name], abs(getattr(est, name) - r) / max(abs(r), 1e-9))
+    return worst

@@ -1,0 +1,273 @@
+"""Mission time stepping: the battery discharge marched with trimmed flapping cycles (equations.md 9).
+
+Each mission step of length ``dt``:
+
+1. the loaded pack voltage ``V_n = n_s*(V_oc(SOC) - (r0/Q_Ah)*<i>_{n-1} - v_p)`` (the previous
+   step's cycle-mean current; at the first step one extra pass replaces the open-circuit guess);
+2. if ``V_n`` is below the cutoff (``n_s * 3.0 V``) the battery is discharged: the *time to
+   discharge* is interpolated linearly in voltage between the last two steps and the mission ends;
+3. the trim (:mod:`fwav_ident.simulation.trim`) at ``V_n``, warm-started from the previous trim;
+   the first step at which no trim holds the weight ends the *flight endurance* (the vehicle keeps
+   flapping at its best-effort trim so that the time to discharge is still found);
+4. SOC and polarisation advance with ``<i>`` and ``<g(i)>`` of the trimmed cycle
+   (:func:`fwav_ident.models.battery.step`).
+
+In bench mode (models.md section 5) there is no forward speed, no trim and no Strouhal bound: the
+servos flap at the commanded frequency and amplitude and only the voltage cutoff ends the run.
+
+Whether the cycle averages come from a direct solve at every call or from the voltage table is
+decided by the evaluator handed in (:mod:`fwav_ident.simulation.cyclecache`); the marching is the
+same for both paths.
+
+References
+----------
+Roberts et al., seed ``000_9c4441075d116fc3.txt``, Fig. 1 workflow (S0:L21), S0:L114-120 (time to
+discharge versus endurance), S0:L138 (bench test); spec/equations.md sections 3.5, 9 and 11.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from fwav_ident.models import battery
+from fwav_ident.simulation.cyclecache import CycleAverages
+from fwav_ident.simulation.trim import Evaluator, TrimConstraints, TrimSpace, trim
+
+#: Per-step quantities stored in a mission history.
+HISTORY_FIELDS = ("t_s", "soc", "v_p_V", "voltage_V", "mean_current_A", "rate_term_mean_V",
+                  "lift_N", "thrust_N", "drag_N", "net_lift_N", "mean_power_W", "strouhal",
+                  "achieved_amplitude_rad", "airspeed_m_s", "body_angle_rad", "tail_angle_rad",
+                  "flap_frequency_Hz", "amplitude_rad", "flying")
+
+
+@dataclass(frozen=True)
+class BatterySpec:
+    """A pack of the rate-kernel battery (models.md section 3).
+
+    Attributes
+    ----------
+    Q_Ah : float
+        Rated capacity. [A h]
+    n_s : int
+        Cells in series. [-]
+    K1, K2, tau_b, r0 : float
+        Fitted rate-kernel parameters ([V], [-], [s], [ohm A h]).
+    ocv : dict
+        ``ocv_e0 ... ocv_c3``.
+    cutoff_V_per_cell : float
+        Voltage per cell below which the pack counts as discharged. [V]
+    soc0 : float
+        Initial state of charge. [-]
+    """
+
+    Q_Ah: float
+    n_s: int
+    K1: float
+    K2: float
+    tau_b: float
+    r0: float
+    ocv: Mapping[str, float] = field(default_factory=dict)
+    cutoff_V_per_cell: float = 3.0
+    soc0: float = 1.0
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, float], Q_Ah: float, n_s: int,
+                    cutoff_V_per_cell: float = 3.0, soc0: float = 1.0) -> BatterySpec:
+        """From a battery parameter file's ``values()`` (K1, K2, tau_b, r0, ocv_*)."""
+        ocv = {k: float(v) for k, v in values.items() if k.startswith("ocv_")}
+        return cls(Q_Ah=float(Q_Ah), n_s=int(n_s), K1=float(values["K1"]), K2=float(values["K2"]),
+                   tau_b=float(values["tau_b"]), r0=float(values["r0"]), ocv=ocv,
+                   cutoff_V_per_cell=float(cutoff_V_per_cell), soc0=float(soc0))
+
+    @property
+    def cutoff_V(self) -> float:
+        return self.n_s * self.cutoff_V_per_cell
+
+    def voltage(self, soc: float, v_p: float, current_A: float) -> float:
+        return float(battery.terminal_voltage(soc, v_p, current_A, self.Q_Ah, self.n_s, self.r0,
+                                              **self.ocv))
+
+
+@dataclass(frozen=True)
+class MissionSettings:
+    """Settings of one mission.
+
+    Attributes
+    ----------
+    dt_s : float
+        Mission (battery) step. [s]
+    max_time_s : float
+        Safety stop. [s]
+    bench : bool
+        Stationary flapping at a fixed commanded point (no trim, no Strouhal bound).
+    warm_step : int
+        Initial compass step of the warm-started trim, in lattice units.
+    n_starts : int
+        Coarse-grid points a cold-started trim searches from.
+    """
+
+    dt_s: float = 1.0
+    max_time_s: float = 7200.0
+    bench: bool = False
+    warm_step: int = 1
+    n_starts: int = 3
+
+
+@dataclass
+class MissionResult:
+    """Time history and end times of one mission."""
+
+    history: dict[str, list]
+    discharge_time_s: float
+    endurance_s: float
+    end_reason: str
+    n_steps: int
+    n_evaluations: int
+    wall_time_s: float
+    initial_trim: dict[str, Any] | None
+
+    def summary(self, weight_N: float) -> dict[str, Any]:
+        """Scalars of the trade-space table (data-contract.md section 5)."""
+        h = self.history
+        ok = np.asarray(h["strouhal"], dtype=float)
+        net = np.asarray(h["net_lift_N"], dtype=float)
+        fly = np.asarray(h["flying"], dtype=bool)
+        finite = np.isfinite(net)
+        return {
+            "max_net_lift_N": float(np.max(net[finite])) if finite.any() else float("nan"),
+            "discharge_time_s": self.discharge_time_s,
+            "endurance_s": self.endurance_s,
+            "strouhal_min": float(np.min(ok[fly])) if fly.any() else float("nan"),
+            "strouhal_max": float(np.max(ok[fly])) if fly.any() else float("nan"),
+            "weight_N": float(weight_N),
+        }
+
+
+def _record(h: dict[str, list], t, soc, v_p, V, a: CycleAverages | None, g_mean, point, weight_N,
+            flying):
+    nan = float("nan")
+    vals = {"t_s": t, "soc": soc, "v_p_V": v_p, "voltage_V": V,
+            "mean_current_A": a.mean_current_A if a else nan, "rate_term_mean_V": g_mean,
+            "lift_N": a.lift_N if a else nan, "thrust_N": a.thrust_N if a else nan,
+            "drag_N": a.drag_N if a else nan,
+            "net_lift_N": (a.lift_N - weight_N) if a else nan,
+            "mean_power_W": a.mean_power_W if a else nan, "strouhal": a.strouhal if a else nan,
+            "achieved_amplitude_rad": a.achieved_amplitude_rad if a else nan, "flying": bool(flying)}
+    for name in ("airspeed_m_s", "body_angle_rad", "tail_angle_rad", "flap_frequency_Hz",
+                 "amplitude_rad"):
+        vals[name] = point.get(name, nan) if point else nan
+    for k in HISTORY_FIELDS:
+        h[k].append(float(vals[k]) if k != "flying" else vals[k])
+
+
+def run_mission(evaluate: Evaluator, pack: BatterySpec, space: TrimSpace,
+                constraints: TrimConstraints, settings: MissionSettings,
+                bench_point: Mapping[str, float] | None = None) -> MissionResult:
+    """March one mission from full charge to the voltage cutoff.
+
+    Parameters
+    ----------
+    evaluate : callable
+        ``evaluate(key, point, voltage_V) -> CycleAverages`` (direct path or voltage table).
+    pack : BatterySpec
+        The battery of the case.
+    space : TrimSpace
+        Trim lattice (ignored in bench mode).
+    constraints : TrimConstraints
+        Objective, weight, Strouhal bounds (weight and bounds ignored in bench mode).
+    settings : MissionSettings
+        Step, time limit, bench flag.
+    bench_point : dict, optional
+        Cycle inputs (without voltage) of the bench mode; required when ``settings.bench``.
+
+    Returns
+    -------
+    MissionResult
+        ``discharge_time_s`` is the voltage-cutoff time (``nan`` if ``max_time_s`` came first);
+        ``endurance_s`` the first time no trim held the weight (the discharge time if the vehicle
+        flew to the cutoff, 0 if it never flew; ``nan`` in bench mode).
+    """
+    if settings.bench and bench_point is None:
+        raise ValueError("run_mission: bench mode needs bench_point (frequency, amplitude, ...)")
+    wall0 = time.perf_counter()
+    h: dict[str, list] = {k: [] for k in HISTORY_FIELDS}
+    soc, v_p, i_prev = pack.soc0, 0.0, 0.0
+    t, dt = 0.0, settings.dt_s
+    prev_key, prev_point = None, None
+    endurance = None
+    discharge = float("nan")
+    reason = "max_time"
+    n_eval, n_steps = 0, 0
+    V_last = None
+    initial = None
+    bench_key = ("bench",) + tuple(sorted((bench_point or {}).items()))
+
+    def solve_step(V):
+        nonlocal n_eval
+        if settings.bench:
+            n_eval += 1
+            return evaluate(bench_key, bench_point, V), dict(bench_point), None, True
+        res = trim(evaluate, space, constraints, V, start=prev_key, warm_step=settings.warm_step,
+                   n_starts=settings.n_starts)
+        if res is None:
+            # no admissible trim at all: keep flapping at the previous commanded point
+            if prev_point is None:
+                return None, None, None, False
+            n_eval += 1
+            return evaluate(prev_key, prev_point, V), prev_point, prev_key, False
+        n_eval += res.n_evals
+        return res.averages, res.point, res.key, res.flying
+
+    while t <= settings.max_time_s + 1e-9:
+        V = pack.voltage(soc, v_p, i_prev)
+        if V <= pack.cutoff_V:
+            if V_last is None or V_last <= V:
+                discharge = t
+            else:
+                discharge = t - dt + dt * (V_last - pack.cutoff_V) / (V_last - V)
+            reason = "voltage_cutoff"
+            break
+        a, point, key, flying = solve_step(V)
+        if n_steps == 0 and a is not None:
+            # first step: replace the open-circuit guess by the loaded voltage once
+            V = pack.voltage(soc, v_p, a.mean_current_A)
+            if V > pack.cutoff_V:
+                a, point, key, flying = solve_step(V)
+        if a is None:
+            reason = "no_admissible_trim"
+            _record(h, t, soc, v_p, V, None, float("nan"), None, constraints.weight_N, False)
+            discharge = float("nan")
+            break
+        if initial is None:
+            initial = {"voltage_V": V, **point, **a.as_dict()}
+        if not flying and endurance is None and not settings.bench:
+            endurance = t
+        g_mean = a.rate_term_mean(pack.Q_Ah, pack.K1)
+        _record(h, t, soc, v_p, V, a, g_mean, point, constraints.weight_N, flying)
+        soc, v_p = battery.step(soc, v_p, dt, a.mean_current_A, g_mean, pack.Q_Ah, pack.tau_b)
+        soc, v_p = float(soc), float(v_p)
+        i_prev, V_last = a.mean_current_A, V
+        prev_key, prev_point = key, point
+        t += dt
+        n_steps += 1
+    if settings.bench:
+        endurance_s = float("nan")
+    elif endurance is None:
+        endurance_s = discharge if math.isfinite(discharge) else (t if h["t_s"] else 0.0)
+    else:
+        endurance_s = float(endurance)
+    return MissionResult(history=h, discharge_time_s=float(discharge), endurance_s=endurance_s,
+                         end_reason=reason, n_steps=n_steps, n_evaluations=n_eval,
+                         wall_time_s=time.perf_counter() - wall0, initial_trim=initial)
+
+
+def truncate_settings(settings: MissionSettings, max_time_s: float) -> MissionSettings:
+    """The same settings with a shorter time limit (truncated missions in tests and benchmarks)."""
+    return dataclasses.replace(settings, max_time_s=float(max_time_s))

@@ -1,0 +1,351 @@
+"""Trim of the flapping-wing vehicle at one mission step (equations.md 8.3, S0:L90, L103-104, L120).
+
+At a battery voltage the trim chooses the cycle inputs ``x = (airspeed, body angle, tail angle,
+flapping frequency, commanded amplitude)`` for one of two objectives:
+
+* ``max_lift``: maximise the net lift ``L - W``;
+* ``endurance``: lift equal to weight (``L >= W``, the smallest excess wins through the power)
+  and thrust at least the drag, at minimum electrical power;
+
+subject to ``St_min <= St <= St_max`` on the *achieved* amplitude (candidates outside are
+rejected, models.md section 5), actuator feasibility and a converged cycle. With
+``require_thrust`` (the default) ``max_lift`` also requires ``T >= D`` (steady level flight).
+
+Algorithm (deterministic): every variable lives on a lattice ``lo + k*h`` with
+``h = (hi - lo)/((coarse - 1)*2**refine)``. A cold start evaluates the full coarse grid
+(``k`` multiples of ``2**refine``) and then runs a compass (pattern) search from each of the
+``n_starts`` best admissible points, halving the step from ``2**refine`` to 1 lattice unit. The
+compass moves are the axis moves plus moves of the airspeed together with one other variable,
+because the Strouhal band ``f*A/U`` is a narrow diagonal valley that axis moves alone cannot follow
+(the lift optimum sits on its edge ``St = St_min``, S0:L84, L104). A warm start (the previous mission
+step's trim) runs the compass search from that point with a small step and falls back to the
+cold start when no admissible point is found around it. Candidates are compared by score with a
+fixed visiting order, ties kept, so a given evaluator always returns the same trim.
+
+References
+----------
+Roberts et al., seed ``000_9c4441075d116fc3.txt`` (S0:L84 Strouhal bounds, L90 trim at each time
+step, L120 lift equal to weight); spec/equations.md sections 8.1-8.3; spec/models.md section 5.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Hashable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from fwav_ident.simulation.cyclecache import CycleAverages
+
+#: Cycle inputs a trim may vary (the CycleInput fields other than the voltage).
+TRIM_FIELDS = ("airspeed_m_s", "body_angle_rad", "tail_angle_rad", "flap_frequency_Hz",
+               "amplitude_rad", "mean_angle_rad")
+OBJECTIVES = ("max_lift", "endurance")
+
+Evaluator = Callable[[Hashable, Mapping[str, float], float], CycleAverages]
+
+
+@dataclass(frozen=True)
+class TrimVariable:
+    """One trim variable on a lattice.
+
+    Attributes
+    ----------
+    name : str
+        CycleInput field name.
+    lo, hi : float
+        Range (SI units of the field). ``lo == hi`` or ``coarse == 1`` fixes the variable.
+    coarse : int
+        Points of the coarse grid (>= 1).
+    refine : int
+        Halvings of the coarse step in the local search (>= 0).
+    """
+
+    name: str
+    lo: float
+    hi: float
+    coarse: int = 1
+    refine: int = 0
+
+    def __post_init__(self):
+        if self.name not in TRIM_FIELDS:
+            raise ValueError(f"trim variable {self.name!r}: expected one of {TRIM_FIELDS}")
+        if self.hi < self.lo or self.coarse < 1 or self.refine < 0:
+            raise ValueError(f"trim variable {self.name}: need lo <= hi, coarse >= 1, refine >= 0; "
+                             f"got lo={self.lo}, hi={self.hi}, coarse={self.coarse}, refine={self.refine}")
+
+    @property
+    def fixed(self) -> bool:
+        return self.coarse == 1 or self.hi == self.lo
+
+    @property
+    def n_max(self) -> int:
+        """Largest lattice index."""
+        return 0 if self.fixed else (self.coarse - 1) * 2 ** self.refine
+
+    @property
+    def unit(self) -> int:
+        """Lattice units per coarse step."""
+        return 2 ** self.refine
+
+    def value(self, k: int) -> float:
+        if self.fixed:
+            return float(self.lo)
+        return float(self.lo + (self.hi - self.lo) * k / self.n_max)
+
+    def index(self, value: float) -> int:
+        """Nearest lattice index of a value (clipped to the range)."""
+        if self.fixed:
+            return 0
+        return int(np.clip(round((value - self.lo) / (self.hi - self.lo) * self.n_max), 0, self.n_max))
+
+
+@dataclass(frozen=True)
+class TrimSpace:
+    """The lattice of trim candidates: one :class:`TrimVariable` per CycleInput field."""
+
+    variables: tuple[TrimVariable, ...]
+
+    def __post_init__(self):
+        names = [v.name for v in self.variables]
+        missing = set(TRIM_FIELDS) - set(names)
+        if missing or len(names) != len(set(names)):
+            raise ValueError(f"TrimSpace: need each of {TRIM_FIELDS} exactly once, got {names}")
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Mapping]) -> TrimSpace:
+        """Build from ``{field: {lo, hi, coarse, refine}}`` or ``{field: {value: v}}``."""
+        out = []
+        for name in TRIM_FIELDS:
+            c = cfg[name]
+            if "value" in c:
+                out.append(TrimVariable(name, float(c["value"]), float(c["value"])))
+            else:
+                out.append(TrimVariable(name, float(c["lo"]), float(c["hi"]), int(c.get("coarse", 3)),
+                                        int(c.get("refine", 2))))
+        return cls(tuple(out))
+
+    def point(self, key: tuple[int, ...]) -> dict[str, float]:
+        return {v.name: v.value(k) for v, k in zip(self.variables, key, strict=True)}
+
+    def key(self, point: Mapping[str, float]) -> tuple[int, ...]:
+        return tuple(v.index(point[v.name]) for v in self.variables)
+
+    def coarse_keys(self) -> list[tuple[int, ...]]:
+        axes = [range(0, v.n_max + 1, v.unit) if not v.fixed else range(1) for v in self.variables]
+        return list(itertools.product(*axes))
+
+    def neighbours(self, key: tuple[int, ...], step: int) -> list[tuple[int, ...]]:
+        """Axis neighbours ``key +- step*e_d`` inside the lattice."""
+        out = []
+        for d, v in enumerate(self.variables):
+            if v.fixed:
+                continue
+            for s in (step, -step):
+                k = key[d] + s
+                if 0 <= k <= v.n_max:
+                    out.append(key[:d] + (k,) + key[d + 1:])
+        return out
+
+    def diagonal_neighbours(self, key: tuple[int, ...], step: int) -> list[tuple[int, ...]]:
+        """Neighbours moving the airspeed together with one other variable (both signs).
+
+        The Strouhal band ``f*A/U`` is a narrow diagonal valley in (airspeed, frequency, amplitude);
+        axis moves alone stall at its edge, these moves follow it.
+        """
+        names = [v.name for v in self.variables]
+        a = names.index("airspeed_m_s")
+        va = self.variables[a]
+        if va.fixed:
+            return []
+        out = []
+        for d, v in enumerate(self.variables):
+            if v.fixed or d == a:
+                continue
+            for sa, sd in ((step, step), (step, -step), (-step, step), (-step, -step)):
+                ka, kd = key[a] + sa, key[d] + sd
+                if 0 <= ka <= va.n_max and 0 <= kd <= v.n_max:
+                    k = list(key)
+                    k[a], k[d] = ka, kd
+                    out.append(tuple(k))
+        return out
+
+    @property
+    def max_unit(self) -> int:
+        return max([v.unit for v in self.variables if not v.fixed], default=1)
+
+
+@dataclass(frozen=True)
+class TrimConstraints:
+    """What a trim must satisfy.
+
+    Attributes
+    ----------
+    objective : str
+        ``max_lift`` or ``endurance``.
+    weight_N : float
+        Vehicle weight including the battery. [N]
+    strouhal_min, strouhal_max : float
+        Admissible Strouhal range on the achieved amplitude. [-]
+    require_thrust : bool
+        Require mean thrust >= mean drag (steady level flight).
+    """
+
+    objective: str
+    weight_N: float
+    strouhal_min: float = 0.3
+    strouhal_max: float = 0.4
+    require_thrust: bool = True
+
+    def __post_init__(self):
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"trim objective {self.objective!r}: expected one of {OBJECTIVES}")
+
+
+@dataclass(frozen=True)
+class TrimResult:
+    """Outcome of one trim.
+
+    Attributes
+    ----------
+    key : tuple of int
+        Lattice key of the chosen point.
+    point : dict
+        Chosen cycle inputs (without the voltage).
+    averages : CycleAverages
+        Cycle averages at the chosen point.
+    flying : bool
+        Whether the trim holds the weight (``L >= W``, plus ``T >= D`` if required).
+    objective : str
+        Objective actually solved (``max_lift`` when an endurance trim fell back to best effort).
+    n_evals : int
+        Evaluator calls made.
+    """
+
+    key: tuple[int, ...]
+    point: dict[str, float]
+    averages: CycleAverages
+    flying: bool
+    objective: str
+    n_evals: int
+
+
+def admissible(a: CycleAverages, c: TrimConstraints) -> bool:
+    """Converged, actuator-feasible, Strouhal within bounds and (optionally) thrust >= drag."""
+    if not (a.converged and a.feasible and np.isfinite(a.lift_N) and np.isfinite(a.strouhal)):
+        return False
+    if not (c.strouhal_min <= a.strouhal <= c.strouhal_max):
+        return False
+    return not (c.require_thrust and a.thrust_N < a.drag_N)
+
+
+def score(a: CycleAverages, c: TrimConstraints, objective: str) -> float | None:
+    """Score to maximise, ``None`` for a rejected candidate."""
+    if not admissible(a, c):
+        return None
+    if objective == "max_lift":
+        return a.lift_N - c.weight_N
+    if a.lift_N < c.weight_N:
+        return None
+    return -a.mean_power_W
+
+
+def _compass(ev, space: TrimSpace, best: tuple[int, ...], step: int) -> tuple[int, ...]:
+    """Compass search (axis and airspeed-diagonal moves, first improvement) halving the step."""
+    while step >= 1:
+        improved = True
+        while improved:
+            improved = False
+            for k in space.neighbours(best, step) + space.diagonal_neighbours(best, step):
+                s = ev(k)[0]
+                if s is not None and s > ev(best)[0] + 1e-12:
+                    best, improved = k, True
+                    break
+        step //= 2
+    return best
+
+
+def _search(evaluate: Evaluator, space: TrimSpace, c: TrimConstraints, objective: str,
+            voltage_V: float, start: tuple[int, ...] | None, warm_step: int, n_starts: int):
+    n = 0
+    memo: dict[tuple[int, ...], tuple[float | None, CycleAverages]] = {}
+
+    def ev(key):
+        nonlocal n
+        if key not in memo:
+            n += 1
+            a = evaluate(key, space.point(key), voltage_V)
+            memo[key] = (score(a, c, objective), a)
+        return memo[key]
+
+    starts: list[tuple[int, ...]] = []
+    step = warm_step
+    if start is not None:
+        s, _ = ev(start)
+        if s is not None:
+            starts = [start]
+        else:
+            cands = [(ev(k)[0], k) for k in space.neighbours(start, warm_step)]
+            cands = [(s, k) for s, k in cands if s is not None]
+            if cands:
+                starts = [max(cands, key=lambda sk: sk[0])[1]]
+    if not starts:
+        scored = [(ev(k)[0], i, k) for i, k in enumerate(space.coarse_keys())]
+        scored = sorted((x for x in scored if x[0] is not None), key=lambda x: (-x[0], x[1]))
+        starts = [k for _, _, k in scored[:n_starts]]
+        step = space.max_unit
+    if not starts:
+        return None, n, memo
+    best = None
+    for k0 in starts:
+        k = _compass(ev, space, k0, step)
+        if best is None or ev(k)[0] > ev(best)[0] + 1e-12:
+            best = k
+    return best, n, memo
+
+
+def trim(evaluate: Evaluator, space: TrimSpace, constraints: TrimConstraints, voltage_V: float,
+         start: tuple[int, ...] | None = None, warm_step: int = 1,
+         n_starts: int = 3) -> TrimResult | None:
+    """Trim the vehicle at one battery voltage.
+
+    Parameters
+    ----------
+    evaluate : callable
+        ``evaluate(key, point, voltage_V) -> CycleAverages`` (direct or tabulated, see
+        :mod:`fwav_ident.simulation.cyclecache`).
+    space : TrimSpace
+        Lattice of candidates.
+    constraints : TrimConstraints
+        Objective, weight, Strouhal bounds.
+    voltage_V : float
+        Battery terminal voltage for the cycle. [V]
+    start : tuple of int, optional
+        Lattice key to warm-start from (the previous step's trim).
+    warm_step : int, optional
+        Initial compass step of a warm start, in lattice units.
+    n_starts : int, optional
+        Best coarse-grid points a cold start runs the compass search from.
+
+    Returns
+    -------
+    TrimResult or None
+        ``None`` when no admissible candidate exists at all (the Strouhal bounds and actuator limits
+        cannot be met). An endurance trim with no candidate holding the weight falls back to the
+        best-effort ``max_lift`` trim with ``flying = False``.
+    """
+    objective = constraints.objective
+    best, n, memo = _search(evaluate, space, constraints, objective, voltage_V, start, warm_step,
+                            n_starts)
+    if best is None and objective == "endurance":
+        objective = "max_lift"
+        best, n2, memo = _search(evaluate, space, constraints, objective, voltage_V, start, warm_step,
+                            n_starts)
+        n += n2
+    if best is None:
+        return None
+    a = memo[best][1]
+    flying = a.lift_N >= constraints.weight_N and admissible(a, constraints)
+    return TrimResult(key=best, point=space.point(best), averages=a, flying=bool(flying),
+                      objective=objective, n_evals=n)
