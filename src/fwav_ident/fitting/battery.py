@@ -240,7 +240,7 @@ def _constants(runs: list[PreparedRun], metadata: list[dict]) -> dict[str, dict]
     return const
 
 
-def _battery_flags(runs: list[PreparedRun]) -> list[dict]:
+def _battery_flags(form: str, runs: list[PreparedRun]) -> list[dict]:
     """Flags beyond the generic ones: mixed packs, logs without current steps or rests."""
     flags = []
     packs = {(r.n_s, round(r.Q_Ah, 6)) for r in runs}
@@ -253,11 +253,31 @@ def _battery_flags(runs: list[PreparedRun]) -> list[dict]:
         rel = np.ptp(r.i_window_A[1:]) / max(np.mean(np.abs(r.i_window_A)), 1e-9)
         stepped |= rel > 0.2
     if not stepped:
-        flags.append({"parameter": "K1,K2,tau_b,r0", "code": "constant_current_only",
+        names = "K1,K2,tau_b,r0" if form == DEFAULT_FORM else "c,k,r0"
+        flags.append({"parameter": names, "code": "constant_current_only",
                       "message": "every log is a constant-current discharge (no pulses or rests): "
-                                 "K1, K2, tau_b and r0 are not separately identifiable; judge the "
-                                 "fit by voltage and time-to-cutoff prediction"})
+                                 f"{names.replace(',', ', ')} are not separately identifiable; judge "
+                                 "the fit by voltage and time-to-cutoff prediction"})
     return flags
+
+
+def extended(run: PreparedRun, fraction: float = 0.25) -> PreparedRun:
+    """``run`` continued past its last sample with the mean current of its last 10 windows.
+
+    Lets the model reach the cutoff when it predicts a longer discharge than the log holds
+    (time-to-cutoff is compared on the extended grid; the measured voltage there is NaN).
+    """
+    dt = float(np.median(np.diff(run.time_s)))
+    n_more = int(np.ceil(fraction * (run.time_s[-1] - run.time_s[0]) / dt))
+    tail = np.mean(run.i_window_A[-10:])
+    t = np.concatenate([run.time_s, run.time_s[-1] + dt * np.arange(1, n_more + 1)])
+    i = np.concatenate([run.current_A, np.full(n_more, tail)])
+    v = np.concatenate([run.voltage_V, np.full(n_more, np.nan)])
+    win = np.concatenate([run.window, run.window[-1] + 1 + np.arange(n_more)])
+    counts = np.bincount(win).astype(float)
+    return PreparedRun(run.run_id, t, i, v, win, counts, np.bincount(win, weights=t) / counts,
+                       np.bincount(win, weights=v) / counts, np.bincount(win, weights=i) / counts,
+                       run.Q_Ah, run.n_s, run.soc0, run.cutoff_V_per_cell)
 
 
 def per_run_statistics(form: str, runs: list[PreparedRun], values: dict[str, float],
@@ -266,10 +286,11 @@ def per_run_statistics(form: str, runs: list[PreparedRun], values: dict[str, flo
     out = {}
     for run, full in zip(runs, full_runs, strict=True):
         r = run.window_mean(simulate(form, run, values)) - run.v_window_V
-        model_v = full.window_mean(simulate(form, full, values))
         cutoff = full.n_s * full.cutoff_V_per_cell
         t_meas = rk.time_to_cutoff(full.t_window_s, full.v_window_V, cutoff)
-        t_model = rk.time_to_cutoff(full.t_window_s, model_v, cutoff)
+        ext = extended(full)
+        t_model = rk.time_to_cutoff(ext.t_window_s, ext.window_mean(simulate(form, ext, values)),
+                                    cutoff)
         err = (t_model - t_meas) / t_meas if np.isfinite(t_meas) and t_meas > 0 else float("nan")
         out[run.run_id] = {"n_points": int(r.size), "rmse_V": float(np.sqrt(np.mean(r**2))),
                            "rmse_V_per_cell": float(np.sqrt(np.mean(r**2))) / run.n_s,
@@ -299,7 +320,7 @@ def fit_form(form: str, runs: list[PreparedRun], full_runs: list[PreparedRun],
                    "resample_s": float(options["resample_s"])}
     return paramfile.from_lmfit("battery", form, result, units, residual=res,
                                 constants=_constants(runs, metadata), r2=r2,
-                                extra_statistics=extra_stats, extra_flags=_battery_flags(runs))
+                                extra_statistics=extra_stats, extra_flags=_battery_flags(form, runs))
 
 
 def fit_battery(runs: list[paramfile.RunData], options: dict | None = None) -> dict[str, dict]:
