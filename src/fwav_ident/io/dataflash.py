@@ -1,0 +1,248 @@
+"""ArduPilot DataFlash logs (``.bin`` / ``.BIN``): the on-board recorder's binary log.
+
+Read through pymavlink's ``DFReader_binary`` directly. The log describes itself: FMT records give
+each message's layout, FMTU/UNIT/MULT records (ArduPilot 4.x) each field's unit, multiplier and
+instance field. Values come out of DFReader already scaled by the format character (``c`` =
+int16 * 0.01, ...); the remaining unit (``deg``, ``cm/s``, ``degheading``) is converted to SI here.
+Older logs without FMTU fall back to the units of data-contract.md section 4.
+
+Time is ``TimeUS`` (microseconds since boot): the vehicle clock.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fwav_ident.exceptions import Problem
+from fwav_ident.io import ReadResult
+from fwav_ident.io.flight_common import (
+    Override,
+    check_file,
+    fail,
+    finish,
+    override_missing,
+    parse_overrides,
+    to_canonical,
+    warn,
+)
+
+#: DataFlash records start with these two bytes.
+HEAD = b"\xa3\x95"
+#: Names an instance field may have when FMTU does not mark one with ``#``.
+_INSTANCE_NAMES = ("Instance", "Inst", "I")
+#: pymavlink tolerates this much garbage after the last record (block-log page padding).
+_TAIL_PADDING = 528
+
+
+@dataclass(frozen=True)
+class Source:
+    """Where a canonical signal lives in a DataFlash log."""
+
+    msg: str
+    field: str
+    unit: str | None          # fallback unit when the log has no FMTU for the field
+    instance: int | None = 0  # instance to keep when the message has an instance field
+
+    def describe(self) -> str:
+        return f"{self.msg}.{self.field}" + (f" instance {self.instance}" if self.instance else "")
+
+
+#: Default sources per canonical signal, in order of preference (data-contract.md section 4).
+DEFAULT_SOURCES: dict[str, tuple[Source, ...]] = {
+    "voltage_V": (Source("BAT", "Volt", "V"),),
+    "current_A": (Source("BAT", "Curr", "A"),),
+    "roll_rad": (Source("ATT", "Roll", "deg"),),
+    "pitch_rad": (Source("ATT", "Pitch", "deg"),),
+    "yaw_rad": (Source("ATT", "Yaw", "deg"),),
+    "heading_rad": (Source("ATT", "Yaw", "deg"),),
+    "airspeed_m_s": (Source("ARSP", "Airspeed", "m/s"),),
+    "altitude_m": (Source("BARO", "Alt", "m"),),
+    "climb_m_s": (Source("CTUN", "CRt", "m/s"), Source("BARO", "CRt", "m/s")),
+    "plunge_left_rad": (Source("PLNG", "L", "rad"),),
+    "plunge_right_rad": (Source("PLNG", "R", "rad"),),
+}
+
+
+def read_dataflash(path: Path | str, signals: Mapping[str, Any] | None = None) -> ReadResult:
+    """Read an ArduPilot DataFlash log into the long-format flight table.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.bin``/``.BIN`` file.
+    signals : dict, optional
+        Sidecar ``signals:`` overrides ``{key: {source: "MSG.Field", instance, unit, scale,
+        offset}}``; ``unit`` overrides the unit the log declares.
+
+    Returns
+    -------
+    ReadResult
+        Table ``time_s, signal, value``; info adds ``bad_packets`` (runs of bytes that are not
+        records), ``truncated``, ``units`` (the unit used per signal) and ``channels``.
+
+    Raises
+    ------
+    LogRejected
+        ``empty_file``, ``unreadable``, ``no_flight_signals``, ``bad_signal_override``,
+        ``unknown_field``, ``unknown_unit``, ``time_backwards``.
+    """
+    path = Path(path)
+    size = check_file(path)
+    problems: list[Problem] = []
+    overrides = parse_overrides(signals, path)
+    reader, chatter = _open(path)
+    try:
+        present = sorted(n for n, i in reader.name_to_id.items() if reader.counts[i] > 0 and n != "FMT")
+        if not present:
+            raise fail(path, "unreadable", "no DataFlash records found (expected FMT records and "
+                       "messages starting with bytes A3 95)", problems)
+        framing = _framing(reader, size)
+        plans = _plan(overrides, present, path, problems)
+        wanted = {src.msg for cands in plans.values() for src in cands}
+        msgs = _collect(reader, wanted)
+        series, units = {}, {}
+        for signal, cands in plans.items():
+            got = _first_usable(reader, msgs, cands, signal, overrides.get(signal), path, problems)
+            if got is not None:
+                series[signal], units[signal] = got[:2], got[2]
+    finally:
+        reader.close()
+    _framing_problems(path, framing, size, chatter, problems)
+    info: dict[str, Any] = {"format": "dataflash", "bad_packets": framing["bad_runs"],
+                            "truncated": framing["truncated"], "units": units,
+                            "clock": "TimeUS (vehicle boot clock)"}
+    expected = {s: " or ".join(c.describe() for c in cands) for s, cands in plans.items()}
+    return finish(path, series, problems, info, present, expected)
+
+
+def _open(path: Path):
+    """Open with DFReader_binary, keeping its stderr chatter (bad headers) for the QC record."""
+    from pymavlink import DFReader
+
+    sink = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(sink), contextlib.redirect_stdout(sink):
+            reader = DFReader.DFReader_binary(str(path), zero_time_base=True)
+    except Exception as exc:  # noqa: BLE001 - DFReader raises bare Exceptions on garbage
+        raise fail(path, "unreadable", f"not a readable DataFlash log ({type(exc).__name__}: {exc}); "
+                   "expected FMT-described records starting with bytes A3 95") from exc
+    return reader, sink.getvalue()
+
+
+def _framing(reader, size: int) -> dict[str, Any]:
+    """Gaps between records (runs of garbage) and whether the last record is cut off."""
+    starts, ends = [], []
+    for mtype, offs in enumerate(reader.offsets):
+        if offs and mtype in reader.formats:
+            o = np.asarray(offs, dtype=np.int64)
+            starts.append(o)
+            ends.append(o + reader.formats[mtype].len)
+    start = np.concatenate(starts)
+    order = np.argsort(start, kind="stable")
+    start, end = start[order], np.concatenate(ends)[order]
+    gaps = start[1:] - end[:-1]
+    bad_runs = int((gaps > 0).sum()) + int(start[0] > 0)
+    last_end = int(end[-1])
+    tail = size - last_end
+    truncated = last_end > size
+    if tail >= _TAIL_PADDING:
+        bad_runs += 1
+    return {"bad_runs": bad_runs, "truncated": truncated, "end": int(start[-1]) if truncated else last_end,
+            "bad_bytes": int(gaps[gaps > 0].sum()) + int(start[0])}
+
+
+def _framing_problems(path: Path, framing: dict, size: int, chatter: str,
+                      problems: list[Problem]) -> None:
+    if framing["truncated"]:
+        problems.append(warn(path, "truncated", f"file ends inside a record at byte {size} (the last "
+                             f"record starts at byte {framing['end']}); read the complete records "
+                             "before it", offset=framing["end"]))
+    if framing["bad_runs"]:
+        first = chatter.strip().splitlines()[0] if chatter.strip() else ""
+        problems.append(warn(path, "bad_packets", f"{framing['bad_runs']} runs of bytes that are not "
+                             f"DataFlash records ({framing['bad_bytes']} bytes) were skipped"
+                             + (f"; first: {first}" if first else "")))
+
+
+def _instance_field(fmt) -> str | None:
+    if fmt.instance_field is not None:
+        return fmt.instance_field
+    return next((c for c in _INSTANCE_NAMES if c in fmt.colhash), None)
+
+
+def _plan(overrides: Mapping[str, Override], present: list[str], path: Path,
+          problems: list[Problem]) -> dict[str, tuple[Source, ...]]:
+    plans = dict(DEFAULT_SOURCES)
+    for signal, ov in overrides.items():
+        default = " or ".join(s.describe() for s in DEFAULT_SOURCES[signal])
+        mf = ov.message_field()
+        if mf is None:
+            problems.append(override_missing(path, ov, default, "a DataFlash log has no topics"))
+            continue
+        if mf[0] not in present:
+            problems.append(override_missing(path, ov, default, f"no {mf[0]} messages"))
+            continue
+        plans[signal] = (Source(mf[0], mf[1], None, ov.instance if ov.instance is not None else 0),
+                         *DEFAULT_SOURCES[signal])
+    return plans
+
+
+def _collect(reader, wanted: set[str]) -> dict[str, list]:
+    msgs: dict[str, list] = {t: [] for t in wanted}
+    recv = reader.recv_match
+    while (m := recv(type=wanted, strict=True)) is not None:
+        mtype = m.get_type()
+        if mtype in msgs:
+            msgs[mtype].append(m)
+    return msgs
+
+
+def _unit_of(reader, msg: str, field: str, fallback: str | None) -> str | None:
+    fmt = reader.formats[reader.name_to_id[msg]]
+    unit = fmt.get_unit(field) if fmt.units is not None else ""
+    return unit if unit and unit not in ("UNKNOWN", "instance") else fallback
+
+
+def _first_usable(reader, msgs: Mapping[str, list], cands: tuple[Source, ...], signal: str,
+                  ov: Override | None, path: Path, problems: list[Problem]):
+    """``(time_s, value, unit)`` from the first candidate with samples, or None."""
+    has_override = ov is not None and len(cands) > len(DEFAULT_SOURCES[signal])
+    for i, src in enumerate(cands):
+        use_ov = has_override and i == 0
+        sel = msgs.get(src.msg, [])
+        if sel:
+            fmt = sel[0].fmt
+            if src.field not in fmt.colhash and not use_ov:
+                continue   # e.g. CTUN without CRt in older ArduPlane logs: next candidate
+            if src.field not in fmt.colhash:
+                raise fail(path, "unknown_field", f"{signal}: {src.msg} has no field {src.field!r}; "
+                           f"expected one of {', '.join(fmt.columns)}", problems)
+            inst = _instance_field(fmt)
+            if inst is not None:
+                sel = [m for m in sel if getattr(m, inst) == src.instance]
+            elif src.instance not in (0, None):
+                sel = []
+        if not sel:
+            if use_ov:
+                default = " or ".join(s.describe() for s in DEFAULT_SOURCES[signal])
+                problems.append(override_missing(path, ov, default, f"no {src.describe()} records"))
+            continue
+        tfield = "TimeUS" if "TimeUS" in sel[0].fmt.colhash else "TimeMS"
+        if tfield not in sel[0].fmt.colhash:
+            problems.append(warn(path, "no_time_field", f"{signal}: {src.msg} has neither TimeUS nor "
+                                 "TimeMS; skipped", column=signal))
+            continue
+        t = np.array([getattr(m, tfield) for m in sel], dtype=np.float64)
+        t *= 1e-6 if tfield == "TimeUS" else 1e-3
+        raw = np.array([getattr(m, src.field) for m in sel], dtype=np.float64)
+        unit = _unit_of(reader, src.msg, src.field, src.unit)
+        values = to_canonical(raw, unit, signal, ov if use_ov else None, path, problems)
+        return t, values, (ov.unit if use_ov and ov.unit else unit)
+    return None
