@@ -24,13 +24,15 @@ sigmas matter for the values; the covariance is scaled by the reduced chi-square
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
+from importlib import resources
 from typing import Any
 
 import lmfit
 import numpy as np
 
-from fwav_ident.exceptions import FitError
+from fwav_ident.exceptions import ConfigError, FitError
 from fwav_ident.fitting import paramfile
 from fwav_ident.models import servo
 
@@ -50,6 +52,24 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "i0": (0.0, 20.0), "i0_v": (-10.0, 10.0), "k_tau": (1e-3, 100.0),
 }
 REQUIRED = ("voltage_V", "current_A", "torque_Nm", "speed_rad_s")
+
+
+def check_options(options: dict[str, Any] | None) -> dict[str, Any]:
+    """Validate ``options`` against ``schemas/fit_servo.json`` and merge them over :data:`DEFAULT_OPTIONS`.
+
+    Raises
+    ------
+    ConfigError
+        Listing every violation with its key.
+    """
+    import jsonschema
+
+    schema = json.loads(resources.files("fwav_ident.schemas").joinpath("fit_servo.json").read_text("utf-8"))
+    errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(options or {}), key=str)
+    if errors:
+        raise ConfigError("config fit.servo: " + "; ".join(
+            f"{'.'.join(map(str, e.absolute_path)) or '(top)'}: {e.message}" for e in errors))
+    return {**DEFAULT_OPTIONS, **(options or {})}
 
 
 @dataclass
@@ -313,7 +333,7 @@ def fit_servo(runs: list[paramfile.RunData], options: dict[str, Any] | None = No
     FitError
         When no run has usable samples or no voltage has a boundary line.
     """
-    opts = {**DEFAULT_OPTIONS, **(options or {})}
+    opts = check_options(options)
     if not runs:
         raise FitError("fit_servo: no runs given")
     data = collect(runs, opts)
