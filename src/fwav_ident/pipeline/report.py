@@ -1,0 +1,272 @@
+"""Report stage: results files -> ``reports/validation/index.html`` with its figures beside it.
+
+The report renders; it computes nothing physical. Every input is an explicit path (lists of
+paths), so Snakemake knows exactly what the report depends on and rebuilds it when one changes.
+A section whose inputs are absent says "not produced", so the report renders from partial results.
+
+Sections, in order: 1 summary (run, commit, versions, inventory counts, rejected logs first);
+2 one per sub-model (servo, geartrain, battery, driveline); 3 real data (Enertech battery and
+real-log ingest checks); 4 vehicle model; 5 drive line; 6 flight validation; 7 provenance.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import subprocess
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from importlib import metadata as importlib_metadata
+from pathlib import Path
+from typing import Any
+
+from fwav_ident.fitting.paramfile import atomic_write_text
+from fwav_ident.report import context as ctx
+from fwav_ident.report.params import param_view, run_fit_row
+
+PACKAGES = ("fwav-ident", "numpy", "scipy", "pandas", "lmfit", "matplotlib", "snakemake", "pymavlink",
+            "mcap", "pint", "pyarrow", "jinja2")
+
+#: What a reader should look at, per sub-model (shown under each section's figures).
+LOOK_AT = {
+    "servo": "Look at the torque–speed boundary at each supply voltage: measured saturated samples should lie on the fitted lines, and the current residuals should show no trend with torque.",
+    "geartrain": "Look at the power above idle against |angular acceleration|: the fitted quadratic should follow the cloud without curvature left in the residuals.",
+    "battery": "Look at the terminal voltage against time for each discharge: the model should follow the knee and reach the cutoff at the same time as the log.",
+    "driveline": "Look at amplitude and phase against drive frequency: the model curve should pass the measured dwells, and the peak sit at the fitted natural frequency.",
+    "vehicle": "Look at which wing reaches positive net lift and for how long; one colour per wing throughout.",
+    "driveline_analyses": "Look at where the minimum-power frequency sits against the natural frequency, and at the gear-ratio optimum.",
+    "flight": "Look at the measured against simulated plunge amplitude, and at how close predicted lift sits to the lift estimated from mass and climb rate.",
+    "realdata": "Look at whether one parameter set reproduces both discharge rates of the real cell up to the 3.0 V cutoff.",
+}
+
+
+#: Keys of a flight segment the report shows (data-contract.md section 5).
+SEGMENT_KEYS = ("t_start_s", "t_end_s", "flap_frequency_Hz", "plunge_amplitude_rad", "plunge_amplitude_left_rad",
+                "plunge_amplitude_right_rad", "airspeed_m_s", "strouhal", "lift_N", "power_W", "voltage_V",
+                "current_A", "pitch_rad")
+
+
+@dataclass
+class ReportInputs:
+    """Explicit input paths of the report (any list may be empty; missing files are "not produced")."""
+
+    inventory: str | None = None
+    qc: list[str] = field(default_factory=list)
+    params: list[str] = field(default_factory=list)  # results/params/<model>/<group>[.<form>].json
+    selected_params: list[str] = field(default_factory=list)  # results/params/<model>.json
+    run_params: list[str] = field(default_factory=list)  # results/params/<model>/runs/<run>.json
+    fit_figures: list[str] = field(default_factory=list)  # results/figures/<model>/<group>/ (dirs or files)
+    battery_validation: list[str] = field(default_factory=list)  # results/validation/battery/... (csv/json/png)
+    vehicle_tables: list[str] = field(default_factory=list)  # tradespace.csv, table2.csv, published_comparison.csv
+    vehicle_figures: list[str] = field(default_factory=list)
+    driveline_tables: list[str] = field(default_factory=list)  # driveline_conclusions.csv, ...
+    driveline_figures: list[str] = field(default_factory=list)
+    flight: list[str] = field(default_factory=list)  # results/flight/<run_id>.json
+    flight_validation: list[str] = field(default_factory=list)  # results/validation/flight/<run_id>.json
+    flight_figures: list[str] = field(default_factory=list)
+    config_files: list[str] = field(default_factory=list)
+
+    @classmethod
+    def from_mapping(cls, mapping: dict[str, Any]) -> ReportInputs:
+        """From a dict of name -> path or list of paths (e.g. Snakemake's named inputs)."""
+        kw: dict[str, Any] = {}
+        for name in cls.__dataclass_fields__:
+            if name not in mapping:
+                continue
+            v = mapping[name]
+            if name == "inventory":
+                kw[name] = (str(v[0]) if v else None) if isinstance(v, (list, tuple)) else (str(v) if v else None)
+            else:
+                kw[name] = [str(v)] if isinstance(v, (str, Path)) else [str(p) for p in v]
+        return cls(**kw)
+
+
+def run_info(repo: str | Path = ".") -> dict[str, Any]:
+    """When, from which commit (and whether the tree was dirty), with which package versions."""
+    def git(*args):
+        try:
+            return subprocess.run(["git", *args], cwd=repo, capture_output=True, text=True, timeout=10,
+                                  check=True).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return None
+
+    commit = git("rev-parse", "HEAD")
+    dirty = git("status", "--porcelain", "--untracked-files=no")
+    versions = {}
+    for pkg in PACKAGES:
+        try:
+            versions[pkg] = importlib_metadata.version(pkg)
+        except importlib_metadata.PackageNotFoundError:
+            versions[pkg] = "not installed"
+    return {"created": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"), "commit": commit or "unknown",
+            "dirty": bool(dirty), "versions": versions}
+
+
+def _figure_key(path: Path) -> tuple[str, str]:
+    """(model, group) of a figure under results/figures/<model>/<group>/..."""
+    parts = path.parts
+    if "figures" in parts:
+        i = len(parts) - 1 - parts[::-1].index("figures")
+        rest = parts[i + 1:]
+        if len(rest) >= 3:
+            return rest[0], rest[1]
+    return "", ""
+
+
+def _submodels(inputs: ReportInputs, qc: dict, store: ctx.FigureStore) -> list[dict]:
+    selected = {}
+    for p in inputs.selected_params:
+        d = ctx.read_json(p)
+        if d:
+            selected[d.get("model", Path(p).stem)] = d.get("group")
+    views = [v for v in (param_view(p, qc, selected_groups=selected) for p in sorted(inputs.params)) if v]
+    runs = [r for r in (run_fit_row(p) for p in sorted(inputs.run_params)) if r]
+    figures = ctx.expand_figures(inputs.fit_figures)
+    sections = []
+    for model in ctx.MODEL_ORDER:
+        groups = [v for v in views if v["model"] == model]
+        for v in groups:
+            for f in figures:
+                if _figure_key(f) == (model, v["group"]) and v["form"] == _default_form(groups, v["group"]):
+                    v["figures"].append(store.add(f, model, f"{model} fit of group {v['group']}: {f.stem}. "
+                                                  + LOOK_AT[model]))
+        sections.append({"id": model, "title": model.capitalize() if model != "driveline" else "Drive line",
+                         "groups": groups, "runs": [r for r in runs if r["model"] == model],
+                         "look_at": LOOK_AT[model]})
+    return sections
+
+
+def _default_form(groups: list[dict], group: str) -> str:
+    """Form of the group's default file (the one without ``.<form>`` in its name)."""
+    for v in groups:
+        if v["group"] == group and Path(v["path"]).name == f"{group}.json":
+            return v["form"]
+    return next((v["form"] for v in groups if v["group"] == group), "")
+
+
+def _tables_and_figures(tables: list[str], figures: list[str], section: str, store: ctx.FigureStore,
+                        look_at: str) -> dict:
+    tabs = [t for t in (ctx.results_table(p) for p in tables) if t]
+    missing = [p for p in tables if not Path(p).is_file()]
+    figs = [store.add(f, section, f"{f.stem.replace('_', ' ')}. {look_at}") for f in ctx.expand_figures(figures)]
+    return {"tables": tabs, "figures": figs, "missing": missing,
+            "produced": bool(tabs or figs)}
+
+
+def _realdata(inputs: ReportInputs, qc: dict, submodels: list[dict], store: ctx.FigureStore) -> dict:
+    battery = next(s for s in submodels if s["id"] == "battery")
+    enertech = [g for g in battery["groups"] if str(g["group"]).lower().startswith("enertech")]
+    tables = [p for p in inputs.battery_validation if Path(p).suffix.lower() in (".csv", ".json")]
+    figs = [p for p in inputs.battery_validation if Path(p).suffix.lower() in ctx.FIGURE_EXTENSIONS or Path(p).is_dir()]
+    extra = _tables_and_figures(tables, figs, "realdata", store, LOOK_AT["realdata"])
+    return {"enertech": enertech, **extra, "checks": ctx.real_log_checks(qc)}
+
+
+def _flight(inputs: ReportInputs, store: ctx.FigureStore) -> list[dict]:
+    validations = {}
+    for p in inputs.flight_validation:
+        d = ctx.read_json(p)
+        if d:
+            validations[d.get("run_id", Path(p).stem)] = d
+    figures = ctx.expand_figures(inputs.flight_figures)
+    out = []
+    for p in sorted(inputs.flight):
+        d = ctx.read_json(p)
+        if d is None:
+            continue
+        rid = d.get("run_id", Path(p).stem)
+        v = validations.get(rid)
+        rows = {r["index"]: r for r in (v or {}).get("segments", [])}
+        segs = []
+        for i, s in enumerate(d.get("segments") or []):
+            r = rows.get(i, {})
+            segs.append({**{k: ctx.fmt(s.get(k)) for k in SEGMENT_KEYS}, "index": i,
+                         "lift_predicted_N": ctx.fmt(r.get("lift_predicted_N")),
+                         "sim_status": r.get("status", "–"), "sim_reason": r.get("reason", "")})
+        figs = [store.add(f, "flight", f"{f.stem.replace('_', ' ')} of flight {rid}. " + LOOK_AT["flight"])
+                for f in figures if f.parent.name == rid]
+        out.append({"run_id": rid, "wing": d.get("wing"), "wing_colour": ctx.wing_colour(d.get("wing") or ""),
+                    "status": d.get("status"), "skipped": d.get("skipped"), "missing": d.get("missing") or [],
+                    "notes": d.get("notes") or [], "segments": segs,
+                    "validation": {"status": (v or {}).get("status", "not produced"),
+                                   "reason": (v or {}).get("reason", ""),
+                                   "lift_metrics": {k: ctx.fmt(x) for k, x in ((v or {}).get("lift_metrics") or {}).items()},
+                                   "cycle_metrics": {k: ctx.fmt(x) for k, x in (((v or {}).get("cycle") or {}).get("metrics") or {}).items()}},
+                    "figures": figs})
+    return out
+
+
+def _provenance(inputs: ReportInputs, inventory: dict | None, command: str) -> dict:
+    configs = [{"path": p, "sha256": ctx.sha256_file(p)} for p in inputs.config_files if Path(p).is_file()]
+    combined = hashlib.sha256("".join(c["sha256"] for c in configs).encode()).hexdigest() if configs else None
+    return {"files": (inventory or {}).get("rows", []), "configs": configs, "config_sha256": combined,
+            "command": command}
+
+
+def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = None,
+                  command: str = "snakemake --cores 2 reports/validation/index.html") -> dict:
+    """Everything the template renders (figures are copied into ``out_dir/figures`` on the way)."""
+    store = ctx.FigureStore(out_dir)
+    inventory = ctx.load_inventory(inputs.inventory)
+    qc = ctx.load_qc(inputs.qc)
+    submodels = _submodels(inputs, qc, store)
+    return {
+        "info": info if info is not None else run_info(),
+        "inventory": inventory,
+        "submodels": submodels,
+        "realdata": _realdata(inputs, qc, submodels, store),
+        "vehicle": _tables_and_figures(inputs.vehicle_tables, inputs.vehicle_figures, "vehicle", store,
+                                       LOOK_AT["vehicle"]),
+        "driveline": _tables_and_figures(inputs.driveline_tables, inputs.driveline_figures, "driveline", store,
+                                         LOOK_AT["driveline_analyses"]),
+        "flight": _flight(inputs, store),
+        "provenance": _provenance(inputs, inventory, command),
+        "counts": {"qc": len(qc), "params": len(inputs.params), "flight": len(inputs.flight)},
+        "wing_colours": {w: ctx.wing_colour(w) for w in "ABCD"},
+    }
+
+
+def render(context: dict) -> str:
+    """The report's HTML from its context (Jinja2 templates in ``fwav_ident/report/templates``)."""
+    import jinja2
+
+    env = jinja2.Environment(loader=jinja2.PackageLoader("fwav_ident.report", "templates"),
+                             autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined,
+                             trim_blocks=True, lstrip_blocks=True)
+    return env.get_template("index.html.j2").render(**context)
+
+
+def build_report(inputs: ReportInputs, out_dir: str | Path, *, info: dict | None = None,
+                 command: str = "snakemake --cores 2 reports/validation/index.html") -> Path:
+    """Build ``<out_dir>/index.html`` and ``<out_dir>/figures/`` from results files.
+
+    Parameters
+    ----------
+    inputs : ReportInputs
+        Explicit input paths.
+    out_dir : path
+        Output directory (``reports/validation``); its ``figures/`` is replaced.
+    info : dict, optional
+        Run information (``created``, ``commit``, ``dirty``, ``versions``); default :func:`run_info`.
+    command : str
+        The command that rebuilds the report (shown under provenance).
+
+    Returns
+    -------
+    Path
+        The written ``index.html``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if (out / "figures").exists():
+        shutil.rmtree(out / "figures")
+    html = render(build_context(inputs, out, info=info, command=command))
+    target = out / "index.html"
+    atomic_write_text(target, html)
+    return target
+
+
+def write_inputs_manifest(inputs: ReportInputs, path: str | Path) -> None:
+    """The report's inputs as JSON (kept beside the report for debugging)."""
+    atomic_write_text(path, json.dumps(inputs.__dict__, indent=2) + "\n")
