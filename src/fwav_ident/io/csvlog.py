@@ -3,8 +3,9 @@
 :func:`read_csv_log` reads a dynamometer, geartrain-sweep, drive-line-sweep or discharge CSV with the
 dialect its sidecar declares (comma, one header row, ``.`` decimal, UTF-8 by default; never guessed),
 maps vendor columns to canonical ones with their units and calibration, unwraps absolute-encoder
-counts and checks the time axis and the values. The parse is vectorised (pandas' pyarrow engine,
-falling back to the C engine); the file is re-read line by line only to name the line of a defect.
+counts and checks the time axis and the values. The parse is vectorised (pandas' C engine straight
+to float64; measured faster and leaner than its pyarrow engine on two shared cores), and the file
+is re-read line by line only to name the line of a defect.
 """
 
 from __future__ import annotations
@@ -247,30 +248,37 @@ def _unit_factors(specs: dict[str, ColumnSpec], rep: _Reporter) -> tuple[dict[st
 
 
 # ---------------------------------------------------------------------------------- parsing
-def _parse(path: Path, dialect: Dialect, layout: Layout, usecols: list[str], rep: _Reporter) -> pd.DataFrame:
-    kwargs = dict(sep=dialect.delimiter, decimal=dialect.decimal, skiprows=layout.skip, usecols=usecols,
-                  encoding=dialect.codec)
+def _parse(path: Path, dialect: Dialect, layout: Layout, specs: dict[str, ColumnSpec],
+           rep: _Reporter) -> pd.DataFrame:
+    """Parse the needed columns with pandas' C engine, straight to float64 where numeric.
+
+    The C engine parses every declared dialect, tolerates a short last row (its cells become NaN)
+    and names the file line of a malformed one. If a numeric column holds text, the file is
+    re-read with type inference (the slow path, only on error) so the cell can be located.
+    """
+    usecols = sorted({s.source for s in specs.values()})
+    iso = {s.source for s in specs.values() if s.unit == _ISO}
+    kwargs: dict[str, Any] = dict(sep=dialect.delimiter, decimal=dialect.decimal, skiprows=layout.skip,
+                                  usecols=usecols, encoding=dialect.codec, engine="c", skip_blank_lines=True)
     if dialect.header:
         kwargs["header"] = 0
     else:
         kwargs.update(header=None, names=list(dialect.names))
     try:
-        if dialect.header:
-            return pd.read_csv(path, engine="pyarrow", **kwargs)
-        frame = pd.read_csv(path, engine="pyarrow", **{**kwargs, "usecols": None})
-        return frame[usecols]
-    except Exception:  # noqa: BLE001 - any pyarrow failure: the C engine names the line of a bad row
-        pass
-    try:
-        return pd.read_csv(path, engine="c", skip_blank_lines=True, **kwargs)
+        try:
+            return pd.read_csv(path, dtype={c: np.float64 for c in usecols if c not in iso}, **kwargs)
+        except pd.errors.ParserError:
+            raise
+        except ValueError:  # a cell that is not a number: infer types, _numeric names the cell
+            return pd.read_csv(path, low_memory=False, **kwargs)
     except UnicodeDecodeError as exc:
         raise rep.error("encoding_error", f"text that is not {dialect.encoding} ({exc.reason}); declare the "
                         "encoding in the sidecar (csv: {encoding: latin-1})") from exc
     except (pd.errors.ParserError, ValueError) as exc:
         m = re.search(r"in line (\d+), saw (\d+)", str(exc))
         if m:
-            raise rep.error("malformed_row", f"{m.group(2)} fields where the header has {len(layout.fields)} "
-                            f"(delimiter {dialect.delimiter!r})", line=int(m.group(1))) from exc
+            raise rep.error("malformed_row", f"{m.group(2)} fields where the file has {len(layout.fields)} "
+                            f"columns (delimiter {dialect.delimiter!r})", line=int(m.group(1))) from exc
         raise rep.error("unreadable_file", f"not parseable as CSV: {' '.join(str(exc).split())}") from exc
 
 
@@ -475,8 +483,7 @@ def read_csv_log(path: str | Path, kind: str, sidecar: dict) -> ReadResult:
                                     key="encoder.counts_per_rev"))
     if problems:
         raise LogRejected(problems)
-    usecols = sorted({s.source for s in specs.values()})
-    frame = _parse(path, dialect, layout, usecols, rep)
+    frame = _parse(path, dialect, layout, specs, rep)
     if frame.empty:
         raise rep.error("header_only", "no data rows after the header (expected at least two samples)",
                         line=layout.header_line)
