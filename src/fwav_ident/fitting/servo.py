@@ -288,7 +288,7 @@ def per_voltage(data: ServoData, values: dict[str, float], options) -> list[dict
         i0 = values["i0"] if "i0_v" not in values else float(
             servo.no_load_current(v, values["i0"], values["i0_v"], options["v_ref_V"]))
         w_p, w_e = servo.optimum_speeds(v, **bw, i0=i0, k_tau=values["k_tau"])
-        rows.append({"voltage_V": v, "tau_s_Nm": float(servo.stall_torque(v, bw["a0"], bw["a1"])),
+        rows.append({"voltage_V": float(v), "tau_s_Nm": float(servo.stall_torque(v, bw["a0"], bw["a1"])),
                      "omega_0_rad_s": float(servo.free_speed(v, bw["b0"], bw["b1"])),
                      "omega_power_rad_s": float(w_p), "omega_efficiency_rad_s": float(w_e),
                      "n_boundary": int(np.count_nonzero(data.boundary & (data.cluster == k)))})
