@@ -1,0 +1,15 @@
+kind: driveline_sweep
+recorded: '2026-05-04T09:00:00Z'
+rig: synthetic drive-line rig after seed 001 (NRF52, PmodHB3, L18P003S05, AS5600)
+operator: synthetic lab
+notes: Generated constant-current stepped sweep; K_s and J0 from equations.md 4.5, load inertia from seed
+  001 Tables 1-2.
+load: {type: inertia_beam, name: example-beam2, inertia_kg_m2: 2.37e-07, length_m: 0.075}
+drive: {gear_ratio: 13.0, spring_Nm_per_rad: 0.009815, motor_resistance_ohm: 1.4, torque_constant_Nm_per_A: 0.00081}
+excitation: {current_amplitude_A: 0.2, dwell_s: 2.5}
+air: {density_kg_m3: 1.225}
+synthetic:
+  generator: fwav_ident.synth.driveline
+  seed: 1
+  truth:
+    driveline: {J_s: 5.061e-07, B_l: 5.0e-06, C_D: 0.0}
