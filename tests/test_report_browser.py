@@ -1,0 +1,84 @@
+"""The validation report in a real browser: Debian's headless Chromium driven by Playwright.
+
+No browser is downloaded: Playwright launches ``/usr/bin/chromium`` (``apt-get install chromium``).
+Skipped when Playwright or Chromium is absent. A screenshot is kept in ``tests/artifacts/``.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from urllib.parse import unquote, urlparse
+
+import pytest
+
+from fwav_ident.pipeline.report import build_report
+from test_report import FIXED_INFO, fabricate_results
+
+CHROMIUM = Path("/usr/bin/chromium")
+ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run"]
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def browser():
+    sync_api = pytest.importorskip("playwright.sync_api")
+    if not CHROMIUM.exists():
+        pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
+    with sync_api.sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def test_report_in_headless_chromium(browser, tmp_path):
+    inputs = fabricate_results(tmp_path)
+    index = build_report(inputs, tmp_path / "reports" / "validation", info=FIXED_INFO)
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    console_errors, page_errors, failed = [], [], []
+    page.on("console", lambda m: console_errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: page_errors.append(str(e)))
+    page.on("requestfailed", lambda r: failed.append(r.url))
+    page.goto(index.as_uri(), wait_until="load")
+    page.evaluate("() => Promise.all(Array.from(document.images).map(i => i.decode().catch(() => null)))")
+
+    images = page.evaluate("() => Array.from(document.images).map(i => [i.getAttribute('src'), i.naturalWidth])")
+    assert images, "the report shows no figure"
+    assert [src for src, w in images if w <= 0] == []
+
+    links = page.evaluate("() => Array.from(document.querySelectorAll('a[href]')).map(a => a.getAttribute('href'))")
+    ids = set(page.evaluate("() => Array.from(document.querySelectorAll('[id]')).map(e => e.id)"))
+    broken = []
+    for href in links:
+        if href.startswith("#"):
+            if href[1:] not in ids:
+                broken.append(href)
+        elif not urlparse(href).scheme:
+            if not (index.parent / unquote(href.split("#")[0])).exists():
+                broken.append(href)
+    assert broken == []
+    toc = page.evaluate("() => Array.from(document.querySelectorAll('nav.toc a')).map(a => a.getAttribute('href'))")
+    assert len(toc) >= 10
+
+    rejected = page.locator("#rejected-table tbody tr")
+    assert rejected.count() == 1
+    assert "bad_pack" in rejected.first.inner_text()
+    servo = json.loads(Path(next(p for p in inputs.params if "/servo/" in p)).read_text())
+    table = page.locator("table.params[data-model='servo']")
+    assert table.count() == 1
+    assert table.locator("tbody tr").count() == len(servo["parameters"])
+    assert page.locator("table.params[data-success='false']").count() == 1  # the failed battery fit
+    colour = page.eval_on_selector(".group.failed h3", "e => getComputedStyle(e).color")
+    assert colour == "rgb(207, 34, 46)"  # shown in red
+
+    assert console_errors == [] and page_errors == [] and failed == []
+    ARTIFACTS.mkdir(exist_ok=True)
+    shot = ARTIFACTS / "report.png"
+    page.screenshot(path=str(shot), full_page=True)
+    page.close()
+    assert shot.stat().st_size > 10_000
+    shutil.copyfile(index, ARTIFACTS / "report.html")
