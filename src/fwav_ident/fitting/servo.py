@@ -218,8 +218,9 @@ def make_params(data: ServoData, form: str, options) -> lmfit.Parameters:
     params = lmfit.Parameters()
     for name in servo.PARAMETER_UNITS[form]:
         lo, hi = BOUNDS[name]
-        value = float(np.clip(guess[name], lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo)))
         vary = not (single and name in ("a1", "b1"))
+        value = float(np.clip(guess[name], lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))) \
+            if vary else float(guess[name])
         params.add(name, value=value, min=lo, max=hi, vary=vary)
     return params
 
