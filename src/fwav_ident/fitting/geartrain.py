@@ -6,8 +6,9 @@ Per run:
    put on a uniform time grid (linear interpolation, only when the steps vary by more than 1 %);
 2. ``phi_ddot`` is its Savitzky–Golay second derivative (``polyorder`` 4, ``mode`` interp; the
    window is ``window`` samples or ``window_s`` seconds, by default a third of the shortest period,
-   from the highest ``drive_frequency_Hz`` or, without that column, from the angle's zero
-   crossings);
+   from the highest ``drive_frequency_Hz`` or, without that column, from the shortest running
+   median of three half-periods between the angle's zero crossings, with hysteresis of 10 % of
+   the stroke amplitude);
 3. ``P_el = voltage_V * current_A``; ``p_idle`` is the sidecar's ``idle_power_W``, else the mean of
    ``P_el`` over the first ``idle_window_s`` (1 s), which must be stationary;
 4. the moving part is where ``drive_frequency_Hz > 0`` or, without that column, from the first to
@@ -126,9 +127,9 @@ def estimate_max_frequency(time, angle, moving):
         raise FitError("cannot estimate the drive frequency: fewer than 3 zero crossings of the "
                        "angle; give fit.geartrain.window or a drive_frequency column")
     half = np.diff(crossings)
-    # median of the shortest tenth of half-periods: robust to single noisy crossings
-    short = np.sort(half)[: max(1, half.size // 10)]
-    return float(0.5 / np.median(short))
+    # shortest running median of three half-periods: robust to a single spurious crossing
+    med3 = np.median(np.lib.stride_tricks.sliding_window_view(half, 3), axis=1)
+    return float(0.5 / np.min(med3))
 
 
 def motion_mask(run, time, angle, options):
