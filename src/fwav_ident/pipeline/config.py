@@ -8,7 +8,7 @@ The main file is checked by ``schemas/config.json``; each stage section (``vehic
 from __future__ import annotations
 
 import json
-from functools import lru_cache
+from functools import cache
 from importlib import resources
 from typing import Any
 
@@ -17,7 +17,7 @@ from fwav_ident.exceptions import ConfigError
 STAGE_SECTIONS = ("vehicle", "mission", "driveline", "flight", "report")
 
 
-@lru_cache(maxsize=None)
+@cache
 def load_schema(name: str) -> dict[str, Any] | None:
     """A schema shipped in ``fwav_ident/schemas`` (``None`` if the package has no such file)."""
     path = resources.files("fwav_ident").joinpath("schemas", name)

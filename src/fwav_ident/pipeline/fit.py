@@ -20,8 +20,13 @@ import pandas as pd
 
 from fwav_ident import __version__
 from fwav_ident.exceptions import FitError
-from fwav_ident.fitting.paramfile import (RunData, atomic_write_text, failed, json_safe,
-                                          write_param_file)
+from fwav_ident.fitting.paramfile import (
+    RunData,
+    atomic_write_text,
+    failed,
+    json_safe,
+    write_param_file,
+)
 from fwav_ident.nomenclature import MODELS
 
 #: Units of every parameter of each default form (models.md); used for failed-fit files.
