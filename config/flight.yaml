@@ -21,14 +21,14 @@ flight:
     min_airspeed_m_s: 0.5         # no Strouhal number below it
     cycle_points: 100
 
-  # Semi-span R (root hinge to tip) of each wing, for St = f * 2 R cos(phi_mean) sin(Phi) / U.
-  # Seed 000 Table 1 was not recovered; wing C (the flight-test wing) follows equations.md 8.2
-  # (Robo Raven span about 1.1-1.2 m). Keep these equal to the vehicle model's wing geometry.
-  wings:
-    C: {semi_span_m: 0.58}
+  # Semi-span R (root hinge to tip) per wing for St = f * 2 R cos(phi_mean) sin(Phi) / U. Empty:
+  # taken from the vehicle model's geometry, vehicle.wings.<wing>.semispan_m (config/vehicle.yaml).
+  # An entry here, e.g. {C: {semi_span_m: 0.58}}, overrides it for the flight analysis only.
+  wings: {}
 
   validation:                     # coupled model at each segment's measured conditions
     enabled: true
     max_segments: 5               # solve_cycle runs per log
     allow_failed_fits: false      # refuse servo/geartrain files whose fit did not succeed
-    cycle: {}                     # options passed to simulation.cycle.solve_cycle
+    commanded_amplitude_rad: null # servo command of the model; null: the measured amplitude
+    cycle: {}                     # overrides of vehicle.cycle for solve_cycle (e.g. structure: rigid)

@@ -25,6 +25,9 @@ rule flight_analyse:
         qc="results/qc/flight/{run_id}.json",
     output:
         "results/flight/{run_id}.json",
+    params:
+        flight=config.get("flight", {}),
+        vehicle=config.get("vehicle", {}),
     log:
         "logs/flight/{run_id}.analyse.log",
     benchmark:
@@ -39,6 +42,9 @@ rule flight_validate:
         flight="results/flight/{run_id}.json",
     output:
         "results/validation/flight/{run_id}.json",
+    params:
+        flight=config.get("flight", {}),
+        vehicle=config.get("vehicle", {}),
     log:
         "logs/flight/{run_id}.validate.log",
     benchmark:

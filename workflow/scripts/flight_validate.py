@@ -3,5 +3,5 @@ from fwav_ident.pipeline.joblog import job_log
 
 with job_log(snakemake.log[0]):
     validate_flight_log(snakemake.input.flight, snakemake.input.get("servo"),
-                        snakemake.input.get("geartrain"), snakemake.config.get("flight", {}),
-                        snakemake.output[0])
+                        snakemake.input.get("geartrain"), snakemake.params.flight, snakemake.output[0],
+                        vehicle_cfg=snakemake.params.vehicle)

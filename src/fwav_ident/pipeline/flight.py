@@ -73,16 +73,24 @@ def _write_json(obj: dict, path: str | Path) -> None:
     atomic_write_text(path, json.dumps(json_safe(obj), indent=2, allow_nan=False) + "\n")
 
 
-def semi_span(wing: str | None, cfg: dict) -> float | None:
-    """Semi-span of the flown wing from ``wings.<wing>.semi_span_m`` in the flight config. [m]"""
+def semi_span(wing: str | None, cfg: dict, vehicle_cfg: dict | None = None) -> float | None:
+    """Semi-span ``R`` of the flown wing. [m]
+
+    ``flight.wings.<wing>.semi_span_m`` when the flight config sets it, else the vehicle model's
+    geometry ``vehicle.wings.<wing>.semispan_m`` (config/vehicle.yaml), else ``None``.
+    """
     if wing is None:
         return None
-    entry = cfg.get("wings", {}).get(str(wing))
-    return float(entry["semi_span_m"]) if entry and "semi_span_m" in entry else None
+    entry = (cfg.get("wings") or {}).get(str(wing))
+    if entry and "semi_span_m" in entry:
+        return float(entry["semi_span_m"])
+    vcfg = (vehicle_cfg or {}).get("vehicle", vehicle_cfg or {})
+    ventry = (vcfg.get("wings") or {}).get(str(wing)) or {}
+    return float(ventry["semispan_m"]) if "semispan_m" in ventry else None
 
 
 def analyse_flight_log(table_path: str | Path, qc_path: str | Path, config: dict[str, Any],
-                       out: str | Path) -> dict:
+                       out: str | Path, vehicle_cfg: dict | None = None) -> dict:
     """Analyse one flight log and write ``results/flight/<run_id>.json``.
 
     Parameters
@@ -95,6 +103,8 @@ def analyse_flight_log(table_path: str | Path, qc_path: str | Path, config: dict
         The flight config (``config/flight.yaml``, validated).
     out : path
         Output JSON.
+    vehicle_cfg : dict, optional
+        The vehicle config (``config/vehicle.yaml``), for the wing's semi-span.
 
     Returns
     -------
@@ -118,7 +128,7 @@ def analyse_flight_log(table_path: str | Path, qc_path: str | Path, config: dict
         _write_json(result, out)
         return result
     table = pd.read_parquet(table_path)
-    span = semi_span(wing, config)
+    span = semi_span(wing, config, vehicle_cfg)
     analysed, cycles = analyse_flight(table, run_id=run_id, mass_kg=float(vehicle.get("mass_kg", np.nan)),
                                       semi_span_m=span, bands=_bands(config), options=_plunge_options(config))
     command = (meta.get("command") or {}).get("flap_frequency_Hz")
@@ -146,36 +156,56 @@ def segment_conditions(seg: dict) -> tuple[dict | None, list[str]]:
 
 
 def run_vehicle_model(conditions: dict, *, wing: str, servo: dict, geartrain: dict,
-                      options: dict) -> dict:
-    """One converged flapping cycle of the coupled model at measured conditions.
+                      vehicle_cfg: dict, options: dict) -> dict:
+    """One converged flapping cycle of the coupled model at a segment's measured conditions.
 
-    Adapter to ``fwav_ident.simulation.cycle.solve_cycle`` (issue 4), imported lazily so that the
-    flight analysis works without the vehicle model.
+    Parameters
+    ----------
+    conditions : dict
+        ``voltage_V, flap_frequency_Hz, airspeed_m_s, pitch_rad, plunge_amplitude_rad`` and
+        optionally ``plunge_mean_rad``, ``climb_m_s`` (from the segment). [SI]
+    wing : str
+        Wing name (sidecar ``vehicle.wing``), built from ``vehicle.wings.<wing>``.
+    servo, geartrain : dict
+        Parameter files (contract shape) of the fitted servo and geartrain.
+    vehicle_cfg : dict
+        ``config/vehicle.yaml`` (wing geometry, aero constants, cycle solver options).
+    options : dict
+        ``flight.validation``: ``commanded_amplitude_rad`` (default: the measured amplitude) and
+        ``cycle`` (solver option overrides).
 
     Returns
     -------
     dict
-        ``{"lift_N": cycle-mean lift, "phase": [...], "plunge_rad": [...]}`` (one cycle of the
-        achieved plunge angle, phase in [0, 1)).
-    """
-    from fwav_ident.simulation import cycle as cyc  # noqa: PLC0415 (optional dependency)
+        ``lift_N`` (cycle mean, wings and tail), ``power_W``, ``achieved_amplitude_rad``,
+        ``strouhal``, ``feasible``, ``converged``, ``phase`` and ``plunge_rad`` (one cycle).
 
-    build = getattr(cyc, "cycle_input_from_conditions", None)
-    wing_obj = cyc.wing_from_config(wing, options) if hasattr(cyc, "wing_from_config") else wing
-    if build is not None:
-        cin = build(**conditions, options=options)
-    else:
-        cin = cyc.CycleInput(
-            voltage=conditions["voltage_V"], frequency=conditions["flap_frequency_Hz"],
-            airspeed=conditions["airspeed_m_s"], pitch=conditions["pitch_rad"],
-            amplitude=conditions["plunge_amplitude_rad"],
-        )
-    res = cyc.solve_cycle(cin, wing_obj, servo, geartrain, options)
-    get = res.get if isinstance(res, dict) else (lambda k, d=None: getattr(res, k, d))
-    phase = np.asarray(get("phase"), dtype=float)
-    plunge = np.asarray(get("plunge_rad", get("phi")), dtype=float)
-    return {"lift_N": float(get("lift_N", get("mean_lift_N"))), "phase": phase.tolist(),
-            "plunge_rad": plunge.tolist()}
+    Notes
+    -----
+    The body angle the model needs is relative to the flight velocity: the measured pitch minus
+    the flight-path angle, ``theta_a = pitch - atan2(climb, U)``. The servo is commanded at the
+    measured frequency and (unless configured) the measured amplitude, so a model whose servo
+    cannot deliver that amplitude at the measured voltage shows it as a smaller simulated
+    amplitude (seed 000 Fig. 19: "flapping bandwidth").
+    """
+    from fwav_ident.fitting.paramfile import values
+    from fwav_ident.models.wing import wing_from_config
+    from fwav_ident.simulation.cycle import CycleInput, cycle_options_from_config, solve_cycle
+
+    climb = conditions.get("climb_m_s") or 0.0
+    commanded = options.get("commanded_amplitude_rad") or conditions["plunge_amplitude_rad"]
+    inp = CycleInput(
+        airspeed_m_s=conditions["airspeed_m_s"],
+        body_angle_rad=conditions["pitch_rad"] - float(np.arctan2(climb, conditions["airspeed_m_s"])),
+        flap_frequency_Hz=conditions["flap_frequency_Hz"], amplitude_rad=float(commanded),
+        voltage_V=conditions["voltage_V"], mean_angle_rad=conditions.get("plunge_mean_rad") or 0.0,
+    )
+    res = solve_cycle(inp, wing_from_config(str(wing), vehicle_cfg), values(servo), values(geartrain),
+                      cycle_options_from_config(vehicle_cfg, **dict(options.get("cycle") or {})))
+    n = len(res.phi_rad)
+    return {"lift_N": res.lift_N, "power_W": res.mean_power_W, "achieved_amplitude_rad": res.achieved_amplitude_rad,
+            "strouhal": res.strouhal, "feasible": res.feasible, "converged": res.converged,
+            "phase": (np.arange(n) / n).tolist(), "plunge_rad": np.asarray(res.phi_rad).tolist()}
 
 
 def _resample_cycle(phase: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
@@ -199,7 +229,7 @@ def compare_cycle(measured: dict, simulated: dict) -> dict:
 
 def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,
                         geartrain_path: str | Path | None, config: dict[str, Any], out: str | Path,
-                        *, simulate=run_vehicle_model) -> dict:
+                        *, vehicle_cfg: dict | None = None, simulate=run_vehicle_model) -> dict:
     """Run the coupled model at each segment's measured conditions and compare (Fig. 19, Table 3).
 
     Parameters
@@ -209,12 +239,17 @@ def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,
     servo_path, geartrain_path : path or None
         ``results/params/servo.json`` and ``geartrain.json``.
     config : dict
-        Flight config; ``validation.{enabled, max_segments, allow_failed_fits, cycle}``.
+        Flight config; ``validation.{enabled, max_segments, allow_failed_fits,
+        commanded_amplitude_rad, cycle}``.
     out : path
         ``results/validation/flight/<run_id>.json``.
+    vehicle_cfg : dict, optional
+        ``config/vehicle.yaml`` (wing geometry and solver options); without it the comparison is
+        skipped with that reason.
     simulate : callable, optional
-        ``simulate(conditions, wing=, servo=, geartrain=, options=) -> {"lift_N", "phase",
-        "plunge_rad"}``; the default calls the vehicle model (tests inject a stand-in).
+        ``simulate(conditions, wing=, servo=, geartrain=, vehicle_cfg=, options=) -> {"lift_N",
+        "power_W", "phase", "plunge_rad", ...}``; default :func:`run_vehicle_model` (tests may
+        inject a stand-in).
 
     Returns
     -------
@@ -232,8 +267,11 @@ def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,
         result = _skip(flight, flight["skipped"])
     elif not flight.get("segments"):
         result = _skip(flight, "no steady segment: nothing to compare")
+    elif not vehicle_cfg or not flight.get("wing"):
+        result = _skip(flight, "no vehicle configuration (config/vehicle.yaml) or no wing in the sidecar")
     else:
-        result = _compare_segments(flight, servo_path, geartrain_path, vcfg, load_param_file, simulate)
+        result = _compare_segments(flight, servo_path, geartrain_path, vcfg, load_param_file, simulate,
+                                   vehicle_cfg)
     _write_json(result, out)
     return result
 
@@ -247,14 +285,13 @@ def _load_params(path, allow_failed, loader) -> tuple[dict | None, str | None]:
         return None, str(exc)
 
 
-def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate) -> dict:
+def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate, vehicle_cfg) -> dict:
     allow = bool(vcfg.get("allow_failed_fits", False))
     servo, why_s = _load_params(servo_path, allow, loader)
     gear, why_g = _load_params(geartrain_path, allow, loader)
     if servo is None or gear is None:
         return _skip(flight, "; ".join(w for w in (why_s, why_g) if w))
     rows, first_cycle = [], None
-    options = dict(vcfg.get("cycle", {}))
     for idx, seg in enumerate(flight["segments"][: int(vcfg.get("max_segments", 5))]):
         cond, missing = segment_conditions(seg)
         row = {"index": idx, "t_start_s": seg["t_start_s"], "t_end_s": seg["t_end_s"], "conditions": cond,
@@ -265,12 +302,17 @@ def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate
             rows.append({**row, "status": "skipped", "reason": "missing " + ", ".join(missing)})
             continue
         try:
-            sim = simulate(cond, wing=flight.get("wing"), servo=servo, geartrain=gear, options=options)
+            extra = {k: seg[k] for k in ("plunge_mean_rad", "climb_m_s") if seg.get(k) is not None}
+            sim = simulate({**cond, **extra}, wing=flight.get("wing"), servo=servo, geartrain=gear,
+                           vehicle_cfg=vehicle_cfg, options=vcfg)
         except Exception as exc:  # the model's failure is reported, never replaced by a default
             rows.append({**row, "status": "failed", "reason": f"{type(exc).__name__}: {exc}"})
             continue
         row.update(status="compared", reason="", lift_predicted_N=sim["lift_N"],
-                   plunge_amplitude_simulated_rad=float(0.5 * np.ptp(sim["plunge_rad"])))
+                   plunge_amplitude_simulated_rad=float(0.5 * np.ptp(sim["plunge_rad"])),
+                   power_measured_W=seg.get("power_W"), power_predicted_W=sim.get("power_W"),
+                   strouhal_measured=seg.get("strouhal"), strouhal_simulated=sim.get("strouhal"),
+                   feasible=sim.get("feasible"), converged=sim.get("converged"))
         if row["lift_measured_N"] is not None:
             row["lift_error_rel"] = float(metrics.relative_error(row["lift_measured_N"], sim["lift_N"]))
         measured = (flight.get("cycles", {}).get(str(idx)) or {})
