@@ -353,13 +353,13 @@ def fit_battery(runs: list[paramfile.RunData], options: dict | None = None) -> d
     if not runs:
         raise FitError("fit_battery: no accepted discharge logs")
     opts = merged_options(options)
-    prepared = [prepare_run(r, opts) for r in runs]
-    full_opts = dict(opts, cutoff_margin_V=-10.0)      # whole log, for time-to-cutoff
-    full = [prepare_run(r, full_opts) for r in runs]
-    metadata = [r.metadata for r in runs]
     forms = [DEFAULT_FORM] + [f for f in opts["alternative_forms"] if f != DEFAULT_FORM]
     for f in forms:
         if f not in (DEFAULT_FORM, *ALTERNATIVE_FORMS):
             raise FitError(f"fit.battery.alternative_forms: unknown form {f!r}; expected one of "
                            f"{list(ALTERNATIVE_FORMS)}")
+    prepared = [prepare_run(r, opts) for r in runs]
+    full_opts = dict(opts, cutoff_margin_V=-10.0)      # whole log, for time-to-cutoff
+    full = [prepare_run(r, full_opts) for r in runs]
+    metadata = [r.metadata for r in runs]
     return {f: fit_form(f, prepared, full, metadata, opts) for f in forms}

@@ -79,7 +79,7 @@ def flapping_current(t, mean_A, phase=0.0):
 
 
 def pulse_current(t):
-    """Pulse-and-rest profile: repeating 1.5/3.0/4.5/0.75 A pulses of 20/15/10/30 s, 45 s rests.
+    """Pulse-and-rest profile: repeating 0.37/1.5/3.0/4.5/0.75 A pulses of 40/20/15/10/30 s, 45 s rests.
 
     Parameters
     ----------
@@ -91,7 +91,7 @@ def pulse_current(t):
     numpy.ndarray
         Current. [A]
     """
-    levels = ((1.5, 20.0), (3.0, 15.0), (4.5, 10.0), (0.75, 30.0))
+    levels = ((0.37, 40.0), (1.5, 20.0), (3.0, 15.0), (4.5, 10.0), (0.75, 30.0))
     rest = 45.0
     edges, amps = [0.0], []
     for lvl, dur in levels:
@@ -207,7 +207,8 @@ def write_discharge_examples(out_dir, seed=0):
     df = pd.DataFrame({"t [s]": t, "U [mV]": v * 1000.0, "I [A]": i})
     cols = {"time": {"name": "t [s]", "unit": "s"}, "voltage": {"name": "U [mV]", "unit": "mV"},
             "current": {"name": "I [A]", "unit": "A"}}
-    notes = "pulse-and-rest test: 1.5/3.0/4.5/0.75 A pulses of 20/15/10/30 s with 45 s rests"
+    notes = ("pulse-and-rest test: 0.37/1.5/3.0/4.5/0.75 A (1 to 12 C) pulses of 40/20/15/10/30 s "
+             "with 45 s rests")
     csv, _ = write_log(out / f"{BATTERY_TYPE}_pulse-rest.csv", df,
                        _sidecar("pulse-rest", seed, cols, notes, "P04"),
                        comments + [f"Test: {notes}"])
