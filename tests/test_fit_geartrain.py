@@ -141,3 +141,17 @@ def test_estimate_max_frequency_of_a_chirp():
     phase = 2 * np.pi * (t + 0.15 * t**2)
     est = estimate_max_frequency(t, np.sin(phase), np.ones(t.size, dtype=bool))
     assert est == pytest.approx(f[-1], rel=0.03)
+
+
+def test_figures_have_units(run, fitted):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from fwav_ident.plotting.geartrain import geartrain_figures
+
+    figs = geartrain_figures([run], fitted)
+    assert set(figs) == {"sweep", "power_acceleration"}
+    for fig in figs.values():
+        for ax in fig.axes:
+            assert "[" in ax.get_ylabel()
+            assert ax.get_xlabel() == "" or "[" in ax.get_xlabel()

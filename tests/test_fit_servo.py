@@ -157,3 +157,19 @@ def test_missing_column_is_named(runs):
 def test_unknown_option_rejected(runs):
     with pytest.raises(ConfigError, match="boundary_tol"):
         fit_servo(runs, {"boundary_tol": 0.1})
+
+
+def test_figures_have_units(runs, fitted):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from fwav_ident.plotting.servo import servo_figures
+
+    for d in fitted.values():
+        figs = servo_figures(runs, d)
+        assert set(figs) == {"torque_speed", "power_efficiency", "current"}
+        for fig in figs.values():
+            for ax in fig.axes:
+                assert "[" in ax.get_ylabel()
+                assert ax.get_xlabel() == "" or "[" in ax.get_xlabel()  # twin axes share x
+            assert all("[" in ax.get_xlabel() for ax in fig.axes[:1])
