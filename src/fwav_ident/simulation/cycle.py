@@ -1,0 +1,386 @@
+"""One converged flapping cycle of the Robo Raven II wing pair, coupled to the servo bandwidth.
+
+The periodic problem (airspeed, body angle, frequency, commanded amplitude, supply voltage) is
+solved as a fixed point over the whole cycle, vectorised over strips and cycle phase:
+
+1. kinematics of the achieved stroke ``phi(t)`` (starts as the commanded sinusoid, eq. 25);
+2. strip aerodynamics with the Goman–Khrabrov state in periodic steady state (eqs. 9–23);
+3. wing deformation from the loads (``structure``: ``"rigid"``, ``"fd"`` or ``"bvp"``, eq. 24);
+4. required servo torque (aero hinge moment + wing inertia, eq. 26) and speed limit at the
+   present voltage (eqs. 1, 27); the velocity-saturated servo (eq. 28, ``drive="servo"``) cuts
+   the amplitude, the crank-rocker (eq. 29, ``drive="crank-rocker"``) the phase step;
+5. repeat until stroke, deformation and mean lift change less than ``tolerance``.
+
+Outputs and sign conventions are documented on :class:`CycleResult` and in
+docs/vehicle-model.md.
+
+References
+----------
+Seed 000, eqs. (9)–(30) and Fig. 1 (S0:L56–84); equations.md sections 5–8; models.md 2, 5.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fwav_ident.exceptions import ConfigError
+from fwav_ident.models import aero, kinematics, structure
+from fwav_ident.models.geartrain import acceleration_power
+from fwav_ident.models.servo import max_speed, stall_torque, supply_current
+from fwav_ident.models.wing import Wing
+
+#: Aerodynamic constants (equations.md section 10; config/vehicle.yaml ``vehicle.aero``).
+DEFAULT_AERO: dict[str, float] = {
+    "rho_kg_m3": 1.225, "nu_m2_s": 1.5e-5, "alpha0_rad": np.deg2rad(0.5), "eta_s": 0.98,
+    "cm_ac": -0.025, "cd_crossflow": 1.98, "lift_slope_per_rad": 2.0 * np.pi,
+    "gk_a1_per_rad": 20.0, "gk_alpha_star_rad": np.deg2rad(20.0), "gk_k1": 3.0, "gk_k2": 1.0,
+    "cp_k0": 0.25, "cp_k1": 0.2, "cp_k2": 0.0,
+}
+#: Tail and body (config/vehicle.yaml ``vehicle.tail`` / ``vehicle.body``).
+DEFAULT_TAIL: dict[str, float | str] = {"area_m2": 0.045, "cf": 0.01, "model": "crossflow"}
+DEFAULT_BODY: dict[str, float] = {"drag_area_m2": 0.002}
+#: Solver options (config/vehicle.yaml ``vehicle.cycle``).
+DEFAULT_OPTIONS: dict = {
+    "structure": "fd", "n_strips": 16, "n_steps": 64, "tolerance": 1e-4, "max_iter": 100,
+    "relaxation": 0.6, "relaxation_structure": 1.0, "drive": "servo", "mode": "flight", "min_amplitude_ratio": 0.5,
+    "n_servos": 2, "bvp_tol": 1e-6,
+}
+
+
+@dataclass(frozen=True)
+class CycleInput:
+    """Operating point of one flapping cycle.
+
+    Attributes
+    ----------
+    airspeed_m_s : float
+        Flight speed ``U`` (ignored in bench mode). [m/s]
+    body_angle_rad : float
+        Pitch of the flapping axis (body) relative to the flight velocity, ``theta_a``. [rad]
+    flap_frequency_Hz : float
+        Commanded flapping frequency. [Hz]
+    amplitude_rad : float
+        Commanded half-amplitude ``Phi``. [rad]
+    voltage_V : float
+        Servo supply voltage (the pack terminal voltage). [V]
+    mean_angle_rad : float
+        Mean flap angle ``phi_mean`` (positive up). [rad]
+    tail_angle_rad : float
+        Tail incidence relative to the body; the tail sees ``body + tail`` angle. [rad]
+    """
+
+    airspeed_m_s: float
+    body_angle_rad: float
+    flap_frequency_Hz: float
+    amplitude_rad: float
+    voltage_V: float
+    mean_angle_rad: float = 0.0
+    tail_angle_rad: float = 0.0
+
+
+@dataclass
+class CycleResult:
+    """Converged cycle. Means are over one achieved period; arrays are over that period.
+
+    Forces (both wings + tail, earth axes with the flight velocity along -x):
+
+    - ``lift_N``: mean vertical force, both wings (``2 int cos(phi) dL``) **plus tail lift**. [N]
+    - ``thrust_N``: mean wing thrust, both wings (``2 int dT``), already net of the wings' own
+      profile drag (inside ``F_x``). Tail and body drag are **not** subtracted. [N]
+    - ``drag_N``: tail drag + body parasite drag (positive aft). [N]
+    - ``net_thrust_N = thrust_N - drag_N`` (positive: the vehicle accelerates). [N]
+
+    Drive (per servo unless "pack"):
+
+    - ``torque_Nm``: required servo output torque per wing over the cycle, positive
+      accelerating the wing upward (``phi`` increasing). [N m]
+    - ``current_A``: **pack** current over the cycle, ``n_servos * (i0 + |tau|/k_tau +
+      P_acc/V)``. [A]
+    - ``mean_current_A``, ``mean_power_W = V * mean_current_A``. [A], [W]
+    - ``feasible``: converged, no stall (``|tau| < tau_s``) and achieved amplitude at least
+      ``min_amplitude_ratio`` of the command.
+    - ``strouhal``: eq. (30) from the achieved amplitude and mean angle; nan in bench mode.
+    """
+
+    lift_N: float
+    thrust_N: float
+    drag_N: float
+    achieved_amplitude_rad: float
+    strouhal: float
+    feasible: bool
+    converged: bool
+    t_s: np.ndarray
+    current_A: np.ndarray
+    mean_current_A: float
+    mean_power_W: float
+    torque_Nm: np.ndarray
+    phi_rad: np.ndarray
+    phi_dot: np.ndarray
+    tip_deflection_m: np.ndarray | None
+    bending: np.ndarray | None
+    net_thrust_N: float = 0.0
+    lift_wings_N: float = 0.0
+    lift_tail_N: float = 0.0
+    achieved_frequency_Hz: float = 0.0
+    achieved_mean_angle_rad: float = 0.0
+    torque_available_Nm: np.ndarray | None = None
+    step_speed_rad_s: np.ndarray | None = None
+    lift_t_N: np.ndarray | None = None
+    thrust_t_N: np.ndarray | None = None
+    twist_tip_rad: np.ndarray | None = None
+    bending_y_m: np.ndarray | None = None
+    separation_min: float = 1.0
+    saturated_fraction: float = 0.0
+    mean_shaft_power_W: float = 0.0
+    iterations: int = 0
+    info: dict = field(default_factory=dict)
+
+
+def resolve_options(options: dict | None) -> dict:
+    """Merge user options over the defaults and check them (names the bad key)."""
+    opt = {**DEFAULT_OPTIONS, **{k: v for k, v in (options or {}).items()
+                                 if k not in ("aero", "tail", "body")}}
+    opt["aero"] = {**DEFAULT_AERO, **(options or {}).get("aero", {})}
+    opt["tail"] = {**DEFAULT_TAIL, **(options or {}).get("tail", {})}
+    opt["body"] = {**DEFAULT_BODY, **(options or {}).get("body", {})}
+    checks = {"structure": ("rigid", "fd", "bvp"), "drive": ("servo", "crank-rocker"),
+              "mode": ("flight", "bench")}
+    for key, allowed in checks.items():
+        if opt[key] not in allowed:
+            raise ConfigError(f"cycle option {key}={opt[key]!r}: expected one of {allowed}")
+    unknown = sorted(set(opt) - set(DEFAULT_OPTIONS) - {"aero", "tail", "body"})
+    if unknown:
+        raise ConfigError(f"cycle options: unknown keys {unknown}; expected "
+                          f"{sorted(DEFAULT_OPTIONS)} + aero, tail, body")
+    return opt
+
+
+def cycle_options_from_config(vehicle_cfg: dict, **overrides) -> dict:
+    """Options for :func:`solve_cycle` from ``config/vehicle.yaml`` (``vehicle.cycle``,
+    ``vehicle.aero``, ``vehicle.tail``, ``vehicle.body``), with keyword overrides."""
+    cfg = vehicle_cfg.get("vehicle", vehicle_cfg)
+    opt = dict(cfg.get("cycle", {}))
+    opt["aero"] = {k: v for k, v in cfg.get("aero", {}).items()}
+    opt["tail"] = {k: v for k, v in cfg.get("tail", {}).items() if k in DEFAULT_TAIL}
+    opt["body"] = {k: v for k, v in cfg.get("body", {}).items() if k in DEFAULT_BODY}
+    opt.update(overrides)
+    return resolve_options(opt)
+
+
+@dataclass(frozen=True)
+class _Geometry:
+    y: np.ndarray
+    dy: float
+    chord: np.ndarray
+    mass: np.ndarray
+    x_ea: np.ndarray
+    x_theta: np.ndarray
+    inertia: float
+    edges: np.ndarray
+
+
+def _geometry(wing: Wing, n_strips: int) -> _Geometry:
+    edges = np.linspace(0.0, wing.semispan_m, n_strips + 1)
+    y = 0.5 * (edges[1:] + edges[:-1])
+    dy = wing.semispan_m / n_strips
+    c = wing.chord(y)
+    m = wing.mass_per_span(y)
+    inertia = float(np.sum(m * y**2) * dy + wing.hub_inertia_kgm2)
+    return _Geometry(y, dy, c, m, wing.elastic_axis_frac * c, wing.cg_offset_frac * c, inertia,
+                     edges)
+
+
+def _aero_cycle(phi, phi_dot, phi_ddot, defo, geo, wing, U, theta_a, omega, dt, aer):
+    """Strip loads over the cycle for the present stroke and deformation."""
+    y = geo.y[None, :]
+    h_dot = -(y * phi_dot[:, None] + defo["w_dot"])
+    h_ddot = -(y * phi_ddot[:, None] + defo["w_ddot"])
+    theta = theta_a + wing.rigging_angle_rad + defo["th"]
+    common = dict(theta_a=theta_a, chord=geo.chord, airspeed=U, alpha0=aer["alpha0_rad"],
+                  theta_bar=wing.rigging_angle_rad)
+    flow = aero.strip_inflow(h_dot=h_dot, h_ddot=h_ddot, theta=theta, theta_dot=defo["th_dot"],
+                             theta_ddot=defo["th_ddot"], omega=omega,
+                             aspect_ratio=wing.aspect_ratio, **common)
+    a_dot = kinematics.periodic_derivative(flow["alpha_e"], dt)
+    x = aero.gk_periodic(flow["alpha_e"], a_dot, flow["V_e"], geo.chord, dt,
+                         aer["gk_a1_per_rad"], aer["gk_alpha_star_rad"], aer["gk_k1"],
+                         aer["gk_k2"])
+    f = aero.strip_forces(flow, x, h_dot=h_dot, theta=theta, theta_dot=defo["th_dot"],
+                          theta_ddot=defo["th_ddot"], rho=aer["rho_kg_m3"], nu=aer["nu_m2_s"],
+                          eta_s=aer["eta_s"], cm_ac=aer["cm_ac"], elastic_axis=geo.x_ea,
+                          cp_k0=aer["cp_k0"], cp_k1=aer["cp_k1"], cp_k2=aer["cp_k2"],
+                          lift_slope=aer["lift_slope_per_rad"], **common)
+    f["x"] = x
+    f["lift_t"] = 2.0 * np.sum(np.cos(phi)[:, None] * f["lift"], axis=1) * geo.dy
+    f["thrust_t"] = 2.0 * np.sum(f["thrust"], axis=1) * geo.dy
+    return f
+
+
+def _torque(phi_ddot, defo, forces, geo):
+    """Servo torque per wing: d/dt of the wing's hinge angular momentum minus the aero moment."""
+    y = geo.y[None, :]
+    inertial = geo.inertia * phi_ddot + np.sum(
+        geo.mass * y * (defo["w_ddot"] - geo.x_theta * defo["th_ddot"]), axis=1) * geo.dy
+    return inertial - np.sum(y * forces["N"], axis=1) * geo.dy
+
+
+def _rigid_deformation(n_t, n_s):
+    z = np.zeros((n_t, n_s))
+    return {k: z for k in ("w", "w_dot", "w_ddot", "th", "th_dot", "th_ddot")}
+
+
+def _stroke(drive, inp, torque, speed_args, t, dt, f_eff, n):
+    """Achieved stroke for the present torque; returns phi, step speed, effective frequency."""
+    w_lim = max_speed(torque, inp.voltage_V, **speed_args)
+    if drive == "servo":
+        phi_c = kinematics.commanded_angle(t, inp.flap_frequency_Hz, inp.amplitude_rad,
+                                           inp.mean_angle_rad)
+        phi, step = kinematics.servo_track(phi_c, w_lim, dt)
+        return phi, step, f_eff, w_lim
+    # crank-rocker: speed limit as a function of crank phase from the present grid
+    psi_grid = 2.0 * np.pi * np.arange(n) / n
+    def limit(psi):
+        return np.interp(psi, psi_grid, w_lim, period=2.0 * np.pi)
+    psi, period = kinematics.crank_rocker_track(inp.flap_frequency_Hz, inp.amplitude_rad,
+                                                inp.mean_angle_rad, limit, n)
+    t_nom = np.arange(psi.size) / (inp.flap_frequency_Hz * n)
+    t_new = np.arange(n) * period / n
+    psi_u = np.interp(t_new, t_nom, psi)
+    phi = inp.mean_angle_rad + inp.amplitude_rad * np.sin(psi_u)
+    step = (np.roll(phi, -1) - phi) / (period / n)
+    return phi, step, 1.0 / period, w_lim
+
+
+def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
+                options: dict | None = None) -> CycleResult:
+    """Solve one converged flapping cycle (see the module docstring for the loop).
+
+    Parameters
+    ----------
+    inp : CycleInput
+        Operating point.
+    wing : Wing
+        One wing (both wings are identical and flap symmetrically).
+    servo : dict
+        Fitted servo parameters ``a0, a1, b0, b1, i0, k_tau`` (models.md 1). Extra keys are
+        ignored.
+    geartrain : dict
+        Fitted geartrain parameters ``p0, p1, p2`` (``p_idle`` is not used: ``i0`` carries
+        the idle draw, models.md 2).
+    options : dict, optional
+        Solver options, see :data:`DEFAULT_OPTIONS`, plus ``aero``, ``tail``, ``body``
+        sub-dicts (:func:`cycle_options_from_config` builds them from config/vehicle.yaml).
+
+    Returns
+    -------
+    CycleResult
+
+    Notes
+    -----
+    The geartrain power ``P_acc(phi_ddot)`` is electrical only (no equivalent torque),
+    ``P_acc/V`` adds to each servo's current.
+    """
+    opt = resolve_options(options)
+    aer = opt["aero"]
+    bench = opt["mode"] == "bench"
+    U = 0.0 if bench else float(inp.airspeed_m_s)
+    n, n_s = int(opt["n_steps"]), int(opt["n_strips"])
+    geo = _geometry(wing, n_s)
+    speed_args = {k: float(servo[k]) for k in ("a0", "a1", "b0", "b1")}
+    f_eff = float(inp.flap_frequency_Hz)
+    dt = 1.0 / (f_eff * n)
+    t = np.arange(n) * dt
+    phi = kinematics.commanded_angle(t, f_eff, inp.amplitude_rad, inp.mean_angle_rad)
+    solver = structure.make_solver(opt["structure"], wing, geo.edges, aero_constants=aer,
+                                   airspeed=U, amplitude=inp.amplitude_rad, frequency=f_eff,
+                                   bvp_tol=opt["bvp_tol"])
+    defo = _rigid_deformation(n, n_s)
+    relax = float(opt["relaxation"])
+    # the BVP solver's preconditioner correction uses its own (unrelaxed) last iterate
+    relax_s = 1.0 if opt["structure"] == "bvp" else float(opt["relaxation_structure"])
+    converged = False
+    lift_prev = np.nan
+    it = 0
+    for it in range(1, int(opt["max_iter"]) + 1):
+        omega = 2.0 * np.pi * f_eff
+        phi_dot = kinematics.periodic_derivative(phi, dt)
+        phi_ddot = kinematics.periodic_derivative(phi_dot, dt)
+        forces = _aero_cycle(phi, phi_dot, phi_ddot, defo, geo, wing, U, inp.body_angle_rad,
+                             omega, dt, aer)
+        change = 0.0
+        if solver is not None:
+            new = solver.periodic_response(forces["N"], forces["M"], phi_ddot, defo, omega)
+            scale = max(np.max(np.abs(new["w"])), 1e-6)
+            change = float(np.max(np.abs(new["w"] - defo["w"])) / scale)
+            defo = new if it == 1 or relax_s == 1.0 else {
+                k: defo[k] + relax_s * (new[k] - defo[k]) for k in new}
+        torque = _torque(phi_ddot, defo, forces, geo)
+        phi_new, step, f_new, w_lim = _stroke(opt["drive"], inp, torque, speed_args, t, dt,
+                                              f_eff, n)
+        lift = float(np.mean(forces["lift_t"]))
+        amp_scale = max(abs(inp.amplitude_rad), 1e-6)
+        change = max(change, float(np.max(np.abs(phi_new - phi))) / amp_scale,
+                     abs(f_new - f_eff) / f_eff,
+                     abs(lift - lift_prev) / max(abs(lift), 1e-3) if np.isfinite(lift_prev)
+                     else 1.0)
+        lift_prev = lift
+        if change < opt["tolerance"]:
+            converged = True
+            break
+        phi = phi + relax * (phi_new - phi)
+        if f_new != f_eff:
+            f_eff = f_eff + relax * (f_new - f_eff)
+            dt = 1.0 / (f_eff * n)
+            t = np.arange(n) * dt
+    return _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot,
+                   phi_ddot, forces, defo, torque, step, w_lim, converged, it)
+
+
+def _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot, phi_ddot,
+            forces, defo, torque, step, w_lim, converged, iterations):
+    aer, tail, body = opt["aero"], opt["tail"], opt["body"]
+    if opt["mode"] == "bench":
+        lift_tail, drag = 0.0, 0.0
+    else:
+        lift_tail, drag_tail = aero.tail_forces(
+            airspeed=U, incidence=inp.body_angle_rad + inp.tail_angle_rad,
+            area=float(tail["area_m2"]), rho=aer["rho_kg_m3"], cd_crossflow=aer["cd_crossflow"],
+            cf=float(tail["cf"]), model=str(tail["model"]))
+        drag = float(drag_tail) + 0.5 * aer["rho_kg_m3"] * U**2 * float(body["drag_area_m2"])
+    v = float(inp.voltage_V)
+    p_acc = acceleration_power(phi_ddot, float(geartrain["p0"]), float(geartrain["p1"]),
+                               float(geartrain["p2"]))
+    i_servo = supply_current(torque, float(servo["i0"]), float(servo["k_tau"])) + p_acc / v
+    current = opt["n_servos"] * i_servo
+    amp = 0.5 * float(np.max(phi) - np.min(phi))
+    mean_angle = 0.5 * float(np.max(phi) + np.min(phi))
+    st = kinematics.strouhal_number(f_eff, wing.semispan_m, amp, mean_angle, U)
+    tau_s = float(stall_torque(v, servo["a0"], servo["a1"]))
+    stalled = bool(np.any(np.abs(torque) >= tau_s))
+    feasible = bool(converged and not stalled
+                    and amp >= opt["min_amplitude_ratio"] * abs(inp.amplitude_rad))
+    speed_args = {k: float(servo[k]) for k in ("a0", "a1", "b0", "b1")}
+    from fwav_ident.models.servo import available_torque
+    tau_av = available_torque(step, v, **speed_args)
+    lift_w = float(np.mean(forces["lift_t"]))
+    thrust = float(np.mean(forces["thrust_t"]))
+    w_nodes = defo.get("w_nodes")
+    return CycleResult(
+        lift_N=lift_w + float(lift_tail), thrust_N=thrust, drag_N=drag,
+        achieved_amplitude_rad=amp, strouhal=st, feasible=feasible, converged=converged,
+        t_s=t, current_A=current, mean_current_A=float(np.mean(current)),
+        mean_power_W=v * float(np.mean(current)), torque_Nm=torque, phi_rad=phi,
+        phi_dot=phi_dot, tip_deflection_m=None if w_nodes is None else w_nodes[:, -1],
+        bending=w_nodes, net_thrust_N=thrust - drag, lift_wings_N=lift_w,
+        lift_tail_N=float(lift_tail), achieved_frequency_Hz=f_eff,
+        achieved_mean_angle_rad=mean_angle, torque_available_Nm=tau_av, step_speed_rad_s=step,
+        lift_t_N=forces["lift_t"], thrust_t_N=forces["thrust_t"],
+        twist_tip_rad=defo.get("th_tip"), bending_y_m=defo.get("y_nodes"),
+        separation_min=float(np.min(forces["x"])),
+        saturated_fraction=float(np.mean(np.abs(step) >= w_lim * (1 - 1e-9))),
+        mean_shaft_power_W=float(opt["n_servos"] * np.mean(torque * phi_dot)),
+        iterations=iterations,
+        info={"stalled": stalled, "stall_torque_Nm": tau_s, "structure": opt["structure"],
+              "drive": opt["drive"], "mode": opt["mode"]})
