@@ -1,0 +1,227 @@
+"""Flight readers on damaged and awkward input, generated in tmp_path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fwav_ident.exceptions import LogRejected
+from fwav_ident.io.dataflash import read_dataflash
+from fwav_ident.io.mavlink import read_tlog, scan_framing
+from fwav_ident.io.mcap_reader import read_mcap
+from fwav_ident.io.mcap_writer import write_mcap_json
+from fwav_ident.io.tlog_writer import write_tlog
+
+N = 200
+HOST0 = 1.7e9
+
+
+def small_tlog(path, n=N):
+    """ATTITUDE (with time_boot_ms), VFR_HUD and BATTERY_STATUS at 50 Hz."""
+    recs = []
+    for k in range(n):
+        t = 5.0 + 0.02 * k
+        host = HOST0 + t + 0.03
+        recs.append((host, "ATTITUDE", dict(time_boot_ms=int(round(t * 1e3)), roll=0.01 * k, pitch=0.1,
+                                            yaw=0.2, rollspeed=0.0, pitchspeed=0.0, yawspeed=0.0)))
+        recs.append((host + 1e-4, "VFR_HUD", dict(airspeed=5.0, groundspeed=4.0 + 0.001 * k, heading=90,
+                                                  throttle=50, alt=10.0, climb=0.0)))
+        recs.append((host + 2e-4, "BATTERY_STATUS", dict(
+            id=0, battery_function=0, type=1, temperature=0, voltages=[4000, 3900] + [65535] * 8,
+            current_battery=340, current_consumed=-1, energy_consumed=-1, battery_remaining=-1)))
+    write_tlog(path, recs)
+    return path
+
+
+def count(result, signal):
+    return int((result.table["signal"] == signal).sum())
+
+
+def values(result, signal):
+    return result.table.loc[result.table["signal"] == signal, "value"].to_numpy()
+
+
+def problem(result_or_exc, code, severity=None):
+    matches = [p for p in result_or_exc.problems
+               if p.code == code and severity in (None, p.severity)]
+    assert matches, f"no {code} in {[p.code for p in result_or_exc.problems]}"
+    return matches[0]
+
+
+def test_clean_small_tlog_reads_without_problems(tmp_path):
+    res = read_tlog(small_tlog(tmp_path / "ok.tlog"))
+    assert count(res, "roll_rad") == N and count(res, "voltage_V") == N
+    assert [p.code for p in res.problems] == ["missing_signals"]
+    np.testing.assert_allclose(values(res, "voltage_V"), 7.9)
+    np.testing.assert_allclose(values(res, "current_A"), 3.4)
+    np.testing.assert_allclose(values(res, "heading_rad"), np.pi / 2)
+    # VFR_HUD carries only the host time: moved onto time_boot_ms by the median offset
+    t_hud = res.table.loc[res.table["signal"] == "airspeed_m_s", "time_s"].to_numpy()
+    np.testing.assert_allclose(t_hud, 5.0 + 0.02 * np.arange(N) + 1e-4, atol=2e-6)
+
+
+def test_tlog_truncated_mid_packet_keeps_data(tmp_path):
+    path = small_tlog(tmp_path / "cut.tlog")
+    data = path.read_bytes()
+    path.write_bytes(data[:-25])
+    res = read_tlog(path)
+    p = problem(res, "truncated")
+    assert p.severity == "warning" and str(path) in p.message and "expected" in p.message
+    assert res.info["truncated"] is True
+    assert count(res, "roll_rad") == N and count(res, "voltage_V") == N - 1
+
+
+def test_tlog_corrupted_crc_counted(tmp_path):
+    path = small_tlog(tmp_path / "crc.tlog")
+    data = bytearray(path.read_bytes())
+    frames = scan_framing(bytes(data))["offsets"]
+    hit = 0
+    for k in range(30, 150, 20):   # corrupt the CRC of six ATTITUDE packets (every third frame)
+        ofs = frames[3 * k]
+        end = frames[3 * k + 1]
+        data[end - 1] ^= 0xFF
+        data[end - 2] ^= 0x5A
+        hit += 1
+        assert data[ofs + 8] == 0xFD
+    path.write_bytes(bytes(data))
+    res = read_tlog(path)
+    assert res.info["bad_packets"] == hit
+    p = problem(res, "bad_packets")
+    assert p.severity == "warning" and f"{hit} corrupt packets" in p.message and str(path) in p.message
+    assert count(res, "roll_rad") == N - hit
+    assert count(res, "voltage_V") == N
+
+
+@pytest.mark.parametrize("suffix, reader", [(".bin", read_dataflash), (".BIN", read_dataflash),
+                                            (".tlog", read_tlog), (".mcap", read_mcap)])
+def test_zero_byte_file_is_empty_file_error(tmp_path, suffix, reader):
+    path = tmp_path / f"empty{suffix}"
+    path.write_bytes(b"")
+    with pytest.raises(LogRejected) as err:
+        reader(path)
+    p = problem(err.value, "empty_file")
+    assert p.severity == "error" and str(path) in p.message and "expected" in p.message
+
+
+@pytest.mark.parametrize("suffix, reader", [(".bin", read_dataflash), (".tlog", read_tlog),
+                                            (".mcap", read_mcap)])
+def test_random_garbage_is_unreadable(tmp_path, rng, suffix, reader):
+    path = tmp_path / f"garbage{suffix}"
+    path.write_bytes(rng.integers(0, 256, 20000, dtype=np.uint8).tobytes())
+    with pytest.raises(LogRejected) as err:
+        reader(path)
+    p = problem(err.value, "unreadable")
+    assert p.severity == "error" and str(path) in p.message and "expected" in p.message
+
+
+def test_missing_file_is_unreadable(tmp_path):
+    with pytest.raises(LogRejected) as err:
+        read_tlog(tmp_path / "nope.tlog")
+    assert problem(err.value, "unreadable").severity == "error"
+
+
+def json_channels(n=300, bad_every=0):
+    battery = []
+    for k in range(n):
+        msg = {"voltage": 7.8 - 1e-4 * k, "current": 3.4}
+        battery.append((10.0 + 0.01 * k, b"{voltage: oops" if bad_every and k % bad_every == 0 else msg))
+    wing = [(10.0 + 0.01 * k, {"left": 0.4, "right": 0.38}) for k in range(n)]
+    return {"/battery": battery, "/wing/plunge": wing}
+
+
+def test_mcap_cut_before_footer_keeps_data(tmp_path):
+    path = tmp_path / "cut.mcap"
+    write_mcap_json(path, json_channels(), chunked=False)
+    full = read_mcap(path)
+    assert count(full, "voltage_V") == 300 and not full.info["truncated"]
+    data = path.read_bytes()
+    path.write_bytes(data[: int(len(data) * 0.6)])
+    res = read_mcap(path)
+    p = problem(res, "truncated")
+    assert p.severity == "warning" and str(path) in p.message
+    assert 100 < count(res, "voltage_V") < 300
+    np.testing.assert_allclose(values(res, "voltage_V"), values(full, "voltage_V")[: count(res, "voltage_V")])
+
+
+def test_mcap_bad_json_counted(tmp_path):
+    path = tmp_path / "badjson.mcap"
+    write_mcap_json(path, json_channels(bad_every=10))
+    res = read_mcap(path)
+    p = problem(res, "undecodable_messages")
+    assert p.severity == "warning" and "30 of 300" in p.message and "/battery" in p.message
+    assert res.info["undecodable_messages"] == {"/battery": 30}
+    assert count(res, "voltage_V") == 270 and count(res, "plunge_left_rad") == 300
+
+
+def test_mcap_nothing_decodable_is_error(tmp_path):
+    path = tmp_path / "allbad.mcap"
+    write_mcap_json(path, {"/battery": [(1.0 + 0.1 * k, b"not json") for k in range(20)]})
+    with pytest.raises(LogRejected) as err:
+        read_mcap(path)
+    assert problem(err.value, "undecodable_messages", "warning")
+    p = problem(err.value, "undecodable_messages", "error")
+    assert p.severity == "error" and str(path) in p.message and "expected" in p.message
+
+
+@pytest.mark.parametrize("parts", [("bin", "my flight.tlog"), ("bin", "tcp:localhost:5760 f.tlog")])
+def test_paths_with_bin_spaces_and_colons_are_read_not_executed(tmp_path, parts):
+    path = tmp_path.joinpath(*parts)
+    path.parent.mkdir()
+    small_tlog(path)
+    path.chmod(0o755)   # mavlink_connection would try to execute an executable under /bin/
+    res = read_tlog(path)
+    assert count(res, "roll_rad") == N
+    assert not any(p.severity == "error" for p in res.problems)
+
+
+def test_override_source_missing_falls_back_with_warning(tmp_path):
+    path = small_tlog(tmp_path / "ov.tlog")
+    res = read_tlog(path, signals={"current": {"source": "BAT.Curr", "instance": 0, "scale": -1},
+                                   "plunge_left": {"topic": "/wing", "field": "l", "unit": "deg"}})
+    msgs = [p for p in res.problems if p.code == "override_source_missing"]
+    assert len(msgs) == 2 and all(p.severity == "warning" for p in msgs)
+    cur = next(p for p in msgs if "signals.current" in p.message)
+    assert "BAT.Curr" in cur.message and str(path) in cur.message and "BATTERY_STATUS" in cur.message
+    np.testing.assert_allclose(values(res, "current_A"), 3.4)   # default source, no scale
+
+
+def test_override_used_when_present(tmp_path):
+    path = small_tlog(tmp_path / "ov2.tlog")
+    res = read_tlog(path, signals={"airspeed": {"source": "VFR_HUD.groundspeed", "scale": 2.0, "offset": 0.5}})
+    assert not [p for p in res.problems if p.code == "override_source_missing"]
+    np.testing.assert_allclose(values(res, "airspeed_m_s"), 2.0 * (4.0 + 0.001 * np.arange(N)) + 0.5, rtol=1e-6)
+
+
+def test_mcap_override_with_unit(tmp_path):
+    path = tmp_path / "wing.mcap"
+    write_mcap_json(path, {"/wing": [(1.0 + 0.01 * k, {"l": 20.0, "r": 10.0}) for k in range(50)]})
+    res = read_mcap(path, signals={"plunge_left": {"topic": "/wing", "field": "l", "unit": "deg"},
+                                   "current": {"source": "BAT.Curr"}})
+    np.testing.assert_allclose(values(res, "plunge_left_rad"), np.radians(20.0))
+    assert problem(res, "override_source_missing").severity == "warning"
+
+
+def test_dataflash_override_missing_falls_back(realdata):
+    path = realdata / "flight" / "ardusub-small.BIN"
+    res = read_dataflash(path, signals={"airspeed": {"source": "VFR_HUD.groundspeed"},
+                                        "current": {"source": "BAT.Curr", "instance": 0, "scale": -1}})
+    p = problem(res, "override_source_missing")
+    assert "VFR_HUD.groundspeed" in p.message and "ARSP.Airspeed" in p.message
+    ref = read_dataflash(path)
+    np.testing.assert_allclose(values(res, "current_A"), -values(ref, "current_A"))
+
+
+def test_bad_override_key_is_error(tmp_path):
+    path = small_tlog(tmp_path / "k.tlog")
+    with pytest.raises(LogRejected) as err:
+        read_tlog(path, signals={"airspeeed": {"source": "VFR_HUD.airspeed"}})
+    p = problem(err.value, "bad_signal_override")
+    assert "airspeeed" in p.message and "expected one of" in p.message
+
+
+def test_override_with_unknown_field_is_error(tmp_path):
+    path = small_tlog(tmp_path / "f.tlog")
+    with pytest.raises(LogRejected) as err:
+        read_tlog(path, signals={"airspeed": {"source": "VFR_HUD.airsped"}})
+    p = problem(err.value, "unknown_field")
+    assert "airsped" in p.message and "groundspeed" in p.message
