@@ -248,6 +248,46 @@ def _unit_factors(specs: dict[str, ColumnSpec], rep: _Reporter) -> tuple[dict[st
 
 
 # ---------------------------------------------------------------------------------- parsing
+def _check_field_counts(path: Path, dialect: Dialect, layout: Layout, rep: _Reporter,
+                        chunk_bytes: int = 1 << 24) -> None:
+    """Reject a data row with more fields than the header (the parser would silently drop them).
+
+    Vectorised over chunks of the raw bytes: delimiters are counted per line with numpy. Chunks
+    that contain a quote character are not checked (a quoted field may hold the delimiter), nor
+    are files in encodings where the delimiter is not one byte.
+    """
+    delim = dialect.delimiter.encode(dialect.codec.replace("-sig", ""), errors="ignore")
+    if len(delim) != 1 or dialect.codec.lower().startswith(("utf-16", "utf-32", "utf16", "utf32")):
+        return
+    expected = len(layout.fields) - 1
+    first_line, carry = 1, b""
+    with open(path, "rb") as fh:
+        while True:
+            block = fh.read(chunk_bytes)
+            data = carry + block
+            cut = data.rfind(b"\n") + 1 if block else len(data)
+            chunk, carry = data[:cut], data[cut:]
+            if chunk:
+                arr = np.frombuffer(chunk, dtype=np.uint8)
+                ends = np.flatnonzero(arr == 10)
+                if not block and (ends.size == 0 or ends[-1] != arr.size - 1):
+                    ends = np.append(ends, arr.size)  # last line without newline
+                if b'"' not in chunk:
+                    starts = np.concatenate(([0], ends[:-1] + 1))
+                    dpos = np.flatnonzero(arr == delim[0])
+                    counts = np.searchsorted(dpos, ends) - np.searchsorted(dpos, starts)
+                    numbers = first_line + np.arange(ends.size)
+                    bad = np.flatnonzero((counts > expected) & (numbers >= layout.data_line))
+                    if bad.size:
+                        line = int(numbers[bad[0]])
+                        raise rep.error("malformed_row", f"{int(counts[bad[0]]) + 1} fields where the file has "
+                                        f"{expected + 1} columns (delimiter {dialect.delimiter!r}; {bad.size} such "
+                                        f"row(s) in this part of the file)", line=line)
+                first_line += ends.size
+            if not block:
+                return
+
+
 def _parse(path: Path, dialect: Dialect, layout: Layout, specs: dict[str, ColumnSpec],
            rep: _Reporter) -> pd.DataFrame:
     """Parse the needed columns with pandas' C engine, straight to float64 where numeric.
@@ -483,6 +523,7 @@ def read_csv_log(path: str | Path, kind: str, sidecar: dict) -> ReadResult:
                                     key="encoder.counts_per_rev"))
     if problems:
         raise LogRejected(problems)
+    _check_field_counts(path, dialect, layout, rep)
     frame = _parse(path, dialect, layout, specs, rep)
     if frame.empty:
         raise rep.error("header_only", "no data rows after the header (expected at least two samples)",
