@@ -261,10 +261,15 @@ def residual_parts(params, data: ServoData, sigmas, options):
     return r_tau, r_i, sigmas[0][b], sigmas[1]
 
 
-def fit_form(data: ServoData, form: str, options) -> tuple[Any, dict[str, Any]]:
-    """Fit one form; returns the lmfit result and facts for the parameter file."""
+def fit_form(data: ServoData, form: str, options, sigmas=None) -> tuple[Any, dict[str, Any]]:
+    """Fit one form; returns the lmfit result and facts for the parameter file.
+
+    ``sigmas`` (from :func:`_weights`) should be shared by the forms compared, so that their
+    AIC/BIC are computed on the same weighted residual; by default they come from this form's guess.
+    """
     params = make_params(data, form, options)
-    sigmas = _weights(data, params, options)
+    if sigmas is None:
+        sigmas = _weights(data, params, options)
 
     def residual(pars):
         r_tau, r_i, s_tau, s_i = residual_parts(pars, data, sigmas, options)
@@ -338,9 +343,10 @@ def fit_servo(runs: list[paramfile.RunData], options: dict[str, Any] | None = No
     if not runs:
         raise FitError("fit_servo: no runs given")
     data = collect(runs, opts)
+    sigmas = _weights(data, make_params(data, servo.FORMS[0], opts), opts)
     out = {}
     for form in servo.FORMS:
-        result, facts = fit_form(data, form, opts)
+        result, facts = fit_form(data, form, opts, sigmas)
         values = result.params.valuesdict()
         constants = {"v_ref": paramfile.constant_entry(opts["v_ref_V"], "V")} \
             if form == "linear-bandwidth-i0v" else {}
