@@ -97,7 +97,8 @@ class _Reporter:
         self.path, self.dialect, self.layout = path, dialect, layout
 
     def problem(self, severity: str, code: str, text: str, **where: Any) -> Problem:
-        loc = f" line {where['line']}" if where.get("line") is not None else ""
+        where = {k: v for k, v in where.items() if v is not None}
+        loc = f" line {where['line']}" if "line" in where else ""
         return Problem(severity, code, f"{self.path.name}{loc}: {text}", {"file": str(self.path), **where})
 
     def error(self, code: str, text: str, previous: list[Problem] | None = None, **where: Any) -> LogRejected:
@@ -334,9 +335,11 @@ def _numeric(series: pd.Series, spec: ColumnSpec, rep: _Reporter) -> np.ndarray:
     row = int(bad[0])
     line = rep.line_of(row)
     more = f" ({bad.size} such cells, first shown)" if bad.size > 1 else ""
+    if spec.key == "time" and re.match(r"\s*\d{4}-\d{2}-\d{2}", str(series.iloc[row])):
+        more += "; for timestamps declare columns: {time: {name: ..., unit: iso8601}}"
     raise rep.error("text_in_numeric", f"{spec.label} holds text "
                     f"{str(series.iloc[row])[:40]!r}{more}; expected a number with decimal point "
-                    f"{rep.dialect.decimal!r}", line=line, column=spec.canonical, row=row)
+                    f"{rep.dialect.decimal!r}", line=line, column=spec.canonical)
 
 
 def _seconds(series: pd.Series, spec: ColumnSpec, rep: _Reporter) -> np.ndarray:
@@ -350,7 +353,7 @@ def _seconds(series: pd.Series, spec: ColumnSpec, rep: _Reporter) -> np.ndarray:
             row = int(bad[0])
             raise rep.error("bad_timestamp", f"{spec.label} holds {str(series.iloc[row])[:40]!r}; "
                             "expected an ISO-8601 timestamp such as 2026-03-14T10:22:00.125Z",
-                            line=rep.line_of(row), column="time_s", row=row)
+                            line=rep.line_of(row), column="time_s")
     valid = ts.dropna()
     if valid.empty:
         return np.full(len(ts), np.nan)
@@ -405,7 +408,7 @@ def _non_finite(cols: dict[str, np.ndarray], required: set[str], rep: _Reporter,
         longest = float(lengths[k]) if np.isfinite(lengths[k]) else float("nan")
         t0 = float(t_fill[starts[k]]) if np.isfinite(t_fill[starts[k]]) else None
         line = rep.line_of(int(starts[k]))
-        where = dict(column=name, line=line, time_s=t0, row=int(starts[k]))
+        where = dict(column=name, line=line, time_s=t0)
         small = count <= MAX_DROP_FRACTION * n and longest < MAX_NAN_RUN_S
         if small:
             problems.append(rep.problem("warning", "nan_run", f"{name}: {count} non-finite samples dropped "

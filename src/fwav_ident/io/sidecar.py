@@ -144,7 +144,7 @@ def schema_for(kind: str) -> dict:
     """The JSON schema of a sidecar of ``kind`` (a dict; references resolve via :func:`validator_for`)."""
     if kind not in KINDS:
         raise ValueError(f"unknown log kind {kind!r}, expected one of {', '.join(KINDS)}")
-    return _schema_text(f"sidecar_{kind}.json")
+    return copy.deepcopy(_schema_text(f"sidecar_{kind}.json"))
 
 
 @cache
