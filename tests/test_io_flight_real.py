@@ -15,7 +15,7 @@ import pytest
 from conftest import REALDATA
 from fwav_ident.exceptions import LogRejected
 from fwav_ident.io.dataflash import read_dataflash
-from fwav_ident.io.flight_common import import_mavutil
+from fwav_ident.io.flight_common import import_dfreader, import_mavutil
 from fwav_ident.io.mavlink import read_tlog
 from fwav_ident.io.mcap_reader import read_mcap
 
@@ -48,9 +48,7 @@ def plain_battery_status(path):
 
 def plain_dataflash(path, mtype, fields):
     """Records of ``mtype`` (instance 0 where the message has one) by a plain DFReader loop."""
-    from pymavlink import DFReader
-
-    reader = DFReader.DFReader_binary(str(path))
+    reader = import_dfreader().DFReader_binary(str(path))
     rows = []
     try:
         while (m := reader.recv_match(type=mtype)) is not None:

@@ -27,6 +27,7 @@ from fwav_ident.io.flight_common import (
     check_file,
     fail,
     finish,
+    import_dfreader,
     override_missing,
     parse_overrides,
     to_canonical,
@@ -124,8 +125,7 @@ def read_dataflash(path: Path | str, signals: Mapping[str, Any] | None = None) -
 
 def _open(path: Path):
     """Open with DFReader_binary, keeping its stderr chatter (bad headers) for the QC record."""
-    from pymavlink import DFReader
-
+    DFReader = import_dfreader()
     sink = io.StringIO()
     try:
         with contextlib.redirect_stderr(sink), contextlib.redirect_stdout(sink):

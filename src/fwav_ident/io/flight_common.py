@@ -114,6 +114,14 @@ def import_mavutil():
     return mavutil
 
 
+def import_dfreader():
+    """Import :mod:`pymavlink.DFReader` (which imports ``mavutil``) after :func:`import_mavutil`."""
+    import_mavutil()
+    from pymavlink import DFReader
+
+    return DFReader
+
+
 # --------------------------------------------------------------------------- overrides
 
 
