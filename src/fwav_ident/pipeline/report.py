@@ -146,10 +146,13 @@ def _default_form(groups: list[dict], group: str) -> str:
 
 
 def _tables_and_figures(tables: list[str], figures: list[str], section: str, store: ctx.FigureStore,
-                        look_at: str) -> dict:
+                        look_at: str, exclude: list[str] = ()) -> dict:
     tabs = [t for t in (ctx.results_table(p) for p in tables) if t]
     missing = [p for p in tables if not Path(p).is_file()]
-    figs = [store.add(f, section, f"{f.stem.replace('_', ' ')}. {look_at}") for f in ctx.expand_figures(figures)]
+    skip = [Path(e).resolve() for e in exclude]
+    files = [f for f in ctx.expand_figures(figures)
+             if not any(f.resolve().is_relative_to(e) for e in skip)]  # fit figures shown in section 2
+    figs = [store.add(f, section, f"{f.stem.replace('_', ' ')}. {look_at}") for f in files]
     return {"tables": tabs, "figures": figs, "missing": missing,
             "produced": bool(tabs or figs)}
 
@@ -219,7 +222,7 @@ def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = No
         "vehicle": _tables_and_figures(inputs.vehicle_tables, inputs.vehicle_figures, "vehicle", store,
                                        LOOK_AT["vehicle"]),
         "driveline": _tables_and_figures(inputs.driveline_tables, inputs.driveline_figures, "driveline", store,
-                                         LOOK_AT["driveline_analyses"]),
+                                         LOOK_AT["driveline_analyses"], exclude=inputs.fit_figures),
         "flight": _flight(inputs, store),
         "provenance": _provenance(inputs, inventory, command),
         "counts": {"qc": len(qc), "params": len(inputs.params), "flight": len(inputs.flight)},
@@ -270,3 +273,27 @@ def build_report(inputs: ReportInputs, out_dir: str | Path, *, info: dict | None
 def write_inputs_manifest(inputs: ReportInputs, path: str | Path) -> None:
     """The report's inputs as JSON (kept beside the report for debugging)."""
     atomic_write_text(path, json.dumps(inputs.__dict__, indent=2) + "\n")
+
+
+def classify_results(paths: list[str]) -> dict[str, list[str]]:
+    """Sort other stages' result paths into the report's inputs (by location, never by content).
+
+    ``results/validation/battery/...`` -> battery validation; ``results/sim/driveline*`` tables and
+    ``results/figures/driveline*`` figures -> drive line; other top-level ``results/sim/*.csv|json``
+    tables and ``results/figures/...`` figures -> vehicle. Per-case files in sub-folders of
+    ``results/sim/`` (mission time histories) are not shown.
+    """
+    out: dict[str, list[str]] = {k: [] for k in ("battery_validation", "vehicle_tables", "vehicle_figures",
+                                                 "driveline_tables", "driveline_figures")}
+    for p in dict.fromkeys(map(str, paths)):
+        parts = Path(p).parts
+        suffix = Path(p).suffix.lower()
+        if parts[:3] == ("results", "validation", "battery"):
+            out["battery_validation"].append(p)
+        elif parts[:2] == ("results", "sim") and len(parts) == 3 and suffix in (".csv", ".json"):
+            key = "driveline_tables" if parts[2].startswith("driveline") else "vehicle_tables"
+            out[key].append(p)
+        elif parts[:2] == ("results", "figures") and (suffix in ctx.FIGURE_EXTENSIONS or not suffix):
+            key = "driveline_figures" if len(parts) > 2 and parts[2].startswith("driveline") else "vehicle_figures"
+            out[key].append(p)
+    return out
