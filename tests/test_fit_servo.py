@@ -173,3 +173,20 @@ def test_figures_have_units(runs, fitted):
                 assert "[" in ax.get_ylabel()
                 assert ax.get_xlabel() == "" or "[" in ax.get_xlabel()  # twin axes share x
             assert all("[" in ax.get_xlabel() for ax in fig.axes[:1])
+
+
+def test_i0v_form_recovers_voltage_dependent_no_load_current(tmp_path):
+    """A truth with i0(V) = i0 + i0_v (V - 7.4): the i0v form recovers it and wins on AIC."""
+    from fwav_ident.synth.dynamometer import TRUTH
+
+    truth = {**TRUTH, "i0": 0.30, "i0_v": 0.08}
+    runs = load_runs(write_dynamometer_examples(tmp_path, SEED + 1, truth=truth))
+    assert runs[0].metadata["synthetic"]["truth"]["servo"]["i0_v"] == 0.08
+    out = fit_servo(runs, {})
+    alt, default = out["linear-bandwidth-i0v"], out["linear-bandwidth"]
+    p = values(alt)
+    assert p["i0"] == pytest.approx(truth["i0"], rel=0.03)
+    assert p["i0_v"] == pytest.approx(truth["i0_v"], rel=0.05)
+    assert p["k_tau"] == pytest.approx(truth["k_tau"], rel=0.03)
+    assert alt["statistics"]["aic"] < default["statistics"]["aic"] - 10
+    check_bandwidth(default, truth, voltages_of(runs))

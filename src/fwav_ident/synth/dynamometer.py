@@ -58,6 +58,15 @@ COLUMNS: dict[str, dict[str, str]] = {
 RAD_S_PER_RPM = 2.0 * np.pi / 60.0
 
 
+def _current(torque, voltage, truth):
+    """Supply current of the truth: form ``linear-bandwidth``, or ``-i0v`` when it has ``i0_v``."""
+    i0 = truth["i0"]
+    if "i0_v" in truth:
+        i0 = servo.no_load_current(voltage, truth["i0"], truth["i0_v"],
+                                   truth.get("v_ref", servo.V_REF_DEFAULT))
+    return servo.supply_current(torque, i0, truth["k_tau"])
+
+
 def sweep_profile(v_set, truth=TRUTH, fs=FS_HZ, rng=None, *, t_free=1.0, t_ramp=8.0,
                   t_partial=6.0):
     """Noise-free sweep at one supply set point, in SI units.
@@ -67,7 +76,8 @@ def sweep_profile(v_set, truth=TRUTH, fs=FS_HZ, rng=None, *, t_free=1.0, t_ramp=
     v_set : float
         Bench-supply set point (before the lead drop). [V]
     truth : dict
-        ``a0, a1, b0, b1, i0, k_tau`` of the servo.
+        ``a0, a1, b0, b1, i0, k_tau`` of the servo; with ``i0_v`` (and optionally ``v_ref``) the
+        no-load current follows form ``linear-bandwidth-i0v``.
     fs : float
         Nominal sample rate. [Hz]
     rng : numpy.random.Generator
@@ -89,7 +99,7 @@ def sweep_profile(v_set, truth=TRUTH, fs=FS_HZ, rng=None, *, t_free=1.0, t_ramp=
     volt = np.full(frac.size, float(v_set))
     for _ in range(4):
         tau = servo.stall_torque(volt, bw["a0"], bw["a1"]) * frac
-        volt = v_set - LEAD_RESISTANCE_OHM * servo.supply_current(tau, truth["i0"], truth["k_tau"])
+        volt = v_set - LEAD_RESISTANCE_OHM * _current(tau, volt, truth)
     tau = servo.stall_torque(volt, bw["a0"], bw["a1"]) * frac
     speed = servo.max_speed(tau, volt, **bw)
     sat = np.ones(frac.size, dtype=int)
@@ -100,7 +110,7 @@ def sweep_profile(v_set, truth=TRUTH, fs=FS_HZ, rng=None, *, t_free=1.0, t_ramp=
     v_p = np.full(n_part, float(v_set))
     for _ in range(4):
         tau_p = servo.stall_torque(v_p, bw["a0"], bw["a1"]) * levels
-        v_p = v_set - LEAD_RESISTANCE_OHM * servo.supply_current(tau_p, truth["i0"], truth["k_tau"])
+        v_p = v_set - LEAD_RESISTANCE_OHM * _current(tau_p, v_p, truth)
     tau_p = servo.stall_torque(v_p, bw["a0"], bw["a1"]) * levels
     speed_p = command * servo.max_speed(tau_p, v_p, **bw)
     torque = np.concatenate([tau, tau_p])
@@ -109,7 +119,7 @@ def sweep_profile(v_set, truth=TRUTH, fs=FS_HZ, rng=None, *, t_free=1.0, t_ramp=
     return pd.DataFrame({
         "time_s": np.arange(n) / fs,
         "voltage_V": volt,
-        "current_A": servo.supply_current(torque, truth["i0"], truth["k_tau"]),
+        "current_A": _current(torque, volt, truth),
         "torque_Nm": torque,
         "speed_rad_s": np.concatenate([speed, speed_p]),
         "saturated": np.concatenate([sat, np.zeros(n_part, dtype=int)]),
