@@ -300,6 +300,35 @@ def malformed_row(tmp, rng):
     return Case(log, code="malformed_row", words=("line 301", "5 fields", "3 columns"), where={"line": 301})
 
 
+def truncated_last_row(tmp, rng):
+    log = _log(tmp, rng=rng)
+    log.write_bytes(log.read_bytes() + b"20.0,8.1")            # cut off mid-write: no current, no newline
+
+    def check(res):
+        assert len(res.table) == N
+    return Case(log, status="accepted", code="nan_run", words=("current_A: 1 non-finite samples dropped",),
+                where={"line": N + 2, "column": "current_A"}, check=check)
+
+
+def latin1_undeclared(tmp, rng):
+    cols = discharge_columns(rng, N, RATE)
+    raw = {"time_s": cols["time_s"], "voltage_V": cols["voltage_V"], "current_A": cols["current_A"],
+           "Prüfer": ["Jörg"] * N}
+    return Case(_log(tmp, cols=raw, encoding="latin-1"), code="encoding_error",
+                words=("log.csv line 1", "not utf-8", "csv: {encoding: latin-1}"), where={"line": 1})
+
+
+def unknown_encoding(tmp, rng):
+    meta = {**DISCHARGE_META, "csv": {"encoding": "klingon-8"}}
+    return Case(_log(tmp, meta=meta, rng=rng), code="unknown_dialect", words=("'klingon-8'",))
+
+
+def mapped_column_absent(tmp, rng):
+    meta = {**DISCHARGE_META, "columns": {"current": {"name": "Ibatt", "unit": "mA"}}}
+    return Case(_log(tmp, meta=meta, rng=rng), code="missing_column",
+                words=("columns.current names column 'Ibatt'", "found columns ['time_s', 'voltage_V', 'current_A']"))
+
+
 CASES = {f.__name__: f for f in (
     empty_file, header_only, missing_required_column, unknown_unit, wrong_dimension, backwards_time,
     duplicates_below_1pct, duplicates_above_1pct, nan_run_below_threshold, nan_too_many, nan_run_too_long,
@@ -307,7 +336,7 @@ CASES = {f.__name__: f for f in (
     headerless_without_names, sidecar_missing_insufficient, sidecar_missing_defaults_suffice, yaml_syntax_error,
     kind_not_matching_folder, unknown_nested_key, required_field_missing, field_wrong_type, binary_garbage,
     iso_timestamps, bad_iso_timestamp, ms_rpm_mNm_mapping, scale_minus_one, encoder_wrap, bom_and_comments,
-    malformed_row,
+    malformed_row, truncated_last_row, latin1_undeclared, unknown_encoding, mapped_column_absent,
 )}
 
 
