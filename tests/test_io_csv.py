@@ -8,7 +8,7 @@ import pytest
 
 from csvlog_helpers import DISCHARGE_META, discharge_columns, write_csv
 from fwav_ident.exceptions import LogRejected
-from fwav_ident.io.csvlog import read_csv_log
+from fwav_ident.io.csvlog import empty_table, read_csv_log
 from fwav_ident.nomenclature import columns_for_kind
 
 SERVO = {"kind": "dynamometer", "servo": {"model": "futaba-s9352hv"}}
@@ -173,3 +173,11 @@ def test_optional_column_full_of_nan_is_left_out_with_warning(tmp_path, rng):
     assert "temperature_C" not in res.table.columns
     assert [p.code for p in res.problems] == ["optional_column_dropped"]
     assert len(res.table) == 300
+
+
+def test_empty_table_and_non_csv_kind(tmp_path):
+    tab = empty_table("geartrain_sweep")
+    assert list(tab.columns) == columns_for_kind("geartrain_sweep") and len(tab) == 0
+    assert all(tab[c].dtype == np.float64 for c in tab.columns)
+    with pytest.raises(ValueError, match="not a CSV kind"):
+        read_csv_log(tmp_path / "x.tlog", "flight", {})

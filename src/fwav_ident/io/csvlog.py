@@ -508,6 +508,9 @@ def read_csv_log(path: str | Path, kind: str, sidecar: dict) -> ReadResult:
     1 % of a column, in runs shorter than 1 s, are dropped (the run length is the time from its first
     to its last sample); later duplicates of a timestamp are dropped when at most 1 % of samples.
     """
+    if kind not in REQUIRED_SIGNALS:
+        raise ValueError(f"read_csv_log: kind {kind!r} is not a CSV kind (expected one of "
+                         f"{', '.join(REQUIRED_SIGNALS)})")
     path = Path(path)
     dialect = Dialect.from_sidecar(sidecar)
     rep = _Reporter(path, dialect)
@@ -563,4 +566,9 @@ def read_csv_log(path: str | Path, kind: str, sidecar: dict) -> ReadResult:
     return ReadResult(table=table, problems=problems, info=info)
 
 
-__all__ = ["Dialect", "ColumnSpec", "read_csv_log", "MAX_DROP_FRACTION", "MAX_NAN_RUN_S"]
+def empty_table(kind: str) -> pd.DataFrame:
+    """The empty canonical table of ``kind`` (float64 columns, ``time_s`` first), for rejected logs."""
+    return pd.DataFrame({c: np.array([], dtype=np.float64) for c in columns_for_kind(kind)})
+
+
+__all__ = ["empty_table", "Dialect", "ColumnSpec", "read_csv_log", "MAX_DROP_FRACTION", "MAX_NAN_RUN_S"]
