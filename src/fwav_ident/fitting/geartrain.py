@@ -135,7 +135,7 @@ def estimate_max_frequency(time, angle, moving):
 def motion_mask(run, time, angle, options):
     """Samples while the servo is driven (see the module docstring)."""
     tab = run.table
-    if "drive_frequency_Hz" in tab.columns:
+    if "drive_frequency_Hz" in tab.columns and tab["drive_frequency_Hz"].notna().any():
         f = np.interp(time, tab["time_s"].to_numpy(float), tab["drive_frequency_Hz"].to_numpy(float))
         return f > 0, float(np.nanmax(f))
     rest = np.median(angle[time < time[0] + options["idle_window_s"]])

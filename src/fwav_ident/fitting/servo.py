@@ -149,11 +149,10 @@ def collect(runs, options) -> ServoData:
             raise FitError(f"{run.path or run.run_id}: dynamometer table lacks {missing}; "
                            f"expected columns {list(REQUIRED)}")
         cols = {c: run.table[c].to_numpy(dtype=float) for c in REQUIRED}
-        has_sat = "saturated" in run.table.columns and options["detect_boundary"] != "always"
+        has_sat = ("saturated" in run.table.columns and run.table["saturated"].notna().any()
+                   and options["detect_boundary"] != "always")
         sat = run.table["saturated"].to_numpy(dtype=float) if has_sat else np.zeros(len(run.table))
-        ok = np.all([np.isfinite(v) for v in cols.values()], axis=0)
-        if has_sat:
-            ok &= np.isfinite(sat)
+        ok = np.all([np.isfinite(v) for v in cols.values()], axis=0)  # NaN saturated: not boundary
         if np.count_nonzero(ok) < 10:
             raise FitError(f"{run.path or run.run_id}: only {np.count_nonzero(ok)} finite samples; "
                            "expected at least 10")

@@ -85,7 +85,7 @@ def power_figure(runs, param) -> Figure:
         sp = _processing(param, run.run_id)
         h = int(sp.get("window_samples", 41)) // 2
         moving = np.abs(acc) > 0
-        if "drive_frequency_Hz" in run.table.columns:
+        if "drive_frequency_Hz" in run.table.columns and run.table["drive_frequency_Hz"].notna().any():
             f = np.interp(t, run.table["time_s"].to_numpy(float),
                           run.table["drive_frequency_Hz"].to_numpy(float))
             moving = f > 0
