@@ -60,57 +60,79 @@ def periodic_derivative(values, dt, axis=0):
     return (np.roll(v, -1, axis=axis) - np.roll(v, 1, axis=axis)) / (2.0 * dt)
 
 
-def servo_track(commanded, speed_limit, dt, n_cycles=3):
-    """Velocity-saturated position servo over a periodic command (eq. 28 with K_p -> infinity).
+def servo_track(commanded, commanded_dot, commanded_ddot, load_torque, *, inertia,
+                stall_torque, free_speed, dt, loop_bandwidth=None, n_cycles=3):
+    """Torque-limited position servo following a periodic command (eqs. 27–28).
 
-    In each step the servo moves to the next commanded position if it can reach it at its
-    present speed limit, else it moves at the limit: ``phi[k+1] = phi[k] + clip(phi_c[k+1] -
-    phi[k], -w_max[k] dt, +w_max[k] dt)``. This is the discrete-time limit ``K_p dt = 1`` of
-    ``phi_dot = sat(K_p (phi_c - phi), +-w_max)``.
+    The wing obeys ``J phi_ddot = tau_m - tau_load`` with the servo torque
+    ``tau_m = clip(tau_demand, -tau_avail, +tau_avail)``. The demand is computed-torque
+    tracking, ``J (phi_c_ddot + 2 w (phi_c_dot - phi_dot) + w^2 (phi_c - phi)) + tau_load``,
+    so an unsaturated servo follows the command exactly (the "large K_p" limit); the available
+    torque is the bandwidth line ``tau_s (1 - |phi_dot|/omega_0)`` while driving
+    (``tau_demand phi_dot >= 0``) and ``tau_s`` while braking. A saturated servo therefore
+    moves more slowly than commanded and the amplitude falls, as in eq. (28), but with a finite
+    acceleration (no torque spikes at the onset of saturation).
 
     Parameters
     ----------
-    commanded : array_like, shape (n,)
-        Commanded angle over one period. [rad]
-    speed_limit : array_like, shape (n,)
-        Speed limit ``w_max[k] >= 0`` during step ``k -> k+1``. [rad/s]
+    commanded, commanded_dot, commanded_ddot : array_like, shape (n,)
+        Commanded angle and its rates over one period. [rad], [rad/s], [rad/s^2]
+    load_torque : array_like, shape (n,)
+        Torque the servo must supply besides ``J phi_ddot`` (aero hinge moment, elastic
+        inertia), from the previous iterate. [N m]
+    inertia : float
+        Effective inertia ``J`` about the hinge (wing + hub + apparent mass). [kg m^2]
+    stall_torque, free_speed : float
+        ``tau_s(V)`` and ``omega_0(V)`` at the present voltage. [N m], [rad/s]
     dt : float
         Step. [s]
+    loop_bandwidth : float, optional
+        Tracking bandwidth ``w``; default ``0.4/dt`` (stable for the semi-implicit Euler step).
+        [rad/s]
     n_cycles : int
-        Periods marched from ``phi = phi_c[0]``; the last one is returned (the tracker forgets
-        its start within one period whenever it catches the command once per cycle).
+        Periods marched from the commanded state; the last is returned.
 
     Returns
     -------
-    phi : numpy.ndarray, shape (n,)
-        Achieved angle over the last period. [rad]
-    step_speed : numpy.ndarray, shape (n,)
-        ``(phi[k+1] - phi[k]) / dt`` (periodic wrap for the last step). [rad/s]
+    phi, phi_dot : numpy.ndarray, shape (n,)
+        Achieved angle and rate over the last period. [rad], [rad/s]
+    servo_torque, available : numpy.ndarray, shape (n,)
+        Servo torque applied and the torque available at that speed. [N m]
 
     References
     ----------
-    Seed 000, eq. (28) (S0:L79–80); equations.md section 7.
+    Seed 000, eqs. (1), (27), (28) (S0:L79–80); equations.md section 7.
     """
-    cmd = np.asarray(commanded, dtype=float)
-    lim = np.asarray(speed_limit, dtype=float) * dt
-    n = cmd.size
-    nxt = np.roll(cmd, -1).tolist()
-    lim_l = lim.tolist()
-    phi = np.empty(n)
-    p = float(cmd[0])
+    cmd = np.asarray(commanded, dtype=float).tolist()
+    cmd_d = np.asarray(commanded_dot, dtype=float).tolist()
+    cmd_dd = np.asarray(commanded_ddot, dtype=float).tolist()
+    load = np.asarray(load_torque, dtype=float).tolist()
+    n = len(cmd)
+    w = 0.4 / dt if loop_bandwidth is None else float(loop_bandwidth)
+    J, ts, w0 = float(inertia), float(stall_torque), float(free_speed)
+    out = np.empty((4, n))
+    span = max(float(np.ptp(commanded)), 1e-9)
+    tol_p, tol_v = 1e-3 * span, 1e-3 * span / dt * 0.1
+    p, v = cmd[0], cmd_d[0]
     for _ in range(n_cycles):
         for k in range(n):
-            phi[k] = p
-            step = nxt[k] - p
-            lk = lim_l[k]
-            if step > lk:
-                step = lk
-            elif step < -lk:
-                step = -lk
-            p += step
-    step_speed = (np.roll(phi, -1) - phi) / dt
-    step_speed[-1] = (p - phi[-1]) / dt
-    return phi, step_speed
+            demand = J * (cmd_dd[k] + 2 * w * (cmd_d[k] - v) + w * w * (cmd[k] - p)) + load[k]
+            if demand * v >= 0.0:
+                avail = ts * max(0.0, 1.0 - abs(v) / w0) if w0 > 0 else 0.0
+            else:
+                avail = ts
+            avail = max(avail, 0.0)
+            tau = min(max(demand, -avail), avail)
+            out[0, k], out[1, k], out[2, k], out[3, k] = p, v, tau, avail
+            on_track = abs(cmd[k] - p) < tol_p and abs(cmd_d[k] - v) < tol_v
+            if on_track and abs(demand) <= avail:
+                # unsaturated and on the command: ideal tracking (K_p -> infinity)
+                k1 = (k + 1) % n
+                p, v = cmd[k1], cmd_d[k1]
+            else:
+                v = v + dt * (tau - load[k]) / J
+                p = p + dt * v
+    return out[0], out[1], out[2], out[3]
 
 
 def crank_rocker_track(frequency, amplitude, mean_angle, speed_limit_fn, n_steps, n_cycles=3):

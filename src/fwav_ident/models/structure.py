@@ -116,15 +116,18 @@ def _hermite(xi, h):
     """Shape functions of one element at local coordinates ``xi`` (rows) for the six local dofs
     ``[w0, w0', th0, w1, w1', th1]``: values, first and second y-derivatives of w, and th."""
     xi = np.asarray(xi, dtype=float)
+    h = np.asarray(h, dtype=float)
+    xi, h = np.broadcast_arrays(xi, h)
+    hd = h[..., None]
     z = np.zeros_like(xi)
     nw = np.stack([1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3), z,
                    3 * xi**2 - 2 * xi**3, h * (-(xi**2) + xi**3), z], axis=-1)
     dw = np.stack([-6 * xi + 6 * xi**2, h * (1 - 4 * xi + 3 * xi**2), z,
-                   6 * xi - 6 * xi**2, h * (-2 * xi + 3 * xi**2), z], axis=-1) / h
+                   6 * xi - 6 * xi**2, h * (-2 * xi + 3 * xi**2), z], axis=-1) / hd
     d2w = np.stack([-6 + 12 * xi, h * (-4 + 6 * xi), z, 6 - 12 * xi, h * (-2 + 6 * xi), z],
-                   axis=-1) / h**2
+                   axis=-1) / hd**2
     nt = np.stack([z, z, 1 - xi, z, z, xi], axis=-1)
-    dt = np.stack([z, z, -np.ones_like(xi), z, z, np.ones_like(xi)], axis=-1) / h
+    dt = np.stack([z, z, -np.ones_like(xi), z, z, np.ones_like(xi)], axis=-1) / hd
     return nw, dw, d2w, nt, dt
 
 
@@ -184,42 +187,60 @@ class FiniteElementSolver(_Discretisation):
 
     def _assemble(self):
         T = self.wing.tension_N
-        for e in range(self.n_s):
-            y0, y1 = self.edges[e], self.edges[e + 1]
-            h = y1 - y0
-            yg = y0 + h * _GAUSS_X
-            wg = h * _GAUSS_W
-            nw, dw, d2w, nt, dtt = _hermite(_GAUSS_X, h)
-            s = self.section(yg)
-            k_el = (np.einsum("g,gi,gj->ij", wg * s["EI"], d2w, d2w)
-                    + np.einsum("g,gi,gj->ij", wg * s["GJ"], dtt, dtt))
-            k_geo = np.einsum("g,gi,gj->ij", wg * T, dw, dw)
-            cross = np.einsum("g,gi,gj->ij", -wg * s["m"] * s["x_th"], nw, nt)
-            m_e = (np.einsum("g,gi,gj->ij", wg * s["m"], nw, nw) + cross + cross.T
-                   + np.einsum("g,gi,gj->ij", wg * s["I_th"], nt, nt))
-            P_w, Q_w, P_th, Q_th = s["aero"]
-            a_e = [-(np.einsum("g,gi,gj->ij", wg * P_w[d], nw, nw)
-                     + np.einsum("g,gi,gj->ij", wg * Q_w[d], nw, nt)
-                     + np.einsum("g,gi,gj->ij", wg * P_th[d], nt, nw)
-                     + np.einsum("g,gi,gj->ij", wg * Q_th[d], nt, nt)) for d in range(3)]
+        n_e = self.n_s
+        h = np.diff(self.edges)                                   # (e,)
+        yg = self.edges[:-1, None] + h[:, None] * _GAUSS_X[None]  # (e, g)
+        wg = h[:, None] * _GAUSS_W[None]
+        nw, dw, d2w, nt, dtt = _hermite(np.broadcast_to(_GAUSS_X, yg.shape), h[:, None])
+        s = self.section(yg)
+
+        def gram(coef, a, b):
+            return np.einsum("eg,egi,egj->eij", wg * coef, a, b)
+
+        k_el = gram(s["EI"], d2w, d2w) + gram(s["GJ"], dtt, dtt)
+        k_geo = gram(T * np.ones_like(yg), dw, dw)
+        cross = gram(-s["m"] * s["x_th"], nw, nt)
+        m_e = (gram(s["m"], nw, nw) + cross + np.swapaxes(cross, 1, 2)
+               + gram(s["I_th"], nt, nt))
+        P_w, Q_w, P_th, Q_th = s["aero"]
+        a_e = [-(gram(P_w[d], nw, nw) + gram(Q_w[d], nw, nt) + gram(P_th[d], nt, nw)
+                 + gram(Q_th[d], nt, nt)) for d in range(3)]
+        lw = np.einsum("eg,egi->ei", wg, nw)
+        lt = np.einsum("eg,egi->ei", wg, nt)
+        rig = np.einsum("eg,egi->ei", wg * (-s["m"] * yg), nw) + np.einsum(
+            "eg,egi->ei", wg * (s["m"] * s["x_th"] * yg), nt)
+        nw_m, _, _, nt_m, _ = _hermite(np.full(n_e, 0.5), h)
+        for e in range(n_e):
             idx, loc = self._dofs(e)
             ix = np.ix_(idx, idx)
-            self.K_el[ix] += k_el[loc, loc]
-            self.K_geo[ix] += k_geo[loc, loc]
-            self.M[ix] += m_e[loc, loc]
+            self.K_el[ix] += k_el[e][loc, loc]
+            self.K_geo[ix] += k_geo[e][loc, loc]
+            self.M[ix] += m_e[e][loc, loc]
             for d in range(3):
-                self.A[d][ix] += a_e[d][loc, loc]
-            self.Lw[idx, e] += (wg @ nw)[loc]
-            self.Lt[idx, e] += (wg @ nt)[loc]
-            self.b_rigid[idx] += (wg @ (nw * (-s["m"] * yg)[:, None]
-                                        + nt * (s["m"] * s["x_th"] * yg)[:, None]))[loc]
-            nw_m, _, _, nt_m, _ = _hermite(np.array([0.5]), h)
-            self.Pw[e, idx] = nw_m[0, loc]
-            self.Pt[e, idx] = nt_m[0, loc]
+                self.A[d][ix] += a_e[d][e][loc, loc]
+            self.Lw[idx, e] += lw[e, loc]
+            self.Lt[idx, e] += lt[e, loc]
+            self.b_rigid[idx] += rig[e, loc]
+            self.Pw[e, idx] = nw_m[e, loc]
+            self.Pt[e, idx] = nt_m[e, loc]
             if e > 0:
                 self.P_nodes[e, 3 * (e - 1)] = 1.0
-        self.P_nodes[self.n_s, 3 * (self.n_s - 1)] = 1.0
+        self.P_nodes[n_e, 3 * (n_e - 1)] = 1.0
         self.K = self.K_el + self.K_geo
+        self._cache: tuple[float, int, np.ndarray] | None = None
+
+    def _inverse(self, omega, n_h):
+        """Inverse of the harmonic system matrices (cached for the last ``omega``)."""
+        if self._cache is not None and self._cache[0] == omega and self._cache[1] == n_h:
+            return self._cache[2]
+        Om = omega * np.arange(n_h)
+        K = self.K + self.A[0]
+        C = self.eta * self.K_el + self.A[1]
+        M = self.M + self.A[2]
+        sys = K[None] + 1j * Om[:, None, None] * C[None] - (Om**2)[:, None, None] * M[None]
+        inv = np.linalg.inv(sys)
+        self._cache = (omega, n_h, inv)
+        return inv
 
     def static_response(self, load_per_span, moment_per_span=None):
         """Static deflection and twist under strip loads ``N'`` (and ``M'``), shape (n_s,).
@@ -265,11 +286,7 @@ class FiniteElementSolver(_Discretisation):
                      + previous["x_ddot"] @ self.A[2].T)
         Fh = np.fft.rfft(F, axis=0)
         Om = omega * np.arange(Fh.shape[0])
-        K = self.K + self.A[0]
-        C = self.eta * self.K_el + self.A[1]
-        M = self.M + self.A[2]
-        sys = (K[None] + 1j * Om[:, None, None] * C[None] - (Om**2)[:, None, None] * M[None])
-        Xh = np.linalg.solve(sys, Fh[..., None])[..., 0]
+        Xh = np.einsum("hij,hj->hi", self._inverse(omega, Fh.shape[0]), Fh)
         d1 = 1j * Om
         if n_t % 2 == 0:
             d1 = d1.copy()

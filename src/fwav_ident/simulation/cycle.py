@@ -28,7 +28,7 @@ import numpy as np
 from fwav_ident.exceptions import ConfigError
 from fwav_ident.models import aero, kinematics, structure
 from fwav_ident.models.geartrain import acceleration_power
-from fwav_ident.models.servo import max_speed, stall_torque, supply_current
+from fwav_ident.models.servo import free_speed, max_speed, stall_torque, supply_current
 from fwav_ident.models.wing import Wing
 
 #: Aerodynamic constants (equations.md section 10; config/vehicle.yaml ``vehicle.aero``).
@@ -126,7 +126,7 @@ class CycleResult:
     achieved_frequency_Hz: float = 0.0
     achieved_mean_angle_rad: float = 0.0
     torque_available_Nm: np.ndarray | None = None
-    step_speed_rad_s: np.ndarray | None = None
+    servo_torque_Nm: np.ndarray | None = None
     lift_t_N: np.ndarray | None = None
     thrust_t_N: np.ndarray | None = None
     twist_tip_rad: np.ndarray | None = None
@@ -178,18 +178,20 @@ class _Geometry:
     x_ea: np.ndarray
     x_theta: np.ndarray
     inertia: float
+    added_inertia: float
     edges: np.ndarray
 
 
-def _geometry(wing: Wing, n_strips: int) -> _Geometry:
+def _geometry(wing: Wing, n_strips: int, rho: float) -> _Geometry:
     edges = np.linspace(0.0, wing.semispan_m, n_strips + 1)
     y = 0.5 * (edges[1:] + edges[:-1])
     dy = wing.semispan_m / n_strips
     c = wing.chord(y)
     m = wing.mass_per_span(y)
     inertia = float(np.sum(m * y**2) * dy + wing.hub_inertia_kgm2)
+    added = float(np.sum(0.25 * rho * np.pi * c**2 * y**2) * dy)
     return _Geometry(y, dy, c, m, wing.elastic_axis_frac * c, wing.cg_offset_frac * c, inertia,
-                     edges)
+                     added, edges)
 
 
 def _aero_cycle(phi, phi_dot, phi_ddot, defo, geo, wing, U, theta_a, omega, dt, aer):
@@ -231,26 +233,41 @@ def _rigid_deformation(n_t, n_s):
     return {k: z for k in ("w", "w_dot", "w_ddot", "th", "th_dot", "th_ddot")}
 
 
-def _stroke(drive, inp, torque, speed_args, t, dt, f_eff, n):
-    """Achieved stroke for the present torque; returns phi, step speed, effective frequency."""
-    w_lim = max_speed(torque, inp.voltage_V, **speed_args)
+def _stroke(drive, inp, torque, phi_ddot, geo, servo, t, dt, f_eff, n):
+    """Achieved stroke for the present torque demand.
+
+    Returns phi, phi_dot (None: from differences), effective frequency, servo torque applied,
+    torque available.
+    """
+    v = float(inp.voltage_V)
+    tau_s = float(stall_torque(v, servo["a0"], servo["a1"]))
+    w0 = float(free_speed(v, servo["b0"], servo["b1"]))
     if drive == "servo":
-        phi_c = kinematics.commanded_angle(t, inp.flap_frequency_Hz, inp.amplitude_rad,
-                                           inp.mean_angle_rad)
-        phi, step = kinematics.servo_track(phi_c, w_lim, dt)
-        return phi, step, f_eff, w_lim
+        w = 2.0 * np.pi * inp.flap_frequency_Hz
+        arg = w * t
+        phi_c = inp.mean_angle_rad + inp.amplitude_rad * np.sin(arg)
+        phi_c_d = inp.amplitude_rad * w * np.cos(arg)
+        phi_c_dd = -inp.amplitude_rad * w**2 * np.sin(arg)
+        j_eff = geo.inertia + geo.added_inertia
+        load = torque - j_eff * phi_ddot
+        phi, phi_dot, tau_m, avail = kinematics.servo_track(
+            phi_c, phi_c_d, phi_c_dd, load, inertia=j_eff, stall_torque=tau_s, free_speed=w0,
+            dt=dt)
+        return phi, f_eff, tau_m, avail
     # crank-rocker: speed limit as a function of crank phase from the present grid
+    w_lim = max_speed(torque, v, **{k: float(servo[k]) for k in ("a0", "a1", "b0", "b1")})
     psi_grid = 2.0 * np.pi * np.arange(n) / n
+
     def limit(psi):
         return np.interp(psi, psi_grid, w_lim, period=2.0 * np.pi)
+
     psi, period = kinematics.crank_rocker_track(inp.flap_frequency_Hz, inp.amplitude_rad,
                                                 inp.mean_angle_rad, limit, n)
     t_nom = np.arange(psi.size) / (inp.flap_frequency_Hz * n)
     t_new = np.arange(n) * period / n
     psi_u = np.interp(t_new, t_nom, psi)
     phi = inp.mean_angle_rad + inp.amplitude_rad * np.sin(psi_u)
-    step = (np.roll(phi, -1) - phi) / (period / n)
-    return phi, step, 1.0 / period, w_lim
+    return phi, 1.0 / period, torque, np.full(n, tau_s)
 
 
 def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
@@ -287,8 +304,7 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
     bench = opt["mode"] == "bench"
     U = 0.0 if bench else float(inp.airspeed_m_s)
     n, n_s = int(opt["n_steps"]), int(opt["n_strips"])
-    geo = _geometry(wing, n_s)
-    speed_args = {k: float(servo[k]) for k in ("a0", "a1", "b0", "b1")}
+    geo = _geometry(wing, n_s, float(aer["rho_kg_m3"]))
     f_eff = float(inp.flap_frequency_Hz)
     dt = 1.0 / (f_eff * n)
     t = np.arange(n) * dt
@@ -317,8 +333,8 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
             defo = new if it == 1 or relax_s == 1.0 else {
                 k: defo[k] + relax_s * (new[k] - defo[k]) for k in new}
         torque = _torque(phi_ddot, defo, forces, geo)
-        phi_new, step, f_new, w_lim = _stroke(opt["drive"], inp, torque, speed_args, t, dt,
-                                              f_eff, n)
+        phi_new, f_new, tau_m, avail = _stroke(opt["drive"], inp, torque, phi_ddot, geo, servo,
+                                               t, dt, f_eff, n)
         lift = float(np.mean(forces["lift_t"]))
         amp_scale = max(abs(inp.amplitude_rad), 1e-6)
         change = max(change, float(np.max(np.abs(phi_new - phi))) / amp_scale,
@@ -335,11 +351,11 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
             dt = 1.0 / (f_eff * n)
             t = np.arange(n) * dt
     return _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot,
-                   phi_ddot, forces, defo, torque, step, w_lim, converged, it)
+                   phi_ddot, forces, defo, torque, tau_m, avail, converged, it)
 
 
 def _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot, phi_ddot,
-            forces, defo, torque, step, w_lim, converged, iterations):
+            forces, defo, torque, tau_m, avail, converged, iterations):
     aer, tail, body = opt["aero"], opt["tail"], opt["body"]
     if opt["mode"] == "bench":
         lift_tail, drag = 0.0, 0.0
@@ -361,9 +377,6 @@ def _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot
     stalled = bool(np.any(np.abs(torque) >= tau_s))
     feasible = bool(converged and not stalled
                     and amp >= opt["min_amplitude_ratio"] * abs(inp.amplitude_rad))
-    speed_args = {k: float(servo[k]) for k in ("a0", "a1", "b0", "b1")}
-    from fwav_ident.models.servo import available_torque
-    tau_av = available_torque(step, v, **speed_args)
     lift_w = float(np.mean(forces["lift_t"]))
     thrust = float(np.mean(forces["thrust_t"]))
     w_nodes = defo.get("w_nodes")
@@ -375,11 +388,11 @@ def _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot
         phi_dot=phi_dot, tip_deflection_m=None if w_nodes is None else w_nodes[:, -1],
         bending=w_nodes, net_thrust_N=thrust - drag, lift_wings_N=lift_w,
         lift_tail_N=float(lift_tail), achieved_frequency_Hz=f_eff,
-        achieved_mean_angle_rad=mean_angle, torque_available_Nm=tau_av, step_speed_rad_s=step,
+        achieved_mean_angle_rad=mean_angle, torque_available_Nm=avail, servo_torque_Nm=tau_m,
         lift_t_N=forces["lift_t"], thrust_t_N=forces["thrust_t"],
         twist_tip_rad=defo.get("th_tip"), bending_y_m=defo.get("y_nodes"),
         separation_min=float(np.min(forces["x"])),
-        saturated_fraction=float(np.mean(np.abs(step) >= w_lim * (1 - 1e-9))),
+        saturated_fraction=float(np.mean(np.abs(tau_m) >= avail * (1 - 1e-9))),
         mean_shaft_power_W=float(opt["n_servos"] * np.mean(torque * phi_dot)),
         iterations=iterations,
         info={"stalled": stalled, "stall_torque_Nm": tau_s, "structure": opt["structure"],
