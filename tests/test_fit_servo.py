@@ -190,3 +190,30 @@ def test_i0v_form_recovers_voltage_dependent_no_load_current(tmp_path):
     assert p["k_tau"] == pytest.approx(truth["k_tau"], rel=0.03)
     assert alt["statistics"]["aic"] < default["statistics"]["aic"] - 10
     check_bandwidth(default, truth, voltages_of(runs))
+
+
+def test_residuals_match_the_sensor_noise(fitted):
+    """Weighted residuals have unit variance when the fit is right and the noise model matches."""
+    s = fitted["linear-bandwidth"]["statistics"]
+    assert 0.9 < s["rmse"] < 1.1
+    assert 0.005 < s["rmse_torque_Nm"] < 0.010  # 5 mN m torque, 0.05 rad/s speed noise combined
+
+
+def test_csvwrite_comments_and_sidecar_order(tmp_path):
+    import pandas as pd
+    import yaml
+
+    from fwav_ident.synth.csvwrite import write_log
+
+    df = pd.DataFrame({"Time (ms)": np.arange(3) * 5.0, "Torque [mN*m]": [1.0, np.nan, 2.5]})
+    side = {"synthetic": {"seed": np.int64(3), "truth": {"servo": {"a0": np.float64(-1.0)}}},
+            "servo": {"model": "example-x"}, "kind": "dynamometer"}
+    csv_path, yaml_path = write_log(tmp_path / "a.csv", df, side, ["rig: bench 3", "units: ms"])
+    lines = csv_path.read_text().splitlines()
+    assert lines[:3] == ["# rig: bench 3", "# units: ms", "Time (ms),Torque [mN*m]"]
+    assert lines[4] == "5,"  # NaN as an empty field
+    meta = yaml.safe_load(yaml_path.read_text())
+    assert list(meta) == ["kind", "servo", "synthetic"]
+    assert meta["synthetic"]["seed"] == 3 and isinstance(meta["synthetic"]["truth"]["servo"]["a0"], float)
+    with pytest.raises(ValueError, match="newline"):
+        write_log(tmp_path / "b.csv", df, side, ["two\nlines"])
