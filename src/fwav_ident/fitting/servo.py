@@ -11,9 +11,11 @@ Boundary samples are those with ``saturated == 1``. When a log has no ``saturate
 are **detected** per voltage cluster (samples of a log whose sorted voltages have no gap wider
 than ``voltage_gap_V``): an upper envelope of speed against torque is fitted (the 95th percentile
 of ``|omega|`` in 20 torque bins, a straight line through those), and a sample is on the boundary
-when ``|omega| >= (1 - boundary_tolerance) * omega_line(|tau|) - 3*sigma_speed_rad_s``; the line
-is refitted on the selected samples twice. Partial-command samples at least ~10 % below the line
-are left out.
+when ``|omega| >= (1 - boundary_tolerance) * omega_line(|tau|) - 3*sigma_speed_rad_s``; select and
+refit the line on the selected samples, three passes. Samples more than ``boundary_tolerance``
+(5 %) plus three speed sigmas below the line (partial command) are left out; on the example logs
+the detected set agrees with the logged flag on more than 97 % of the samples (tested).
+``detect_boundary: always`` detects even where a ``saturated`` column exists.
 
 Both parts are one least-squares problem (one residual vector, so one covariance, AIC and BIC):
 torque residuals divided by the effective-variance noise ``sqrt(s_tau^2 + (tau_s/omega_0)^2 s_w^2)``
