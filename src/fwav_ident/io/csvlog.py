@@ -274,9 +274,8 @@ def _check_field_counts(path: Path, dialect: Dialect, layout: Layout, rep: _Repo
                 if not block and (ends.size == 0 or ends[-1] != arr.size - 1):
                     ends = np.append(ends, arr.size)  # last line without newline
                 if b'"' not in chunk:
-                    starts = np.concatenate(([0], ends[:-1] + 1))
-                    dpos = np.flatnonzero(arr == delim[0])
-                    counts = np.searchsorted(dpos, ends) - np.searchsorted(dpos, starts)
+                    before = np.searchsorted(np.flatnonzero(arr == delim[0]), ends)  # delimiters before each end
+                    counts = np.diff(before, prepend=0)
                     numbers = first_line + np.arange(ends.size)
                     bad = np.flatnonzero((counts > expected) & (numbers >= layout.data_line))
                     if bad.size:
