@@ -17,6 +17,7 @@ models:
 
 # Alternative model forms fitted beside the default one (written as <group>.<form>.json).
 alternative_forms:
+  servo: [linear-bandwidth-i0v]
   battery: [kibam]
 
 # Shared rig constants, deep-merged under every sidecar of the kind (the sidecar wins).
