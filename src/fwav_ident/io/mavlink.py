@@ -128,8 +128,9 @@ def read_tlog(path: Path | str, signals: Mapping[str, Any] | None = None) -> Rea
     clock = _estimate_clock(msgs, path, problems)
     info["clock"] = {k: v for k, v in clock.items() if k != "shift"}
     series: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    cache: dict = {}   # (message, name, instance) -> (selected messages, their times)
     for signal, cands in plans.items():
-        got = _first_usable(msgs, cands, clock, signal, overrides.get(signal), path, problems)
+        got = _first_usable(msgs, cands, clock, signal, overrides.get(signal), path, problems, cache)
         if got is not None:
             series[signal] = got
     expected = {s: " or ".join(c.describe() for c in cands) for s, cands in plans.items()}
@@ -271,34 +272,36 @@ def _plan(overrides: Mapping[str, Override], present: list[str] | None, path: Pa
 
 
 def _estimate_clock(msgs: Mapping[str, list], path: Path, problems: list[Problem]) -> dict[str, Any]:
-    """Reference source and host -> vehicle offsets from messages carrying ``time_boot_ms``."""
-    pairs: dict[tuple[int, int], list[tuple[float, float]]] = {}
+    """Reference source and host -> vehicle offsets from messages carrying ``time_boot_ms``.
+
+    The reference is the source (system, component) with the most such messages; every source's
+    offset is the median of ``host - time_boot_ms``, and ``shift`` maps another source's
+    ``time_boot_ms`` onto the reference's clock.
+    """
+    src, host, boot = [], [], []
     for mlist in msgs.values():
-        for m in mlist:
-            boot = getattr(m, "time_boot_ms", None) if "time_boot_ms" in m.fieldnames else None
-            if boot is not None:
-                key = (m.get_srcSystem(), m.get_srcComponent())
-                pairs.setdefault(key, []).append((m._timestamp, boot * 1e-3))
-    if not pairs:
+        if mlist and "time_boot_ms" in mlist[0].fieldnames:
+            src.extend(m.get_srcSystem() * 256 + m.get_srcComponent() for m in mlist)
+            host.extend(m._timestamp for m in mlist)
+            boot.extend(m.time_boot_ms for m in mlist)
+    if not src:
         hosts = [m._timestamp for mlist in msgs.values() for m in mlist]
         t0 = min(hosts) if hosts else 0.0
         problems.append(warn(path, "no_vehicle_clock", "no message carries time_boot_ms; times are "
                              "host (telemetry-log) time from the first packet, not the vehicle clock"))
         return {"reference": "host time from the first packet", "host_offset_s": t0,
                 "shift": {}, "system": None, "n_pairs": 0}
-    ref = max(pairs, key=lambda k: len(pairs[k]))
-    offsets: dict[tuple[int, int], float] = {}
-    spread = 0.0
-    for key, p in pairs.items():
-        arr = np.asarray(p)
-        diff = arr[:, 0] - arr[:, 1]
-        offsets[key] = float(np.median(diff))
-        if key == ref:
-            q75, q25 = np.percentile(diff, [75, 25])
-            spread = float(q75 - q25)
-    return {"reference": f"time_boot_ms of system {ref[0]} component {ref[1]}",
-            "host_offset_s": offsets[ref], "host_offset_iqr_s": spread, "n_pairs": len(pairs[ref]),
-            "system": ref[0], "shift": {k: o - offsets[ref] for k, o in offsets.items()}}
+    keys = np.asarray(src)
+    diff = np.asarray(host) - np.asarray(boot, dtype=np.float64) * 1e-3
+    uniq, counts = np.unique(keys, return_counts=True)
+    ref = int(uniq[np.argmax(counts)])
+    offsets = {(int(k) // 256, int(k) % 256): float(np.median(diff[keys == k])) for k in uniq}
+    ref_key = (ref // 256, ref % 256)
+    q75, q25 = np.percentile(diff[keys == ref], [75, 25])
+    return {"reference": f"time_boot_ms of system {ref_key[0]} component {ref_key[1]}",
+            "host_offset_s": offsets[ref_key], "host_offset_iqr_s": float(q75 - q25),
+            "n_pairs": int(counts.max()), "system": ref_key[0],
+            "shift": {k: o - offsets[ref_key] for k, o in offsets.items()}}
 
 
 def _select(mlist: list, src: Source, system: int | None) -> list:
@@ -335,8 +338,8 @@ def _raw_values(sel: list, src: Source) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _first_usable(msgs: Mapping[str, list], cands: tuple[Source, ...], clock: dict[str, Any],
-                  signal: str, ov: Override | None, path: Path,
-                  problems: list[Problem]) -> tuple[np.ndarray, np.ndarray] | None:
+                  signal: str, ov: Override | None, path: Path, problems: list[Problem],
+                  cache: dict) -> tuple[np.ndarray, np.ndarray] | None:
     """The series from the first candidate source with valid samples.
 
     When the plan starts with an override that yields nothing, warn and use the defaults.
@@ -344,7 +347,11 @@ def _first_usable(msgs: Mapping[str, list], cands: tuple[Source, ...], clock: di
     has_override = ov is not None and len(cands) > len(DEFAULT_SOURCES[signal])
     for i, src in enumerate(cands):
         use_ov = has_override and i == 0
-        sel = _select(msgs.get(src.msg, []), src, clock["system"])
+        key = (src.msg, src.name, src.instance)
+        if key not in cache:
+            chosen = _select(msgs.get(src.msg, []), src, clock["system"])
+            cache[key] = (chosen, _times(chosen, clock) if chosen else np.empty(0))
+        sel, all_times = cache[key]
         if sel and src.field not in sel[0].fieldnames:
             raise fail(path, "unknown_field", f"{signal}: {src.msg} has no field {src.field!r}; "
                        f"expected one of {', '.join(sel[0].fieldnames)}", problems)
@@ -360,7 +367,7 @@ def _first_usable(msgs: Mapping[str, list], cands: tuple[Source, ...], clock: di
             continue
         unit = src.unit if src.unit is not None else type(sel[0]).fieldunits_by_name.get(src.field)
         values = to_canonical(raw[ok], unit, signal, ov if use_ov else None, path, problems)
-        times = _times(sel, clock)[ok]
+        times = all_times[ok]
         if "time_boot_ms" not in sel[0].fieldnames:
             times, values = _collapse_bursts(times, values, signal, src, path, problems)
         return times, values

@@ -248,8 +248,14 @@ def _decode(plans, topics, decoded: _Decoded, overrides, path, problems):
             if not _applies(src, topics, default=not use_ov):
                 continue
             t, objs = decoded.get(src.topic, src.encoding)
-            fields = [_get(o, src.field) for o in objs]
-            vals = np.array([_number(v) for v in fields], dtype=np.float64)
+            if src.encoding == "json" and "." not in src.field:
+                fields = [o.get(src.field) for o in objs]
+            else:
+                fields = [_get(o, src.field) for o in objs]
+            try:   # fast path: all numbers (None becomes NaN)
+                vals = np.array(fields, dtype=np.float64)
+            except (TypeError, ValueError):
+                vals = np.array([_number(v) for v in fields], dtype=np.float64)
             ok = ~np.isnan(vals)
             n_text = sum(1 for v, good in zip(fields, ok, strict=True) if not good and _is_text(v))
             if n_text:
