@@ -23,7 +23,7 @@ from fwav_ident.signal.segments import (
     SteadyBands,
     find_steady_segments,
     fit_periodic,
-    signal_series,
+    split_signals,
 )
 
 #: Standard gravity. [m/s^2]
@@ -141,13 +141,12 @@ def lift_from_climb(mass, climb_acceleration, roll, g=G0):
     return np.asarray(mass, dtype=float) * (g + np.asarray(climb_acceleration, dtype=float)) / np.cos(roll)
 
 
-def _window(table: pd.DataFrame, name: str, t0: float, t1: float) -> tuple[np.ndarray, np.ndarray] | None:
-    s = signal_series(table, name)
-    if s is None:
+def _window(series: dict, name: str, t0: float, t1: float) -> tuple[np.ndarray, np.ndarray] | None:
+    if name not in series:
         return None
-    t, y = s
-    keep = (t >= t0) & (t <= t1)
-    return (t[keep], y[keep]) if keep.sum() >= 2 else None
+    t, y = series[name]
+    i0, i1 = np.searchsorted(t, [t0, t1], side="left")[0], np.searchsorted(t, t1, side="right")
+    return (t[i0:i1], y[i0:i1]) if i1 - i0 >= 2 else None
 
 
 def _mean(table, name, t0, t1) -> float | None:
@@ -185,9 +184,11 @@ def _mean_of(*values):
     return float(np.mean(vals)) if vals else None
 
 
-def analyse_segment(table: pd.DataFrame, t0: float, t1: float, *, mass_kg: float, semi_span_m: float | None,
-                    options: PlungeOptions) -> tuple[dict, dict]:
+def analyse_segment(table: pd.DataFrame | dict, t0: float, t1: float, *, mass_kg: float,
+                    semi_span_m: float | None, options: PlungeOptions) -> tuple[dict, dict]:
     """Measurements of one steady segment, in the contract's segment shape, plus the cycle waveforms.
+
+    ``table`` is the long-format flight table or its ``split_signals`` dict.
 
     Returns
     -------
@@ -198,6 +199,8 @@ def analyse_segment(table: pd.DataFrame, t0: float, t1: float, *, mass_kg: float
         ``{"left"|"right": {"frequency_Hz", "phase", "plunge_rad", "t0_s"}}``, the fitted one-cycle
         plunge waveform of each wing (seed 000 Fig. 19, measured side).
     """
+    if isinstance(table, pd.DataFrame):
+        table = split_signals(table)
     left = _plunge(table, "plunge_left_rad", t0, t1, options, None)
     right = _plunge(table, "plunge_right_rad", t0, t1, options, None)
     freq = _mean_of(*(w.frequency_Hz for w in (left, right) if w is not None))
@@ -268,12 +271,12 @@ def analyse_flight(table: pd.DataFrame, *, run_id: str, mass_kg: float, semi_spa
     cycles : dict
         Per segment index (as a string), the fitted one-cycle plunge waveforms.
     """
-    present = set(table["signal"].unique())
-    missing = [s for s in FLIGHT_SIGNALS if s not in present]
-    search = find_steady_segments(table, bands)
+    series = split_signals(table)
+    missing = [s for s in FLIGHT_SIGNALS if s not in series]
+    search = find_steady_segments(series, bands)
     segments, cycles, notes = [], {}, []
     for t0, t1 in search.segments:
-        seg, cyc = analyse_segment(table, t0, t1, mass_kg=mass_kg, semi_span_m=semi_span_m, options=options)
+        seg, cyc = analyse_segment(series, t0, t1, mass_kg=mass_kg, semi_span_m=semi_span_m, options=options)
         if cyc:
             cycles[str(len(segments))] = cyc
         segments.append(seg)
