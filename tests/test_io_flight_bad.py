@@ -225,3 +225,56 @@ def test_override_with_unknown_field_is_error(tmp_path):
         read_tlog(path, signals={"airspeed": {"source": "VFR_HUD.airsped"}})
     p = problem(err.value, "unknown_field")
     assert "airsped" in p.message and "groundspeed" in p.message
+
+
+BATTERY_STATE_MSGDEF = """std_msgs/Header header
+float32 voltage
+float32 temperature
+float32 current
+float32 charge
+float32 capacity
+float32 design_capacity
+float32 percentage
+uint8 power_supply_status
+uint8 power_supply_health
+uint8 power_supply_technology
+bool present
+float32[] cell_voltage
+float32[] cell_temperature
+string location
+string serial_number
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+"""
+
+
+def test_ros2_battery_state_current_negated(tmp_path):
+    """ROS BatteryState reports discharge as negative current: the reader flips the sign."""
+    from mcap_ros2.writer import Writer
+
+    path = tmp_path / "ros2.mcap"
+    with path.open("wb") as fh:
+        writer = Writer(fh)
+        schema = writer.register_msgdef("sensor_msgs/msg/BatteryState", BATTERY_STATE_MSGDEF)
+        for k in range(40):
+            t_ns = 2_000_000_000 + k * 50_000_000
+            msg = {"header": {"stamp": {"sec": t_ns // 10**9, "nanosec": t_ns % 10**9}, "frame_id": "bat"},
+                   "voltage": 7.9 - 0.001 * k, "temperature": 25.0, "current": -3.25, "charge": 0.5,
+                   "capacity": 0.85, "design_capacity": 0.85, "percentage": 0.6,
+                   "power_supply_status": 2, "power_supply_health": 1, "power_supply_technology": 3,
+                   "present": True, "cell_voltage": [3.95, 3.95], "cell_temperature": [],
+                   "location": "", "serial_number": ""}
+            writer.write_message("/battery", schema, msg, log_time=t_ns, publish_time=t_ns)
+        writer.finish()
+    res = read_mcap(path)
+    t = res.table.loc[res.table["signal"] == "current_A", "time_s"].to_numpy()
+    np.testing.assert_allclose(values(res, "current_A"), 3.25)
+    np.testing.assert_allclose(values(res, "voltage_V"), 7.9 - 0.001 * np.arange(40), atol=1e-6)
+    np.testing.assert_allclose(t, 2.0 + 0.05 * np.arange(40), atol=1e-9)
+    assert res.info["channels"] == ["/battery"]
