@@ -208,3 +208,21 @@ def test_flight_signal_keys_match_nomenclature():
     common = json.loads(resources.files("fwav_ident.schemas").joinpath("sidecar_common.json").read_text())
     assert set(common["$defs"]["signals"]["properties"]) == set(FLIGHT_SIGNAL_KEYS)
     assert set(schema_for("flight")["properties"]["signals"]) == {"$ref"}
+
+
+def test_error_in_a_default_says_so(tmp_path):
+    write_yaml(tmp_path / "x.yaml", "kind: discharge\nbattery: {type: t, cells_series: 2}\n")
+    (p,) = _problems(tmp_path / "x.csv", "discharge", {"battery": {"capacity_mAh": "lots"}})
+    assert (p.code, p.where["key"]) == ("wrong_type", "battery.capacity_mAh")
+    assert "from config defaults.discharge" in p.message
+
+
+def test_use_exclude_and_columns_keys(tmp_path):
+    write_yaml(tmp_path / "x.yaml", EXAMPLES["discharge"] + "use: {start_s: 10, end_s: 3000}\n"
+               "exclude: {reason: connector fell off}\ncolumns:\n  current: {name: Ibatt, unit: mA, scale: -1}\n"
+               "csv: {delimiter: \"\\t\", header: false, names: [t, Ibatt], skip_rows: 2}\n")
+    meta, _, _ = load_sidecar(tmp_path / "x.csv", "discharge", {})
+    assert meta["use"] == {"start_s": 10, "end_s": 3000} and meta["csv"]["delimiter"] == "\t"
+    write_yaml(tmp_path / "y.yaml", EXAMPLES["discharge"] + "exclude: {}\ncolumns: {volt: {name: V}}\n")
+    got = {(p.code, p.where["key"]) for p in _problems(tmp_path / "y.csv", "discharge")}
+    assert got == {("missing_field", "exclude.reason"), ("unknown_key", "columns.volt")}
