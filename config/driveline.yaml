@@ -24,7 +24,7 @@ driveline:
   useful_band_Hz: [16.0, 26.0]
   # Discrete feasible gear ratios (Fig. 13), spring stiffness as multiples of the rig spring (Fig. 14),
   # and the vectorised gear x spring grid.
-  gear_ratios: [4, 6, 8, 9, 10, 11, 12, 13, 14, 15, 16, 18, 20, 22, 24, 26, 28, 30, 32, 36, 40]
+  gear_ratios: [1, 2, 3, 4, 6, 8, 9, 10, 11, 12, 13, 14, 15, 16, 18, 20, 22, 24, 26, 28, 30, 32, 36, 40]
   spring_factor: {min: 0.5, max: 2.0, n: 31}
   grid:
     gear_ratio: {min: 2.0, max: 40.0, n: 50}

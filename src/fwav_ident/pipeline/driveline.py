@@ -267,19 +267,22 @@ def sensitivity(param_path: str, out_gear: str, out_spring: str, out_grid: str, 
                                          "spring_Nm_per_rad": springs, **_op_columns(s)}))
         n_best, e_best = sim.best_feasible(gears, g["efficiency"], g["feasible"])
         k_best, ek_best = sim.best_feasible(springs, s["efficiency"], s["feasible"])
-        eff_at = {f"{n:g}": float(np.interp(n, gears, g["efficiency"])) for n in (10, 13, 15)}
+        at = sim.resonant_efficiency(np.array([10.0, 13.0, 15.0]), p["K_s"], J_G=J_G, J_m=J_m, **common)
+        eff_at = {f"{n:g}": float(e) for n, e in zip((10, 13, 15), at["efficiency"], strict=True)}
+        feas_at = {f"{n:g}": bool(e) for n, e in zip((10, 13, 15), at["feasible"], strict=True)}
         feas_g, feas_s = g["feasible"].astype(bool), s["feasible"].astype(bool)
         summary["readings"][reading] = {
             "J_m_kg_m2": J_m, "J_G_kg_m2": J_G,
             "J_s_at_reference_N_kg_m2": float(sim.total_inertia(p["N"], p["J_L"], J_G, J_m)),
             "J_s_identified_kg_m2": p["J_s"],
             "consistent_with_reference_N": bool(p["J_s"] - p["J_L"] - p["N"] ** 2 * J_m >= 0),
-            "best_gear_ratio": n_best, "best_gear_efficiency": e_best, "efficiency_at": eff_at,
+            "best_gear_ratio": n_best, "best_gear_efficiency": e_best, "efficiency_at": eff_at, "feasible_at": feas_at,
             "gear_efficiency_range": _range(g["efficiency"], feas_g),
             "feasible_gear_ratios": gears[feas_g].tolist(),
             "best_spring_Nm_per_rad": k_best, "best_spring_efficiency": ek_best,
             "spring_efficiency_range": _range(s["efficiency"], feas_s)}
     summary["timing_s"]["gear_and_spring"] = time.perf_counter() - t0
+    summary["motor_side_friction"] = _friction_for_optimum(p, cfg, 13.0)
     t1 = time.perf_counter()
     J_m = _readings(cfg)[chosen]
     J_G = float(sim.gear_inertia(p["J_s"], p["J_L"], J_m, p["N"]))
@@ -309,6 +312,27 @@ def sensitivity(param_path: str, out_gear: str, out_spring: str, out_grid: str, 
                 fig_spring)
     save_figure(grid_figure(n_grid, k_grid, grid["efficiency"], grid["feasible"]), fig_grid)
     return summary
+
+
+def _friction_for_optimum(p: dict, cfg: dict, target_N: float) -> dict[str, Any]:
+    """Share of ``B_l`` that would have to scale with ``N**2`` (motor-side friction) for the
+    unconstrained efficiency optimum to sit at ``target_N`` (with constant ``B_l`` the efficiency
+    at resonance rises monotonically with ``N``: copper loss falls as ``1/N**2``)."""
+    fractions = np.linspace(0.0, 1.0, 201)[:, None]
+    N = np.linspace(1.0, 80.0, 791)[None, :]
+    J_m = _readings(cfg)[cfg["motor_inertia"]["reading"]]
+    J_G = float(sim.gear_inertia(p["J_s"], p["J_L"], J_m, p["N"]))
+    b_l = p["B_l"] * ((1 - fractions) + fractions * (N / p["N"]) ** 2)
+    op = sim.resonant_efficiency(N, p["K_s"], cfg["sensitivity_velocity_m_s"], p["r_ac"], p["J_L"],
+                                 J_G, J_m, b_l, p["B_aero"], p["K_t"], p["R"])
+    n_opt = N[0, np.argmax(op["efficiency"], axis=1)]
+    inside = (n_opt > N[0, 0]) & (n_opt < N[0, -1])
+    f = fractions[:, 0]
+    ok = inside & np.isfinite(n_opt)
+    frac = (float(np.interp(target_N, n_opt[ok][::-1], f[ok][::-1]))
+            if ok.any() and n_opt[ok].min() <= target_N <= n_opt[ok].max() else None)
+    return {"target_gear_ratio": target_N, "fraction_for_target": frac,
+            "fractions": f[::20].tolist(), "optimum_gear_ratio": n_opt[::20].tolist()}
 
 
 def _op_columns(op: dict) -> dict[str, np.ndarray]:

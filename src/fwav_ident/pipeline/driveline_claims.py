@@ -12,8 +12,16 @@ import math
 import pandas as pd
 
 
+def _ok(x) -> bool:
+    return x is not None and math.isfinite(x)
+
+
 def _pct(x: float) -> str:
-    return "n/a" if x is None or not math.isfinite(x) else f"{100 * x:+.2f} %"
+    return f"{100 * x:+.2f} %" if _ok(x) else "n/a"
+
+
+def _g(x, fmt="g") -> str:
+    return format(x, fmt) if _ok(x) else "none feasible"
 
 
 def _row(claim, paper, ours, agrees, source):
@@ -66,10 +74,10 @@ def build_claims(ext: pd.DataFrame, summ: pd.DataFrame, torque: dict, sens: dict
     r = sens["readings"][chosen]
     n_best = r["best_gear_ratio"]
     e13 = r["efficiency_at"].get("13")
-    near = math.isfinite(n_best) and 12 <= n_best <= 14
+    near = _ok(n_best) and 12 <= n_best <= 14
     rows.append(_row("gear ratio close to 13 gives the best efficiency",
                      "N about 13 (the motor can supply the torque)",
-                     f"reading {chosen}: best feasible N = {n_best:g} (efficiency {r['best_gear_efficiency']:.3f}); "
+                     f"reading {chosen}: best feasible N = {_g(n_best)} (efficiency {_g(r['best_gear_efficiency'], '.3f')}); "
                      f"efficiency at N = 13: {e13:.3f}; feasible N: {_span(r['feasible_gear_ratios'])}",
                      "yes" if near else "no", "S1 3.2.4, L455-468 (item 32)"))
     e10, e15 = r["efficiency_at"].get("10"), r["efficiency_at"].get("15")
@@ -83,12 +91,23 @@ def build_claims(ext: pd.DataFrame, summ: pd.DataFrame, torque: dict, sens: dict
         ro = sens["readings"][o]
         rows.append(_row(f"gear-ratio optimum under the other rotor-inertia reading ({o})",
                          "N about 13",
-                         f"J_m = {ro['J_m_kg_m2']:.2g} kg m^2: best feasible N = {ro['best_gear_ratio']:g}; "
+                         f"J_m = {ro['J_m_kg_m2']:.2g} kg m^2: best feasible N = {_g(ro['best_gear_ratio'])} "
+                         f"(feasible N: {_span(ro['feasible_gear_ratios'])}); "
                          f"J_s at the sidecar N = {ro['J_s_at_reference_N_kg_m2']:.3g} vs identified "
                          f"{ro['J_s_identified_kg_m2']:.3g} kg m^2 "
                          f"({'consistent' if ro['consistent_with_reference_N'] else 'inconsistent'})",
-                         "yes" if math.isfinite(ro["best_gear_ratio"]) and 12 <= ro["best_gear_ratio"] <= 14 else "no",
+                         "yes" if _ok(ro["best_gear_ratio"]) and 12 <= ro["best_gear_ratio"] <= 14 else "no",
                          "S1 L247-250 vs equations.md 4.5"))
+    mf = sens.get("motor_side_friction") or {}
+    if mf:
+        frac = mf.get("fraction_for_target")
+        rows.append(_row("what would put the gear-ratio optimum near 13",
+                         "(not discussed)",
+                         "with constant B_l the resonant efficiency rises with N (copper loss ~ 1/N^2) until "
+                         "f0 leaves the band; an optimum at N = 13 needs "
+                         + (f"{100 * frac:.1f} % of B_l on the motor side (scaling with N^2)" if _ok(frac)
+                            else "an N-dependent loss our model does not have"),
+                         "n/a", "this work"))
     rg, rs = r["gear_efficiency_range"], r["spring_efficiency_range"]
     if rg is not None and rs is not None:
         rows.append(_row("gear ratio matters more than spring stiffness",

@@ -12,7 +12,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from fwav_ident.models.driveline import harmonic_response
-from fwav_ident.plotting.report_style import load_colour
+from fwav_ident.plotting.report_style import load_colour as _report_load_colour
 from fwav_ident.signal.sinefit import dwell_sine_fits
 from fwav_ident.simulation.driveline import drive_parameters
 
@@ -22,6 +22,21 @@ LOAD_TYPES: dict[str, str] = {
     "wing_2dof": "Load 2: wings, 2 DOF (Fig. 8)",
     "wing_1dof": "Load 3: wings, 1 DOF at 90 deg (Fig. 9)",
 }
+
+
+#: Seed 001 table names -> keys of the report palette (Table 1: beam 1 is the 80 mm beam, ...).
+LOAD_ALIASES: dict[str, str] = {"beam1": "beam80", "beam2": "beam75", "beam3": "beam68"}
+
+
+def load_colour(name: str) -> str:
+    """Colour of a load from the report's palette (:mod:`fwav_ident.plotting.report_style`).
+
+    The ``example-`` prefix of the synthetic groups is ignored and seed 001's table names are
+    mapped to the palette's keys, so ``example-beam1`` and a lab's ``beam80`` share a colour.
+    """
+    key = "".join(ch for ch in str(name).lower() if ch.isalnum())
+    key = key.removeprefix("example")
+    return _report_load_colour(LOAD_ALIASES.get(key, key))
 
 
 def model_curve(p: dict, frequency_Hz, current_amplitude):
@@ -73,8 +88,12 @@ def frequency_response_figure(loads: list[dict]) -> Figure:
                     alpha=0.5)
             _mark_frequencies(ax, ld["f0_Hz"], ld.get("f_peak_Hz"), c)
             ax.plot([], [], "o-", color=c, label=f"{ld['name']} (f0 {ld['f0_Hz']:.2f} Hz)")
-        ax.legend(loc="upper right")
-    axes[0].set_ylabel("stroke amplitude [deg]")
+        if group:
+            ax.legend(loc="upper right")
+    for ax in axes:
+        ax.axhline(90.0, color="#6e7781", lw=0.8)
+        ax.set_ylim(0, 100)
+    axes[0].set_ylabel("stroke amplitude [deg] (grey: 90 deg limit)")
     fig.suptitle("Constant-current sweeps: markers measured, lines model at each dwell's current; "
                  "thin: model at the full current; dashed f0, dotted peak", fontsize=9)
     return fig

@@ -109,8 +109,11 @@ def dwell_currents(spec: SweepSpec) -> np.ndarray:
     return np.where(np.abs(f - f0) <= spec.low_band_Hz, spec.current_low_A, spec.current_A)
 
 
-def simulate_sweep(spec: SweepSpec, rng: np.random.Generator) -> pd.DataFrame:
+def simulate_sweep(spec: SweepSpec, rng: np.random.Generator, *, rtol: float = 1e-10) -> pd.DataFrame:
     """Integrate a sweep dwell by dwell and sample it with the rig's sensors (canonical names).
+
+    ``rtol`` is the integrator's relative tolerance (1e-10 for the shipped files; 1e-8 already
+    keeps the integration error far below the sensor noise).
 
     Returns
     -------
@@ -135,7 +138,7 @@ def simulate_sweep(spec: SweepSpec, rng: np.random.Generator) -> pd.DataFrame:
         tk = np.clip(tk + np.clip(rng.normal(0, JITTER_S, n), -4 * JITTER_S, 4 * JITTER_S),
                      t0, t0 + spec.dwell_s)
         tk = np.maximum.accumulate(tk)
-        sol = solve_ivp(rhs, (t0, t0 + spec.dwell_s), y, method="DOP853", rtol=1e-10, atol=1e-13,
+        sol = solve_ivp(rhs, (t0, t0 + spec.dwell_s), y, method="DOP853", rtol=rtol, atol=1e-13,
                         dense_output=True)
         phi, dphi = sol.sol(tk)
         y = sol.y[:, -1]
