@@ -469,6 +469,21 @@ def _sample_rates(t: np.ndarray, names: list[str]) -> dict[str, float]:
     return {name: rate for name in names if name != "time_s"}
 
 
+def _canonical_columns(frame: pd.DataFrame, specs: dict[str, ColumnSpec],
+                       factors: dict[str, tuple[float, float]], rep: _Reporter) -> dict[str, np.ndarray]:
+    """Canonical name -> float64 values in the canonical unit, calibration applied."""
+    cols: dict[str, np.ndarray] = {}
+    for key, spec in specs.items():
+        series = frame[spec.source]
+        if spec.unit == _ISO or (key == "time" and pd.api.types.is_datetime64_any_dtype(series)):
+            values = _seconds(series, spec, rep)
+        else:
+            values = _numeric(series, spec, rep)
+        f, o = factors[key]
+        cols[spec.canonical] = values if (f, o) == (1.0, 0.0) else values * f + o
+    return cols
+
+
 # ------------------------------------------------------------------------------------ public API
 def read_csv_log(path: str | Path, kind: str, sidecar: dict) -> ReadResult:
     """Read one bench CSV log into the canonical wide table.
@@ -533,15 +548,7 @@ def read_csv_log(path: str | Path, kind: str, sidecar: dict) -> ReadResult:
     if frame.empty:
         raise rep.error("header_only", "no data rows after the header (expected at least two samples)",
                         line=layout.header_line)
-    cols: dict[str, np.ndarray] = {}
-    for key, spec in specs.items():
-        series = frame[spec.source]
-        if spec.unit == _ISO or (key == "time" and pd.api.types.is_datetime64_any_dtype(series)):
-            values = _seconds(series, spec, rep)
-        else:
-            values = _numeric(series, spec, rep)
-        f, o = factors[key]
-        cols[spec.canonical] = values if (f, o) == (1.0, 0.0) else values * f + o
+    cols = _canonical_columns(frame, specs, factors, rep)
     rows_read = len(frame)
     del frame
     if "encoder_count" in cols:
