@@ -181,3 +181,13 @@ def test_empty_table_and_non_csv_kind(tmp_path):
     assert all(tab[c].dtype == np.float64 for c in tab.columns)
     with pytest.raises(ValueError, match="not a CSV kind"):
         read_csv_log(tmp_path / "x.tlog", "flight", {})
+
+
+def test_declared_utf16_is_text_not_binary(tmp_path, rng):
+    cols = discharge_columns(rng, n=60)
+    log = write_csv(tmp_path / "w.csv", cols, encoding="utf-16")
+    tab = read_csv_log(log, "discharge", {**DISCHARGE_META, "csv": {"encoding": "utf-16"}}).table
+    np.testing.assert_allclose(tab["current_A"], cols["current_A"], rtol=1e-12)
+    with pytest.raises(LogRejected) as exc:
+        read_csv_log(log, "discharge", DISCHARGE_META)   # undeclared: NUL bytes
+    assert exc.value.problems[0].code == "binary_file"

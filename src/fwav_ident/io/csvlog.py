@@ -140,7 +140,8 @@ def _check_head(path: Path, dialect: Dialect) -> str:
     if not head.strip():
         raise rep.error("empty_file", "the file is empty (expected a header line and data rows)")
     controls = sum(head.count(bytes([b])) for b in (*range(0, 9), 11, 12, *range(14, 32)))
-    if b"\x00" in head or controls > 0.01 * len(head):
+    wide = dialect.codec.lower().replace("_", "-").startswith(("utf-16", "utf-32", "utf16", "utf32"))
+    if not wide and (b"\x00" in head or controls > 0.01 * len(head)):
         first = next(i for i, b in enumerate(head) if b < 9 or b in (11, 12) or 14 <= b < 32)
         raise rep.error("binary_file", f"binary data, not CSV text (control byte 0x{head[first]:02x} at byte "
                         f"offset {first}); expected {dialect.encoding} text with one row per line",
