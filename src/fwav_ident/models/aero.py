@@ -116,7 +116,7 @@ def gk_periodic(alpha_e, alpha_e_dot, speed, chord, dt, a1, alpha_star, k1, k2):
     """Periodic steady state of the Goman–Khrabrov separation-point ODE over one cycle.
 
     Solves ``tau1 dx/dt + x = x0(alpha_e - tau2 alpha_e_dot)`` (eq. 13) with ``tau1 = k1 c/V``,
-    ``tau2 = k2 c/V`` exactly for piecewise-linear forcing averaged over each step, and closes
+    ``tau2 = k2 c/V`` exactly for forcing linear within each step, and closes
     the linear recurrence ``x[k+1] = a_k x[k] + b_k`` with ``x[n] = x[0]`` (no transient cycles).
 
     Parameters
@@ -148,10 +148,12 @@ def gk_periodic(alpha_e, alpha_e_dot, speed, chord, dt, a1, alpha_star, k1, k2):
     tau1 = k1 * c / v
     tau2 = k2 * c / v
     forcing = gk_quasi_steady(np.asarray(alpha_e) - tau2 * np.asarray(alpha_e_dot), a1, alpha_star)
-    rate = 1.0 / tau1
-    rate_step = 0.5 * (rate + np.roll(rate, -1, axis=0))
-    a = np.exp(-rate_step * dt)
-    b = (1.0 - a) * 0.5 * (forcing + np.roll(forcing, -1, axis=0))
+    # exact step for forcing linear in time (first-order hold), step-averaged time constant
+    tau_step = 0.5 * (tau1 + np.roll(tau1, -1, axis=0))
+    a = np.exp(-dt / tau_step)
+    f_next = np.roll(forcing, -1, axis=0)
+    slope_tau = tau_step * (f_next - forcing) / dt
+    b = f_next - a * forcing - (1.0 - a) * slope_tau
     n = a.shape[0]
     # x_n = A x_0 + B; periodicity x_n = x_0
     big_a = np.ones(a.shape[1:])

@@ -16,7 +16,7 @@ The cycle is periodic, and the structure is linear, so its periodic response is 
 harmonic responses. Two discretisations of the same continuous problem are provided:
 
 - ``"fd"`` (:class:`FiniteElementSolver`): Galerkin finite elements on the aero strips (cubic
-  Hermite bending, linear twist), one small complex linear solve per harmonic; fast.
+  Hermite bending, quadratic twist), one small complex linear solve per harmonic; fast.
 - ``"bvp"`` (:class:`BVPSolver`): for each harmonic the spatial boundary-value problem is solved
   with ``scipy.integrate.solve_bvp`` (the collocation solver family S0 uses, Shampine et al.),
   i.e. the BVP of every time step of the cycle, diagonalised by the discrete Fourier transform.
@@ -113,21 +113,22 @@ def linear_aero_coefficients(chord, elastic_axis, *, airspeed, reference_speed, 
 
 
 def _hermite(xi, h):
-    """Shape functions of one element at local coordinates ``xi`` (rows) for the six local dofs
-    ``[w0, w0', th0, w1, w1', th1]``: values, first and second y-derivatives of w, and th."""
+    """Shape functions of one element at local coordinates ``xi`` for the seven local dofs
+    ``[w0, w0', th0, w1, w1', th1, th_b]`` (cubic Hermite bending; quadratic twist with an
+    internal bubble dof): w, w', w'', th, th'."""
     xi = np.asarray(xi, dtype=float)
     h = np.asarray(h, dtype=float)
     xi, h = np.broadcast_arrays(xi, h)
     hd = h[..., None]
     z = np.zeros_like(xi)
     nw = np.stack([1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3), z,
-                   3 * xi**2 - 2 * xi**3, h * (-(xi**2) + xi**3), z], axis=-1)
+                   3 * xi**2 - 2 * xi**3, h * (-(xi**2) + xi**3), z, z], axis=-1)
     dw = np.stack([-6 * xi + 6 * xi**2, h * (1 - 4 * xi + 3 * xi**2), z,
-                   6 * xi - 6 * xi**2, h * (-2 * xi + 3 * xi**2), z], axis=-1) / hd
-    d2w = np.stack([-6 + 12 * xi, h * (-4 + 6 * xi), z, 6 - 12 * xi, h * (-2 + 6 * xi), z],
+                   6 * xi - 6 * xi**2, h * (-2 * xi + 3 * xi**2), z, z], axis=-1) / hd
+    d2w = np.stack([-6 + 12 * xi, h * (-4 + 6 * xi), z, 6 - 12 * xi, h * (-2 + 6 * xi), z, z],
                    axis=-1) / hd**2
-    nt = np.stack([z, z, 1 - xi, z, z, xi], axis=-1)
-    dt = np.stack([z, z, -np.ones_like(xi), z, z, np.ones_like(xi)], axis=-1) / hd
+    nt = np.stack([z, z, 1 - xi, z, z, xi, 4 * xi * (1 - xi)], axis=-1)
+    dt = np.stack([z, z, -np.ones_like(xi), z, z, np.ones_like(xi), 4 - 8 * xi], axis=-1) / hd
     return nw, dw, d2w, nt, dt
 
 
@@ -159,7 +160,7 @@ class _Discretisation:
 
 
 class FiniteElementSolver(_Discretisation):
-    """Galerkin finite elements (cubic Hermite bending + linear twist) on the aero strips.
+    """Galerkin finite elements (cubic Hermite bending + quadratic twist) on the aero strips.
 
     Selected by ``structure="fd"``. Exact nodal deflections for a uniform cantilever under
     uniform load; see the module docstring for the equations.
@@ -168,7 +169,7 @@ class FiniteElementSolver(_Discretisation):
     def __init__(self, wing, edges, aero_constants, airspeed, amplitude, frequency):
         super().__init__(wing, edges, aero_constants, airspeed, amplitude, frequency)
         n_e = self.n_s
-        self.ndof = 3 * n_e
+        self.ndof = 4 * n_e      # w, w', th at nodes 1..n_e plus one twist bubble per element
         shape = (self.ndof, self.ndof)
         self.K_el, self.K_geo, self.M = (np.zeros(shape) for _ in range(3))
         self.A = [np.zeros(shape) for _ in range(3)]  # aero linearisation, orders 0..2
@@ -181,9 +182,10 @@ class FiniteElementSolver(_Discretisation):
         self._assemble()
 
     def _dofs(self, e):
+        bubble = 3 * self.n_s + e
         idx = np.array([3 * (e - 1), 3 * (e - 1) + 1, 3 * (e - 1) + 2,
-                        3 * e, 3 * e + 1, 3 * e + 2])
-        return idx if e > 0 else idx[3:], slice(0, 6) if e > 0 else slice(3, 6)
+                        3 * e, 3 * e + 1, 3 * e + 2, bubble])
+        return (idx, slice(0, 7)) if e > 0 else (idx[3:], slice(3, 7))
 
     def _assemble(self):
         T = self.wing.tension_N
@@ -300,7 +302,8 @@ class FiniteElementSolver(_Discretisation):
         w_nodes = x @ self.P_nodes.T
         return {"w": x @ self.Pw.T, "w_dot": x_dot @ self.Pw.T, "w_ddot": x_ddot @ self.Pw.T,
                 "th": x @ self.Pt.T, "th_dot": x_dot @ self.Pt.T, "th_ddot": x_ddot @ self.Pt.T,
-                "w_nodes": w_nodes, "th_tip": x[:, -1], "y_nodes": self.edges.copy(),
+                "w_nodes": w_nodes, "th_tip": x[:, 3 * self.n_s - 1],
+                "y_nodes": self.edges.copy(),
                 "x": x, "x_dot": x_dot, "x_ddot": x_ddot}
 
 
@@ -324,7 +327,8 @@ class BVPSolver(_Discretisation):
     def _interp_c(y, xp, fp):
         return np.interp(y, xp, fp.real) + 1j * np.interp(y, xp, fp.imag)
 
-    def solve_harmonic(self, Omega, q_hat, p_hat, rigid_hat, old=None, guess=None):
+    def solve_harmonic(self, Omega, q_hat, p_hat, rigid_hat, old=None, guess=None,
+                       with_aero=True):
         """Solve one harmonic's BVP.
 
         Parameters
@@ -339,6 +343,8 @@ class BVPSolver(_Discretisation):
             ``old(y) -> (W, Th)`` of the previous iterate (preconditioner correction).
         guess : object, optional
             A previous ``solve_bvp`` solution to start from.
+        with_aero : bool
+            Include the linearised-aero preconditioner (False: the bare structure).
 
         Returns
         -------
@@ -354,7 +360,8 @@ class BVPSolver(_Discretisation):
 
         def coeffs(y):
             s = self.section(y)
-            P_w, Q_w, P_th, Q_th = (np.tensordot(ords, a, axes=1) for a in s["aero"])
+            P_w, Q_w, P_th, Q_th = (np.tensordot(ords, a, axes=1) * with_aero
+                                    for a in s["aero"])
             z_ww = -(Omega**2) * s["m"] - P_w
             z_wt = Omega**2 * s["m"] * s["x_th"] - Q_w
             z_tw = Omega**2 * s["m"] * s["x_th"] - P_th
@@ -396,7 +403,8 @@ class BVPSolver(_Discretisation):
     def static_response(self, load_per_span, moment_per_span=None):
         """Static deflection and twist under strip loads (harmonic 0), like the FE solver."""
         p = np.zeros(self.n_s) if moment_per_span is None else np.asarray(moment_per_span)
-        sol = self.solve_harmonic(0.0, np.asarray(load_per_span) + 0j, p + 0j, 0.0)
+        sol = self.solve_harmonic(0.0, np.asarray(load_per_span) + 0j, p + 0j, 0.0,
+                                  with_aero=False)
         return {"w_nodes": sol.sol(self.edges)[0], "w": sol.sol(self.y_mid)[0],
                 "th": sol.sol(self.y_mid)[4]}
 
