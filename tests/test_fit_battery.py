@@ -116,11 +116,15 @@ def test_ripple_handled_by_raw_rate_term_not_by_mean_current(example_runs, fitte
 
 
 def test_both_forms_fitted_on_the_same_points_and_compared(fitted):
-    assert list(fitted) == ["rate-kernel", "kibam"]
+    assert list(fitted) == ["rate-kernel", "kibam", "two-rc"]
     n = {f: d["statistics"]["n_points"] for f, d in fitted.items()}
     assert len(set(n.values())) == 1
-    assert fitted["rate-kernel"]["statistics"]["aic"] < fitted["kibam"]["statistics"]["aic"]
+    for alt_form in ("kibam", "two-rc"):                         # the true form wins
+        assert fitted["rate-kernel"]["statistics"]["aic"] < fitted[alt_form]["statistics"]["aic"]
+        assert fitted["rate-kernel"]["statistics"]["bic"] < fitted[alt_form]["statistics"]["bic"]
     assert set(fitted["kibam"]["parameters"]) == {"c", "k", "r0", *rk.CHEN_OCV}
+    assert set(fitted["two-rc"]["parameters"]) == {"r0", "r_ts", "tau_ts", "r_tl", "tau_tl",
+                                                   *rk.CHEN_OCV}
 
 
 def test_parameter_files_follow_the_contract(fitted):
@@ -158,7 +162,8 @@ def test_fixed_parameters_and_options(example_runs):
 
 def test_options_validate_against_schema():
     schema = json.loads(files("fwav_ident.schemas").joinpath("fit_battery.json").read_text())
-    jsonschema.validate({"alternative_forms": ["kibam"], "resample_s": 1.0}, schema)
+    jsonschema.validate({"alternative_forms": ["kibam", "two-rc"], "resample_s": 1.0,
+                         "fixed": {"tau_ts": 30.0}, "bounds": {"K2": [1.0, 2.0]}}, schema)
     jsonschema.validate(fb.DEFAULT_OPTIONS, schema)
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate({"resample": 1.0}, schema)             # misspelt key

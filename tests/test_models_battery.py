@@ -169,3 +169,26 @@ def test_kibam_reduces_to_coulomb_counting_with_fast_valve():
     i = np.full_like(t, 1.0)
     soc, h1 = alt.available_state_of_charge(t, i, Q, 1.0, 0.5, 10.0)
     np.testing.assert_allclose(h1, soc, atol=1e-4)
+
+
+# ----------------------------------------------------------------------------- two-RC
+def test_two_rc_step_response_closed_form():
+    t = np.arange(0, 900.0, 0.5)
+    i = np.full_like(t, 0.74)                                    # 2 C
+    p = {"r0": 0.01, "r_ts": 0.006, "tau_ts": 30.0, "r_tl": 0.004, "tau_tl": 220.0}
+    sim = alt.simulate_discharge_two_rc(t, i, Q, 2, 1.0, **p)
+    drop = (p["r0"] + p["r_ts"] * (1 - np.exp(-t / 30.0))
+            + p["r_tl"] * (1 - np.exp(-t / 220.0))) * 0.74 / Q
+    np.testing.assert_allclose(sim["v_cell_V"], rk.open_circuit_voltage(sim["soc"]) - drop,
+                               atol=1e-12)
+
+
+def test_simulate_form_dispatches_and_rejects_unknown_forms():
+    t = np.arange(0, 100.0, 1.0)
+    i = np.full_like(t, 1.0)
+    params = {**PARAMS, **rk.CHEN_OCV, "c": 0.6, "k": 1e-3}
+    np.testing.assert_allclose(alt.simulate_form("rate-kernel", t, i, Q, 2, 1.0, **params)["v_pack_V"],
+                               rk.simulate_discharge(t, i, Q, 2, 1.0, **PARAMS)["v_pack_V"])
+    assert "soc_available" in alt.simulate_form("kibam", t, i, Q, 2, 1.0, **params)
+    with pytest.raises(ValueError, match="unknown battery form 'peukert'"):
+        alt.simulate_form("peukert", t, i, Q, 2, 1.0, **params)

@@ -1,14 +1,14 @@
 """Joint fit of the battery model over all discharge logs of one ``battery.type``.
 
 Pairs with :mod:`fwav_ident.models.battery` (form ``rate-kernel``) and
-:mod:`fwav_ident.models.battery_alt` (form ``kibam``). One residual over every log: the pack
+:mod:`fwav_ident.models.battery_alt` (forms ``kibam``, ``two-rc``). One residual over every log: the pack
 voltage of the model minus the measured pack voltage, averaged over windows of ``resample_s``
 (1 s by default) and kept while the measured window voltage is above the cutoff.
 
 The model is always simulated on the raw samples (the rate term ``g(i)`` is evaluated on every
 raw current sample, so a flap-frequency ripple enters as ``<g(i)>``, not ``g(<i>)``), and only
 the residual is averaged: window averaging then removes the ripple and the noise without biasing
-the fit. Both forms are fitted on the same residual points, so their AIC/BIC compare.
+the fit. All forms are fitted on the same residual points, so their AIC/BIC compare.
 """
 
 from __future__ import annotations
@@ -25,10 +25,10 @@ from fwav_ident.models import battery as rk
 from fwav_ident.models import battery_alt as alt
 
 DEFAULT_FORM = "rate-kernel"
-ALTERNATIVE_FORMS: tuple[str, ...] = ("kibam",)
+ALTERNATIVE_FORMS: tuple[str, ...] = ("kibam", "two-rc")
 
 DEFAULT_OPTIONS: dict[str, Any] = {
-    "alternative_forms": ["kibam"],
+    "alternative_forms": ["kibam", "two-rc"],
     "resample_s": 1.0,
     "cutoff_V_per_cell": 3.0,
     "cutoff_margin_V": 0.0,
@@ -38,6 +38,11 @@ DEFAULT_OPTIONS: dict[str, Any] = {
     "bounds": {},
 }
 
+#: Parameter scaling of the trust-region solver per form: ``"jac"`` (scipy's Jacobian scaling)
+#: converges fastest for the rate kernel and the RC network; the KiBaM's valve constant ``k``
+#: makes it crawl (about 6x more evaluations on the example data), plain scaling does not.
+X_SCALE: dict[str, Any] = {"rate-kernel": "jac", "kibam": 1.0, "two-rc": "jac"}
+
 #: Physical bounds of every parameter (per cell; ``r0`` and ``K1`` capacity-normalised).
 BOUNDS: dict[str, tuple[float, float]] = {
     "K1": (0.0, 1.0),
@@ -46,6 +51,10 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "r0": (0.0, 0.5),
     "c": (0.02, 0.995),
     "k": (1e-7, 1.0),
+    "r_ts": (0.0, 0.5),
+    "tau_ts": (1.0, 200.0),
+    "r_tl": (0.0, 0.5),
+    "tau_tl": (50.0, 5000.0),
     "ocv_e0": (0.0, 5.0),
     "ocv_e1": (1.0, 200.0),
     "ocv_c0": (2.5, 4.5),
@@ -154,17 +163,8 @@ def prepare_run(run: paramfile.RunData, options: dict[str, Any]) -> PreparedRun:
 # ----------------------------------------------------------------------------- model per form
 def simulate(form: str, run: PreparedRun, values: dict[str, float]) -> np.ndarray:
     """Model pack voltage at every raw sample of ``run`` for ``form``."""
-    ocv = {k: values[k] for k in rk.CHEN_OCV}
-    if form == "rate-kernel":
-        sim = rk.simulate_discharge(run.time_s, run.current_A, run.Q_Ah, run.n_s, run.soc0,
-                                    values["K1"], values["K2"], values["tau_b"], values["r0"], **ocv)
-    elif form == "kibam":
-        sim = alt.simulate_discharge_kibam(run.time_s, run.current_A, run.Q_Ah, run.n_s, run.soc0,
-                                           values["c"], values["k"], values["r0"], **ocv)
-    else:
-        raise FitError(f"unknown battery form {form!r}; expected one of "
-                       f"{(DEFAULT_FORM, *ALTERNATIVE_FORMS)}")
-    return sim["v_pack_V"]
+    return alt.simulate_form(form, run.time_s, run.current_A, run.Q_Ah, run.n_s, run.soc0,
+                             **values)["v_pack_V"]
 
 
 def residual_vector(form: str, runs: list[PreparedRun], values: dict[str, float]) -> np.ndarray:
@@ -207,14 +207,17 @@ def initial_values(form: str, runs: list[PreparedRun]) -> dict[str, float]:
     vals = guess_ocv(runs, 0.5 * r0)
     if form == "rate-kernel":
         vals.update({"K1": 0.02, "K2": 1.2, "tau_b": 30.0, "r0": 0.5 * r0})
-    else:
+    elif form == "kibam":
         vals.update({"c": 0.7, "k": 2e-3, "r0": 0.7 * r0})
+    else:
+        vals.update({"r0": 0.5 * r0, "r_ts": 0.3 * r0, "tau_ts": 30.0, "r_tl": 0.3 * r0,
+                     "tau_tl": 300.0})
     return vals
 
 
 def make_params(form: str, runs: list[PreparedRun], options: dict[str, Any]) -> lmfit.Parameters:
     """lmfit parameters with guesses, physical bounds, and the options' overrides."""
-    names = rk.PARAMETERS if form == "rate-kernel" else alt.PARAMETERS_KIBAM
+    names = alt.FORMS[form][1]
     init = initial_values(form, runs)
     init.update({k: float(v) for k, v in (options.get("initial") or {}).items() if k in names})
     fixed = {k: float(v) for k, v in (options.get("fixed") or {}).items() if k in names}
@@ -253,7 +256,7 @@ def _battery_flags(form: str, runs: list[PreparedRun]) -> list[dict]:
         rel = np.ptp(r.i_window_A[1:]) / max(np.mean(np.abs(r.i_window_A)), 1e-9)
         stepped |= rel > 0.2
     if not stepped:
-        names = "K1,K2,tau_b,r0" if form == DEFAULT_FORM else "c,k,r0"
+        names = ",".join(n for n in alt.FORMS[form][1] if not n.startswith("ocv_"))
         flags.append({"parameter": names, "code": "constant_current_only",
                       "message": "every log is a constant-current discharge (no pulses or rests): "
                                  f"{names.replace(',', ', ')} are not separately identifiable; judge "
@@ -303,14 +306,16 @@ def fit_form(form: str, runs: list[PreparedRun], full_runs: list[PreparedRun],
              metadata: list[dict], options: dict[str, Any]) -> dict[str, Any]:
     """Fit one form jointly over ``runs`` and build its parameter-file dict."""
     params = make_params(form, runs, options)
-    units = rk.UNITS if form == "rate-kernel" else alt.UNITS_KIBAM
+    units = alt.FORMS[form][2]
 
     def objective(p: lmfit.Parameters) -> np.ndarray:
         return residual_vector(form, runs, p.valuesdict())
 
     cost0 = float(np.sum(objective(params) ** 2))
-    result = lmfit.minimize(objective, params, method="least_squares",
-                            max_nfev=int(options["max_nfev"]), x_scale="jac")
+    # lsmr: no dense SVD of the Jacobian per iteration (with oversubscribed BLAS threads that SVD
+    # dominated the wall time, about 0.2 s each); same optimum on the example and Enertech data.
+    result = lmfit.minimize(objective, params, method="least_squares", tr_solver="lsmr",
+                            max_nfev=int(options["max_nfev"]), x_scale=X_SCALE[form])
     values = result.params.valuesdict()
     res = residual_vector(form, runs, values)
     v_all = np.concatenate([r.v_window_V for r in runs])
@@ -334,14 +339,14 @@ def fit_battery(runs: list[paramfile.RunData], options: dict | None = None) -> d
         ``cutoff_V_per_cell``).
     options : dict, optional
         ``fit.battery`` of the config (schema ``schemas/fit_battery.json``): ``alternative_forms``
-        (default ``["kibam"]``), ``resample_s`` (window of the residual, 1 s; 0 = raw samples),
+        (default ``["kibam", "two-rc"]``), ``resample_s`` (window of the residual, 1 s; 0 = raw samples),
         ``cutoff_V_per_cell`` (3.0 when a sidecar has none), ``cutoff_margin_V`` (0), ``max_nfev``,
         ``initial``/``fixed`` (``{name: value}``), ``bounds`` (``{name: [min, max]}``).
 
     Returns
     -------
     dict
-        ``{"rate-kernel": param_dict, "kibam": param_dict, ...}``, default form first; each built
+        ``{"rate-kernel": param_dict, "kibam": ..., "two-rc": ...}``, default form first; each built
         with :func:`fwav_ident.fitting.paramfile.from_lmfit`, with per-log RMSE and time-to-cutoff
         errors under ``statistics.per_run``.
 
@@ -355,7 +360,7 @@ def fit_battery(runs: list[paramfile.RunData], options: dict | None = None) -> d
     opts = merged_options(options)
     forms = [DEFAULT_FORM] + [f for f in opts["alternative_forms"] if f != DEFAULT_FORM]
     for f in forms:
-        if f not in (DEFAULT_FORM, *ALTERNATIVE_FORMS):
+        if f not in alt.FORMS:
             raise FitError(f"fit.battery.alternative_forms: unknown form {f!r}; expected one of "
                            f"{list(ALTERNATIVE_FORMS)}")
     prepared = [prepare_run(r, opts) for r in runs]
