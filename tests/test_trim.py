@@ -5,7 +5,6 @@ from __future__ import annotations
 import itertools
 
 import pytest
-from vehicle_test_double import fake_solver
 
 from fwav_ident.simulation.cyclecache import DirectEvaluator
 from fwav_ident.simulation.trim import (
@@ -16,6 +15,7 @@ from fwav_ident.simulation.trim import (
     score,
     trim,
 )
+from vehicle_test_double import fake_solver
 
 SPACE_CFG = {
     "airspeed_m_s": {"lo": 3.0, "hi": 8.0, "coarse": 6, "refine": 2},

@@ -105,8 +105,8 @@ def cycle_mean(y, t_s) -> float:
     Returns
     -------
     float
-        Trapezoidal mean if the samples close the period (the last sample repeats the first
-        phase), otherwise the plain sample mean of uniformly spaced samples.
+        The plain sample mean for uniformly spaced samples over an open period (the cycle
+        solver's ``t_s = arange(n)*dt``), the trapezoidal mean over ``[t0, t_end]`` otherwise.
     """
     y = np.asarray(y, dtype=float)
     t = np.asarray(t_s, dtype=float)
@@ -116,9 +116,6 @@ def cycle_mean(y, t_s) -> float:
         return float(np.mean(y))
     dt = np.diff(t)
     if np.allclose(dt, dt[0], rtol=1e-6):
-        # uniform samples: a closed period has y[-1] == y[0] in phase; use trapezoid then
-        if np.isclose(y[0], y[-1], rtol=1e-9, atol=1e-12) and y.size > 2:
-            return float(np.trapezoid(y, t) / (t[-1] - t[0]))
         return float(np.mean(y))
     return float(np.trapezoid(y, t) / (t[-1] - t[0]))
 
@@ -231,6 +228,46 @@ class VoltageTable:
 
     def __len__(self) -> int:
         return len(self._table)
+
+    def fill(self, keys_points: list[tuple[Hashable, Mapping[str, float]]], nodes: list[int]) -> int:
+        """Solve every (point, node) pair not yet in the table; returns how many were solved."""
+        before = self.n_solves
+        for j in nodes:
+            for key, point in keys_points:
+                self.node(key, point, j)
+        return self.n_solves - before
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """The table as arrays (integer lattice keys only), for ``numpy.savez``."""
+        items = sorted(self._table.items(), key=lambda kv: (kv[0][1], kv[0][0]))
+        return {
+            "keys": np.array([k for (k, _), _ in items], dtype=np.int64),
+            "nodes": np.array([j for (_, j), _ in items], dtype=np.int64),
+            "values": np.array([[getattr(a, n) for n in _NUMERIC] for _, a in items], dtype=float),
+            "flags": np.array([[a.feasible, a.converged] for _, a in items], dtype=bool),
+            "K2": np.array([items[0][1].K2 if items else np.nan]),
+            "voltage_step_V": np.array([self.dV]),
+            "columns": np.array(_NUMERIC),
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays: Mapping[str, np.ndarray], solve: Solver | None = None) -> VoltageTable:
+        """Rebuild a table saved with :meth:`to_arrays`; ``solve`` fills entries it lacks."""
+        cols = [str(c) for c in arrays["columns"]]
+        if cols != list(_NUMERIC):
+            raise ValueError(f"cycle table columns {cols}: expected {list(_NUMERIC)}")
+
+        def missing(point, voltage_V):
+            raise KeyError(f"cycle table has no entry for {dict(point)} at {voltage_V:.3f} V")
+
+        table = cls(solve or missing, float(arrays["voltage_step_V"][0]))
+        K2 = float(arrays["K2"][0])
+        for key, j, vals, flags in zip(arrays["keys"], arrays["nodes"], arrays["values"],
+                                       arrays["flags"], strict=True):
+            table._table[(tuple(int(k) for k in key), int(j))] = CycleAverages(
+                K2=K2, feasible=bool(flags[0]), converged=bool(flags[1]),
+                **{n: float(v) for n, v in zip(_NUMERIC, vals, strict=True)})
+        return table
 
 
 def interpolation_error(solve: Solver, points: list[Mapping[str, float]], voltages_V,

@@ -111,6 +111,10 @@ class MissionSettings:
         Initial compass step of the warm-started trim, in lattice units.
     n_starts : int
         Coarse-grid points a cold-started trim searches from.
+    warm_start : bool
+        Start each trim from the previous step's (cheaper, but the trim then depends on the path
+        and two evaluators may settle in different local optima). Default: every step is trimmed
+        from the coarse grid, so the trim is a function of the voltage alone.
     """
 
     dt_s: float = 1.0
@@ -118,6 +122,7 @@ class MissionSettings:
     bench: bool = False
     warm_step: int = 1
     n_starts: int = 3
+    warm_start: bool = False
 
 
 @dataclass
@@ -214,7 +219,8 @@ def run_mission(evaluate: Evaluator, pack: BatterySpec, space: TrimSpace,
         if settings.bench:
             n_eval += 1
             return evaluate(bench_key, bench_point, V), dict(bench_point), None, True
-        res = trim(evaluate, space, constraints, V, start=prev_key, warm_step=settings.warm_step,
+        res = trim(evaluate, space, constraints, V,
+                   start=prev_key if settings.warm_start else None, warm_step=settings.warm_step,
                    n_starts=settings.n_starts)
         if res is None:
             # no admissible trim at all: keep flapping at the previous commanded point

@@ -4,8 +4,9 @@ At a battery voltage the trim chooses the cycle inputs ``x = (airspeed, body ang
 flapping frequency, commanded amplitude)`` for one of two objectives:
 
 * ``max_lift``: maximise the net lift ``L - W``;
-* ``endurance``: lift equal to weight (``L >= W``, the smallest excess wins through the power)
-  and thrust at least the drag, at minimum electrical power;
+* ``endurance``: lift equal to weight and thrust at least the drag, at minimum electrical power
+  (the lattice search keeps ``L >= W``; the result is then blended with its airspeed neighbour to
+  ``L = W`` exactly, see :func:`_equalise`);
 
 subject to ``St_min <= St <= St_max`` on the *achieved* amplitude (candidates outside are
 rejected, models.md section 5), actuator feasibility and a converged cycle. With
@@ -36,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwav_ident.simulation.cyclecache import CycleAverages
+from fwav_ident.simulation.cyclecache import CycleAverages, interpolate
 
 #: Cycle inputs a trim may vary (the CycleInput fields other than the voltage).
 TRIM_FIELDS = ("airspeed_m_s", "body_angle_rad", "tail_angle_rad", "flap_frequency_Hz",
@@ -132,8 +133,20 @@ class TrimSpace:
     def key(self, point: Mapping[str, float]) -> tuple[int, ...]:
         return tuple(v.index(point[v.name]) for v in self.variables)
 
-    def coarse_keys(self) -> list[tuple[int, ...]]:
-        axes = [range(0, v.n_max + 1, v.unit) if not v.fixed else range(1) for v in self.variables]
+    def coarse_keys(self, airspeed_level: int = 0) -> list[tuple[int, ...]]:
+        """Keys of the coarse grid; ``airspeed_level`` halvings of the airspeed step only.
+
+        ``airspeed_level = l > 0`` returns only the keys that the level ``l - 1`` grid lacks.
+        """
+        axes = []
+        for v in self.variables:
+            if v.fixed:
+                axes.append(range(1))
+            elif v.name == "airspeed_m_s" and airspeed_level > 0:
+                h = max(v.unit >> airspeed_level, 1)
+                axes.append([k for k in range(0, v.n_max + 1, h) if k % (2 * h) != 0 or 2 * h > v.unit])
+            else:
+                axes.append(range(0, v.n_max + 1, v.unit))
         return list(itertools.product(*axes))
 
     def neighbours(self, key: tuple[int, ...], step: int) -> list[tuple[int, ...]]:
@@ -170,6 +183,11 @@ class TrimSpace:
                     k[a], k[d] = ka, kd
                     out.append(tuple(k))
         return out
+
+    @property
+    def airspeed_refine(self) -> int:
+        v = self.variables[[x.name for x in self.variables].index("airspeed_m_s")]
+        return 0 if v.fixed else v.refine
 
     @property
     def max_unit(self) -> int:
@@ -291,8 +309,13 @@ def _search(evaluate: Evaluator, space: TrimSpace, c: TrimConstraints, objective
             if cands:
                 starts = [max(cands, key=lambda sk: sk[0])[1]]
     if not starts:
-        scored = [(ev(k)[0], i, k) for i, k in enumerate(space.coarse_keys())]
-        scored = sorted((x for x in scored if x[0] is not None), key=lambda x: (-x[0], x[1]))
+        # coarse grid; if nothing is admissible, fill in the airspeed axis (the Strouhal band is
+        # narrow in airspeed) down to the lattice step before giving up
+        level, scored = 0, []
+        while not scored and level <= space.airspeed_refine:
+            cand = [(ev(k)[0], i, k) for i, k in enumerate(space.coarse_keys(level))]
+            scored = sorted((x for x in cand if x[0] is not None), key=lambda x: (-x[0], x[1]))
+            level += 1
         starts = [k for _, _, k in scored[:n_starts]]
         step = space.max_unit
     if not starts:
@@ -346,6 +369,48 @@ def trim(evaluate: Evaluator, space: TrimSpace, constraints: TrimConstraints, vo
     if best is None:
         return None
     a = memo[best][1]
-    flying = a.lift_N >= constraints.weight_N and admissible(a, constraints)
-    return TrimResult(key=best, point=space.point(best), averages=a, flying=bool(flying),
+    point = space.point(best)
+    if objective == "endurance":
+        point, a, n_eq = _equalise(evaluate, space, constraints, voltage_V, best, a)
+        n += n_eq
+    flying = a.lift_N >= constraints.weight_N * (1 - 1e-9) and admissible(a, constraints)
+    return TrimResult(key=best, point=point, averages=a, flying=bool(flying),
                       objective=objective, n_evals=n)
+
+
+def _equalise(evaluate: Evaluator, space: TrimSpace, c: TrimConstraints, voltage_V: float,
+              best: tuple[int, ...], a: CycleAverages):
+    """Blend the endurance trim with an airspeed neighbour so that lift equals weight exactly.
+
+    The lattice trim holds ``L >= W`` with some excess. Along the airspeed axis the neighbour with
+    ``L < W`` (admissible otherwise) brackets ``L = W``; the averages are interpolated linearly
+    between the two points at the blend weight ``w = (L - W)/(L - L_nb)`` and the airspeed likewise
+    (the pilot's trim speed, S0:L103). Both points come from the same evaluator, so the direct and
+    the tabulated path make the same approximation. Without such a neighbour the lattice point is
+    kept.
+    """
+    names = [v.name for v in space.variables]
+    d = names.index("airspeed_m_s")
+    var = space.variables[d]
+    out = (space.point(best), a, 0)
+    if var.fixed or a.lift_N <= c.weight_N:
+        return out
+    n = 0
+    best_power = None
+    for s in (-1, 1):
+        k = best[d] + s
+        if not 0 <= k <= var.n_max:
+            continue
+        key = best[:d] + (k,) + best[d + 1:]
+        nb = evaluate(key, space.point(key), voltage_V)
+        n += 1
+        if not admissible(nb, c) or nb.lift_N >= c.weight_N:
+            continue
+        w = (a.lift_N - c.weight_N) / (a.lift_N - nb.lift_N)
+        blend = interpolate(a, nb, w)
+        if admissible(blend, c) and (best_power is None or blend.mean_power_W < best_power):
+            point = space.point(best)
+            point["airspeed_m_s"] = (1 - w) * var.value(best[d]) + w * var.value(k)
+            best_power = blend.mean_power_W
+            out = (point, blend, 0)
+    return out[0], out[1], n

@@ -1,0 +1,70 @@
+# Robo Raven II mission, trim and trade space (issue 4). Validated by
+# src/fwav_ident/schemas/config_mission.json. SI units (rad, m/s, Hz, V, s, kg); capacities in mAh.
+# The wings, body weight, tail and cycle-solver options live in config/vehicle.yaml (vehicle:).
+# Reasoning and sources: docs/mission.md.
+
+mission:
+  # ---- battery ----
+  cells_series: 2               # used when results/params/battery.json has no n_s constant
+  cutoff_V_per_cell: 3.0        # "threshold of usefulness", S0:L114, L117, L138
+  initial_soc: 1.0
+  # Pack mass m_b = m_0 + k_m * Q_mAh (models/battery_mass.py; equations.md 3.5, MEMORY range
+  # 0.05-0.06 g/mAh for commercial 2S LiPo packs): middle of the range, not tuned to S0.
+  battery_mass:
+    m_0_kg: 0.002
+    k_m_kg_per_mAh: 5.5e-5
+
+  # ---- mission stepping (equations.md 9) ----
+  dt_s: 5.0                     # battery step; tau_b of the fit is ~25 s
+  max_time_s: 7200.0
+  path: fast                    # fast (voltage table) | direct (cycle in every step and trim)
+  voltage_step_V: 0.3           # node spacing of the cycle table (fast path)
+  warm_start: false             # trim every step from the coarse grid (history independent)
+  n_starts: 3
+
+  # ---- trim (equations.md 8.3; models.md 5): lattice lo + k (hi-lo)/((coarse-1) 2^refine) ----
+  strouhal_bounds: [0.3, 0.4]   # on the achieved amplitude, S0:L84
+  require_thrust: true          # mean wing thrust >= tail + body drag (steady level flight)
+  trim:
+    airspeed_m_s: {lo: 3.0, hi: 8.0, coarse: 6, refine: 1}        # 0.5 m/s lattice
+    body_angle_rad: {lo: 0.2, hi: 0.5, coarse: 3, refine: 0}      # flight test 0.35 rad, S0:L131
+    tail_angle_rad: {value: 0.0}
+    flap_frequency_Hz: {lo: 3.0, hi: 5.0, coarse: 3, refine: 1}   # 0.5 Hz lattice; 4 Hz tests
+    amplitude_rad: {lo: 0.35, hi: 0.436, coarse: 2, refine: 0}    # stroke <= 50 deg, S0:L108
+    mean_angle_rad: {value: 0.0}
+
+  # Overrides of config/vehicle.yaml's vehicle.cycle for the mission and trade space (speed):
+  # 8 strips x 32 steps change lift and current by < 1-4 % against 16 x 64 (benchmarks print it).
+  cycle_overrides:
+    n_strips: 8
+    n_steps: 32
+    tolerance: 1.0e-3
+    max_iter: 40
+
+  # ---- trade space (S0:L90; one Snakemake job per case) ----
+  tradespace:
+    wings: [A, B, C, D]
+    capacities_mAh: [400, 500, 600, 700, 800, 900, 1000, 1100, 1200, 1300, 1400, 1500, 1600, 1700, 1800]
+    objectives: [max_lift, endurance]
+
+  # ---- bench mode (models.md 5): stationary flapping, dry-ice test of S0:L138 ----
+  bench:
+    wing: C
+    capacities_mAh: [800, 850, 900]
+    flap_frequency_Hz: 4.0      # the flight-test frequency, S0:L131 (bench command not printed)
+    amplitude_rad: 0.436        # 50 deg stroke, S0:L108
+    mean_angle_rad: 0.0
+
+  # ---- Fig. 13: lift vs Strouhal trim, wing C, full battery (S0:L104) ----
+  strouhal_sweep:
+    wing: C
+    capacity_mAh: 850
+    targets: [0.30, 0.31, 0.32, 0.33, 0.34, 0.35, 0.36, 0.37, 0.38, 0.39, 0.40]
+    half_width: 0.005
+
+  # ---- Fig. 14: spar bending over span and cycle for two stiffnesses (S0:L110-115) ----
+  bending:
+    wing: C
+    capacity_mAh: 850
+    strouhal: 0.32
+    stiffness_factors: [1.0, 0.1]   # material EI and EI/10 ("section modulus" / 10)

@@ -1,0 +1,176 @@
+"""Vehicle stage: cycle tables, trade-space cases, bench, Fig. 13/14 data, tables and figures.
+
+Each function takes explicit input and output paths and the loaded configuration (the Snakemake
+``config`` with its ``vehicle`` and ``mission`` sections); outputs are written atomically. The
+physics is in :mod:`fwav_ident.simulation`; this module only reads and writes files.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import logging
+import os
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from fwav_ident.fitting.paramfile import (
+    atomic_write_text,
+    constants,
+    json_safe,
+    load_param_file,
+    values,
+)
+from fwav_ident.simulation import published, tradespace
+from fwav_ident.simulation.cyclecache import VoltageTable
+
+log = logging.getLogger(__name__)
+
+
+def load_context(servo_path, geartrain_path, battery_path, config: Mapping[str, Any]) -> tradespace.Context:
+    """Read the three parameter files and build a :class:`~fwav_ident.simulation.tradespace.Context`."""
+    allow = bool(config.get("allow_failed_fits", False))
+    servo = load_param_file(servo_path, allow_failed=allow)
+    gear = load_param_file(geartrain_path, allow_failed=allow)
+    batt = load_param_file(battery_path, allow_failed=allow)
+    mission = config["mission"]
+    n_s = constants(batt).get("n_s", mission.get("cells_series", 2))
+    vehicle = config["vehicle"]
+    return tradespace.Context(servo=values(servo), geartrain=values(gear), battery=values(batt),
+                              n_s=int(n_s), vehicle=vehicle, mission=mission)
+
+
+def _write_json(path, obj) -> None:
+    atomic_write_text(path, json.dumps(json_safe(obj), indent=1, allow_nan=False) + "\n")
+
+
+def _write_csv(path, df: pd.DataFrame) -> None:
+    buf = io.StringIO()
+    df.to_csv(buf, index=False, float_format="%.6g")
+    atomic_write_text(path, buf.getvalue())
+
+
+def _write_npz(path, arrays: Mapping[str, np.ndarray]) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".npz")
+    os.close(fd)
+    try:
+        np.savez(tmp, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_table(path, ctx: tradespace.Context, wing: str) -> VoltageTable:
+    """A saved cycle table; entries it lacks are solved on demand (and counted)."""
+    with np.load(path) as z:
+        arrays = {k: z[k] for k in z.files}
+    return VoltageTable.from_arrays(arrays, tradespace.make_solver(ctx, ctx.wing(wing)))
+
+
+def cycle_table(wing: str, servo_path, geartrain_path, battery_path, config, out_path) -> None:
+    """Build and save the per-wing cycle table of the fast path."""
+    ctx = load_context(servo_path, geartrain_path, battery_path, config)
+    table = tradespace.build_table(ctx, wing)
+    log.info("wing %s: %d cycles solved (%d lattice points x voltage nodes)", wing, table.n_solves,
+             len(table))
+    _write_npz(out_path, table.to_arrays())
+
+
+def case(wing: str, capacity_mAh: int, objective: str, table_path, servo_path, geartrain_path,
+         battery_path, config, out_path) -> None:
+    """Run one trade-space case and write its record (summary, initial trim, history)."""
+    ctx = load_context(servo_path, geartrain_path, battery_path, config)
+    path = ctx.mission.get("path", "fast")
+    evaluator = load_table(table_path, ctx, wing) if path == "fast" else None
+    rec = tradespace.run_case(ctx, wing, int(capacity_mAh), objective, evaluator=evaluator)
+    rec["path"] = path
+    log.info("case %s %s mAh %s: max net lift %.3f N, discharge %.1f s, endurance %.1f s (%s)",
+             wing, capacity_mAh, objective, rec["max_net_lift_N"], rec["discharge_time_s"],
+             rec["endurance_s"], rec["end_reason"])
+    _write_json(out_path, rec)
+
+
+def _read_records(paths) -> list[dict[str, Any]]:
+    out = []
+    for p in paths:
+        r = json.loads(Path(p).read_text(encoding="utf-8"))
+        for k in ("max_net_lift_N", "discharge_time_s", "endurance_s", "strouhal_min", "strouhal_max"):
+            r[k] = np.nan if r.get(k) is None else r[k]
+        out.append(r)
+    return out
+
+
+def collect(case_paths, tradespace_csv, table2_csv) -> None:
+    """results/sim/tradespace.csv (contract columns) and the Table 2 analogue."""
+    records = _read_records(case_paths)
+    _write_csv(tradespace_csv, tradespace.collect(records))
+    _write_csv(table2_csv, tradespace.table2(records))
+
+
+def bench(servo_path, geartrain_path, battery_path, config, out_path) -> None:
+    """Dry-ice bench endurance runs (models.md 5) for the configured capacities."""
+    ctx = load_context(servo_path, geartrain_path, battery_path, config)
+    b = ctx.mission.get("bench", {})
+    runs = [tradespace.bench_mission(ctx, b.get("wing", "C"), q)
+            for q in b.get("capacities_mAh", [800, 850, 900])]
+    _write_json(out_path, {"runs": runs})
+
+
+def strouhal_sweep(table_path, servo_path, geartrain_path, battery_path, config, out_csv) -> None:
+    """Fig. 13 data: maximum lift within narrow Strouhal bands, full charge."""
+    ctx = load_context(servo_path, geartrain_path, battery_path, config)
+    s = ctx.mission.get("strouhal_sweep", {})
+    wing = s.get("wing", "C")
+    df = tradespace.strouhal_sweep(ctx, load_table(table_path, ctx, wing), wing,
+                                   s.get("capacity_mAh", 850),
+                                   s.get("targets", np.round(np.arange(0.30, 0.401, 0.01), 2)),
+                                   float(s.get("half_width", 0.005)))
+    _write_csv(out_csv, df)
+
+
+def bending(table_path, servo_path, geartrain_path, battery_path, config, out_path) -> None:
+    """Fig. 14 data: spar bending over span and cycle for the configured stiffness factors."""
+    ctx = load_context(servo_path, geartrain_path, battery_path, config)
+    b = ctx.mission.get("bending", {})
+    wing = b.get("wing", "C")
+    runs = tradespace.bending_cases(ctx, load_table(table_path, ctx, wing), wing,
+                                    b.get("capacity_mAh", 850), float(b.get("strouhal", 0.32)),
+                                    b.get("stiffness_factors", [1.0, 0.1]))
+    _write_json(out_path, {"runs": runs})
+
+
+def published_table(tradespace_csv, sweep_csv, bending_json, bench_json, case_paths, config,
+                    out_csv) -> None:
+    """results/sim/published_comparison.csv."""
+    ts = pd.read_csv(tradespace_csv)
+    sweep = pd.read_csv(sweep_csv)
+    bend = json.loads(Path(bending_json).read_text(encoding="utf-8"))["runs"]
+    bench_runs = json.loads(Path(bench_json).read_text(encoding="utf-8"))["runs"]
+    weights = {(r["wing"], r["capacity_mAh"]): r["weight_N"] for r in _read_records(case_paths)}
+    _write_csv(out_csv, published.comparison(ts, sweep, bend, bench_runs, weights))
+
+
+def figures(case_paths, tradespace_csv, sweep_csv, bending_json, out_dir) -> None:
+    """Figures 9-16 analogues as PNG files in ``out_dir``."""
+    from fwav_ident.plotting import vehicle as plots
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    records = _read_records(case_paths)
+    ts = pd.read_csv(tradespace_csv)
+    figs = plots.net_lift_figures(records)
+    figs["fig13_lift_vs_strouhal_wingC"] = plots.lift_vs_strouhal(pd.read_csv(sweep_csv))
+    figs["fig14_bending_wingC"] = plots.bending_surfaces(
+        json.loads(Path(bending_json).read_text(encoding="utf-8"))["runs"])
+    figs["fig15_discharge_time"] = plots.end_times(ts, "discharge_time_s", "Time to discharge [s]")
+    figs["fig16_endurance"] = plots.end_times(ts, "endurance_s", "Flight endurance [s]")
+    for name, fig in figs.items():
+        fig.savefig(out / f"{name}.png", dpi=120)

@@ -1,0 +1,290 @@
+"""The wing x battery trade space of seed 000 (S0:L86-120): cases, cycle tables and the summary.
+
+A *case* is one wing, one rated capacity and one objective (``max_lift`` or ``endurance``). Its
+mission (:mod:`fwav_ident.simulation.mission`) reads cycle averages from a per-wing voltage table
+(:class:`~fwav_ident.simulation.cyclecache.VoltageTable`) that holds every trim-lattice point at
+every voltage node: a flapping cycle depends on the wing, the trim point and the voltage only, not
+on the battery capacity or the objective, so the 30 cases of a wing share one table. The direct
+path solves the cycle at the exact voltage instead.
+
+Everything here is pure computation on already-loaded parameters and configuration;
+:mod:`fwav_ident.pipeline.vehicle` does the file I/O.
+
+References
+----------
+Roberts et al., seed ``000_9c4441075d116fc3.txt`` (S0:L86-120, Figs. 9-16, Table 2);
+spec/equations.md sections 8-11; spec/models.md section 5; design.md "Two time scales".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from fwav_ident.models import battery
+from fwav_ident.models.battery_mass import battery_weight
+from fwav_ident.models.wing import Wing, empty_weight_N, wing_from_config
+from fwav_ident.simulation.cycle import CycleInput, cycle_options_from_config, solve_cycle
+from fwav_ident.simulation.cyclecache import (
+    CycleAverages,
+    DirectEvaluator,
+    VoltageTable,
+    averages_from_result,
+)
+from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_mission
+from fwav_ident.simulation.trim import TrimConstraints, TrimSpace, trim
+
+#: Columns of results/sim/tradespace.csv (data-contract.md section 5), in order.
+TRADESPACE_COLUMNS = ("wing", "capacity_mAh", "objective", "max_net_lift_N", "discharge_time_s",
+                      "endurance_s", "strouhal_min", "strouhal_max")
+
+
+@dataclass(frozen=True)
+class Context:
+    """Everything a vehicle simulation needs, loaded once.
+
+    Attributes
+    ----------
+    servo, geartrain, battery : dict
+        Parameter values of the fitted models (``paramfile.values``).
+    n_s : int
+        Cells in series.
+    vehicle : dict
+        The ``vehicle`` mapping of config/vehicle.yaml.
+    mission : dict
+        The ``mission`` mapping of config/mission.yaml.
+    """
+
+    servo: Mapping[str, float]
+    geartrain: Mapping[str, float]
+    battery: Mapping[str, float]
+    n_s: int
+    vehicle: Mapping[str, Any]
+    mission: Mapping[str, Any]
+
+    @property
+    def space(self) -> TrimSpace:
+        return TrimSpace.from_config(self.mission["trim"])
+
+    @property
+    def K2(self) -> float:
+        return float(self.battery["K2"])
+
+    def wing(self, name: str, stiffness_factor: float = 1.0) -> Wing:
+        w = wing_from_config(name, dict(self.vehicle))
+        if stiffness_factor != 1.0:
+            w = dataclasses.replace(w, EI_root_Nm2=w.EI_root_Nm2 * stiffness_factor)
+        return w
+
+    def cycle_options(self, **overrides) -> dict:
+        ov = {**dict(self.mission.get("cycle_overrides", {})), **overrides}
+        return cycle_options_from_config(dict(self.vehicle), **ov)
+
+    def weight_N(self, wing_name: str, capacity_mAh: float) -> float:
+        """Vehicle weight with the wing and the modelled battery. [N]"""
+        m = self.mission.get("battery_mass", {})
+        g = float(self.vehicle.get("body", {}).get("gravity_m_s2", 9.80665))
+        wb = battery_weight(capacity_mAh, gravity=g, m_0=float(m.get("m_0_kg", 0.002)),
+                            k_m=float(m.get("k_m_kg_per_mAh", 5.5e-5)))
+        return float(empty_weight_N(self.wing(wing_name), dict(self.vehicle)) + wb)
+
+    def pack(self, capacity_mAh: float) -> BatterySpec:
+        return BatterySpec.from_values(self.battery, Q_Ah=capacity_mAh / 1000.0, n_s=self.n_s,
+                                       cutoff_V_per_cell=float(self.mission.get("cutoff_V_per_cell", 3.0)),
+                                       soc0=float(self.mission.get("initial_soc", 1.0)))
+
+    def constraints(self, objective: str, weight_N: float, bounds=None) -> TrimConstraints:
+        lo, hi = bounds or self.mission.get("strouhal_bounds", (0.3, 0.4))
+        return TrimConstraints(objective, weight_N, float(lo), float(hi),
+                               bool(self.mission.get("require_thrust", True)))
+
+    def settings(self, bench: bool = False, max_time_s: float | None = None) -> MissionSettings:
+        m = self.mission
+        return MissionSettings(dt_s=float(m.get("dt_s", 5.0)),
+                               max_time_s=float(max_time_s or m.get("max_time_s", 7200.0)),
+                               bench=bench, n_starts=int(m.get("n_starts", 3)),
+                               warm_start=bool(m.get("warm_start", False)))
+
+    @property
+    def voltage_step_V(self) -> float:
+        return float(self.mission.get("voltage_step_V", 0.3))
+
+
+def make_solver(ctx: Context, wing: Wing, **option_overrides):
+    """``solve(point, voltage_V) -> CycleAverages`` with the fitted servo and geartrain."""
+    opt = ctx.cycle_options(**option_overrides)
+
+    def solve(point: Mapping[str, float], voltage_V: float) -> CycleAverages:
+        # a diverging cycle overflows inside the strip model; it comes back non-finite or
+        # unconverged and the trim rejects it, so the floating-point warnings are silenced here
+        with np.errstate(all="ignore"):
+            res = solve_cycle(CycleInput(voltage_V=float(voltage_V), **point), wing,
+                              dict(ctx.servo), dict(ctx.geartrain), opt)
+            return averages_from_result(res, ctx.K2)
+
+    return solve
+
+
+def table_nodes(ctx: Context) -> list[int]:
+    """Voltage nodes covering the cutoff (one node below) to the full-charge open-circuit voltage."""
+    ocv = {k: v for k, v in ctx.battery.items() if k.startswith("ocv_")}
+    v_max = ctx.n_s * float(battery.open_circuit_voltage(1.0, **ocv))
+    v_min = ctx.n_s * float(ctx.mission.get("cutoff_V_per_cell", 3.0))
+    dv = ctx.voltage_step_V
+    return list(range(math.floor(v_min / dv) - 1, math.ceil(v_max / dv) + 1))
+
+
+def lattice(space: TrimSpace) -> list[tuple[tuple[int, ...], dict[str, float]]]:
+    """Every (key, point) of the trim lattice."""
+    axes = [range(v.n_max + 1) for v in space.variables]
+    return [(k, space.point(k)) for k in itertools.product(*axes)]
+
+
+def build_table(ctx: Context, wing_name: str) -> VoltageTable:
+    """Solve the cycle at every lattice point and voltage node of one wing (the fast path's table)."""
+    table = VoltageTable(make_solver(ctx, ctx.wing(wing_name)), ctx.voltage_step_V)
+    table.fill(lattice(ctx.space), table_nodes(ctx))
+    return table
+
+
+def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
+             evaluator=None, max_time_s: float | None = None) -> dict[str, Any]:
+    """Run one trade-space case and return its record (summary, history, initial trim).
+
+    Parameters
+    ----------
+    ctx : Context
+    wing_name : str
+    capacity_mAh : float
+        Rated capacity. [mA h]
+    objective : str
+        ``max_lift`` or ``endurance``.
+    evaluator : callable, optional
+        The cycle evaluator (a :class:`VoltageTable` for the fast path); by default the direct
+        path (a cycle solved in every step and trim iteration).
+    max_time_s : float, optional
+        Truncate the mission (tests, benchmarks). [s]
+    """
+    weight = ctx.weight_N(wing_name, capacity_mAh)
+    if evaluator is None:
+        evaluator = DirectEvaluator(make_solver(ctx, ctx.wing(wing_name)))
+    res = run_mission(evaluator, ctx.pack(capacity_mAh), ctx.space,
+                      ctx.constraints(objective, weight), ctx.settings(max_time_s=max_time_s))
+    return {"wing": wing_name, "capacity_mAh": int(capacity_mAh), "objective": objective,
+            **res.summary(weight), "end_reason": res.end_reason, "n_steps": res.n_steps,
+            "n_evaluations": res.n_evaluations, "cycle_solves": getattr(evaluator, "n_solves", None),
+            "wall_time_s": res.wall_time_s, "initial_trim": res.initial_trim,
+            "history": res.history}
+
+
+def collect(records: list[Mapping[str, Any]]) -> pd.DataFrame:
+    """The trade-space table with exactly the contract's columns, sorted by wing, capacity, objective."""
+    rows = [{c: r[c] for c in TRADESPACE_COLUMNS} for r in records]
+    df = pd.DataFrame(rows, columns=list(TRADESPACE_COLUMNS))
+    return df.sort_values(["wing", "capacity_mAh", "objective"], kind="stable").reset_index(drop=True)
+
+
+def table2(records: list[Mapping[str, Any]]) -> pd.DataFrame:
+    """Recommended initial conditions for maximum lift (analogue of S0 Table 2), one row per wing.
+
+    For each wing the ``max_lift`` case with the largest net lift over its discharge is chosen and
+    its trim at the start of the mission reported (S0:L118: "targets for flight at the start").
+    """
+    out = []
+    for wing in sorted({r["wing"] for r in records}):
+        cases = [r for r in records if r["wing"] == wing and r["objective"] == "max_lift"
+                 and r.get("initial_trim")]
+        if not cases:
+            continue
+        best = max(cases, key=lambda r: -np.inf if r["max_net_lift_N"] is None
+                   or not np.isfinite(r["max_net_lift_N"]) else r["max_net_lift_N"])
+        t = best["initial_trim"]
+        out.append({"wing": wing, "capacity_mAh": best["capacity_mAh"],
+                    "max_net_lift_N": best["max_net_lift_N"], "weight_N": best["weight_N"],
+                    "voltage_V": t["voltage_V"], "airspeed_m_s": t["airspeed_m_s"],
+                    "body_angle_rad": t["body_angle_rad"], "tail_angle_rad": t["tail_angle_rad"],
+                    "flap_frequency_Hz": t["flap_frequency_Hz"], "amplitude_rad": t["amplitude_rad"],
+                    "achieved_amplitude_rad": t["achieved_amplitude_rad"],
+                    "strouhal": t["strouhal"], "lift_N": t["lift_N"],
+                    "mean_current_A": t["mean_current_A"], "mean_power_W": t["mean_power_W"]})
+    return pd.DataFrame(out)
+
+
+def strouhal_sweep(ctx: Context, evaluator, wing_name: str, capacity_mAh: float,
+                   targets, half_width: float) -> pd.DataFrame:
+    """Maximum lift trimmed within narrow Strouhal bands at full charge (analogue of S0 Fig. 13)."""
+    pack = ctx.pack(capacity_mAh)
+    weight = ctx.weight_N(wing_name, capacity_mAh)
+    v0 = pack.voltage(pack.soc0, 0.0, 0.0)
+    rows = []
+    for st in targets:
+        c = ctx.constraints("max_lift", weight, (st - half_width, st + half_width))
+        res = trim(evaluator, ctx.space, c, v0, n_starts=int(ctx.mission.get("n_starts", 3)))
+        if res is not None:
+            # loaded voltage with the trim's current, trimmed again once
+            v = pack.voltage(pack.soc0, 0.0, res.averages.mean_current_A)
+            res = trim(evaluator, ctx.space, c, v) or res
+        a = res.averages if res else None
+        rows.append({"strouhal_target": st, "strouhal": a.strouhal if a else np.nan,
+                     "lift_N": a.lift_N if a else np.nan, "weight_N": weight,
+                     "feasible": res is not None,
+                     **({k: res.point[k] for k in ("airspeed_m_s", "body_angle_rad",
+                                                    "flap_frequency_Hz", "amplitude_rad")}
+                        if res else {})})
+    return pd.DataFrame(rows)
+
+
+def bench_mission(ctx: Context, wing_name: str, capacity_mAh: float) -> dict[str, Any]:
+    """Stationary flapping at the bench command until the voltage cutoff (models.md section 5)."""
+    b = ctx.mission.get("bench", {})
+    point = {"airspeed_m_s": 0.0, "body_angle_rad": 0.0, "tail_angle_rad": 0.0,
+             "flap_frequency_Hz": float(b.get("flap_frequency_Hz", 4.0)),
+             "amplitude_rad": float(b.get("amplitude_rad", 0.436)),
+             "mean_angle_rad": float(b.get("mean_angle_rad", 0.0))}
+    table = VoltageTable(make_solver(ctx, ctx.wing(wing_name), mode="bench"), ctx.voltage_step_V / 3)
+    res = run_mission(table, ctx.pack(capacity_mAh), ctx.space, ctx.constraints("max_lift", 0.0),
+                      ctx.settings(bench=True), bench_point=point)
+    i = np.asarray(res.history["mean_current_A"], dtype=float)
+    return {"wing": wing_name, "capacity_mAh": int(capacity_mAh), "point": point,
+            "discharge_time_s": res.discharge_time_s, "end_reason": res.end_reason,
+            "mean_current_A": float(np.mean(i)) if i.size else float("nan"),
+            "cycle_solves": table.n_solves, "history": res.history}
+
+
+def bending_cases(ctx: Context, evaluator, wing_name: str, capacity_mAh: float, strouhal: float,
+                  factors) -> list[dict[str, Any]]:
+    """Spar bending over span and cycle for several stiffness factors (analogue of S0 Fig. 14).
+
+    The trim point is the maximum-lift trim at full charge within ``strouhal +- 0.005`` for the
+    material stiffness; each factor then re-solves that point with ``EI`` scaled.
+    """
+    pack = ctx.pack(capacity_mAh)
+    weight = ctx.weight_N(wing_name, capacity_mAh)
+    v0 = pack.voltage(pack.soc0, 0.0, 0.0)
+    res = trim(evaluator, ctx.space, ctx.constraints("max_lift", weight,
+                                                     (strouhal - 0.005, strouhal + 0.005)), v0)
+    if res is None:
+        res = trim(evaluator, ctx.space, ctx.constraints("max_lift", weight), v0)
+    point = res.point if res else {"airspeed_m_s": 5.0, "body_angle_rad": 0.35,
+                                   "tail_angle_rad": 0.0, "flap_frequency_Hz": 4.0,
+                                   "amplitude_rad": 0.436, "mean_angle_rad": 0.0}
+    v = pack.voltage(pack.soc0, 0.0, res.averages.mean_current_A) if res else v0
+    out = []
+    for f in factors:
+        with np.errstate(all="ignore"):
+            r = solve_cycle(CycleInput(voltage_V=v, **point), ctx.wing(wing_name, f), dict(ctx.servo),
+                            dict(ctx.geartrain), ctx.cycle_options(structure="fd"))
+        out.append({"stiffness_factor": float(f), "point": point, "voltage_V": v,
+                    "lift_N": r.lift_N, "strouhal": r.strouhal, "feasible": r.feasible,
+                    "t_s": np.asarray(r.t_s), "y_m": None if r.bending_y_m is None
+                    else np.asarray(r.bending_y_m),
+                    "bending_m": None if r.bending is None else np.asarray(r.bending),
+                    "semispan_m": ctx.wing(wing_name).semispan_m})
+    return out

@@ -1,0 +1,128 @@
+"""Mission marching: <g(i)> not g(<i>), end times, fast vs direct path.
+
+Unit tests run on the cycle TEST DOUBLE (tests/vehicle_test_double.py); the integration tests at
+the end use the real aeroelastic cycle solver.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fwav_ident.models import battery
+from fwav_ident.simulation.cyclecache import DirectEvaluator, VoltageTable
+from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_mission
+from fwav_ident.simulation.trim import TrimConstraints, TrimSpace
+from vehicle_test_double import fake_solver
+
+SPACE_CFG = {
+    "airspeed_m_s": {"lo": 2.0, "hi": 8.0, "coarse": 7, "refine": 2},
+    "body_angle_rad": {"lo": 0.2, "hi": 0.5, "coarse": 3, "refine": 1},
+    "tail_angle_rad": {"value": 0.1},
+    "flap_frequency_Hz": {"lo": 3.0, "hi": 5.0, "coarse": 3, "refine": 1},
+    "amplitude_rad": {"lo": 0.25, "hi": 0.45, "coarse": 3, "refine": 1},
+    "mean_angle_rad": {"value": 0.0},
+}
+# never rate-saturated in the test double above 5.8 V, so the current does not depend on voltage
+BENCH = {"airspeed_m_s": 0.0, "body_angle_rad": 0.0, "tail_angle_rad": 0.0,
+         "flap_frequency_Hz": 2.5, "amplitude_rad": 0.25, "mean_angle_rad": 0.0}
+K2 = 2.0
+
+
+def pack(Q_Ah=0.5, K2=K2):
+    return BatterySpec(Q_Ah=Q_Ah, n_s=2, K1=0.06, K2=K2, tau_b=30.0, r0=0.03)
+
+
+def test_polarisation_driven_by_mean_rate_term_not_rate_of_mean():
+    """With a rippling current and K2 = 2, <g(i)> = g(<i>)*(1 + ripple**2/2): one step shows which."""
+    p = pack()
+    ripple = 0.8
+    res = run_mission(DirectEvaluator(fake_solver(K2, ripple=ripple)), p,
+                      TrimSpace.from_config(SPACE_CFG), TrimConstraints("max_lift", 0.0),
+                      MissionSettings(dt_s=5.0, max_time_s=5.0, bench=True), bench_point=BENCH)
+    h = res.history
+    i0 = h["mean_current_A"][0]
+    a = np.exp(-5.0 / p.tau_b)
+    g_of_mean = float(battery.rate_term(i0, p.Q_Ah, p.K1, p.K2))
+    g_mean_expected = g_of_mean * (1 + ripple**2 / 2)
+    assert h["rate_term_mean_V"][0] == pytest.approx(g_mean_expected, rel=1e-3)
+    assert h["v_p_V"][1] == pytest.approx((1 - a) * g_mean_expected, rel=1e-3)
+    assert abs(h["v_p_V"][1] - (1 - a) * g_of_mean) > 0.2 * (1 - a) * g_of_mean
+
+
+def test_ripple_shortens_bench_discharge_at_same_mean_current():
+    """A consequence of <g(i)>: the same mean current with ripple reaches the cutoff earlier."""
+    s = MissionSettings(dt_s=2.0, max_time_s=5000.0, bench=True)
+    args = (pack(), TrimSpace.from_config(SPACE_CFG), TrimConstraints("max_lift", 0.0), s)
+    smooth = run_mission(DirectEvaluator(fake_solver(K2, ripple=0.0)), *args, bench_point=BENCH)
+    rippled = run_mission(DirectEvaluator(fake_solver(K2, ripple=0.8)), *args, bench_point=BENCH)
+    assert smooth.end_reason == rippled.end_reason == "voltage_cutoff"
+    assert smooth.history["mean_current_A"][0] == pytest.approx(
+        rippled.history["mean_current_A"][0], rel=1e-9)
+    # polarisation settled (t >> tau_b): the pack voltage sits lower by n_s*(<g>_rippled - g_smooth)
+    k = 100
+    v_s, v_r = smooth.history["voltage_V"][k], rippled.history["voltage_V"][k]
+    g_s, g_r = smooth.history["rate_term_mean_V"][k], rippled.history["rate_term_mean_V"][k]
+    assert g_r == pytest.approx(g_s * (1 + 0.8**2 / 2), rel=0.02)
+    assert v_s - v_r == pytest.approx(2 * (g_r - g_s), rel=0.05)
+    assert rippled.discharge_time_s < smooth.discharge_time_s - 4.0
+    assert np.isnan(smooth.endurance_s)
+
+
+def _mission(weight_N, objective="max_lift", Q_Ah=0.5, table=False, max_time_s=4000.0):
+    solve = fake_solver(1.3)
+    ev = VoltageTable(solve, 0.1) if table else DirectEvaluator(solve)
+    return run_mission(ev, pack(Q_Ah, K2=1.3), TrimSpace.from_config(SPACE_CFG),
+                       TrimConstraints(objective, weight_N), MissionSettings(dt_s=4.0,
+                                                                             max_time_s=max_time_s))
+
+
+def test_cutoff_and_feasibility_end_times_distinguished():
+    # light vehicle: flies to the voltage cutoff, both end times equal
+    light = _mission(1.0)
+    assert light.end_reason == "voltage_cutoff"
+    assert light.endurance_s == light.discharge_time_s
+    # heavier: bandwidth loss ends the flight before the cutoff
+    heavy = _mission(4.5)
+    assert heavy.end_reason == "voltage_cutoff"
+    assert 0 < heavy.endurance_s < heavy.discharge_time_s - 10.0
+    fly = np.asarray(heavy.history["flying"])
+    t = np.asarray(heavy.history["t_s"])
+    assert fly[t < heavy.endurance_s].all() and not fly[t >= heavy.endurance_s].any()
+    # far too heavy: never flies, still discharges
+    never = _mission(50.0)
+    assert never.endurance_s == 0.0 and np.isfinite(never.discharge_time_s)
+
+
+def test_strouhal_bounds_hold_whenever_flying():
+    for objective in ("max_lift", "endurance"):
+        res = _mission(4.0, objective)
+        st = np.asarray(res.history["strouhal"])[np.asarray(res.history["flying"])]
+        assert st.size > 10
+        assert st.min() >= 0.3 and st.max() <= 0.4
+
+
+def assert_paths_agree(direct, fast, tol=0.02, switch_fraction=0.05):
+    """The agreement criterion of the fast path (docs/mission.md).
+
+    SOC agrees within ``tol`` at every step; the time means of lift and pack current agree within
+    ``tol``; per step, lift and current agree within ``tol`` except at trim-switching steps (the
+    lattice optimum changes at a slightly different voltage on the two paths), which may be at
+    most ``switch_fraction`` of the steps.
+    """
+    n = min(len(direct.history["t_s"]), len(fast.history["t_s"]))
+    assert n > 5
+    d_soc, f_soc = (np.asarray(r.history["soc"][:n]) for r in (direct, fast))
+    assert np.max(np.abs(f_soc - d_soc) / d_soc) < tol
+    for name in ("lift_N", "mean_current_A"):
+        d, f = (np.asarray(r.history[name][:n]) for r in (direct, fast))
+        assert abs(f.mean() - d.mean()) / abs(d.mean()) < tol, name
+        assert np.mean(np.abs(f - d) / np.abs(d) > tol) <= switch_fraction, name
+
+
+@pytest.mark.parametrize("objective", ["max_lift", "endurance"])
+def test_fast_path_matches_direct_on_test_double(objective):
+    direct = _mission(4.0, objective, max_time_s=300.0)
+    fast = _mission(4.0, objective, table=True, max_time_s=300.0)
+    assert_paths_agree(direct, fast)
+    assert fast.n_evaluations > 0

@@ -1,0 +1,154 @@
+# Vehicle stage (issue 4): per-wing cycle tables, one job per trade-space case, collection,
+# bench / Fig. 13 / Fig. 14 runs, published-vs-ours table and figures. Logic: fwav_ident.pipeline.vehicle.
+# Config: config/mission.yaml (mission:) and config/vehicle.yaml (vehicle:), loaded by the Snakefile.
+
+VEHICLE_PARAMS = {
+    "servo": "results/params/servo.json",
+    "geartrain": "results/params/geartrain.json",
+    "battery": "results/params/battery.json",
+}
+VEHICLE_CONFIGS = ["config/mission.yaml", "config/vehicle.yaml"]
+_TS = config["mission"]["tradespace"]
+_SWEEP_WING = config["mission"].get("strouhal_sweep", {}).get("wing", "C")
+_BEND_WING = config["mission"].get("bending", {}).get("wing", "C")
+_FIG_NO = {"A": 9, "B": 10, "C": 11, "D": 12}
+
+
+wildcard_constraints:
+    wing=r"[A-Za-z0-9]+",
+    capacity=r"\d+",
+    objective="max_lift|endurance",
+
+
+def vehicle_cases():
+    return expand("results/sim/cases/{wing}_{capacity}_{objective}.json",
+                  wing=_TS["wings"], capacity=_TS["capacities_mAh"], objective=_TS["objectives"])
+
+
+def vehicle_figures():
+    figs = [f"results/sim/figures/fig{_FIG_NO.get(w, 0):02d}_net_lift_wing{w}.png"
+            for w in _TS["wings"] if "max_lift" in _TS["objectives"]]
+    return figs + [f"results/sim/figures/{n}.png" for n in
+                   ("fig13_lift_vs_strouhal_wingC", "fig14_bending_wingC",
+                    "fig15_discharge_time", "fig16_endurance")]
+
+
+rule vehicle_cycle_table:
+    input:
+        **VEHICLE_PARAMS,
+        configs=VEHICLE_CONFIGS,
+    output:
+        "results/sim/tables/{wing}.npz",
+    log:
+        "logs/vehicle/table_{wing}.log",
+    benchmark:
+        "benchmarks/results/vehicle/table_{wing}.tsv"
+    script:
+        "../scripts/vehicle_table.py"
+
+
+rule vehicle_case:
+    input:
+        **VEHICLE_PARAMS,
+        table="results/sim/tables/{wing}.npz",
+        configs=VEHICLE_CONFIGS,
+    output:
+        "results/sim/cases/{wing}_{capacity}_{objective}.json",
+    log:
+        "logs/vehicle/case_{wing}_{capacity}_{objective}.log",
+    benchmark:
+        "benchmarks/results/vehicle/case_{wing}_{capacity}_{objective}.tsv"
+    script:
+        "../scripts/vehicle_case.py"
+
+
+rule vehicle_tradespace:
+    input:
+        cases=vehicle_cases(),
+    output:
+        tradespace="results/sim/tradespace.csv",
+        table2="results/sim/table2_initial_conditions.csv",
+    log:
+        "logs/vehicle/tradespace.log",
+    script:
+        "../scripts/vehicle_collect.py"
+
+
+rule vehicle_bench:
+    input:
+        **VEHICLE_PARAMS,
+        configs=VEHICLE_CONFIGS,
+    output:
+        "results/sim/bench.json",
+    log:
+        "logs/vehicle/bench.log",
+    benchmark:
+        "benchmarks/results/vehicle/bench.tsv"
+    script:
+        "../scripts/vehicle_bench.py"
+
+
+rule vehicle_strouhal_sweep:
+    input:
+        **VEHICLE_PARAMS,
+        table=f"results/sim/tables/{_SWEEP_WING}.npz",
+        configs=VEHICLE_CONFIGS,
+    output:
+        "results/sim/strouhal_sweep.csv",
+    log:
+        "logs/vehicle/strouhal_sweep.log",
+    script:
+        "../scripts/vehicle_sweep.py"
+
+
+rule vehicle_bending:
+    input:
+        **VEHICLE_PARAMS,
+        table=f"results/sim/tables/{_BEND_WING}.npz",
+        configs=VEHICLE_CONFIGS,
+    output:
+        "results/sim/bending.json",
+    log:
+        "logs/vehicle/bending.log",
+    benchmark:
+        "benchmarks/results/vehicle/bending.tsv"
+    script:
+        "../scripts/vehicle_bending.py"
+
+
+rule vehicle_published:
+    input:
+        tradespace="results/sim/tradespace.csv",
+        sweep="results/sim/strouhal_sweep.csv",
+        bending="results/sim/bending.json",
+        bench="results/sim/bench.json",
+        cases=vehicle_cases(),
+    output:
+        "results/sim/published_comparison.csv",
+    log:
+        "logs/vehicle/published.log",
+    script:
+        "../scripts/vehicle_published.py"
+
+
+rule vehicle_figures:
+    input:
+        cases=vehicle_cases(),
+        tradespace="results/sim/tradespace.csv",
+        sweep="results/sim/strouhal_sweep.csv",
+        bending="results/sim/bending.json",
+    output:
+        report(vehicle_figures(), caption="../report/vehicle.rst", category="Vehicle"),
+    log:
+        "logs/vehicle/figures.log",
+    script:
+        "../scripts/vehicle_figures.py"
+
+
+rule vehicle_all:
+    input:
+        "results/sim/tradespace.csv",
+        "results/sim/table2_initial_conditions.csv",
+        "results/sim/published_comparison.csv",
+        "results/sim/bench.json",
+        vehicle_figures(),

@@ -1,0 +1,6 @@
+from fwav_ident.pipeline.joblog import job_log
+from fwav_ident.pipeline.vehicle import bench
+
+with job_log(snakemake.log[0]):
+    bench(snakemake.input.servo, snakemake.input.geartrain, snakemake.input.battery,
+          snakemake.config, snakemake.output[0])
