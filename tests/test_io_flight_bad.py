@@ -278,3 +278,17 @@ def test_ros2_battery_state_current_negated(tmp_path):
     np.testing.assert_allclose(values(res, "voltage_V"), 7.9 - 0.001 * np.arange(40), atol=1e-6)
     np.testing.assert_allclose(t, 2.0 + 0.05 * np.arange(40), atol=1e-9)
     assert res.info["channels"] == ["/battery"]
+
+
+def test_tlog_junk_between_packets_counted(tmp_path, rng):
+    """Bytes that are not packets (bad prefixes) are skipped, counted and reported."""
+    path = small_tlog(tmp_path / "junk.tlog")
+    data = path.read_bytes()
+    frames = scan_framing(data)["offsets"]
+    junk = rng.integers(0, 0xFD, 333, dtype=np.uint8).tobytes()   # no 0xFD/0xFE marker bytes
+    path.write_bytes(data[: frames[300]] + junk + data[frames[300]:])
+    res = read_tlog(path)
+    assert res.info["bad_packets"] == 1
+    p = problem(res, "bad_packets")
+    assert p.severity == "warning" and "1 runs of bytes" in p.message
+    assert count(res, "roll_rad") == N and count(res, "voltage_V") == N
