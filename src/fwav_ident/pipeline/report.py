@@ -47,6 +47,17 @@ SEGMENT_KEYS = ("t_start_s", "t_end_s", "flap_frequency_Hz", "plunge_amplitude_r
                 "current_A", "pitch_rad")
 
 
+#: Captions of the flight figures (by file stem).
+FLIGHT_CAPTIONS = {
+    "plunge_cycle": "Plunge angle over one flapping cycle of flight {run} (seed 000 Fig. 19 analogue): measured "
+                    "(harmonic fit of the first steady segment) against the coupled model at the same voltage, "
+                    "frequency, airspeed and pitch. Look at the peak-to-peak amplitude and the downstroke rate.",
+    "lift": "Cycle-mean lift per steady segment of flight {run} (seed 000 Table 3 analogue): estimated from mass "
+            "and climb rate (circles) against the coupled model (squares); dotted: the weight. Look at the gap "
+            "between circles and squares.",
+}
+
+
 @dataclass
 class ReportInputs:
     """Explicit input paths of the report (any list may be empty; missing files are "not produced")."""
@@ -187,7 +198,7 @@ def _flight(inputs: ReportInputs, store: ctx.FigureStore) -> list[dict]:
             segs.append({**{k: ctx.fmt(s.get(k)) for k in SEGMENT_KEYS}, "index": i,
                          "lift_predicted_N": ctx.fmt(r.get("lift_predicted_N")),
                          "sim_status": r.get("status", "–"), "sim_reason": r.get("reason", "")})
-        figs = [store.add(f, "flight", f"{f.stem.replace('_', ' ')} of flight {rid}. " + LOOK_AT["flight"])
+        figs = [store.add(f, "flight", FLIGHT_CAPTIONS.get(f.stem, f.stem.replace("_", " ")).format(run=rid))
                 for f in figures if f.parent.name == rid]
         out.append({"run_id": rid, "wing": d.get("wing"), "wing_colour": ctx.wing_colour(d.get("wing") or ""),
                     "status": d.get("status"), "skipped": d.get("skipped"), "missing": d.get("missing") or [],

@@ -132,8 +132,8 @@ def real_log_checks(qc: dict[str, dict]) -> list[dict]:
         problems = rec.get("problems") or []
         rows.append({
             "run_id": run_id, "kind": rec.get("kind"), "path": rec.get("path"), "status": rec.get("status"),
-            "n_samples": rec.get("n_samples"), "duration_s": rec.get("duration_s"),
-            "bad_packets": rec.get("bad_packets"),
+            "n_samples": fmt(rec.get("n_samples")), "duration_s": fmt(rec.get("duration_s")),
+            "bad_packets": fmt(rec.get("bad_packets")),
             "signals": ", ".join(sorted((rec.get("sample_rate_Hz") or {}).keys())) or "–",
             "problems": "; ".join(f"{p.get('severity')}: {p.get('message')}" for p in problems) or "–",
         })

@@ -10,7 +10,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from fwav_ident.report.context import fmt, fmt_pm, read_json, truth_of
+from fwav_ident.report.context import fmt, fmt_pm, read_json, truth_of, unit_header
 
 
 def _kind(entry: dict) -> str:
@@ -48,10 +48,29 @@ def parameter_rows(d: dict, truth: dict[str, Any]) -> list[dict]:
 
 
 def statistics_rows(d: dict) -> list[tuple[str, str]]:
+    """Scalar fit statistics, the usual ones first."""
     stats = d.get("statistics") or {}
     order = ("success", "n_points", "rmse", "r2", "aic", "bic", "nfev", "message")
     keys = [k for k in order if k in stats] + [k for k in stats if k not in order]
-    return [(k, fmt(stats[k])) for k in keys]
+    return [(k, fmt(stats[k])) for k in keys if not isinstance(stats[k], (dict, list))]
+
+
+def statistics_tables(d: dict) -> list[dict]:
+    """Nested statistics such as ``per_run`` (``{run: {metric: value}}``) as tables."""
+    out = []
+    for key, value in (d.get("statistics") or {}).items():
+        if not isinstance(value, dict) or not all(isinstance(v, dict) for v in value.values()) or not value:
+            continue
+        columns = list(dict.fromkeys(c for v in value.values() for c in v))
+        out.append({"title": key.replace("_", " "), "headers": [unit_header(c) for c in columns],
+                    "rows": [(name, [fmt(v.get(c)) for c in columns]) for name, v in value.items()]})
+    return out
+
+
+def summary_statistics(d: dict) -> dict[str, str]:
+    """The few statistics every group summary shows."""
+    stats = d.get("statistics") or {}
+    return {k: fmt(stats.get(k)) for k in ("n_points", "rmse", "r2", "aic", "bic")}
 
 
 def param_view(path: str | Path, qc: dict[str, dict], *, selected_groups: dict[str, str] | None = None) -> dict | None:
@@ -88,6 +107,8 @@ def param_view(path: str | Path, qc: dict[str, dict], *, selected_groups: dict[s
                        v.get("unit", "") if isinstance(v, dict) else "")
                       for k, v in (d.get("constants") or {}).items()],
         "statistics": statistics_rows(d),
+        "statistics_tables": statistics_tables(d),
+        "summary": summary_statistics(d),
         "correlation": [(k, fmt(v, 3)) for k, v in corr[:10]],
         "flags": d.get("flags") or [],
         "comparison": [{"form": c.get("form"), "aic": fmt(c.get("aic")), "bic": fmt(c.get("bic")),

@@ -224,7 +224,7 @@ def analyse_segment(table: pd.DataFrame | dict, t0: float, t1: float, *, mass_kg
     if accel is not None:
         lift = float(lift_from_climb(mass_kg, accel, roll if roll is not None else 0.0))
     segment = {
-        "t_start_s": float(t0), "t_end_s": float(t1),
+        "t_start_s": round(float(t0), 3), "t_end_s": round(float(t1), 3),
         "flap_frequency_Hz": freq,
         "plunge_amplitude_rad": amp,
         "plunge_amplitude_left_rad": left.amplitude if left else None,
