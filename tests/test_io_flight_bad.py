@@ -88,6 +88,7 @@ def test_tlog_corrupted_crc_counted(tmp_path):
     assert res.info["bad_packets"] == hit
     p = problem(res, "bad_packets")
     assert p.severity == "warning" and f"{hit} corrupt packets" in p.message and str(path) in p.message
+    assert "expected" in p.message and "CRC" in p.message
     assert count(res, "roll_rad") == N - hit
     assert count(res, "voltage_V") == N
 
@@ -138,7 +139,7 @@ def test_mcap_cut_before_footer_keeps_data(tmp_path):
     path.write_bytes(data[: int(len(data) * 0.6)])
     res = read_mcap(path)
     p = problem(res, "truncated")
-    assert p.severity == "warning" and str(path) in p.message
+    assert p.severity == "warning" and str(path) in p.message and "expected" in p.message
     assert 100 < count(res, "voltage_V") < 300
     np.testing.assert_allclose(values(res, "voltage_V"), values(full, "voltage_V")[: count(res, "voltage_V")])
 

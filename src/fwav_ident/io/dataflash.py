@@ -163,11 +163,12 @@ def _framing_problems(path: Path, framing: dict, size: int, chatter: str,
     if framing["truncated"]:
         problems.append(warn(path, "truncated", f"file ends inside a record at byte {size} (the last "
                              f"record starts at byte {framing['end']}); read the complete records "
-                             "before it", offset=framing["end"]))
+                             "before it (expected whole records)", offset=framing["end"]))
     if framing["bad_runs"]:
         first = chatter.strip().splitlines()[0] if chatter.strip() else ""
         problems.append(warn(path, "bad_packets", f"{framing['bad_runs']} runs of bytes that are not "
-                             f"DataFlash records ({framing['bad_bytes']} bytes) were skipped"
+                             f"DataFlash records ({framing['bad_bytes']} bytes) were skipped (expected "
+                             "records starting with A3 95)"
                              + (f"; first: {first}" if first else "")))
 
 

@@ -204,7 +204,8 @@ def _framing_problems(path: Path, framing: dict, bad: int, bad_reason: str | Non
         detail = f"; first: {bad_reason}" if bad_reason else ""
         problems.append(warn(path, "bad_packets", f"{bad} corrupt packets among the decoded message "
                              f"types (CRC or header errors) and {framing['junk_runs']} runs of bytes "
-                             f"that are not packets, skipped{detail}"))
+                             f"that are not packets, skipped (expected timestamped MAVLink packets with valid "
+                             f"CRCs){detail}"))
 
 
 # --------------------------------------------------------------------------- reading

@@ -95,7 +95,7 @@ def read_mcap(path: Path | str, signals: Mapping[str, Any] | None = None) -> Rea
     if damage is not None:
         problems.append(warn(path, "truncated", f"file ends or breaks before the MCAP footer "
                              f"({damage}); read the {sum(len(v) for v in raw.values())} messages "
-                             "before the damage"))
+                             "before the damage (expected a complete MCAP file ending in a footer)"))
     plans = _plan(overrides, topics, path, problems)
     series, undecodable = _decode(plans, topics, _Decoded(raw, schemas), overrides, path, problems)
     info: dict[str, Any] = {"format": "mcap", "truncated": damage is not None,
