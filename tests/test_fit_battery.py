@@ -184,3 +184,25 @@ def test_bad_input_errors_name_the_log():
         fb.fit_battery([flat], {})
     with pytest.raises(FitError, match="unknown form"):
         fb.fit_battery([flat], {"alternative_forms": ["peukert"]})
+
+
+def test_figures_per_log_and_capacity_vs_rate(example_runs, fitted):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from fwav_ident.plotting.battery import battery_figures
+
+    figs = battery_figures(example_runs, fitted["rate-kernel"])
+    assert set(figs) == {f"voltage_{r.run_id}" for r in example_runs} | {"capacity_vs_rate"}
+    for name, fig in figs.items():
+        for ax in fig.axes:
+            assert "[" in ax.get_ylabel(), (name, ax.get_ylabel())
+        assert any("[" in ax.get_xlabel() for ax in fig.axes), name
+    volt = figs[f"voltage_{example_runs[0].run_id}"]
+    main = volt.axes[0]
+    measured, model = main.lines[0].get_ydata(), main.lines[1].get_ydata()
+    assert np.median(np.abs(model - measured)) < 0.005            # the model overlays the data
+    cap = figs["capacity_vs_rate"].axes[0]
+    pts = [ln for ln in cap.lines if ln.get_marker() == "o"]
+    assert len(pts) == len(example_runs)
+    assert all(0.85 < float(ln.get_ydata()[0]) < 1.0 for ln in pts)
