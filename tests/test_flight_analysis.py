@@ -209,3 +209,55 @@ def test_real_logs_list_missing_signals(tmp_path, name, reader):
         assert np.isfinite(seg["power_W"]) and np.isfinite(seg["voltage_V"]) and np.isfinite(seg["pitch_rad"])
     v = validate_flight_log(out, None, None, {}, tmp_path / "v.json", vehicle_cfg={"vehicle": {}})
     assert v["status"] == "skipped" and v["reason"]
+
+
+def test_coupled_model_at_measured_conditions(tmp_path, rng, repo):
+    """The real vehicle model (simulation.cycle.solve_cycle) at a synthetic flight's conditions."""
+    pytest.importorskip("fwav_ident.simulation.cycle")
+    vehicle_yaml = repo / "config" / "vehicle.yaml"
+    if not vehicle_yaml.is_file():
+        pytest.skip("config/vehicle.yaml not present")
+    import yaml
+
+    vcfg = yaml.safe_load(vehicle_yaml.read_text())
+    table_path, qc_path = _write_inputs(tmp_path, synthetic_flight(rng))
+    flight = tmp_path / "flight.json"
+    analyse_flight_log(table_path, qc_path, {}, flight, vehicle_cfg=vcfg)
+    servo, gear = tmp_path / "servo.json", tmp_path / "geartrain.json"
+    servo.write_text(json.dumps(_param("servo", {"a0": -1.02, "a1": 0.42, "b0": -18.3, "b1": 5.25,
+                                                 "i0": 0.35, "k_tau": 0.45})))
+    gear.write_text(json.dumps(_param("geartrain", {"p0": 0.1, "p1": 0.01, "p2": 1e-4})))
+    v = validate_flight_log(flight, servo, gear, {"max_segments": 1}, tmp_path / "v.json", vehicle_cfg=vcfg)
+    assert v["status"] == "compared", v["reason"]
+    row = v["segments"][0]
+    assert 0.0 < row["lift_predicted_N"] < 20.0
+    # the servo can only cut the commanded (= measured) amplitude, never exceed it
+    assert row["plunge_amplitude_simulated_rad"] <= row["plunge_amplitude_measured_rad"] * (1 + 1e-6)
+    assert len(v["cycle"]["simulated_rad"]) == len(v["cycle"]["measured_rad"])
+
+
+@pytest.mark.parametrize("name", ["rr2_example_f1.tlog", "rr2_example_f2.mcap"])
+def test_synthetic_lab_flights_recover_the_truth(tmp_path, name):
+    """The synthetic lab's flights (written as .tlog/.mcap and read back by the readers)."""
+    synth = pytest.importorskip("fwav_ident.synth.flight")
+    import yaml
+
+    from fwav_ident.io.mavlink import read_tlog
+    from fwav_ident.io.mcap_reader import read_mcap
+
+    logs = {p.name: p for p in synth.write_flight_examples(tmp_path / "raw", seed=2026)}
+    path = logs[name]
+    truth = yaml.safe_load(path.with_suffix(".yaml").read_text())["synthetic"]["truth"]["flight"]
+    table = (read_tlog if path.suffix == ".tlog" else read_mcap)(path).table
+    result, _ = analyse_flight(table, run_id=path.stem, mass_kg=0.375, semi_span_m=SPAN, bands=SteadyBands(),
+                               options=PlungeOptions())
+    segs = result["segments"]
+    windows = truth["segments"]
+    assert len(segs) == len(windows) == 2  # the turn splits the cruise
+    for seg, (w0, w1) in zip(segs, windows, strict=True):
+        overlap = min(seg["t_end_s"], w1) - max(seg["t_start_s"], w0)
+        assert overlap > 0.8 * (w1 - w0)
+        for key in ("flap_frequency_Hz", "plunge_amplitude_rad", "plunge_amplitude_left_rad",
+                    "plunge_amplitude_right_rad", "airspeed_m_s"):
+            assert seg[key] == pytest.approx(truth[key], rel=0.02), key
+    assert result["missing"] == []

@@ -153,14 +153,6 @@ def on_grid(t: np.ndarray, y: np.ndarray, grid: np.ndarray, max_gap_s: float) ->
     return out
 
 
-def heading_rate(t: np.ndarray, heading: np.ndarray) -> np.ndarray:
-    """Rate of an angle that wraps at 2 pi (heading or yaw), by unwrapping then central differences. [rad/s]"""
-    unwrapped = np.unwrap(np.asarray(heading, dtype=float))
-    if t.size < 2:
-        return np.zeros_like(unwrapped)
-    return np.gradient(unwrapped, t)
-
-
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """Index ranges ``[i0, i1)`` where ``mask`` is True."""
     m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
@@ -188,9 +180,10 @@ def find_steady_segments(table: pd.DataFrame | dict, bands: SteadyBands) -> Segm
     Notes
     -----
     Criteria: ``|roll| <= max_abs_roll_rad``; ``pitch_min_rad <= pitch <= pitch_max_rad``;
-    ``|d heading/dt| <= max_abs_heading_rate_rad_s`` (heading, else yaw); ``|climb| <=
+    ``|d heading/dt| <= max_abs_heading_rate_rad_s`` (heading, else yaw, unwrapped); ``|climb| <=
     max_abs_climb_m_s`` (climb, else the derivative of altitude). Each state is smoothed by a
-    centred moving average of ``smooth_s`` first. A criterion whose signal is absent is not applied
+    centred moving average of ``smooth_s`` first; a rate is the derivative of the smoothed signal,
+    smoothed again. A criterion whose signal is absent is not applied
     and is listed in ``unchecked``; when no criterion can be applied the span covered by the
     remaining signals is returned as one segment. Grid points without data fail every applied
     criterion, so a data gap splits a segment.
@@ -209,9 +202,14 @@ def find_steady_segments(table: pd.DataFrame | dict, bands: SteadyBands) -> Segm
         if name not in series:
             return None
         t, y = series[name]
-        if derivative:
-            y = heading_rate(t, y) if wraps else (np.gradient(y, t) if t.size > 1 else np.zeros_like(y))
-        return moving_mean(on_grid(t, y, grid, max_gap), n_smooth)
+        if wraps:
+            y = np.unwrap(y)
+        smooth = moving_mean(on_grid(t, y, grid, max_gap), n_smooth)
+        if not derivative:
+            return smooth
+        # Rate of the smoothed signal, smoothed again: differentiating raw samples would amplify
+        # sensor noise and clock jitter by 1/dt.
+        return moving_mean(np.gradient(smooth, dt), n_smooth)
 
     criteria: list[tuple[str, np.ndarray | None, float, float]] = [
         ("roll", state("roll_rad"), -bands.max_abs_roll_rad, bands.max_abs_roll_rad),
