@@ -8,11 +8,12 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import REALDATA
 
+from conftest import REALDATA
+from fwav_ident.models.kinematics import strouhal_number
 from fwav_ident.pipeline.flight import analyse_flight_log, compare_cycle, validate_flight_log
 from fwav_ident.signal.segments import SteadyBands, find_steady_segments, fit_periodic
-from fwav_ident.validation.flight import PlungeOptions, analyse_flight, lift_from_climb, strouhal_number
+from fwav_ident.validation.flight import PlungeOptions, analyse_flight, lift_from_climb
 
 TRUTH = {"f": 4.0, "amp_l": 0.40, "amp_r": 0.38, "mean": 0.05, "U": 5.0, "V": 7.4, "I": 3.4, "pitch": 0.35}
 TURN = (25.0, 31.0)  # s: a coordinated turn (bank 0.4 rad, heading rate 0.6 rad/s)
@@ -102,7 +103,7 @@ def test_lift_model_follows_the_climb_acceleration(rng):
 
 def test_strouhal_number_of_the_seed_flight():
     # equations.md 8.2: f = 4 Hz, U = 5 m/s, A = 0.40-0.50 m gives St = 0.32-0.40
-    assert strouhal_number(4.0, np.arcsin(0.2 / SPAN), 0.0, SPAN, 5.0) == pytest.approx(0.32)
+    assert strouhal_number(4.0, SPAN, np.arcsin(0.2 / SPAN), 0.0, 5.0) == pytest.approx(0.32)
 
 
 def _write_inputs(tmp_path, table: pd.DataFrame, status="accepted", run_id="f1_tlog"):

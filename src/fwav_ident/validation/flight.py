@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from fwav_ident.models.kinematics import strouhal_number
 from fwav_ident.nomenclature import FLIGHT_SIGNALS
 from fwav_ident.signal.segments import (
     HarmonicFit,
@@ -67,42 +68,6 @@ class PlungeOptions:
     min_cycles: float = 5.0
     min_airspeed_m_s: float = 0.5
     cycle_points: int = 100
-
-
-def strouhal_number(flap_frequency, plunge_amplitude, mean_plunge, semi_span, airspeed):
-    """Strouhal number of flapping flight from the achieved plunge (models.md 5, seed 000 eq. 30).
-
-    Parameters
-    ----------
-    flap_frequency : array_like
-        Flapping frequency ``f``. [Hz]
-    plunge_amplitude : array_like
-        Half-amplitude ``Phi`` of the plunge (stroke) angle, half the peak-to-peak. [rad]
-    mean_plunge : array_like
-        Mean plunge angle ``phi_mean``. [rad]
-    semi_span : array_like
-        Wing semi-span ``R`` (root hinge to tip). [m]
-    airspeed : array_like
-        Forward airspeed ``U``. [m/s]
-
-    Returns
-    -------
-    ndarray
-        ``St = f A / U`` with ``A = 2 R cos(phi_mean) sin(Phi)``. [-]
-
-    Notes
-    -----
-    ``A`` is the peak-to-peak vertical excursion of a rigid wing tip,
-    ``R [sin(phi_mean + Phi) - sin(phi_mean - Phi)]``. Wing bending is ignored (the plunge sensor
-    measures the root angle). Cruise of flapping flyers lies at 0.2 < St < 0.4.
-
-    References
-    ----------
-    Seed 000, eq. (30); equations.md section 8.1.
-    """
-    f = np.asarray(flap_frequency, dtype=float)
-    excursion = 2.0 * np.asarray(semi_span, dtype=float) * np.cos(mean_plunge) * np.sin(plunge_amplitude)
-    return f * excursion / np.asarray(airspeed, dtype=float)
 
 
 def lift_from_climb(mass, climb_acceleration, roll, g=G0):
@@ -219,7 +184,7 @@ def analyse_segment(table: pd.DataFrame | dict, t0: float, t1: float, *, mass_kg
             accel = float(2.0 * np.polyfit(w[0] - w[0][0], w[1], 2)[0])
     st = None
     if None not in (freq, amp, mean_plunge, airspeed, semi_span_m) and airspeed >= options.min_airspeed_m_s:
-        st = float(strouhal_number(freq, amp, mean_plunge, semi_span_m, airspeed))
+        st = strouhal_number(freq, semi_span_m, amp, mean_plunge, airspeed)  # models.md 5, eq. 30
     lift = None
     if accel is not None:
         lift = float(lift_from_climb(mass_kg, accel, roll if roll is not None else 0.0))
