@@ -81,14 +81,17 @@ class FlightProfile:
     def _airspeed(self, tau: np.ndarray) -> np.ndarray:
         return self.airspeed_m_s - 0.2 * self._roll(tau) / self.turn_roll_rad
 
-    def _altitude(self, tau: np.ndarray) -> np.ndarray:
-        level = self.climb_rate_m_s * self.climb_s
-        return np.where(tau < self.climb_s, self.climb_rate_m_s * np.maximum(tau, 0.0),
-                        level + 0.3 * np.sin(2 * np.pi * (tau - self.climb_s) / 40.0))
-
     def _climb(self, tau: np.ndarray) -> np.ndarray:
-        return np.where(tau < self.climb_s, self.climb_rate_m_s,
-                        0.3 * 2 * np.pi / 40.0 * np.cos(2 * np.pi * (tau - self.climb_s) / 40.0))
+        """Climb-out at ``climb_rate_m_s`` easing (over about a second) into a gentle porpoise."""
+        ease = 0.5 * (1.0 - np.tanh((tau - self.climb_s) / 0.8))
+        porpoise = 0.3 * 2 * np.pi / 40.0 * np.cos(2 * np.pi * (tau - self.climb_s) / 40.0)
+        return self.climb_rate_m_s * ease + (1.0 - ease) * porpoise
+
+    def _altitude(self, tau: np.ndarray) -> np.ndarray:
+        grid = np.linspace(-1.0, self.duration_s + 1.0, int((self.duration_s + 2.0) * 200) + 1)
+        rate = self._climb(grid)
+        alt = np.concatenate(([0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(grid))))
+        return np.interp(tau, grid, alt - np.interp(0.0, grid, alt))
 
     def _flap(self, t: np.ndarray) -> np.ndarray:
         return 2 * np.pi * self.flap_frequency_Hz * t + self.phase_rad
@@ -147,10 +150,29 @@ def sample_times(profile: FlightProfile, rng: np.random.Generator, rate_Hz: floa
     return t[keep]
 
 
+#: Attitude estimates come out of a filter (EKF/AHRS): their noise is correlated over this time,
+#: not white, so derivatives (heading rate) stay physical. [s]
+SMOOTH_NOISE_S: dict[str, float] = {"roll_rad": 0.3, "pitch_rad": 0.3, "yaw_rad": 0.3, "heading_rad": 0.3}
+
+
+def _noise(name: str, t: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Sensor noise of standard deviation ``NOISE[name]``: white, or first-order low-pass (AR(1))."""
+    from scipy.signal import lfilter
+
+    white = rng.normal(0.0, NOISE[name], t.size)
+    tau = SMOOTH_NOISE_S.get(name)
+    if tau is None or t.size < 2:
+        return white
+    a = float(np.exp(-np.median(np.diff(t)) / tau))
+    y_before = rng.normal(0.0, NOISE[name])   # start in the stationary distribution
+    return lfilter([np.sqrt(1.0 - a * a)], [1.0, -a], white, zi=[a * y_before])[0]
+
+
 def noisy(profile: FlightProfile, t: np.ndarray, names: list[str],
           rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Measured signals: the clean profile at ``t`` plus each sensor's noise."""
     clean = profile.clean(t)
-    return {k: clean[k] + rng.normal(0.0, NOISE[k], t.size) for k in names}
+    return {k: clean[k] + _noise(k, t, rng) for k in names}
 
 
 def _tlog_records(profile: FlightProfile, rng: np.random.Generator):
