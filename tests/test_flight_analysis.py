@@ -262,3 +262,15 @@ def test_synthetic_lab_flights_recover_the_truth(tmp_path, name):
                     "plunge_amplitude_right_rad", "airspeed_m_s"):
             assert seg[key] == pytest.approx(truth[key], rel=0.02), key
     assert result["missing"] == []
+
+
+def test_metrics_known_values():
+    from fwav_ident.validation import metrics
+
+    ref = np.sin(2 * np.pi * np.arange(50) / 50)
+    shifted, shift = metrics.align_cycle(ref, np.roll(ref, 7))
+    assert shift == 43 and np.allclose(shifted, ref)
+    e = metrics.error_summary([2.0, 4.0], [3.0, 3.0])
+    assert e == {"n": 2, "bias": 0.0, "rmse": 1.0, "mean_relative_error": pytest.approx(0.125)}
+    s = metrics.summary([1.0, 2.0, 3.0, np.nan], [1.0, 2.0, 4.0, 5.0])
+    assert s["n"] == 3 and s["r2"] == pytest.approx(0.5) and s["nrmse"] == pytest.approx(np.sqrt(1 / 3) / 2)

@@ -327,7 +327,7 @@ def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate
     return {"run_id": flight["run_id"], "status": status, "reason": "; ".join(reasons),
             "wing": flight.get("wing"), "params": {"servo": str(servo_path), "geartrain": str(geartrain_path)},
             "segments": rows, "cycle": first_cycle,
-            "lift_metrics": metrics.summary(*zip(*lm, strict=True)) if lm else None}
+            "lift_metrics": metrics.error_summary(*zip(*lm, strict=True)) if lm else None}
 
 
 def flight_figures(flight_path: str | Path, validation_path: str | Path, plunge_png: str | Path,

@@ -94,3 +94,15 @@ def summary(measured, predicted) -> dict[str, float]:
         "nrmse": nrmse(m, p),
         "r2": r_squared(m, p),
     }
+
+
+def error_summary(measured, predicted) -> dict[str, float]:
+    """``n``, ``bias``, ``rmse`` and ``mean_relative_error`` (of ``(p - m)/m``) of a comparison.
+
+    For few points or a nearly constant measured quantity (lift per flight segment), where
+    ``nrmse`` and ``r2`` of :func:`summary` are meaningless.
+    """
+    m, p = _pair(measured, predicted)
+    rel = relative_error(m, p)
+    return {"n": int(m.size), "bias": bias(m, p), "rmse": rmse(m, p),
+            "mean_relative_error": float(np.nanmean(rel)) if np.isfinite(rel).any() else float("nan")}
