@@ -175,3 +175,19 @@ def test_ros2_bags_without_flight_topics_are_rejected(name, topics):
     assert name in msg
     for topic in topics:
         assert topic in msg
+
+
+def test_dataflash_instance_selection():
+    """ardusub-small.BIN has two barometers (BARO.I = 0, 1): instance 0 by default, 1 on request."""
+    path = FLIGHT / "ardusub-small.BIN"
+    default = read_dataflash(path)
+    other = read_dataflash(path, signals={"altitude": {"source": "BARO.Alt", "instance": 1}})
+    from_reader = import_dfreader().DFReader_binary(str(path))
+    ref = {0: [], 1: []}
+    while (m := from_reader.recv_match(type="BARO")) is not None:
+        ref[m.I].append(m.Alt)
+    from_reader.close()
+    assert len(ref[0]) == len(ref[1]) > 100
+    np.testing.assert_allclose(series(default, "altitude_m")[1], ref[0])
+    np.testing.assert_allclose(series(other, "altitude_m")[1], ref[1])
+    assert not np.allclose(ref[0], ref[1])

@@ -242,7 +242,11 @@ def _first_usable(reader, msgs: Mapping[str, list], cands: tuple[Source, ...], s
             continue
         t = np.array([getattr(m, tfield) for m in sel], dtype=np.float64)
         t *= 1e-6 if tfield == "TimeUS" else 1e-3
-        raw = np.array([getattr(m, src.field) for m in sel], dtype=np.float64)
+        try:
+            raw = np.array([getattr(m, src.field) for m in sel], dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise fail(path, "unknown_field", f"{signal}: {src.msg}.{src.field} is not a number "
+                       f"({exc}); expected a numeric field", problems) from exc
         unit = _unit_of(reader, src.msg, src.field, src.unit)
         values = to_canonical(raw, unit, signal, ov if use_ov else None, path, problems)
         return t, values, (ov.unit if use_ov and ov.unit else unit)

@@ -13,7 +13,6 @@ median of ``host - time_boot_ms`` over the messages that carry both. See docs/fl
 
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -189,7 +188,7 @@ def _count_valid(mavutil, data: bytes, offsets: list[int]) -> int:
             msg = mav.decode(bytearray(data[ofs + 8: ofs + 8 + flen]))
         except Exception:  # noqa: BLE001 - pymavlink raises MAVError and struct errors alike
             continue
-        good += msg.get_type() != "UNKNOWN" and not msg.get_type().startswith("UNKNOWN")
+        good += not msg.get_type().startswith("UNKNOWN")   # MAVLink_unknown skips the CRC check
     return good
 
 
@@ -391,16 +390,3 @@ def _collapse_bursts(times: np.ndarray, values: np.ndarray, signal: str, src: So
                                 "(delivered in bursts); kept the newest of each burst",
                                 {"file": str(path), "column": signal}))
     return times[last], values[last]
-
-
-def message_counts(path: Path | str) -> Counter:
-    """Count the message types of a tlog (all packets decoded): a diagnostic helper."""
-    mavutil = import_mavutil()
-    log = mavutil.mavlogfile(str(path), robust_parsing=True)
-    counts: Counter = Counter()
-    try:
-        while (m := log.recv_msg()) is not None:
-            counts[m.get_type()] += 1
-    finally:
-        log.close()
-    return counts
