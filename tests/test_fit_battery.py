@@ -206,3 +206,17 @@ def test_figures_per_log_and_capacity_vs_rate(example_runs, fitted):
     pts = [ln for ln in cap.lines if ln.get_marker() == "o"]
     assert len(pts) == len(example_runs)
     assert all(0.85 < float(ln.get_ydata()[0]) < 1.0 for ln in pts)
+
+
+def test_single_rate_log_holds_k2_and_says_so(example_runs):
+    flap = [r for r in example_runs if "flap-3.2A" in r.run_id]
+    d = fb.fit_battery(flap, {"alternative_forms": ["two-rc"]})
+    rk_d = d["rate-kernel"]
+    assert rk_d["statistics"]["success"]
+    assert rk_d["parameters"]["K2"] == pytest.approx(
+        {**rk_d["parameters"]["K2"], "value": 1.0, "vary": False})
+    assert "single_rate" in {f["code"] for f in rk_d["flags"]}
+    assert d["two-rc"]["parameters"]["r_tl"]["vary"] is False
+    assert rk_d["statistics"]["rmse"] < 0.005                       # still reproduces the log
+    both = fb.fit_battery(example_runs[:2], {"alternative_forms": []})["rate-kernel"]
+    assert both["parameters"]["K2"]["vary"] is True                 # two rates: K2 is fitted

@@ -43,6 +43,13 @@ DEFAULT_OPTIONS: dict[str, Any] = {
 #: makes it crawl (about 6x more evaluations on the example data), plain scaling does not.
 X_SCALE: dict[str, Any] = {"rate-kernel": "jac", "kibam": 1.0, "two-rc": "jac"}
 
+#: Held when every log runs at one C-rate: a single rate cannot tell K1 from K2 (only
+#: ``K1*C**K2`` is seen), nor two RC branches driven in proportion from one.
+SINGLE_RATE_FIXED: dict[str, dict[str, float]] = {"rate-kernel": {"K2": 1.0},
+                                                  "two-rc": {"r_tl": 0.0, "tau_tl": 500.0}}
+#: C-rate spread (95th / 5th percentile of loaded windows) below which the logs count as one rate.
+SINGLE_RATE_SPREAD = 1.5
+
 #: Physical bounds of every parameter (per cell; ``r0`` and ``K1`` capacity-normalised).
 BOUNDS: dict[str, tuple[float, float]] = {
     "K1": (0.0, 1.0),
@@ -215,12 +222,31 @@ def initial_values(form: str, runs: list[PreparedRun]) -> dict[str, float]:
     return vals
 
 
+def rate_spread(runs: list[PreparedRun]) -> float:
+    """Ratio of the 95th to the 5th percentile of the loaded windows' C-rates (1 = one rate)."""
+    rates = np.concatenate([np.abs(r.i_window_A) / r.Q_Ah for r in runs])
+    loaded = rates[rates > 0.05 * rates.max()] if rates.size and rates.max() > 0 else rates
+    if loaded.size == 0:
+        return 1.0
+    return float(np.percentile(loaded, 95) / np.percentile(loaded, 5))
+
+
+def single_rate_fixed(form: str, runs: list[PreparedRun]) -> dict[str, float]:
+    """Parameters held when every log runs at one C-rate (:data:`SINGLE_RATE_FIXED`), else none."""
+    return dict(SINGLE_RATE_FIXED.get(form, {})) if rate_spread(runs) < SINGLE_RATE_SPREAD else {}
+
+
 def make_params(form: str, runs: list[PreparedRun], options: dict[str, Any]) -> lmfit.Parameters:
-    """lmfit parameters with guesses, physical bounds, and the options' overrides."""
+    """lmfit parameters with guesses, physical bounds, and the options' overrides.
+
+    When all logs run at one C-rate, the parameters of :data:`SINGLE_RATE_FIXED` are held (the
+    options' ``fixed`` still win); the fit flags it.
+    """
     names = alt.FORMS[form][1]
     init = initial_values(form, runs)
     init.update({k: float(v) for k, v in (options.get("initial") or {}).items() if k in names})
-    fixed = {k: float(v) for k, v in (options.get("fixed") or {}).items() if k in names}
+    fixed = single_rate_fixed(form, runs)
+    fixed.update({k: float(v) for k, v in (options.get("fixed") or {}).items() if k in names})
     params = lmfit.Parameters()
     for name in names:
         lo, hi = (options.get("bounds") or {}).get(name, BOUNDS[name])
@@ -261,6 +287,13 @@ def _battery_flags(form: str, runs: list[PreparedRun]) -> list[dict]:
                       "message": "every log is a constant-current discharge (no pulses or rests): "
                                  f"{names.replace(',', ', ')} are not separately identifiable; judge "
                                  "the fit by voltage and time-to-cutoff prediction"})
+    held = single_rate_fixed(form, runs)
+    if held:
+        flags.append({"parameter": ",".join(held), "code": "single_rate",
+                      "message": f"all logs run at one C-rate (spread {rate_spread(runs):.2f} < "
+                                 f"{SINGLE_RATE_SPREAD}): held "
+                                 + ", ".join(f"{k} = {v:g}" for k, v in held.items())
+                                 + "; the rate dependence is not identified"})
     return flags
 
 
