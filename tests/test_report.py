@@ -235,3 +235,14 @@ def test_report_renders_with_no_inputs(tmp_path):
     for sid in ("summary", "servo", "geartrain", "battery", "driveline", "realdata", "vehicle",
                 "driveline-analyses", "flight", "provenance"):
         assert "not produced" in section(html, sid), sid
+
+
+def test_standalone_copy_inlines_every_figure(tmp_path):
+    inputs = fabricate_results(tmp_path)
+    single = tmp_path / "standalone.html"
+    index = build_report(inputs, tmp_path / "out", info=FIXED_INFO, standalone=single)
+    html, one = index.read_text(encoding="utf-8"), single.read_text(encoding="utf-8")
+    n_figures = len(re.findall(r'<img src="figures/', html))
+    assert n_figures >= 1
+    assert 'src="figures/' not in one and len(re.findall(r'<img src="data:image/png;base64,', one)) == n_figures
+    assert section(one, "battery") == section(html, "battery")

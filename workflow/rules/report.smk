@@ -49,8 +49,9 @@ rule report:
     input:
         unpack(report_inputs),
     output:
-        html=report("reports/validation/index.html", caption="../report/validation_report.rst",
-                    category="0 Validation report"),
+        html="reports/validation/index.html",
+        standalone=report("reports/validation_standalone.html", caption="../report/validation_report.rst",
+                          category="0 Validation report"),
         manifest="reports/validation/inputs.json",
     params:
         command="snakemake --cores 2 reports/validation/index.html",

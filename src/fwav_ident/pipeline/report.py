@@ -251,8 +251,25 @@ def render(context: dict) -> str:
     return env.get_template("index.html.j2").render(**context)
 
 
+def standalone_html(html: str, out_dir: Path) -> str:
+    """The report with every figure inlined as a data URI (one file, e.g. for ``snakemake --report``)."""
+    import base64
+    import mimetypes
+    import re
+
+    def inline(match: re.Match) -> str:
+        path = out_dir / match.group(2)
+        mime = mimetypes.guess_type(path.name)[0] or "application/octet-stream"
+        data = base64.b64encode(path.read_bytes()).decode("ascii")
+        return f'{match.group(1)}="data:{mime};base64,{data}"'
+
+    html = re.sub(r'<a href="figures/[^"]+">(<img [^>]+>)</a>', r"\1", html)
+    return re.sub(r'(src)="(figures/[^"]+)"', inline, html)
+
+
 def build_report(inputs: ReportInputs, out_dir: str | Path, *, info: dict | None = None,
-                 command: str = "snakemake --cores 2 reports/validation/index.html") -> Path:
+                 command: str = "snakemake --cores 2 reports/validation/index.html",
+                 standalone: str | Path | None = None) -> Path:
     """Build ``<out_dir>/index.html`` and ``<out_dir>/figures/`` from results files.
 
     Parameters
@@ -265,6 +282,8 @@ def build_report(inputs: ReportInputs, out_dir: str | Path, *, info: dict | None
         Run information (``created``, ``commit``, ``dirty``, ``versions``); default :func:`run_info`.
     command : str
         The command that rebuilds the report (shown under provenance).
+    standalone : path, optional
+        Also write a single-file copy with the figures inlined (for ``snakemake --report``).
 
     Returns
     -------
@@ -278,6 +297,10 @@ def build_report(inputs: ReportInputs, out_dir: str | Path, *, info: dict | None
     html = render(build_context(inputs, out, info=info, command=command))
     target = out / "index.html"
     atomic_write_text(target, html)
+    target.chmod(0o644)  # mkstemp creates 0600; the report is meant to be read by others
+    if standalone is not None:
+        atomic_write_text(standalone, standalone_html(html, out))
+        Path(standalone).chmod(0o644)
     return target
 
 
