@@ -293,3 +293,16 @@ def test_tlog_junk_between_packets_counted(tmp_path, rng):
     p = problem(res, "bad_packets")
     assert p.severity == "warning" and "1 runs of bytes" in p.message
     assert count(res, "roll_rad") == N and count(res, "voltage_V") == N
+
+
+def test_mcap_cut_inside_its_only_chunk_is_error(tmp_path):
+    """A chunked MCAP cut inside its single chunk keeps nothing: truncated, as an error."""
+    path = tmp_path / "onechunk.mcap"
+    write_mcap_json(path, json_channels(), chunked=True)
+    data = path.read_bytes()
+    assert len(data) > 2000
+    path.write_bytes(data[:200])   # magic, header, then the start of the compressed chunk
+    with pytest.raises(LogRejected) as err:
+        read_mcap(path)
+    p = problem(err.value, "truncated", "error")
+    assert str(path) in p.message and "nothing usable" in p.message and "expected" in p.message

@@ -9,7 +9,6 @@ Messages are decoded only on the topics the signal sources need. The clock is ea
 from __future__ import annotations
 
 import json
-import struct
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -122,15 +121,15 @@ def _scan(path: Path):
 
     ``damage`` is None for a complete file, else a description of where reading stopped.
     """
-    from mcap.exceptions import McapError
-    from mcap.records import Channel, Footer, Message, Schema
+    from mcap.exceptions import InvalidMagic
+    from mcap.records import Channel, Footer, Header, Message, Schema
     from mcap.stream_reader import StreamReader
 
     schemas: dict[int, Any] = {}
     chans: dict[int, Any] = {}
     topics: dict[str, tuple[str, str]] = {}
     raw: dict[str, list] = {}
-    footer = False
+    footer = header = False
     damage = None
     with path.open("rb") as fh:
         reader = StreamReader(fh, record_size_limit=path.stat().st_size + 1024)
@@ -149,11 +148,18 @@ def _scan(path: Path):
                     schemas[rec.id] = rec
                 elif isinstance(rec, Footer):
                     footer = True
-        except (McapError, EOFError, struct.error, ValueError, OSError) as exc:
-            if not topics and not schemas:
-                raise fail(path, "unreadable", f"not a readable MCAP file ({type(exc).__name__}: "
-                           f"{exc}); expected the MCAP magic and records") from exc
-            damage = f"{type(exc).__name__}: {exc}".rstrip(": ")
+                elif isinstance(rec, Header):
+                    header = True
+        except Exception as exc:  # noqa: BLE001 - mcap, struct and zstd errors alike mark damage
+            what = f"{type(exc).__name__}: {exc}".rstrip(": ")
+            if isinstance(exc, InvalidMagic) or not header:
+                raise fail(path, "unreadable", f"not a readable MCAP file ({what}); expected the "
+                           "MCAP magic and a header record") from exc
+            if not topics:
+                raise fail(path, "truncated", f"file breaks off before any complete channel "
+                           f"({what}); nothing usable (expected channel and message records, "
+                           "complete chunks)") from exc
+            damage = what
     if damage is None and not footer:
         damage = "no footer record"
     return topics, raw, schemas, damage
