@@ -50,7 +50,7 @@ rule report:
         unpack(report_inputs),
     output:
         html="reports/validation/index.html",
-        standalone=report("reports/validation_standalone.html", caption="../report/validation_report.rst",
+        standalone=report("reports/validation/standalone.html", caption="../report/validation_report.rst",
                           category="0 Validation report"),
         manifest="reports/validation/inputs.json",
     params:
