@@ -184,6 +184,13 @@ def test_bad_input_errors_name_the_log():
         fb.fit_battery([flat], {})
     with pytest.raises(FitError, match="unknown form"):
         fb.fit_battery([flat], {"alternative_forms": ["peukert"]})
+    charge = RunData("r3", pd.DataFrame({"time_s": [0.0, 1.0, 2.0], "voltage_V": [4.0] * 3,
+                                         "current_A": [-1.0] * 3}), meta, "raw_data/discharge/r3.csv")
+    with pytest.raises(FitError, match=r"r3\.csv.*negative.*scale: -1"):
+        fb.fit_battery([charge], {})
+    no_pack = RunData("r4", charge.table, {"battery": {"type": "x"}}, "raw_data/discharge/r4.csv")
+    with pytest.raises(FitError, match=r"r4\.csv.*capacity_mAh"):
+        fb.fit_battery([no_pack], {})
 
 
 def test_figures_per_log_and_capacity_vs_rate(example_runs, fitted):

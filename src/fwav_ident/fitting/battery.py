@@ -131,14 +131,20 @@ def prepare_run(run: paramfile.RunData, options: dict[str, Any]) -> PreparedRun:
     Raises
     ------
     FitError
-        If the table lacks a canonical column or no window lies above the cutoff.
+        If the table lacks a canonical column, the sidecar lacks the pack data, the current is
+        negative on average (wrong sign convention), or fewer than 3 windows lie above the cutoff.
     """
     tab = run.table
     missing = [c for c in ("time_s", "voltage_V", "current_A") if c not in tab.columns]
     if missing:
         raise FitError(f"{run.path or run.run_id}: discharge table lacks {missing}; "
                        "expected canonical columns time_s, voltage_V, current_A")
+    where = run.path or run.run_id
     bat = run.metadata.get("battery", {})
+    lacking = [k for k in ("capacity_mAh", "cells_series") if k not in bat]
+    if lacking:
+        raise FitError(f"{where}: sidecar lacks battery.{', battery.'.join(lacking)}; "
+                       "expected the pack's capacity and cells in series")
     q = float(bat["capacity_mAh"]) / 1000.0
     n_s = int(bat["cells_series"])
     soc0 = float(bat.get("initial_soc", 1.0))
@@ -148,6 +154,11 @@ def prepare_run(run: paramfile.RunData, options: dict[str, Any]) -> PreparedRun:
     i = tab["current_A"].to_numpy(dtype=float)
     ok = np.isfinite(t) & np.isfinite(v) & np.isfinite(i)
     t, v, i = t[ok], v[ok], i[ok]
+    if t.size < 3:
+        raise FitError(f"{where}: {t.size} finite samples; expected a discharge log")
+    if np.mean(i) < 0:
+        raise FitError(f"{where}: mean current {np.mean(i):.3g} A is negative; discharge logs "
+                       "need current positive when discharging (declare columns.current.scale: -1)")
     win = _windows(t, float(options["resample_s"]))
     counts = np.bincount(win).astype(float)
     v_w = np.bincount(win, weights=v) / counts
@@ -155,7 +166,7 @@ def prepare_run(run: paramfile.RunData, options: dict[str, Any]) -> PreparedRun:
     below = np.flatnonzero(v_w <= limit)
     n_win = int(below[0]) if below.size else counts.size
     if n_win < 3:
-        raise FitError(f"{run.path or run.run_id}: fewer than 3 windows above the cutoff "
+        raise FitError(f"{where}: fewer than 3 windows above the cutoff "
                        f"{limit:.3f} V (pack); first voltage {v[0]:.3f} V at t = {t[0]:.3f} s")
     keep = win < n_win
     t, v, i, win = t[keep], v[keep], i[keep], win[keep]

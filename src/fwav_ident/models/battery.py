@@ -119,6 +119,11 @@ def rate_term(current, Q_Ah, K1, K2):
     noise around zero are harmless. Because it is nonlinear for ``K2 != 1``, the mean of ``g``
     over a rippled current is not ``g`` of the mean current: average ``g`` over the samples
     (see :func:`cycle_mean_rate_term`).
+
+    References
+    ----------
+    Seed S0 eq. 8 as reconstructed in ``spec/equations.md`` 3.4 (Form A), made per cell and
+    capacity-normalised by ``spec/models.md`` section 3.
     """
     c_rate = np.asarray(current, dtype=float) / Q_Ah
     return K1 * np.sign(c_rate) * np.abs(c_rate) ** K2
@@ -142,7 +147,8 @@ def cycle_mean_rate_term(current, Q_Ah, K1, K2):
     Notes
     -----
     For ``K2 > 1`` Jensen's inequality gives ``<g(i)> >= g(<i>)`` for a current that stays
-    positive: ripple costs voltage (models.md section 5).
+    positive: ripple costs voltage (models.md section 5). For a ripple of relative variance
+    ``s2 = var(i)/<i>**2`` the gap is about ``K2*(K2 - 1)/2 * s2``.
     """
     return float(np.mean(rate_term(current, Q_Ah, K1, K2)))
 
@@ -174,9 +180,15 @@ def step(soc, v_p, dt, i_mean, g_mean, Q_Ah, tau_b):
 
     Notes
     -----
-    Exact when the flapping cycle is much shorter than ``tau_b`` (the polarisation then sees the
-    cycle-mean forcing) or when the inputs are constant over the step: the polarisation relaxes
-    exponentially towards ``g_mean``, the charge falls linearly with ``i_mean``.
+    Exact when the inputs are constant over the step: the polarisation relaxes exponentially
+    towards ``g_mean``, the charge falls linearly with ``i_mean``. For a step of whole flapping
+    cycles the cycle-mean forcing is exact to first order in ``T_cycle/tau_b`` (the ripple of
+    ``v_p`` within a cycle is filtered by the time constant); the test suite checks it against
+    :func:`simulate_discharge` of the rippled current.
+
+    References
+    ----------
+    ``spec/models.md`` sections 3 and 5; ``shared/design.md`` "Two time scales".
     """
     soc_new = np.asarray(soc, dtype=float) - np.asarray(i_mean, dtype=float) * dt / (3600.0 * Q_Ah)
     a = np.exp(-np.asarray(dt, dtype=float) / tau_b)
@@ -208,6 +220,11 @@ def terminal_voltage(soc, v_p, current, Q_Ah, n_s, r0, **ocv):
     -------
     numpy.ndarray
         Pack terminal voltage. [V]
+
+    Notes
+    -----
+    The cells are taken as identical (no balancing, no spread in capacity); temperature and
+    ageing are not modelled (S0 dropped them, S0:L124).
     """
     cell = (open_circuit_voltage(soc, **ocv) - (r0 / Q_Ah) * np.asarray(current, dtype=float)
             - np.asarray(v_p, dtype=float))
