@@ -300,12 +300,6 @@ def sample_rate(t: np.ndarray) -> float:
     return 1.0 / dt if dt > 0 else 0.0
 
 
-def empty_table() -> pd.DataFrame:
-    """The long-format flight table with no rows."""
-    return pd.DataFrame({"time_s": np.empty(0), "signal": pd.Series([], dtype=object).astype(str),
-                         "value": np.empty(0)})
-
-
 def finish(path: Path, series: Mapping[str, tuple[np.ndarray, np.ndarray]], problems: list[Problem],
            info: dict[str, Any], channels: list[str], expected: Mapping[str, str]) -> ReadResult:
     """Check the per-signal series and build the long-format :class:`ReadResult`.
