@@ -116,3 +116,14 @@ def test_alternative_form_compared_on_same_points(fitted):
     assert forms["kibam"]["statistics"]["n_points"] == forms["rate-kernel"]["statistics"]["n_points"]
     for d in forms.values():
         assert d["statistics"]["aic"] is not None and d["statistics"]["bic"] is not None
+
+
+def test_per_run_validation_table(fitted):
+    runs, forms = fitted
+    tab = fb.per_run_table(forms["rate-kernel"])
+    assert list(tab["run_id"]) == [r.run_id for r in runs]
+    assert (tab["rmse_mV"] <= 15.0).all()
+    assert (tab["time_to_cutoff_error_pct"].abs() <= 1.0).all()
+    t_src, v_src = en.read_enertech(SRC / en.SOURCES[0][0])
+    assert tab["time_to_cutoff_measured_s"].iloc[0] == pytest.approx(
+        rk.time_to_cutoff(t_src, v_src, 3.0), abs=1.0)
