@@ -25,7 +25,7 @@ def report_inputs(wildcards):
             figures.append(f"results/figures/{model}/{group}")
         runs += [f"results/params/{model}/runs/{r}.json" for r in runs_of(kind_of(model))]
     flights = runs_of("flight")
-    other = classify_results(_rule_inputs("vehicle_all") + _rule_inputs("driveline_all"))
+    other = classify_results(_rule_inputs("vehicle_all"), _rule_inputs("driveline_all"))
     return {
         "inventory": "results/qc/inventory.tsv",
         "qc": all_qc(),

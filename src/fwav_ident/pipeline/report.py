@@ -309,25 +309,44 @@ def write_inputs_manifest(inputs: ReportInputs, path: str | Path) -> None:
     atomic_write_text(path, json.dumps(inputs.__dict__, indent=2) + "\n")
 
 
-def classify_results(paths: list[str]) -> dict[str, list[str]]:
-    """Sort other stages' result paths into the report's inputs (by location, never by content).
+#: Tables shown first in their section, in this order (by file-name prefix).
+TABLE_ORDER = ("driveline_conclusions", "tradespace", "table2", "published_comparison", "resonance_summary",
+               "power_extrema", "bench")
 
-    ``results/validation/battery/...`` -> battery validation; ``results/sim/driveline*`` tables and
-    ``results/figures/driveline*`` figures -> drive line; other top-level ``results/sim/*.csv|json``
-    tables and ``results/figures/...`` figures -> vehicle. Per-case files in sub-folders of
-    ``results/sim/`` (mission time histories) are not shown.
+
+def _table_rank(path: str) -> tuple[int, str]:
+    name = Path(path).name
+    return next((i for i, p in enumerate(TABLE_ORDER) if name.startswith(p)), len(TABLE_ORDER)), name
+
+
+def classify_results(vehicle: list[str], driveline: list[str]) -> dict[str, list[str]]:
+    """Sort other stages' result paths into the report's inputs (by stage and file type).
+
+    Parameters
+    ----------
+    vehicle, driveline : list of str
+        The inputs of the ``vehicle_all`` and ``driveline_all`` rules.
+
+    Returns
+    -------
+    dict
+        ``battery_validation`` (anything under ``results/validation/battery/``), and for each stage
+        ``<stage>_tables`` (CSV/JSON files under ``results/sim/``, not in ``cases/`` or ``tables/``,
+        summaries first, see :data:`TABLE_ORDER`) and ``<stage>_figures`` (PNG/SVG files or figure
+        directories).
     """
-    out: dict[str, list[str]] = {k: [] for k in ("battery_validation", "vehicle_tables", "vehicle_figures",
-                                                 "driveline_tables", "driveline_figures")}
-    for p in dict.fromkeys(map(str, paths)):
-        parts = Path(p).parts
-        suffix = Path(p).suffix.lower()
-        if parts[:3] == ("results", "validation", "battery"):
-            out["battery_validation"].append(p)
-        elif parts[:2] == ("results", "sim") and len(parts) == 3 and suffix in (".csv", ".json"):
-            key = "driveline_tables" if parts[2].startswith("driveline") else "vehicle_tables"
-            out[key].append(p)
-        elif parts[:2] == ("results", "figures") and (suffix in ctx.FIGURE_EXTENSIONS or not suffix):
-            key = "driveline_figures" if len(parts) > 2 and parts[2].startswith("driveline") else "vehicle_figures"
-            out[key].append(p)
+    out: dict[str, list[str]] = {"battery_validation": []}
+    for stage, paths in (("vehicle", vehicle), ("driveline", driveline)):
+        tables, figures = [], []
+        for p in dict.fromkeys(map(str, paths)):
+            parts, suffix = Path(p).parts, Path(p).suffix.lower()
+            if parts[:3] == ("results", "validation", "battery"):
+                out["battery_validation"].append(p)
+            elif suffix in ctx.FIGURE_EXTENSIONS or (not suffix and "figures" in parts):
+                figures.append(p)
+            elif suffix in (".csv", ".json") and parts[:2] == ("results", "sim") \
+                    and not {"cases", "tables"} & set(parts):
+                tables.append(p)
+        out[f"{stage}_tables"] = sorted(tables, key=_table_rank)
+        out[f"{stage}_figures"] = figures
     return out

@@ -205,7 +205,7 @@ def unit_header(column: str) -> str:
     return column
 
 
-def csv_table(path: str | Path | None, max_rows: int = 200) -> dict | None:
+def csv_table(path: str | Path | None, max_rows: int = 150) -> dict | None:
     """A CSV results file as ``{"path", "headers", "rows": [[{"text", "colour"}]], "truncated"}``."""
     if path is None or not Path(path).is_file():
         return None
