@@ -191,3 +191,26 @@ def test_dataflash_instance_selection():
     np.testing.assert_allclose(series(default, "altitude_m")[1], ref[0])
     np.testing.assert_allclose(series(other, "altitude_m")[1], ref[1])
     assert not np.allclose(ref[0], ref[1])
+
+
+def test_tlog_host_clock_bursts_keep_newest():
+    """VFR_HUD has no vehicle time: of messages sharing one host timestamp the newest is kept."""
+    path = FLIGHT / "ardusub-small.tlog"
+    log = import_mavutil().mavlogfile(str(path), robust_parsing=True)
+    hud = []
+    try:
+        while (m := log.recv_msg()) is not None:
+            if m.get_type() == "VFR_HUD":
+                hud.append((m._timestamp, m.airspeed, m.alt))
+    finally:
+        log.close()
+    host = np.array([h[0] for h in hud])
+    newest = np.append(host[1:] != host[:-1], True)
+    assert 0 < (~newest).sum() < host.size // 2
+    res = read_tlog(path)
+    bursts = [p for p in res.problems if p.code == "host_clock_bursts"]
+    assert len(bursts) == 1 and bursts[0].severity == "info" and "VFR_HUD" in bursts[0].message
+    assert f"{int((~newest).sum())} of {host.size}" in bursts[0].message
+    t, alt = series(res, "altitude_m")
+    np.testing.assert_allclose(alt, np.array([h[2] for h in hud])[newest], atol=1e-6)
+    np.testing.assert_allclose(t + res.info["clock"]["host_offset_s"], host[newest], atol=1e-6)

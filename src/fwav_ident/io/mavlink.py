@@ -369,24 +369,27 @@ def _first_usable(msgs: Mapping[str, list], cands: tuple[Source, ...], clock: di
         values = to_canonical(raw[ok], unit, signal, ov if use_ov else None, path, problems)
         times = all_times[ok]
         if "time_boot_ms" not in sel[0].fieldnames:
-            times, values = _collapse_bursts(times, values, signal, src, path, problems)
+            reported = cache.setdefault("bursts reported", set())
+            times, values = _collapse_bursts(times, values, src, path, problems, reported)
         return times, values
     return None
 
 
-def _collapse_bursts(times: np.ndarray, values: np.ndarray, signal: str, src: Source, path: Path,
-                     problems: list[Problem]) -> tuple[np.ndarray, np.ndarray]:
+def _collapse_bursts(times: np.ndarray, values: np.ndarray, src: Source, path: Path,
+                     problems: list[Problem], reported: set[str]) -> tuple[np.ndarray, np.ndarray]:
     """Keep the newest of messages that reached the ground station at the same host instant.
 
     A telemetry link delivers buffered messages in bursts stamped with one host time; only the
-    last of a burst is current at that time. Reported at ``info`` severity (not a log defect).
+    last of a burst is current at that time. Reported once per message type at ``info``
+    severity (a property of the link, not a log defect).
     """
     last = np.ones(times.size, dtype=bool)
     last[:-1] = times[1:] != times[:-1]
     n = int((~last).sum())
-    if n:
-        problems.append(Problem("info", "host_clock_bursts", f"{path}: {signal}: {n} of {times.size} "
-                                f"{src.msg} messages share a host timestamp with the next one "
-                                "(delivered in bursts); kept the newest of each burst",
-                                {"file": str(path), "column": signal}))
+    if n and src.msg not in reported:
+        reported.add(src.msg)
+        problems.append(Problem("info", "host_clock_bursts", f"{path}: {n} of {times.size} {src.msg} "
+                                "messages share a host timestamp with the next one (delivered in "
+                                f"bursts); kept the newest of each burst for every {src.msg} signal",
+                                {"file": str(path), "column": src.msg}))
     return times[last], values[last]
