@@ -304,11 +304,13 @@ def sensitivity(param_path: str, out_gear: str, out_spring: str, out_grid: str, 
     write_csv(gdf, out_grid)
     write_json(summary, out_json)
     save_figure(sensitivity_figure(gear_df, "gear_ratio", "gear ratio N [-]",
-                                   f"{p['group']}: efficiency vs gear ratio at the adapted f0 (Fig. 13)"),
+                                   f"{p['group']}: efficiency vs gear ratio at the adapted f0 (Fig. 13)",
+                                   cfg["useful_band_Hz"]),
                 fig_gear)
     save_figure(sensitivity_figure(spring_df.assign(spring_mNm=spring_df["spring_Nm_per_rad"] * 1e3),
                                    "spring_mNm", "spring stiffness [mN m/rad]",
-                                   f"{p['group']}: efficiency vs spring stiffness at the adapted f0 (Fig. 14)"),
+                                   f"{p['group']}: efficiency vs spring stiffness at the adapted f0 (Fig. 14)",
+                                   cfg["useful_band_Hz"]),
                 fig_spring)
     save_figure(grid_figure(n_grid, k_grid, grid["efficiency"], grid["feasible"]), fig_grid)
     return summary

@@ -196,13 +196,15 @@ def torque_figure(torques: pd.DataFrame) -> Figure:
     return fig
 
 
-def sensitivity_figure(df: pd.DataFrame, x: str, xlabel: str, title: str) -> Figure:
+def sensitivity_figure(df: pd.DataFrame, x: str, xlabel: str, title: str, band_Hz=None) -> Figure:
     """Efficiency at the adapted natural frequency vs a design parameter (Figs. 13–14).
 
     Parameters
     ----------
     df : pandas.DataFrame
         ``reading, <x>, efficiency, f0_Hz, feasible, chosen`` (one curve per motor-inertia reading).
+    band_Hz : (float, float), optional
+        Useful flapping band, shaded on the natural-frequency panel. [Hz]
     """
     fig = Figure(figsize=(9, 3.6), layout="constrained")
     ax_e, ax_f = fig.subplots(1, 2)
@@ -213,11 +215,14 @@ def sensitivity_figure(df: pd.DataFrame, x: str, xlabel: str, title: str) -> Fig
         ax_e.plot(s[x], s["efficiency"], ls, color="#0072B2" if chosen else "#6e7781", label=lab)
         ax_e.plot(s[x][feas], s["efficiency"][feas], "o", color="#0072B2" if chosen else "#6e7781", ms=3)
         ax_f.plot(s[x], s["f0_Hz"], ls, color="#0072B2" if chosen else "#6e7781", label=lab)
+    if band_Hz is not None:
+        ax_f.axhspan(band_Hz[0], band_Hz[1], color="#009E73", alpha=0.12, label="useful band")
     ax_e.set_xlabel(xlabel)
     ax_e.set_ylabel("efficiency P_aero/P_el [-] (dots: feasible)")
     ax_f.set_xlabel(xlabel)
     ax_f.set_ylabel("adapted natural frequency [Hz]")
     ax_e.legend(title="rotor-inertia reading")
+    ax_f.legend()
     fig.suptitle(title, fontsize=9)
     return fig
 
