@@ -121,12 +121,16 @@ vehicle:
     structure: fd             # rigid | fd | bvp
     n_strips: 16
     n_steps: 64
-    tolerance: 1.0e-4
+    tolerance: 1.0e-3          # relative change of mean lift, thrust, |torque|, amplitude per iteration
     max_iter: 100
-    relaxation: 0.6
+    relaxation: 1.0
     relaxation_structure: 1.0
     drive: servo              # servo | crank-rocker
     mode: flight              # flight | bench
     min_amplitude_ratio: 0.5
     n_servos: 2
     bvp_tol: 1.0e-6
+    stroke_limit_rad: 1.2     # mechanical end stops of the servo horn (~70 deg)
+    acceleration: anderson    # anderson | relaxation (fixed-point acceleration, servo drive, rigid/fd)
+    anderson_depth: 5
+    march_inertia_factor: 1.0 # preconditioner of the servo march (does not change the answer)

@@ -74,7 +74,8 @@ def test_fd_and_bvp_cycles_agree_within_one_percent():
     out = {}
     for kind in ("fd", "bvp"):
         out[kind] = solve_cycle(inp, wing, SERVO, GEARTRAIN,
-                                {"structure": kind, "n_steps": 32, "n_strips": 10})
+                                {"structure": kind, "n_steps": 32, "n_strips": 10,
+                                 "tolerance": 1e-4})
         assert out[kind].converged
     fd, bvp = out["fd"], out["bvp"]
     assert np.ptp(fd.tip_deflection_m) > 0.05                # the wing really bends

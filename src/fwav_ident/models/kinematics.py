@@ -60,14 +60,40 @@ def periodic_derivative(values, dt, axis=0):
     return (np.roll(v, -1, axis=axis) - np.roll(v, 1, axis=axis)) / (2.0 * dt)
 
 
+def periodic_second_derivative(values, dt, axis=0):
+    """Compact second difference ``(v[k+1] - 2 v[k] + v[k-1]) / dt^2`` of a periodic signal.
+
+    This is the acceleration that the servo march of :func:`servo_track` realises, so the
+    torque recomputed from the achieved stroke matches the torque the servo applied.
+
+    Parameters
+    ----------
+    values : array_like
+        Samples over one period.
+    dt : float
+        Sample spacing. [s]
+    axis : int
+        Time axis.
+
+    Returns
+    -------
+    numpy.ndarray
+        Second time derivative. [unit of ``values`` per s^2]
+    """
+    v = np.asarray(values, dtype=float)
+    return (np.roll(v, -1, axis=axis) - 2.0 * v + np.roll(v, 1, axis=axis)) / dt**2
+
+
 def servo_track(commanded, commanded_dot, commanded_ddot, load_torque, *, inertia,
-                stall_torque, free_speed, dt, loop_bandwidth=None, n_cycles=3):
+                stall_torque, free_speed, dt, damping=0.0, reference_rate=None,
+                stroke_limit=np.inf, start=None, loop_bandwidth=None, n_cycles=3):
     """Torque-limited position servo following a periodic command (eqs. 27–28).
 
     The wing obeys ``J phi_ddot = tau_m - tau_load`` with the servo torque
     ``tau_m = clip(tau_demand, -tau_avail, +tau_avail)``. The demand is computed-torque
     tracking, ``J (phi_c_ddot + 2 w (phi_c_dot - phi_dot) + w^2 (phi_c - phi)) + tau_load``,
-    so an unsaturated servo follows the command exactly (the "large K_p" limit); the available
+    with discrete reference rates, so an unsaturated servo follows the sampled command exactly
+    (the "large K_p" limit); the available
     torque is the bandwidth line ``tau_s (1 - |phi_dot|/omega_0)`` while driving
     (``tau_demand phi_dot >= 0``) and ``tau_s`` while braking. A saturated servo therefore
     moves more slowly than commanded and the amplitude falls, as in eq. (28), but with a finite
@@ -82,10 +108,22 @@ def servo_track(commanded, commanded_dot, commanded_ddot, load_torque, *, inerti
         inertia), from the previous iterate. [N m]
     inertia : float
         Effective inertia ``J`` about the hinge (wing + hub + apparent mass). [kg m^2]
+    damping : float
+        Linearised aerodynamic damping ``B`` about the hinge: the load is taken as
+        ``load_torque + B (phi_dot - reference_rate)``, so a saturated wing cannot run away from
+        the previous iterate's load. [N m s]
+    reference_rate : array_like, shape (n,), optional
+        Rate at which ``load_torque`` was evaluated (default: the command). [rad/s]
     stall_torque, free_speed : float
         ``tau_s(V)`` and ``omega_0(V)`` at the present voltage. [N m], [rad/s]
     dt : float
         Step. [s]
+    stroke_limit : float
+        Mechanical end stops ``|phi| <= stroke_limit``: the wing stops there (a servo that
+        cannot hold the wing against its mean aerodynamic moment ends on a stop). [rad]
+    start : tuple of float, optional
+        ``(phi, phi_dot)`` at ``t = 0`` to start from (default: the command); warm-starting
+        from the previous iterate lets saturated transients die out across iterations.
     loop_bandwidth : float, optional
         Tracking bandwidth ``w``; default ``0.4/dt`` (stable for the semi-implicit Euler step).
         [rad/s]
@@ -95,7 +133,8 @@ def servo_track(commanded, commanded_dot, commanded_ddot, load_torque, *, inerti
     Returns
     -------
     phi, phi_dot : numpy.ndarray, shape (n,)
-        Achieved angle and rate over the last period. [rad], [rad/s]
+        Achieved angle and rate (backward difference, ``(phi[k] - phi[k-1])/dt``) over the last
+        period. [rad], [rad/s]
     servo_torque, available : numpy.ndarray, shape (n,)
         Servo torque applied and the torque available at that speed. [N m]
 
@@ -103,20 +142,25 @@ def servo_track(commanded, commanded_dot, commanded_ddot, load_torque, *, inerti
     ----------
     Seed 000, eqs. (1), (27), (28) (S0:L79–80); equations.md section 7.
     """
-    cmd = np.asarray(commanded, dtype=float).tolist()
-    cmd_d = np.asarray(commanded_dot, dtype=float).tolist()
-    cmd_dd = np.asarray(commanded_ddot, dtype=float).tolist()
+    cmd_arr = np.asarray(commanded, dtype=float)
+    # discrete reference rates: the semi-implicit Euler step reproduces the command exactly
+    vd_arr = (cmd_arr - np.roll(cmd_arr, 1)) / dt
+    ad_arr = (np.roll(vd_arr, -1) - vd_arr) / dt
+    cmd, vd, ad = cmd_arr.tolist(), vd_arr.tolist(), ad_arr.tolist()
     load = np.asarray(load_torque, dtype=float).tolist()
+    ref = (np.asarray(commanded_dot if reference_rate is None else reference_rate, dtype=float)
+           .tolist())
+    B = float(damping)
     n = len(cmd)
     w = 0.4 / dt if loop_bandwidth is None else float(loop_bandwidth)
     J, ts, w0 = float(inertia), float(stall_torque), float(free_speed)
     out = np.empty((4, n))
-    span = max(float(np.ptp(commanded)), 1e-9)
-    tol_p, tol_v = 1e-3 * span, 1e-3 * span / dt * 0.1
-    p, v = cmd[0], cmd_d[0]
+    p, v = (cmd[0], vd[0]) if start is None else (float(start[0]), float(start[1]))
     for _ in range(n_cycles):
         for k in range(n):
-            demand = J * (cmd_dd[k] + 2 * w * (cmd_d[k] - v) + w * w * (cmd[k] - p)) + load[k]
+            a_des = ad[k] + 2 * w * (vd[k] - v) + w * w * (cmd[k] - p)
+            v_des = v + dt * a_des
+            demand = J * a_des + load[k] + B * (v_des - ref[k])
             if demand * v >= 0.0:
                 avail = ts * max(0.0, 1.0 - abs(v) / w0) if w0 > 0 else 0.0
             else:
@@ -124,14 +168,11 @@ def servo_track(commanded, commanded_dot, commanded_ddot, load_torque, *, inerti
             avail = max(avail, 0.0)
             tau = min(max(demand, -avail), avail)
             out[0, k], out[1, k], out[2, k], out[3, k] = p, v, tau, avail
-            on_track = abs(cmd[k] - p) < tol_p and abs(cmd_d[k] - v) < tol_v
-            if on_track and abs(demand) <= avail:
-                # unsaturated and on the command: ideal tracking (K_p -> infinity)
-                k1 = (k + 1) % n
-                p, v = cmd[k1], cmd_d[k1]
-            else:
-                v = v + dt * (tau - load[k]) / J
-                p = p + dt * v
+            # semi-implicit in the damping term: stable for any B dt / J
+            v = (v + dt * (tau - load[k] + B * ref[k]) / J) / (1.0 + dt * B / J)
+            p = p + dt * v
+            if abs(p) > stroke_limit:
+                p, v = float(np.copysign(stroke_limit, p)), 0.0
     return out[0], out[1], out[2], out[3]
 
 

@@ -289,12 +289,22 @@ class FiniteElementSolver(_Discretisation):
         Fh = np.fft.rfft(F, axis=0)
         Om = omega * np.arange(Fh.shape[0])
         Xh = np.einsum("hij,hj->hi", self._inverse(omega, Fh.shape[0]), Fh)
+        Xh[_unresolved(n_t, Fh.shape[0])] = 0.0
         d1 = 1j * Om
-        if n_t % 2 == 0:
-            d1 = d1.copy()
-            d1[-1] = 0.0
         x = np.fft.irfft(Xh, n_t, axis=0)
         x_dot = np.fft.irfft(d1[:, None] * Xh, n_t, axis=0)
+        x_ddot = np.fft.irfft(-(Om**2)[:, None] * Xh, n_t, axis=0)
+        return self._strip_fields(x, x_dot, x_ddot)
+
+    def fields_from_dofs(self, x, omega):
+        """Strip fields (as :meth:`periodic_response` returns) of a periodic dof history ``x``
+        (n_t, ndof), with spectral time derivatives over the resolved harmonics."""
+        n_t = x.shape[0]
+        Xh = np.fft.rfft(x, axis=0)
+        Xh[_unresolved(n_t, Xh.shape[0])] = 0.0
+        Om = omega * np.arange(Xh.shape[0])
+        x = np.fft.irfft(Xh, n_t, axis=0)
+        x_dot = np.fft.irfft(1j * Om[:, None] * Xh, n_t, axis=0)
         x_ddot = np.fft.irfft(-(Om**2)[:, None] * Xh, n_t, axis=0)
         return self._strip_fields(x, x_dot, x_ddot)
 
@@ -430,9 +440,8 @@ class BVPSolver(_Discretisation):
             vals[n, 0] = s[0] + 1j * s[6]
             vals[n, 1] = s[4] + 1j * s[10]
         Om = omega * np.arange(qh.shape[0])
+        vals[_unresolved(n_t, qh.shape[0])] = 0.0
         d1 = 1j * Om
-        if n_t % 2 == 0:
-            d1[-1] = 0.0
         def series(k, factor=None):
             v = vals[:, k, :] if factor is None else factor[:, None] * vals[:, k, :]
             return np.fft.irfft(v, n_t, axis=0)
@@ -444,6 +453,13 @@ class BVPSolver(_Discretisation):
                 "th": t_all[:, n_e:], "th_dot": td[:, n_e:], "th_ddot": tdd[:, n_e:],
                 "w_nodes": w_all[:, :n_e], "th_tip": t_all[:, n_e - 1],
                 "y_nodes": self.edges.copy()}
+
+
+def _unresolved(n_t, n_h):
+    """Harmonics not carried by the response: the Nyquist bin of an even-length cycle (a
+    sample-to-sample zigzag, not a resolved motion) and everything above ``n_t/4``."""
+    keep = np.arange(n_h) <= n_t // 4
+    return ~keep
 
 
 def make_solver(kind, wing, edges, *, aero_constants, airspeed, amplitude, frequency,

@@ -21,7 +21,7 @@ Seed 000, eqs. (9)–(30) and Fig. 1 (S0:L56–84); equations.md sections 5–8;
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -43,9 +43,10 @@ DEFAULT_TAIL: dict[str, float | str] = {"area_m2": 0.045, "cf": 0.01, "model": "
 DEFAULT_BODY: dict[str, float] = {"drag_area_m2": 0.002}
 #: Solver options (config/vehicle.yaml ``vehicle.cycle``).
 DEFAULT_OPTIONS: dict = {
-    "structure": "fd", "n_strips": 16, "n_steps": 64, "tolerance": 1e-4, "max_iter": 100,
-    "relaxation": 0.6, "relaxation_structure": 1.0, "drive": "servo", "mode": "flight", "min_amplitude_ratio": 0.5,
-    "n_servos": 2, "bvp_tol": 1e-6,
+    "structure": "fd", "n_strips": 16, "n_steps": 64, "tolerance": 1e-3, "max_iter": 100,
+    "relaxation": 1.0, "relaxation_structure": 1.0, "drive": "servo", "mode": "flight", "min_amplitude_ratio": 0.5,
+    "n_servos": 2, "bvp_tol": 1e-6, "stroke_limit_rad": 1.2,
+    "march_inertia_factor": 1.0, "acceleration": "anderson", "anderson_depth": 5,
 }
 
 
@@ -99,8 +100,9 @@ class CycleResult:
     - ``current_A``: **pack** current over the cycle, ``n_servos * (i0 + |tau|/k_tau +
       P_acc/V)``. [A]
     - ``mean_current_A``, ``mean_power_W = V * mean_current_A``. [A], [W]
-    - ``feasible``: converged, no stall (``|tau| < tau_s``) and achieved amplitude at least
-      ``min_amplitude_ratio`` of the command.
+    - ``feasible``: converged, no stall (``|tau| < tau_s``), the wing never on its end stops
+      (``stroke_limit_rad``) and achieved amplitude at least ``min_amplitude_ratio`` of the
+      command.
     - ``strouhal``: eq. (30) from the achieved amplitude and mean angle; nan in bench mode.
     """
 
@@ -146,6 +148,7 @@ def resolve_options(options: dict | None) -> dict:
     opt["tail"] = {**DEFAULT_TAIL, **(options or {}).get("tail", {})}
     opt["body"] = {**DEFAULT_BODY, **(options or {}).get("body", {})}
     checks = {"structure": ("rigid", "fd", "bvp"), "drive": ("servo", "crank-rocker"),
+              "acceleration": ("anderson", "relaxation"),
               "mode": ("flight", "bench")}
     for key, allowed in checks.items():
         if opt[key] not in allowed:
@@ -179,10 +182,12 @@ class _Geometry:
     x_theta: np.ndarray
     inertia: float
     added_inertia: float
+    damping: float
     edges: np.ndarray
+    march_factor: float = 1.0
 
 
-def _geometry(wing: Wing, n_strips: int, rho: float) -> _Geometry:
+def _geometry(wing: Wing, n_strips: int, rho: float, speed: float) -> _Geometry:
     edges = np.linspace(0.0, wing.semispan_m, n_strips + 1)
     y = 0.5 * (edges[1:] + edges[:-1])
     dy = wing.semispan_m / n_strips
@@ -190,8 +195,10 @@ def _geometry(wing: Wing, n_strips: int, rho: float) -> _Geometry:
     m = wing.mass_per_span(y)
     inertia = float(np.sum(m * y**2) * dy + wing.hub_inertia_kgm2)
     added = float(np.sum(0.25 * rho * np.pi * c**2 * y**2) * dy)
+    ar = wing.aspect_ratio
+    damping = float(np.sum(np.pi * rho * c * speed * ar / (2 + ar) * y**2) * dy)
     return _Geometry(y, dy, c, m, wing.elastic_axis_frac * c, wing.cg_offset_frac * c, inertia,
-                     added, edges)
+                     added, damping, edges)
 
 
 def _aero_cycle(phi, phi_dot, phi_ddot, defo, geo, wing, U, theta_a, omega, dt, aer):
@@ -233,7 +240,8 @@ def _rigid_deformation(n_t, n_s):
     return {k: z for k in ("w", "w_dot", "w_ddot", "th", "th_dot", "th_ddot")}
 
 
-def _stroke(drive, inp, torque, phi_ddot, geo, servo, t, dt, f_eff, n):
+def _stroke(drive, inp, torque, phi, phi_dot, phi_ddot, geo, servo, t, dt, f_eff, n,
+            stroke_limit):
     """Achieved stroke for the present torque demand.
 
     Returns phi, phi_dot (None: from differences), effective frequency, servo torque applied,
@@ -248,11 +256,13 @@ def _stroke(drive, inp, torque, phi_ddot, geo, servo, t, dt, f_eff, n):
         phi_c = inp.mean_angle_rad + inp.amplitude_rad * np.sin(arg)
         phi_c_d = inp.amplitude_rad * w * np.cos(arg)
         phi_c_dd = -inp.amplitude_rad * w**2 * np.sin(arg)
-        j_eff = geo.inertia + geo.added_inertia
+        j_eff = (geo.inertia + geo.added_inertia) * geo.march_factor
         load = torque - j_eff * phi_ddot
         phi, phi_dot, tau_m, avail = kinematics.servo_track(
             phi_c, phi_c_d, phi_c_dd, load, inertia=j_eff, stall_torque=tau_s, free_speed=w0,
-            dt=dt)
+            dt=dt, damping=geo.damping, reference_rate=(np.roll(phi, -1) - phi) / dt,
+            stroke_limit=stroke_limit,
+            start=(phi[0], phi_dot[0]))
         return phi, f_eff, tau_m, avail
     # crank-rocker: speed limit as a function of crank phase from the present grid
     w_lim = max_speed(torque, v, **{k: float(servo[k]) for k in ("a0", "a1", "b0", "b1")})
@@ -304,7 +314,10 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
     bench = opt["mode"] == "bench"
     U = 0.0 if bench else float(inp.airspeed_m_s)
     n, n_s = int(opt["n_steps"]), int(opt["n_strips"])
-    geo = _geometry(wing, n_s, float(aer["rho_kg_m3"]))
+    flap_speed = 2 * np.pi * inp.flap_frequency_Hz * abs(inp.amplitude_rad) * 0.75 * wing.semispan_m
+    geo = _geometry(wing, n_s, float(aer["rho_kg_m3"]), max(U, flap_speed))
+    geo = replace(geo, march_factor=float(opt["march_inertia_factor"])
+                  if opt["structure"] != "rigid" else 1.0)
     f_eff = float(inp.flap_frequency_Hz)
     dt = 1.0 / (f_eff * n)
     t = np.arange(n) * dt
@@ -316,35 +329,58 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
     relax = float(opt["relaxation"])
     # the BVP solver's preconditioner correction uses its own (unrelaxed) last iterate
     relax_s = 1.0 if opt["structure"] == "bvp" else float(opt["relaxation_structure"])
+    # Anderson acceleration of the whole fixed point (stroke + structural dofs) where the map
+    # is a pure function of that state (servo drive; rigid or finite-element structure)
+    accel = (opt["acceleration"] == "anderson" and opt["drive"] == "servo"
+             and opt["structure"] in ("rigid", "fd"))
+    anderson = _Anderson(int(opt["anderson_depth"])) if accel else None
     converged = False
-    lift_prev = np.nan
+    means_prev = np.full(4, np.inf)
+    change_prev = np.inf
     it = 0
     for it in range(1, int(opt["max_iter"]) + 1):
         omega = 2.0 * np.pi * f_eff
         phi_dot = kinematics.periodic_derivative(phi, dt)
-        phi_ddot = kinematics.periodic_derivative(phi_dot, dt)
+        phi_ddot = kinematics.periodic_second_derivative(phi, dt)
         forces = _aero_cycle(phi, phi_dot, phi_ddot, defo, geo, wing, U, inp.body_angle_rad,
                              omega, dt, aer)
         change = 0.0
+        x_in = defo.get("x")
         if solver is not None:
             new = solver.periodic_response(forces["N"], forces["M"], phi_ddot, defo, omega)
             scale = max(np.max(np.abs(new["w"])), 1e-6)
             change = float(np.max(np.abs(new["w"] - defo["w"])) / scale)
-            defo = new if it == 1 or relax_s == 1.0 else {
+            defo = new if it == 1 or relax_s == 1.0 or accel else {
                 k: defo[k] + relax_s * (new[k] - defo[k]) for k in new}
         torque = _torque(phi_ddot, defo, forces, geo)
-        phi_new, f_new, tau_m, avail = _stroke(opt["drive"], inp, torque, phi_ddot, geo, servo,
-                                               t, dt, f_eff, n)
-        lift = float(np.mean(forces["lift_t"]))
-        amp_scale = max(abs(inp.amplitude_rad), 1e-6)
-        change = max(change, float(np.max(np.abs(phi_new - phi))) / amp_scale,
-                     abs(f_new - f_eff) / f_eff,
-                     abs(lift - lift_prev) / max(abs(lift), 1e-3) if np.isfinite(lift_prev)
-                     else 1.0)
-        lift_prev = lift
+        phi_new, f_new, tau_m, avail = _stroke(opt["drive"], inp, torque, phi, phi_dot, phi_ddot,
+                                               geo, servo, t, dt, f_eff, n,
+                                               float(opt["stroke_limit_rad"]))
+        means = np.array([np.mean(forces["lift_t"]), np.mean(forces["thrust_t"]),
+                          np.mean(np.abs(torque)), 0.5 * np.ptp(phi_new)])
+        scale = np.array([max(abs(means[0]), 1e-2), max(abs(means[0]), 1e-2),
+                          max(means[2], 1e-4), max(abs(inp.amplitude_rad), 1e-3)])
+        change_means = float(np.max(np.abs(means - means_prev) / scale))
+        # stroke shape: a looser criterion (10 x tol) on the pointwise change
+        change = max(change, change_means, abs(f_new - f_eff) / f_eff,
+                     0.1 * float(np.max(np.abs(phi_new - phi))) / scale[3])
+        means_prev = means
         if change < opt["tolerance"]:
             converged = True
             break
+        if accel:
+            x_new = defo.get("x")
+            z = np.concatenate([phi, (np.zeros_like(x_new) if x_in is None else x_in).ravel()]
+                               if x_new is not None else [phi])
+            g = np.concatenate([phi_new, x_new.ravel()] if x_new is not None else [phi_new])
+            z_next = anderson.step(z, g)
+            phi = z_next[:n]
+            if x_new is not None:
+                defo = solver.fields_from_dofs(z_next[n:].reshape(x_new.shape), omega)
+            continue
+        if change > 1.2 * change_prev and it > 2:
+            relax = max(0.5 * relax, 0.1)           # oscillating fixed point: damp it
+        change_prev = change
         phi = phi + relax * (phi_new - phi)
         if f_new != f_eff:
             f_eff = f_eff + relax * (f_new - f_eff)
@@ -352,6 +388,33 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
             t = np.arange(n) * dt
     return _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot,
                    phi_ddot, forces, defo, torque, tau_m, avail, converged, it)
+
+
+class _Anderson:
+    """Anderson (type II) acceleration of a fixed point ``z = g(z)`` (Walker & Ni 2011)."""
+
+    def __init__(self, depth):
+        self.depth = max(int(depth), 0)
+        self.g_hist: list[np.ndarray] = []
+        self.f_hist: list[np.ndarray] = []
+
+    def step(self, z, g):
+        f = g - z
+        self.g_hist.append(g)
+        self.f_hist.append(f)
+        if len(self.f_hist) > self.depth + 1:
+            self.g_hist.pop(0)
+            self.f_hist.pop(0)
+        if len(self.f_hist) < 2 or self.depth == 0:
+            return g
+        dF = np.stack([b - a for a, b in zip(self.f_hist, self.f_hist[1:], strict=False)], 1)
+        dG = np.stack([b - a for a, b in zip(self.g_hist, self.g_hist[1:], strict=False)], 1)
+        gamma = np.linalg.lstsq(dF, f, rcond=1e-10)[0]
+        z_next = g - dG @ gamma
+        if not np.all(np.isfinite(z_next)):
+            self.g_hist, self.f_hist = [g], [f]
+            return g
+        return z_next
 
 
 def _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot, phi_ddot,
@@ -375,7 +438,8 @@ def _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot
     st = kinematics.strouhal_number(f_eff, wing.semispan_m, amp, mean_angle, U)
     tau_s = float(stall_torque(v, servo["a0"], servo["a1"]))
     stalled = bool(np.any(np.abs(torque) >= tau_s))
-    feasible = bool(converged and not stalled
+    on_stop = bool(np.max(np.abs(phi)) >= float(opt["stroke_limit_rad"]) * (1 - 1e-9))
+    feasible = bool(converged and not stalled and not on_stop
                     and amp >= opt["min_amplitude_ratio"] * abs(inp.amplitude_rad))
     lift_w = float(np.mean(forces["lift_t"]))
     thrust = float(np.mean(forces["thrust_t"]))
@@ -395,5 +459,5 @@ def _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot
         saturated_fraction=float(np.mean(np.abs(tau_m) >= avail * (1 - 1e-9))),
         mean_shaft_power_W=float(opt["n_servos"] * np.mean(torque * phi_dot)),
         iterations=iterations,
-        info={"stalled": stalled, "stall_torque_Nm": tau_s, "structure": opt["structure"],
+        info={"stalled": stalled, "on_stop": on_stop, "stall_torque_Nm": tau_s, "structure": opt["structure"],
               "drive": opt["drive"], "mode": opt["mode"]})

@@ -1,0 +1,135 @@
+"""Converged flapping cycle (simulation/cycle.py): actuator feasibility, current law, Strouhal,
+bench mode, crank-rocker drive and the vehicle config."""
+
+from __future__ import annotations
+
+import json
+
+import jsonschema
+import numpy as np
+import pytest
+import yaml
+
+from conftest import REPO
+from fwav_ident.exceptions import ConfigError
+from fwav_ident.models import kinematics
+from fwav_ident.models.geartrain import acceleration_power
+from fwav_ident.models.servo import stall_torque
+from fwav_ident.models.wing import empty_weight_N, wing_from_config
+from fwav_ident.simulation.cycle import (
+    CycleInput,
+    cycle_options_from_config,
+    resolve_options,
+    solve_cycle,
+)
+
+VEHICLE = yaml.safe_load((REPO / "config" / "vehicle.yaml").read_text())
+SCHEMA = json.loads((REPO / "src" / "fwav_ident" / "schemas" / "config_vehicle.json").read_text())
+SERVO = {"a0": -1.02, "a1": 0.42, "b0": -18.3, "b1": 5.25, "i0": 0.35, "k_tau": 0.45}
+GEARTRAIN = {"p0": 0.12, "p1": 2.0e-3, "p2": 1.5e-5}
+FLIGHT_TEST = CycleInput(airspeed_m_s=5.0, body_angle_rad=0.35, flap_frequency_Hz=4.0,
+                         amplitude_rad=0.4, voltage_V=7.8)
+
+
+def _options(**kw):
+    return cycle_options_from_config(VEHICLE, **kw)
+
+
+@pytest.fixture(scope="module")
+def wing_c():
+    return wing_from_config("C", VEHICLE)
+
+
+@pytest.fixture(scope="module")
+def nominal(wing_c):
+    return solve_cycle(FLIGHT_TEST, wing_c, SERVO, GEARTRAIN, _options(structure="fd"))
+
+
+def test_nominal_cycle_converges_and_follows_command(nominal):
+    assert nominal.converged and nominal.feasible
+    assert nominal.achieved_amplitude_rad == pytest.approx(0.4, rel=1e-3)
+    assert nominal.saturated_fraction == 0.0
+    assert nominal.lift_N > 0 and np.isfinite(nominal.thrust_N)
+
+
+@pytest.mark.parametrize("structure", ["rigid", "fd"])
+def test_weak_servo_reduces_amplitude_within_bandwidth(wing_c, structure):
+    # stall torque 0.96 N m and free speed 10.6 rad/s at 7.8 V (command peaks at 10 rad/s)
+    weak = {**SERVO, "a0": -0.6, "a1": 0.2, "b0": -5.0, "b1": 2.0}
+    res = solve_cycle(FLIGHT_TEST, wing_c, weak, GEARTRAIN, _options(structure=structure))
+    strong = solve_cycle(FLIGHT_TEST, wing_c, SERVO, GEARTRAIN, _options(structure=structure))
+    assert res.converged
+    assert res.achieved_amplitude_rad < 0.9 * strong.achieved_amplitude_rad
+    assert res.saturated_fraction > 0.05
+    tau_s = float(stall_torque(FLIGHT_TEST.voltage_V, weak["a0"], weak["a1"]))
+    # required torque never exceeds the torque available at the achieved speed
+    assert np.all(np.abs(res.torque_Nm) <= res.torque_available_Nm + 0.02 * tau_s)
+    assert np.all(np.abs(res.servo_torque_Nm) <= res.torque_available_Nm * (1 + 1e-12))
+    assert np.max(np.abs(res.torque_Nm)) < tau_s
+
+
+def test_pack_current_follows_servo_current_law(nominal):
+    dt = nominal.t_s[1] - nominal.t_s[0]
+    phi_ddot = kinematics.periodic_second_derivative(nominal.phi_rad, dt)
+    p_acc = acceleration_power(phi_ddot, GEARTRAIN["p0"], GEARTRAIN["p1"], GEARTRAIN["p2"])
+    per_servo = (SERVO["i0"] + np.abs(nominal.torque_Nm) / SERVO["k_tau"]
+                 + p_acc / FLIGHT_TEST.voltage_V)
+    np.testing.assert_allclose(nominal.current_A, 2 * per_servo, rtol=1e-12)
+    assert nominal.mean_current_A == pytest.approx(np.mean(nominal.current_A), rel=1e-12)
+    assert nominal.mean_power_W == pytest.approx(FLIGHT_TEST.voltage_V * nominal.mean_current_A,
+                                                 rel=1e-12)
+    assert np.min(nominal.current_A) >= 2 * SERVO["i0"]
+
+
+def test_strouhal_uses_achieved_amplitude(nominal, wing_c):
+    amp = 0.5 * np.ptp(nominal.phi_rad)
+    mean = 0.5 * (nominal.phi_rad.max() + nominal.phi_rad.min())
+    expected = 4.0 * 2 * wing_c.semispan_m * np.cos(mean) * np.sin(amp) / 5.0
+    assert nominal.strouhal == pytest.approx(expected, rel=1e-12)
+
+
+def test_net_thrust_and_lift_bookkeeping(nominal):
+    assert nominal.net_thrust_N == pytest.approx(nominal.thrust_N - nominal.drag_N)
+    assert nominal.lift_N == pytest.approx(nominal.lift_wings_N + nominal.lift_tail_N)
+    assert nominal.lift_wings_N == pytest.approx(np.mean(nominal.lift_t_N))
+    assert nominal.drag_N > 0
+
+
+def test_bench_mode_has_no_forward_speed(wing_c):
+    res = solve_cycle(FLIGHT_TEST, wing_c, SERVO, GEARTRAIN, _options(mode="bench"))
+    assert res.converged
+    assert np.isnan(res.strouhal)
+    assert res.drag_N == 0.0 and res.lift_tail_N == 0.0
+    assert res.mean_current_A > 2 * SERVO["i0"]
+
+
+def test_crank_rocker_keeps_amplitude_and_slows_down(wing_c):
+    weak = {**SERVO, "a0": -0.6, "a1": 0.2, "b0": -5.0, "b1": 2.0}
+    res = solve_cycle(FLIGHT_TEST, wing_c, weak, GEARTRAIN,
+                      _options(structure="rigid", drive="crank-rocker"))
+    assert res.achieved_amplitude_rad == pytest.approx(0.4, rel=1e-2)
+    assert res.achieved_frequency_Hz < 0.95 * FLIGHT_TEST.flap_frequency_Hz
+
+
+def test_vehicle_config_is_valid_and_strict():
+    jsonschema.validate(VEHICLE, SCHEMA)
+    bad = yaml.safe_load((REPO / "config" / "vehicle.yaml").read_text())
+    bad["vehicle"]["wings"]["C"]["semispan"] = 0.5
+    with pytest.raises(jsonschema.ValidationError, match="semispan"):
+        jsonschema.validate(bad, SCHEMA)
+
+
+def test_wings_grow_from_a_to_d_and_c_sets_the_baseline_weight():
+    wings = [wing_from_config(n, VEHICLE) for n in "ABCD"]
+    assert all(a.area_m2 < b.area_m2 for a, b in zip(wings, wings[1:], strict=False))
+    assert empty_weight_N(wings[2], VEHICLE) == pytest.approx(2.65)
+    assert empty_weight_N(wings[0], VEHICLE) < 2.65 < empty_weight_N(wings[3], VEHICLE)
+
+
+def test_bad_names_are_reported():
+    with pytest.raises(ConfigError, match="no wing 'E'"):
+        wing_from_config("E", VEHICLE)
+    with pytest.raises(ConfigError, match="structure='beam'"):
+        resolve_options({"structure": "beam"})
+    with pytest.raises(ConfigError, match="unknown keys"):
+        resolve_options({"n_strip": 8})
