@@ -227,3 +227,21 @@ def test_single_rate_log_holds_k2_and_says_so(example_runs):
     assert rk_d["statistics"]["rmse"] < 0.005                       # still reproduces the log
     both = fb.fit_battery(example_runs[:2], {"alternative_forms": []})["rate-kernel"]
     assert both["parameters"]["K2"]["vary"] is True                 # two rates: K2 is fitted
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
+def test_round_trip_over_seeds(tmp_path, seed):
+    runs = [load_run(p) for p in sd.write_discharge_examples(tmp_path, seed=seed)]
+    got = values(fb.fit_battery(runs, {"alternative_forms": []})["rate-kernel"])
+    for name, tol in TOL.items():
+        assert got[name] == pytest.approx(sd.TRUTH[name], rel=tol), (seed, name)
+
+
+@pytest.mark.slow
+def test_round_trip_on_raw_samples_matches_windowed(example_runs, fitted):
+    raw = values(fb.fit_battery(example_runs, {"alternative_forms": [], "resample_s": 0})
+                 ["rate-kernel"])
+    for name, tol in TOL.items():
+        assert raw[name] == pytest.approx(sd.TRUTH[name], rel=tol), name
+        assert raw[name] == pytest.approx(values(fitted["rate-kernel"])[name], rel=tol / 2), name
