@@ -61,7 +61,8 @@ def fabricate_results(root: Path) -> ReportInputs:
                    + "".join("\t".join(r) + "\n" for r in INVENTORY_ROWS), encoding="utf-8")
     qc_paths = []
     for run_id, kind, truth in (("s9352_a", "dynamometer", {"servo": {"a0": 0.5, "k_tau": 0.9}}),
-                                ("pack_a", "discharge", {"battery": {"K1": 0.04}})):
+                                ("pack_a", "discharge", {"battery": {"K1": 0.04}}),
+                                ("f1_tlog", "flight", {"flight": {"flap_frequency_Hz": 4.0, "airspeed_m_s": 5.0}})):
         p = res / "qc" / kind / f"{run_id}.json"
         p.parent.mkdir(parents=True, exist_ok=True)
         p.write_text(json.dumps({"run_id": run_id, "kind": kind, "status": "accepted", "problems": [],
@@ -261,3 +262,16 @@ def test_other_stages_results_are_sorted_into_sections():
     assert out["driveline_tables"] == ["results/sim/driveline_conclusions.csv", "results/sim/driveline/power_curves.csv"]
     assert out["driveline_figures"] == ["results/figures/driveline/power.png"]
     assert out["battery_validation"] == ["results/validation/battery/enertech.json"]
+
+
+def test_flight_section_shows_segments_and_truth(built):
+    inputs, _, html = built
+    flight = section(html, "flight")
+    table = next(t for t in tables_of(flight) if t["attrs"].get("data-run") == "f1_tlog")
+    header, seg, truth = table["rows"]
+    seg_file = json.loads(Path(inputs.flight[0]).read_text())["segments"][0]
+    col = {h: i for i, h in enumerate(header)}
+    assert float(seg[col["flap frequency [Hz]"]]) == seg_file["flap_frequency_Hz"]
+    assert float(seg[col["Strouhal [-]"]]) == seg_file["strouhal"]
+    assert truth[0] == "true" and float(truth[2]) == 4.0 and float(truth[6]) == 5.0  # colspan shifts columns
+    assert "not produced" in flight or "skipped" in flight  # no validation file was fabricated

@@ -177,7 +177,7 @@ def _realdata(inputs: ReportInputs, qc: dict, submodels: list[dict], store: ctx.
     return {"enertech": enertech, **extra, "checks": ctx.real_log_checks(qc)}
 
 
-def _flight(inputs: ReportInputs, store: ctx.FigureStore) -> list[dict]:
+def _flight(inputs: ReportInputs, qc: dict, store: ctx.FigureStore) -> list[dict]:
     validations = {}
     for p in inputs.flight_validation:
         d = ctx.read_json(p)
@@ -200,7 +200,9 @@ def _flight(inputs: ReportInputs, store: ctx.FigureStore) -> list[dict]:
                          "sim_status": r.get("status", "–"), "sim_reason": r.get("reason", "")})
         figs = [store.add(f, "flight", FLIGHT_CAPTIONS.get(f.stem, f.stem.replace("_", " ")).format(run=rid))
                 for f in figures if f.parent.name == rid]
-        out.append({"run_id": rid, "wing": d.get("wing"), "wing_colour": ctx.wing_colour(d.get("wing") or ""),
+        truth, _ = ctx.truth_of("flight", [rid], qc)
+        out.append({"run_id": rid, "truth": {k: ctx.fmt(truth.get(k)) for k in SEGMENT_KEYS} if truth else None,
+                    "wing": d.get("wing"), "wing_colour": ctx.wing_colour(d.get("wing") or ""),
                     "status": d.get("status"), "skipped": d.get("skipped"), "missing": d.get("missing") or [],
                     "notes": d.get("notes") or [], "segments": segs,
                     "validation": {"status": (v or {}).get("status", "not produced"),
@@ -234,7 +236,7 @@ def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = No
                                        LOOK_AT["vehicle"]),
         "driveline": _tables_and_figures(inputs.driveline_tables, inputs.driveline_figures, "driveline", store,
                                          LOOK_AT["driveline_analyses"], exclude=inputs.fit_figures),
-        "flight": _flight(inputs, store),
+        "flight": _flight(inputs, qc, store),
         "provenance": _provenance(inputs, inventory, command),
         "counts": {"qc": len(qc), "params": len(inputs.params), "flight": len(inputs.flight)},
         "wing_colours": {w: ctx.wing_colour(w) for w in "ABCD"},
