@@ -78,7 +78,7 @@ def test_round_trip_recovers_truth(fitted):
     ocv_true = rk.open_circuit_voltage(soc, **{k: sd.TRUTH[k] for k in rk.CHEN_OCV})
     assert np.max(np.abs(ocv_fit - ocv_true)) < 0.01
     stats = d["statistics"]
-    assert stats["final_cost"] < 1e-3 * stats["initial_cost"]      # the cost went down
+    assert stats["final_chisqr"] < 1e-3 * stats["initial_chisqr"]  # the cost went down
     assert stats["rmse"] < 0.005                                   # noise is 3 mV per sample
 
 

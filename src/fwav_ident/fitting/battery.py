@@ -1,9 +1,9 @@
 """Joint fit of the battery model over all discharge logs of one ``battery.type``.
 
 Pairs with :mod:`fwav_ident.models.battery` (form ``rate-kernel``) and
-:mod:`fwav_ident.models.battery_alt` (forms ``kibam``, ``two-rc``). One residual over every log: the pack
-voltage of the model minus the measured pack voltage, averaged over windows of ``resample_s``
-(1 s by default) and kept while the measured window voltage is above the cutoff.
+:mod:`fwav_ident.models.battery_alt` (forms ``kibam``, ``two-rc``). One residual over every
+log: the pack voltage of the model minus the measured pack voltage, averaged over windows of
+``resample_s`` (1 s by default) and kept while the measured window voltage is above the cutoff.
 
 The model is always simulated on the raw samples (the rate term ``g(i)`` is evaluated on every
 raw current sample, so a flap-frequency ripple enters as ``<g(i)>``, not ``g(<i>)``), and only
@@ -364,7 +364,8 @@ def fit_form(form: str, runs: list[PreparedRun], full_runs: list[PreparedRun],
     res = residual_vector(form, runs, values)
     v_all = np.concatenate([r.v_window_V for r in runs])
     r2 = 1.0 - float(np.sum(res**2)) / float(np.sum((v_all - v_all.mean()) ** 2))
-    extra_stats = {"initial_cost": cost0, "final_cost": float(np.sum(res**2)),
+    extra_stats = {"initial_chisqr": cost0,              # sum of squared residuals [V^2]
+                   "final_chisqr": float(np.sum(res**2)),
                    "per_run": per_run_statistics(form, runs, values, full_runs),
                    "resample_s": float(options["resample_s"])}
     return paramfile.from_lmfit("battery", form, result, units, residual=res,
