@@ -78,8 +78,8 @@ def test_three_segmentations_agree(sweeps):
     b = dwell_sine_fits(df.drop(columns="drive_frequency_Hz"), dwell_s=spec.dwell_s)
     assert a.attrs["segmentation"] == "column" and b.attrs["segmentation"] == "dwell_s"
     np.testing.assert_allclose(a["amplitude_rad"], b["amplitude_rad"], rtol=2e-3)
-    np.testing.assert_allclose(a["current_amplitude_A"], dwell_currents := synth.dwell_currents(spec),
-                               rtol=5e-3)
+    dwell_currents = synth.dwell_currents(spec)
+    np.testing.assert_allclose(a["current_amplitude_A"], dwell_currents, rtol=5e-3)
     assert dwell_currents.min() < dwell_currents.max()  # the current is lowered near resonance
 
 
