@@ -109,6 +109,23 @@ def test_identifiability_is_flagged_not_hidden(fitted):
                if f["code"] in ("at_bound", "large_stderr", "high_correlation", "no_stderr")}
     touched = {name for entry in flagged for name in str(entry).split(",")}
     assert touched & {"K1", "K2", "tau_b", "r0"}
+    for f in forms["rate-kernel"]["flags"]:                     # a flagged bound is really near
+        if f["code"] == "at_bound":
+            p = forms["rate-kernel"]["parameters"][f["parameter"]]
+            assert min(abs(p["value"] - p["min"]), abs(p["max"] - p["value"])) <= (
+                1e-3 * (p["max"] - p["min"]))
+
+
+def test_near_bound_flag_catches_a_value_just_inside():
+    import lmfit
+
+    params = lmfit.Parameters()
+    params.add("tau_b", value=1999.95, min=1.0, max=2000.0)
+    params.add("K2", value=1.2, min=0.5, max=3.0)
+    flags = fb.near_bound_flags(params)
+    assert [(f["parameter"], f["code"]) for f in flags] == [("tau_b", "at_bound")]
+    params["tau_b"].set(value=2000.0)                             # on it: the generic flag's job
+    assert fb.near_bound_flags(params) == []
 
 
 def test_alternative_form_compared_on_same_points(fitted):

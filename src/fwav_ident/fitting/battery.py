@@ -49,6 +49,8 @@ SINGLE_RATE_FIXED: dict[str, dict[str, float]] = {"rate-kernel": {"K2": 1.0},
                                                   "two-rc": {"r_tl": 0.0, "tau_tl": 500.0}}
 #: C-rate spread (95th / 5th percentile of loaded windows) below which the logs count as one rate.
 SINGLE_RATE_SPREAD = 1.5
+#: A fitted value this close to a bound (fraction of the bound span) is flagged ``at_bound``.
+NEAR_BOUND_REL = 1e-3
 
 #: Physical bounds of every parameter (per cell; ``r0`` and ``K1`` capacity-normalised).
 BOUNDS: dict[str, tuple[float, float]] = {
@@ -308,6 +310,28 @@ def _battery_flags(form: str, runs: list[PreparedRun]) -> list[dict]:
     return flags
 
 
+def near_bound_flags(params: lmfit.Parameters, rel: float = NEAR_BOUND_REL) -> list[dict]:
+    """``at_bound`` flags for parameters closer than ``rel`` (fraction of the span) to a bound.
+
+    The generic check (:func:`fwav_ident.fitting.paramfile.generic_flags`) catches values *on* a
+    bound (1e-6 of the span); a trust-region solver often stops a hair inside it, which is the
+    same finding.
+    """
+    flags = []
+    for name, p in params.items():
+        if not p.vary or not (np.isfinite(p.min) and np.isfinite(p.max)):
+            continue
+        span = p.max - p.min
+        for bound, label in ((p.min, "lower"), (p.max, "upper")):
+            gap = abs(p.value - bound)
+            if 1e-6 * span < gap <= rel * span:
+                flags.append({"parameter": name, "code": "at_bound",
+                              "message": f"{name} = {p.value:.6g} is within {gap / span:.1e} of "
+                                         f"the span of its {label} bound {bound:.6g}: the data "
+                                         "do not constrain it inside the bounds"})
+    return flags
+
+
 def extended(run: PreparedRun, fraction: float = 0.25) -> PreparedRun:
     """``run`` continued past its last sample with the mean current of its last 10 windows.
 
@@ -368,9 +392,10 @@ def fit_form(form: str, runs: list[PreparedRun], full_runs: list[PreparedRun],
                    "final_chisqr": float(np.sum(res**2)),
                    "per_run": per_run_statistics(form, runs, values, full_runs),
                    "resample_s": float(options["resample_s"])}
+    flags = _battery_flags(form, runs) + near_bound_flags(result.params)
     return paramfile.from_lmfit("battery", form, result, units, residual=res,
                                 constants=_constants(runs, metadata), r2=r2,
-                                extra_statistics=extra_stats, extra_flags=_battery_flags(form, runs))
+                                extra_statistics=extra_stats, extra_flags=flags)
 
 
 def fit_battery(runs: list[paramfile.RunData], options: dict | None = None) -> dict[str, dict]:
