@@ -343,7 +343,8 @@ def simulate_discharge(time_s, current_A, Q_Ah, n_s, soc0, K1, K2, tau_b, r0, **
     -----
     Exact for a zero-order-hold current: the rate term is evaluated on every raw sample, so a
     current ripple faster than the sampling Nyquist limit is the only thing it cannot see.
-    Cost is O(n) vectorised: a 20 Hz, one-hour log (72 000 samples) takes about a millisecond.
+    Cost is O(n) and vectorised: a 20 Hz, one-hour log (72 000 samples) takes a few milliseconds
+    (benchmarks/bench_fit_battery.py).
     """
     i = np.asarray(current_A, dtype=float)
     soc = state_of_charge(time_s, i, Q_Ah, soc0)
