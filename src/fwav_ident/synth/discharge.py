@@ -9,6 +9,13 @@ The "physical" response is simulated on a 200 Hz grid of the continuous current 
 jittered 20 Hz clock, so the fit's zero-order-hold discretisation of the logged samples is an
 approximation of the truth, as it is for a real log. Sensor noise: voltage sigma 3 mV, current
 sigma 10 mA; a few samples are dropped.
+
+What limits a round trip is not the noise but the 20 Hz clock: the higher harmonics of the rate
+term of a 4 Hz + 8 Hz ripple alias onto its mean (up to about 1.5 mV of pack voltage at 4.5 A),
+and the jittered clock makes the zero-order-hold Coulomb count drift by a few hundredths of a per
+cent of capacity, which the OCV knee amplifies to several mV near cutoff. Over seeds 0-9 the
+fit recovers K2, tau_b and r0 within 1 % and K1 (the 1 C value, extrapolated from 2-12 C) within
+3 %.
 """
 
 from __future__ import annotations
