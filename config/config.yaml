@@ -18,7 +18,7 @@ models:
 # Alternative model forms fitted beside the default one (written as <group>.<form>.json).
 alternative_forms:
   servo: [linear-bandwidth-i0v]
-  battery: [kibam]
+  battery: [kibam, two-rc]
 
 # Shared rig constants, deep-merged under every sidecar of the kind (the sidecar wins).
 defaults:

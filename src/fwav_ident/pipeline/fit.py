@@ -83,7 +83,10 @@ def fit_group(model: str, group: str, qc_paths: list[str], table_paths: list[str
     """
     runs, records = load_runs(qc_paths, table_paths)
     default_form = MODELS[model][2]
-    options = (config.get("fit") or {}).get(model) or {}
+    options = dict((config.get("fit") or {}).get(model) or {})
+    if model == "battery" and "alternative_forms" not in options:
+        # the battery fit fits only the forms the workflow writes
+        options["alternative_forms"] = list((out_alternatives or {}).keys())
     cfg_hash = config_sha256(config)
     wanted = {default_form: out_default, **(out_alternatives or {})}
     if not runs:
