@@ -19,8 +19,9 @@ mission:
   max_time_s: 7200.0
   path: fast                    # fast (voltage table) | direct (cycle in every step and trim)
   voltage_step_V: 0.3           # node spacing of the cycle table (fast path)
-  warm_start: false             # trim every step from the coarse grid (history independent)
-  n_starts: 3
+  search: exhaustive            # every lattice point each step (global, history independent) | compass
+  warm_start: false             # compass only: start from the previous trim
+  n_starts: 3                   # compass only: coarse-grid starts
 
   # ---- trim (equations.md 8.3; models.md 5): lattice lo + k (hi-lo)/((coarse-1) 2^refine) ----
   strouhal_bounds: [0.3, 0.4]   # on the achieved amplitude, S0:L84
@@ -54,6 +55,7 @@ mission:
     flap_frequency_Hz: 4.0      # the flight-test frequency, S0:L131 (bench command not printed)
     amplitude_rad: 0.436        # 50 deg stroke, S0:L108
     mean_angle_rad: 0.0
+    structure: rigid            # the FD structure diverges at zero airspeed (cycle solver issue)
 
   # ---- Fig. 13: lift vs Strouhal trim, wing C, full battery (S0:L104) ----
   strouhal_sweep:

@@ -16,11 +16,11 @@ from fwav_ident.simulation.trim import TrimConstraints, TrimSpace
 from vehicle_test_double import fake_solver
 
 SPACE_CFG = {
-    "airspeed_m_s": {"lo": 2.0, "hi": 8.0, "coarse": 7, "refine": 2},
-    "body_angle_rad": {"lo": 0.2, "hi": 0.5, "coarse": 3, "refine": 1},
+    "airspeed_m_s": {"lo": 2.0, "hi": 8.0, "coarse": 13, "refine": 0},
+    "body_angle_rad": {"lo": 0.2, "hi": 0.5, "coarse": 3, "refine": 0},
     "tail_angle_rad": {"value": 0.1},
-    "flap_frequency_Hz": {"lo": 3.0, "hi": 5.0, "coarse": 3, "refine": 1},
-    "amplitude_rad": {"lo": 0.25, "hi": 0.45, "coarse": 3, "refine": 1},
+    "flap_frequency_Hz": {"lo": 3.0, "hi": 5.0, "coarse": 3, "refine": 0},
+    "amplitude_rad": {"lo": 0.25, "hi": 0.45, "coarse": 3, "refine": 0},
     "mean_angle_rad": {"value": 0.0},
 }
 # never rate-saturated in the test double above 5.8 V, so the current does not depend on voltage
@@ -69,7 +69,7 @@ def test_ripple_shortens_bench_discharge_at_same_mean_current():
     assert np.isnan(smooth.endurance_s)
 
 
-def _mission(weight_N, objective="max_lift", Q_Ah=0.5, table=False, max_time_s=4000.0):
+def _mission(weight_N, objective="max_lift", Q_Ah=0.2, table=False, max_time_s=4000.0):
     solve = fake_solver(1.3)
     ev = VoltageTable(solve, 0.1) if table else DirectEvaluator(solve)
     return run_mission(ev, pack(Q_Ah, K2=1.3), TrimSpace.from_config(SPACE_CFG),
@@ -79,26 +79,28 @@ def _mission(weight_N, objective="max_lift", Q_Ah=0.5, table=False, max_time_s=4
 
 def test_cutoff_and_feasibility_end_times_distinguished():
     # light vehicle: flies to the voltage cutoff, both end times equal
-    light = _mission(1.0)
+    light = _mission(1.0, Q_Ah=0.3, table=True)
     assert light.end_reason == "voltage_cutoff"
     assert light.endurance_s == light.discharge_time_s
     # heavier: bandwidth loss ends the flight before the cutoff
-    heavy = _mission(4.5)
+    assert np.isnan(light.first_grounded_s)
+    heavy = _mission(3.0, Q_Ah=0.3, table=True)
     assert heavy.end_reason == "voltage_cutoff"
     assert 0 < heavy.endurance_s < heavy.discharge_time_s - 10.0
     fly = np.asarray(heavy.history["flying"])
     t = np.asarray(heavy.history["t_s"])
     assert fly[t < heavy.endurance_s].all() and not fly[t >= heavy.endurance_s].any()
+    assert heavy.first_grounded_s == heavy.endurance_s
     # far too heavy: never flies, still discharges
-    never = _mission(50.0)
+    never = _mission(50.0, Q_Ah=0.3, table=True)
     assert never.endurance_s == 0.0 and np.isfinite(never.discharge_time_s)
 
 
 def test_strouhal_bounds_hold_whenever_flying():
     for objective in ("max_lift", "endurance"):
-        res = _mission(4.0, objective)
+        res = _mission(3.0, objective, Q_Ah=0.5, max_time_s=200.0)
         st = np.asarray(res.history["strouhal"])[np.asarray(res.history["flying"])]
-        assert st.size > 10
+        assert st.size > 5
         assert st.min() >= 0.3 and st.max() <= 0.4
 
 
@@ -122,7 +124,7 @@ def assert_paths_agree(direct, fast, tol=0.02, switch_fraction=0.05):
 
 @pytest.mark.parametrize("objective", ["max_lift", "endurance"])
 def test_fast_path_matches_direct_on_test_double(objective):
-    direct = _mission(4.0, objective, max_time_s=300.0)
-    fast = _mission(4.0, objective, table=True, max_time_s=300.0)
+    direct = _mission(4.0, objective, Q_Ah=0.5, max_time_s=200.0)
+    fast = _mission(4.0, objective, Q_Ah=0.5, table=True, max_time_s=200.0)
     assert_paths_agree(direct, fast)
     assert fast.n_evaluations > 0

@@ -115,6 +115,8 @@ class MissionSettings:
         Start each trim from the previous step's (cheaper, but the trim then depends on the path
         and two evaluators may settle in different local optima). Default: every step is trimmed
         from the coarse grid, so the trim is a function of the voltage alone.
+    search : str
+        Trim search method, ``exhaustive`` or ``compass`` (:func:`~fwav_ident.simulation.trim.trim`).
     """
 
     dt_s: float = 1.0
@@ -123,16 +125,23 @@ class MissionSettings:
     warm_step: int = 1
     n_starts: int = 3
     warm_start: bool = False
+    search: str = "exhaustive"
 
 
 @dataclass
 class MissionResult:
-    """Time history and end times of one mission."""
+    """Time history and end times of one mission.
+
+    ``discharge_time_s`` is the voltage-cutoff time; ``endurance_s`` the flight endurance, the
+    time during which a trim held the weight (:func:`flying_time`); ``first_grounded_s`` the first
+    step at which no trim held it (``nan`` if it flew to the cutoff).
+    """
 
     history: dict[str, list]
     discharge_time_s: float
     endurance_s: float
     end_reason: str
+    first_grounded_s: float
     n_steps: int
     n_evaluations: int
     wall_time_s: float
@@ -196,8 +205,9 @@ def run_mission(evaluate: Evaluator, pack: BatterySpec, space: TrimSpace,
     -------
     MissionResult
         ``discharge_time_s`` is the voltage-cutoff time (``nan`` if ``max_time_s`` came first);
-        ``endurance_s`` the first time no trim held the weight (the discharge time if the vehicle
-        flew to the cutoff, 0 if it never flew; ``nan`` in bench mode).
+        ``endurance_s`` the time during which a trim held the weight (the discharge time if the
+        vehicle flew to the cutoff, 0 if it never flew; ``nan`` in bench mode), see
+        :func:`flying_time`; ``first_grounded_s`` the first step without such a trim.
     """
     if settings.bench and bench_point is None:
         raise ValueError("run_mission: bench mode needs bench_point (frequency, amplitude, ...)")
@@ -221,7 +231,7 @@ def run_mission(evaluate: Evaluator, pack: BatterySpec, space: TrimSpace,
             return evaluate(bench_key, bench_point, V), dict(bench_point), None, True
         res = trim(evaluate, space, constraints, V,
                    start=prev_key if settings.warm_start else None, warm_step=settings.warm_step,
-                   n_starts=settings.n_starts)
+                   n_starts=settings.n_starts, method=settings.search)
         if res is None:
             # no admissible trim at all: keep flapping at the previous commanded point
             if prev_point is None:
@@ -263,15 +273,28 @@ def run_mission(evaluate: Evaluator, pack: BatterySpec, space: TrimSpace,
         prev_key, prev_point = key, point
         t += dt
         n_steps += 1
-    if settings.bench:
-        endurance_s = float("nan")
-    elif endurance is None:
-        endurance_s = discharge if math.isfinite(discharge) else (t if h["t_s"] else 0.0)
-    else:
-        endurance_s = float(endurance)
+    endurance_s = float("nan") if settings.bench else flying_time(h, discharge, dt)
     return MissionResult(history=h, discharge_time_s=float(discharge), endurance_s=endurance_s,
+                         first_grounded_s=float("nan") if settings.bench or endurance is None
+                         else float(endurance),
                          end_reason=reason, n_steps=n_steps, n_evaluations=n_eval,
                          wall_time_s=time.perf_counter() - wall0, initial_trim=initial)
+
+
+def flying_time(history: Mapping[str, list], discharge_time_s: float, dt_s: float) -> float:
+    """Flight endurance: total time of the steps at which a trim held the weight. [s]
+
+    Each step lasts until the next one; the last step ends at the voltage cutoff (or after
+    ``dt_s`` when the mission stopped for another reason). When the vehicle flies from full charge
+    until it loses the weight for good, this is the time of that loss; a vehicle that only flies
+    once the servo saturates (lift can rise as the voltage sags) is credited with that time only.
+    """
+    t = np.asarray(history["t_s"], dtype=float)
+    if t.size == 0:
+        return 0.0
+    end = discharge_time_s if math.isfinite(discharge_time_s) else t[-1] + dt_s
+    durations = np.diff(np.append(t, max(end, t[-1])))
+    return float(np.sum(durations[np.asarray(history["flying"], dtype=bool)]))
 
 
 def truncate_settings(settings: MissionSettings, max_time_s: float) -> MissionSettings:

@@ -110,7 +110,8 @@ class Context:
         return MissionSettings(dt_s=float(m.get("dt_s", 5.0)),
                                max_time_s=float(max_time_s or m.get("max_time_s", 7200.0)),
                                bench=bench, n_starts=int(m.get("n_starts", 3)),
-                               warm_start=bool(m.get("warm_start", False)))
+                               warm_start=bool(m.get("warm_start", False)),
+                               search=str(m.get("search", "exhaustive")))
 
     @property
     def voltage_step_V(self) -> float:
@@ -178,7 +179,8 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
     res = run_mission(evaluator, ctx.pack(capacity_mAh), ctx.space,
                       ctx.constraints(objective, weight), ctx.settings(max_time_s=max_time_s))
     return {"wing": wing_name, "capacity_mAh": int(capacity_mAh), "objective": objective,
-            **res.summary(weight), "end_reason": res.end_reason, "n_steps": res.n_steps,
+            **res.summary(weight), "first_grounded_s": res.first_grounded_s,
+            "end_reason": res.end_reason, "n_steps": res.n_steps,
             "n_evaluations": res.n_evaluations, "cycle_solves": getattr(evaluator, "n_solves", None),
             "wall_time_s": res.wall_time_s, "initial_trim": res.initial_trim,
             "history": res.history}
@@ -224,13 +226,17 @@ def strouhal_sweep(ctx: Context, evaluator, wing_name: str, capacity_mAh: float,
     weight = ctx.weight_N(wing_name, capacity_mAh)
     v0 = pack.voltage(pack.soc0, 0.0, 0.0)
     rows = []
+    lo, hi = ctx.mission.get("strouhal_bounds", (0.3, 0.4))
     for st in targets:
-        c = ctx.constraints("max_lift", weight, (st - half_width, st + half_width))
-        res = trim(evaluator, ctx.space, c, v0, n_starts=int(ctx.mission.get("n_starts", 3)))
+        band = (max(st - half_width, float(lo)), min(st + half_width, float(hi)))
+        c = ctx.constraints("max_lift", weight, band)
+        res = trim(evaluator, ctx.space, c, v0, n_starts=int(ctx.mission.get("n_starts", 3)),
+                   method=str(ctx.mission.get("search", "exhaustive")))
         if res is not None:
             # loaded voltage with the trim's current, trimmed again once
             v = pack.voltage(pack.soc0, 0.0, res.averages.mean_current_A)
-            res = trim(evaluator, ctx.space, c, v) or res
+            res = trim(evaluator, ctx.space, c, v,
+                       method=str(ctx.mission.get("search", "exhaustive"))) or res
         a = res.averages if res else None
         rows.append({"strouhal_target": st, "strouhal": a.strouhal if a else np.nan,
                      "lift_N": a.lift_N if a else np.nan, "weight_N": weight,
@@ -248,7 +254,11 @@ def bench_mission(ctx: Context, wing_name: str, capacity_mAh: float) -> dict[str
              "flap_frequency_Hz": float(b.get("flap_frequency_Hz", 4.0)),
              "amplitude_rad": float(b.get("amplitude_rad", 0.436)),
              "mean_angle_rad": float(b.get("mean_angle_rad", 0.0))}
-    table = VoltageTable(make_solver(ctx, ctx.wing(wing_name), mode="bench"), ctx.voltage_step_V / 3)
+    # structure: "rigid" by default, because the FD structure diverges at zero airspeed in the
+    # present cycle solver (non-finite loads); config mission.bench.structure selects another
+    table = VoltageTable(make_solver(ctx, ctx.wing(wing_name), mode="bench",
+                                     structure=str(b.get("structure", "rigid"))),
+                         ctx.voltage_step_V / 3)
     res = run_mission(table, ctx.pack(capacity_mAh), ctx.space, ctx.constraints("max_lift", 0.0),
                       ctx.settings(bench=True), bench_point=point)
     i = np.asarray(res.history["mean_current_A"], dtype=float)
@@ -268,8 +278,9 @@ def bending_cases(ctx: Context, evaluator, wing_name: str, capacity_mAh: float, 
     pack = ctx.pack(capacity_mAh)
     weight = ctx.weight_N(wing_name, capacity_mAh)
     v0 = pack.voltage(pack.soc0, 0.0, 0.0)
-    res = trim(evaluator, ctx.space, ctx.constraints("max_lift", weight,
-                                                     (strouhal - 0.005, strouhal + 0.005)), v0)
+    lo, hi = ctx.mission.get("strouhal_bounds", (0.3, 0.4))
+    band = (max(strouhal - 0.005, float(lo)), min(strouhal + 0.005, float(hi)))
+    res = trim(evaluator, ctx.space, ctx.constraints("max_lift", weight, band), v0)
     if res is None:
         res = trim(evaluator, ctx.space, ctx.constraints("max_lift", weight), v0)
     point = res.point if res else {"airspeed_m_s": 5.0, "body_angle_rad": 0.35,

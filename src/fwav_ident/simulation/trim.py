@@ -12,7 +12,9 @@ subject to ``St_min <= St <= St_max`` on the *achieved* amplitude (candidates ou
 rejected, models.md section 5), actuator feasibility and a converged cycle. With
 ``require_thrust`` (the default) ``max_lift`` also requires ``T >= D`` (steady level flight).
 
-Algorithm (deterministic): every variable lives on a lattice ``lo + k*h`` with
+Algorithm (deterministic): ``exhaustive`` (default) scores every lattice point and keeps the best
+(the lattice is small: a few hundred points); ``compass`` is the cheaper alternative: every
+variable lives on a lattice ``lo + k*h`` with
 ``h = (hi - lo)/((coarse - 1)*2**refine)``. A cold start evaluates the full coarse grid
 (``k`` multiples of ``2**refine``) and then runs a compass (pattern) search from each of the
 ``n_starts`` best admissible points, halving the step from ``2**refine`` to 1 lattice unit. The
@@ -148,6 +150,14 @@ class TrimSpace:
             else:
                 axes.append(range(0, v.n_max + 1, v.unit))
         return list(itertools.product(*axes))
+
+    def all_keys(self) -> list[tuple[int, ...]]:
+        """Every key of the lattice, in lexicographic order."""
+        return list(itertools.product(*[range(v.n_max + 1) for v in self.variables]))
+
+    @property
+    def size(self) -> int:
+        return int(np.prod([v.n_max + 1 for v in self.variables]))
 
     def neighbours(self, key: tuple[int, ...], step: int) -> list[tuple[int, ...]]:
         """Axis neighbours ``key +- step*e_d`` inside the lattice."""
@@ -285,7 +295,8 @@ def _compass(ev, space: TrimSpace, best: tuple[int, ...], step: int) -> tuple[in
 
 
 def _search(evaluate: Evaluator, space: TrimSpace, c: TrimConstraints, objective: str,
-            voltage_V: float, start: tuple[int, ...] | None, warm_step: int, n_starts: int):
+            voltage_V: float, start: tuple[int, ...] | None, warm_step: int, n_starts: int,
+            method: str = "exhaustive"):
     n = 0
     memo: dict[tuple[int, ...], tuple[float | None, CycleAverages]] = {}
 
@@ -297,6 +308,15 @@ def _search(evaluate: Evaluator, space: TrimSpace, c: TrimConstraints, objective
             memo[key] = (score(a, c, objective), a)
         return memo[key]
 
+    if method == "exhaustive":
+        best = None
+        for k in space.all_keys():
+            sc = ev(k)[0]
+            if sc is not None and (best is None or sc > memo[best][0] + 1e-12):
+                best = k
+        return best, n, memo
+    if method != "compass":
+        raise ValueError(f"trim search method {method!r}: expected 'exhaustive' or 'compass'")
     starts: list[tuple[int, ...]] = []
     step = warm_step
     if start is not None:
@@ -330,7 +350,7 @@ def _search(evaluate: Evaluator, space: TrimSpace, c: TrimConstraints, objective
 
 def trim(evaluate: Evaluator, space: TrimSpace, constraints: TrimConstraints, voltage_V: float,
          start: tuple[int, ...] | None = None, warm_step: int = 1,
-         n_starts: int = 3) -> TrimResult | None:
+         n_starts: int = 3, method: str = "exhaustive") -> TrimResult | None:
     """Trim the vehicle at one battery voltage.
 
     Parameters
@@ -350,6 +370,10 @@ def trim(evaluate: Evaluator, space: TrimSpace, constraints: TrimConstraints, vo
         Initial compass step of a warm start, in lattice units.
     n_starts : int, optional
         Best coarse-grid points a cold start runs the compass search from.
+    method : str, optional
+        ``exhaustive`` (every lattice point: the global lattice optimum, independent of history
+        and of the visiting order) or ``compass`` (coarse grid plus compass search: fewer cycles,
+        but it may settle in a local optimum of the multimodal Strouhal-constrained landscape).
 
     Returns
     -------
@@ -360,11 +384,11 @@ def trim(evaluate: Evaluator, space: TrimSpace, constraints: TrimConstraints, vo
     """
     objective = constraints.objective
     best, n, memo = _search(evaluate, space, constraints, objective, voltage_V, start, warm_step,
-                            n_starts)
+                            n_starts, method)
     if best is None and objective == "endurance":
         objective = "max_lift"
         best, n2, memo = _search(evaluate, space, constraints, objective, voltage_V, start, warm_step,
-                            n_starts)
+                            n_starts, method)
         n += n2
     if best is None:
         return None
