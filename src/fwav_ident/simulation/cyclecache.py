@@ -205,6 +205,7 @@ class VoltageTable:
         self._solve = solve
         self.dV = float(voltage_step_V)
         self._table: dict[tuple[Hashable, int], CycleAverages] = {}
+        self._dense_cache: dict = {}
         self.n_solves = 0
         self.n_calls = 0
 
@@ -228,6 +229,33 @@ class VoltageTable:
 
     def __len__(self) -> int:
         return len(self._table)
+
+    def _dense(self, space, j: int):
+        """All lattice points of ``space`` at node ``j`` as arrays (solved on first use)."""
+        entry = self._dense_cache.get((space, j))
+        if entry is None:
+            avs = [self.node(k, space.point(k), j) for k in space.keys]
+            entry = (np.array([[getattr(a, n) for n in _NUMERIC] for a in avs], dtype=float),
+                     np.array([a.feasible and a.converged for a in avs], dtype=bool))
+            self._dense_cache[(space, j)] = entry
+        return entry
+
+    def batch(self, space, voltage_V: float) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """Interpolated averages of every lattice point of ``space`` (in ``space.keys`` order).
+
+        Returns ``({average name: array}, ok)`` where ``ok`` is feasible and converged at both
+        bracketing nodes; the same numbers as calling the table point by point, vectorised.
+        """
+        x = voltage_V / self.dV
+        j = math.floor(x)
+        w = x - j
+        va, oka = self._dense(space, j)
+        if w < 1e-9:
+            vals, ok = va, oka
+        else:
+            vb, okb = self._dense(space, j + 1)
+            vals, ok = (1.0 - w) * va + w * vb, oka & okb
+        return {n: vals[:, i] for i, n in enumerate(_NUMERIC)}, ok
 
     def fill(self, keys_points: list[tuple[Hashable, Mapping[str, float]]], nodes: list[int]) -> int:
         """Solve every (point, node) pair not yet in the table; returns how many were solved."""

@@ -33,6 +33,7 @@ step, L120 lift equal to weight); spec/equations.md sections 8.1-8.3; spec/model
 
 from __future__ import annotations
 
+import functools
 import itertools
 from collections.abc import Callable, Hashable, Mapping
 from dataclasses import dataclass
@@ -153,7 +154,12 @@ class TrimSpace:
 
     def all_keys(self) -> list[tuple[int, ...]]:
         """Every key of the lattice, in lexicographic order."""
-        return list(itertools.product(*[range(v.n_max + 1) for v in self.variables]))
+        return list(self.keys)
+
+    @functools.cached_property
+    def keys(self) -> tuple[tuple[int, ...], ...]:
+        """Every key of the lattice, in lexicographic order (cached)."""
+        return tuple(itertools.product(*[range(v.n_max + 1) for v in self.variables]))
 
     @property
     def size(self) -> int:
@@ -279,6 +285,23 @@ def score(a: CycleAverages, c: TrimConstraints, objective: str) -> float | None:
     return -a.mean_power_W
 
 
+def _best_of_batch(evaluate, space: TrimSpace, c: TrimConstraints, objective: str,
+                   voltage_V: float) -> tuple[int, ...] | None:
+    """Vectorised exhaustive search on a table evaluator (same scores as :func:`score`)."""
+    a, ok = evaluate.batch(space, voltage_V)
+    lift, st = a["lift_N"], a["strouhal"]
+    adm = ok & np.isfinite(lift) & np.isfinite(st) & (st >= c.strouhal_min) & (st <= c.strouhal_max)
+    if c.require_thrust:
+        adm &= a["thrust_N"] >= a["drag_N"]
+    if objective == "max_lift":
+        s = np.where(adm, lift - c.weight_N, -np.inf)
+    else:
+        s = np.where(adm & (lift >= c.weight_N), -a["mean_power_W"], -np.inf)
+    if not np.isfinite(s).any():
+        return None
+    return space.keys[int(np.argmax(s))]
+
+
 def _compass(ev, space: TrimSpace, best: tuple[int, ...], step: int) -> tuple[int, ...]:
     """Compass search (axis and airspeed-diagonal moves, first improvement) halving the step."""
     while step >= 1:
@@ -308,6 +331,11 @@ def _search(evaluate: Evaluator, space: TrimSpace, c: TrimConstraints, objective
             memo[key] = (score(a, c, objective), a)
         return memo[key]
 
+    if method == "exhaustive" and hasattr(evaluate, "batch"):
+        best = _best_of_batch(evaluate, space, c, objective, voltage_V)
+        if best is not None:
+            ev(best)
+        return best, space.size, memo
     if method == "exhaustive":
         best = None
         for k in space.all_keys():
