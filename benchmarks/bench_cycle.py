@@ -1,0 +1,70 @@
+"""Wall time of one converged flapping cycle (issue 4), per structural model.
+
+Prints, for wing C of config/vehicle.yaml at the seed's flight-test point (4 Hz, 0.35 rad,
+5 m/s, commanded half-amplitude 0.4 rad, 7.8 V) and at a torque-saturated point (weaker
+servo), the wall time of :func:`fwav_ident.simulation.cycle.solve_cycle` with the rigid,
+finite-element ("fd") and per-harmonic BVP ("bvp") structure, the iterations and the outputs.
+
+Servo and geartrain values are representative (the synthetic lab's truth for the servo, a
+small quadratic loss for the geartrain); the timing does not depend on them materially.
+
+Run:  .venv/bin/python benchmarks/bench_cycle.py [--bvp-steps 32]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from fwav_ident.models.wing import wing_from_config
+from fwav_ident.simulation.cycle import CycleInput, cycle_options_from_config, solve_cycle
+
+REPO = Path(__file__).resolve().parents[1]
+SERVO = {"a0": -1.02, "a1": 0.42, "b0": -18.3, "b1": 5.25, "i0": 0.35, "k_tau": 0.45}
+WEAK = {**SERVO, "a0": -0.6, "a1": 0.2, "b0": -5.0, "b1": 2.0}
+GEARTRAIN = {"p0": 0.12, "p1": 2.0e-3, "p2": 1.5e-5}
+POINT = CycleInput(airspeed_m_s=5.0, body_angle_rad=0.35, flap_frequency_Hz=4.0,
+                   amplitude_rad=0.4, voltage_V=7.8)
+
+
+def _time(fn, repeats):
+    best = np.inf
+    out = None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--bvp-steps", type=int, default=32, help="cycle steps for the BVP run")
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    vehicle = yaml.safe_load((REPO / "config" / "vehicle.yaml").read_text())
+    wing = wing_from_config("C", vehicle)
+    print(f"{'case':<10}{'structure':<10}{'n_steps':>8}{'wall [s]':>10}{'iter':>6}"
+          f"{'lift N':>9}{'thrust N':>10}{'amp rad':>9}{'St':>7}{'I A':>7}{'conv':>6}")
+    for case, servo in (("nominal", SERVO), ("saturated", WEAK)):
+        for structure in ("rigid", "fd", "bvp"):
+            n_steps = args.bvp_steps if structure == "bvp" else 64
+            opt = cycle_options_from_config(vehicle, structure=structure, n_steps=n_steps)
+            reps = 1 if structure == "bvp" else args.repeats
+            wall, r = _time(lambda o=opt, s=servo: solve_cycle(POINT, wing, s, GEARTRAIN, o),
+                            reps)
+            print(f"{case:<10}{structure:<10}{n_steps:>8}{wall:>10.4f}{r.iterations:>6}"
+                  f"{r.lift_N:>9.3f}{r.thrust_N:>10.3f}{r.achieved_amplitude_rad:>9.3f}"
+                  f"{r.strouhal:>7.3f}{r.mean_current_A:>7.2f}{r.converged!s:>6}")
+    opt = cycle_options_from_config(vehicle, structure="fd")
+    wall, _ = _time(lambda: solve_cycle(POINT, wing, SERVO, GEARTRAIN, opt), args.repeats)
+    print(f"\n120 fd cycles (one per trade-space mission, cached thereafter): "
+          f"{120 * wall:.1f} s on one core")
+
+
+if __name__ == "__main__":
+    main()
