@@ -133,3 +133,6 @@ def test_bad_names_are_reported():
         resolve_options({"structure": "beam"})
     with pytest.raises(ConfigError, match="unknown keys"):
         resolve_options({"n_strip": 8})
+    wing = wing_from_config("C", VEHICLE)
+    with pytest.raises(ValueError, match="airspeed_m_s = 0.0"):
+        solve_cycle(CycleInput(0.0, 0.35, 4.0, 0.4, 7.8), wing, SERVO, GEARTRAIN, _options())

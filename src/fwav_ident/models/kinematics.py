@@ -176,7 +176,7 @@ def servo_track(commanded, commanded_dot, commanded_ddot, load_torque, *, inerti
     return out[0], out[1], out[2], out[3]
 
 
-def crank_rocker_track(frequency, amplitude, mean_angle, speed_limit_fn, n_steps, n_cycles=3):
+def crank_rocker_track(frequency, amplitude, mean_angle, speed_limit_fn, n_steps):
     """Crank-rocker drive: shrink the phase step instead of the amplitude (eq. 29).
 
     ``d psi_k = min(2 pi f dt, w_max,k dt / |d phi/d psi|_k)`` with ``phi(psi) = phi_mean +
@@ -193,8 +193,6 @@ def crank_rocker_track(frequency, amplitude, mean_angle, speed_limit_fn, n_steps
         previous iterate's torque).
     n_steps : int
         Steps of the nominal period.
-    n_cycles : int
-        Unused (kept for symmetry with :func:`servo_track`); the crank phase is not stateful.
 
     Returns
     -------
@@ -202,6 +200,15 @@ def crank_rocker_track(frequency, amplitude, mean_angle, speed_limit_fn, n_steps
         Crank phase at the nominal time steps until one revolution is complete. [rad]
     dt_cycle : float
         Achieved period. [s]
+
+    Notes
+    -----
+    A crank that cannot turn (zero speed limit) is floored at 1e-3 of the nominal phase step,
+    so the period stays finite (the cycle is then reported infeasible by its caller's checks).
+
+    References
+    ----------
+    Seed 000, eq. (29) (S0:L81–82); equations.md section 7.
     """
     dt = 1.0 / (frequency * n_steps)
     dpsi_nom = 2.0 * np.pi / n_steps

@@ -160,6 +160,21 @@ def resolve_options(options: dict | None) -> dict:
     return opt
 
 
+def _check_input(inp: CycleInput, opt: dict) -> None:
+    """Reject operating points the cycle cannot represent (names the field and value)."""
+    for name in ("airspeed_m_s", "body_angle_rad", "flap_frequency_Hz", "amplitude_rad",
+                 "voltage_V", "mean_angle_rad", "tail_angle_rad"):
+        if not np.isfinite(getattr(inp, name)):
+            raise ValueError(f"CycleInput.{name} = {getattr(inp, name)!r}: expected a finite "
+                             "number")
+    if inp.flap_frequency_Hz <= 0 or inp.voltage_V <= 0:
+        raise ValueError(f"CycleInput: flap_frequency_Hz = {inp.flap_frequency_Hz!r} and "
+                         f"voltage_V = {inp.voltage_V!r} must both be > 0")
+    if opt["mode"] == "flight" and inp.airspeed_m_s <= 0:
+        raise ValueError(f"CycleInput.airspeed_m_s = {inp.airspeed_m_s!r}: flight mode needs "
+                         "U > 0 (use options mode='bench' for stationary flapping)")
+
+
 def cycle_options_from_config(vehicle_cfg: dict, **overrides) -> dict:
     """Options for :func:`solve_cycle` from ``config/vehicle.yaml`` (``vehicle.cycle``,
     ``vehicle.aero``, ``vehicle.tail``, ``vehicle.body``), with keyword overrides."""
@@ -310,6 +325,7 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
     ``P_acc/V`` adds to each servo's current.
     """
     opt = resolve_options(options)
+    _check_input(inp, opt)
     aer = opt["aero"]
     bench = opt["mode"] == "bench"
     U = 0.0 if bench else float(inp.airspeed_m_s)
