@@ -134,3 +134,4 @@ vehicle:
     acceleration: anderson    # anderson | relaxation (fixed-point acceleration, servo drive, rigid/fd)
     anderson_depth: 5
     march_inertia_factor: 1.0 # preconditioner of the servo march (does not change the answer)
+    pitch_break_preconditioner: false   # experimental stiffer torsion preconditioner (slower)

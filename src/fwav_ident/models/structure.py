@@ -145,6 +145,13 @@ class _Discretisation:
         self.reference_speed = max(self.airspeed, flap_speed, 1.0)
         self.rho = float(aero_constants.get("rho_kg_m3", 1.225))
         self.eta = wing.kelvin_voigt_s
+        self.torsion_extra = np.zeros(self.n_s)
+
+    def set_torsion_stiffening(self, extra):
+        """Add a torsional aero stiffness ``extra`` [N m/m per rad] per strip to the
+        preconditioner (e.g. the pitch break of a separating section, much stiffer than the
+        attached-flow value). Changes convergence only, never the converged answer."""
+        self.torsion_extra = np.maximum(np.asarray(extra, dtype=float), 0.0)
 
     def section(self, y):
         """Section properties at ``y``: m, x_th (aft of EA), I_th, EI, GJ, aero coefficients."""
@@ -154,6 +161,8 @@ class _Discretisation:
         coeffs = linear_aero_coefficients(c, w.elastic_axis_frac * c, airspeed=self.airspeed,
                                           reference_speed=self.reference_speed, rho=self.rho,
                                           aspect_ratio=w.aspect_ratio)
+        if np.any(self.torsion_extra):
+            coeffs[3][0] = coeffs[3][0] - np.interp(y, self.y_mid, self.torsion_extra)
         return {"m": m, "x_th": w.cg_offset_frac * c, "I_th": m * (w.gyration_frac * c) ** 2,
                 "EI": w.bending_stiffness(y), "GJ": w.torsional_stiffness(y),
                 "aero": coeffs}
@@ -168,8 +177,15 @@ class FiniteElementSolver(_Discretisation):
 
     def __init__(self, wing, edges, aero_constants, airspeed, amplitude, frequency):
         super().__init__(wing, edges, aero_constants, airspeed, amplitude, frequency)
+        self.ndof = 4 * self.n_s  # w, w', th at nodes 1..n_e plus one twist bubble per element
+        self._assemble()
+
+    def set_torsion_stiffening(self, extra):
+        super().set_torsion_stiffening(extra)
+        self._assemble()
+
+    def _allocate(self):
         n_e = self.n_s
-        self.ndof = 4 * n_e      # w, w', th at nodes 1..n_e plus one twist bubble per element
         shape = (self.ndof, self.ndof)
         self.K_el, self.K_geo, self.M = (np.zeros(shape) for _ in range(3))
         self.A = [np.zeros(shape) for _ in range(3)]  # aero linearisation, orders 0..2
@@ -179,7 +195,6 @@ class FiniteElementSolver(_Discretisation):
         self.Pw = np.zeros((n_e, self.ndof))
         self.Pt = np.zeros((n_e, self.ndof))
         self.P_nodes = np.zeros((n_e + 1, self.ndof))
-        self._assemble()
 
     def _dofs(self, e):
         bubble = 3 * self.n_s + e
@@ -188,6 +203,7 @@ class FiniteElementSolver(_Discretisation):
         return (idx, slice(0, 7)) if e > 0 else (idx[3:], slice(3, 7))
 
     def _assemble(self):
+        self._allocate()
         T = self.wing.tension_N
         n_e = self.n_s
         h = np.diff(self.edges)                                   # (e,)

@@ -47,6 +47,7 @@ DEFAULT_OPTIONS: dict = {
     "relaxation": 1.0, "relaxation_structure": 1.0, "drive": "servo", "mode": "flight", "min_amplitude_ratio": 0.5,
     "n_servos": 2, "bvp_tol": 1e-6, "stroke_limit_rad": 1.2,
     "march_inertia_factor": 1.0, "acceleration": "anderson", "anderson_depth": 5,
+    "pitch_break_preconditioner": False,
 }
 
 
@@ -199,6 +200,7 @@ class _Geometry:
     added_inertia: float
     damping: float
     edges: np.ndarray
+    reference_speed: float = 1.0
     march_factor: float = 1.0
 
 
@@ -237,9 +239,28 @@ def _aero_cycle(phi, phi_dot, phi_ddot, defo, geo, wing, U, theta_a, omega, dt, 
                           cp_k0=aer["cp_k0"], cp_k1=aer["cp_k1"], cp_k2=aer["cp_k2"],
                           lift_slope=aer["lift_slope_per_rad"], **common)
     f["x"] = x
+    f["V_e"] = flow["V_e"]
+    f["alpha_e"] = flow["alpha_e"]
     f["lift_t"] = 2.0 * np.sum(np.cos(phi)[:, None] * f["lift"], axis=1) * geo.dy
     f["thrust_t"] = 2.0 * np.sum(f["thrust"], axis=1) * geo.dy
     return f
+
+
+def _torsion_stiffening(forces, geo, wing, U, aer):
+    """Upper estimate of the torsional aero stiffness per strip beyond the attached-flow value
+    the structural preconditioner carries: circulatory slope at the local speed plus the pitch
+    break of the GK centre-of-pressure travel, maxima over the cycle. [N m/m per rad]"""
+    c = geo.chord
+    ar = wing.aspect_ratio
+    fin = ar / (2.0 + ar)
+    q_c = 0.5 * aer["rho_kg_m3"] * forces["V_e"] ** 2 * c
+    arm = np.abs(geo.x_ea - 0.25 * c)
+    k_circ = np.max(q_c * 2 * np.pi * fin * (0.5 * (1 + np.sqrt(forces["x"]))) ** 2, axis=0) * arm
+    dx0 = 0.5 * aer["gk_a1_per_rad"] / np.cosh(
+        aer["gk_a1_per_rad"] * (np.abs(forces["alpha_e"]) - aer["gk_alpha_star_rad"])) ** 2
+    k_break = np.max(np.abs(forces["N_c"]) * aer["cp_k1"] * c * dx0, axis=0)
+    k_pre = arm * np.pi * aer["rho_kg_m3"] * c * geo.reference_speed * U * fin
+    return np.maximum(k_circ + k_break - k_pre, 0.0)
 
 
 def _torque(phi_ddot, defo, forces, geo):
@@ -333,7 +354,8 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
     flap_speed = 2 * np.pi * inp.flap_frequency_Hz * abs(inp.amplitude_rad) * 0.75 * wing.semispan_m
     geo = _geometry(wing, n_s, float(aer["rho_kg_m3"]), max(U, flap_speed))
     geo = replace(geo, march_factor=float(opt["march_inertia_factor"])
-                  if opt["structure"] != "rigid" else 1.0)
+                  if opt["structure"] != "rigid" else 1.0,
+                  reference_speed=max(U, flap_speed, 1.0))
     f_eff = float(inp.flap_frequency_Hz)
     dt = 1.0 / (f_eff * n)
     t = np.arange(n) * dt
@@ -362,6 +384,8 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
                              omega, dt, aer)
         change = 0.0
         x_in = defo.get("x")
+        if solver is not None and it == 1 and opt["pitch_break_preconditioner"]:
+            solver.set_torsion_stiffening(_torsion_stiffening(forces, geo, wing, U, aer))
         if solver is not None:
             new = solver.periodic_response(forces["N"], forces["M"], phi_ddot, defo, omega)
             scale = max(np.max(np.abs(new["w"])), 1e-6)
