@@ -136,3 +136,14 @@ def test_bad_names_are_reported():
     wing = wing_from_config("C", VEHICLE)
     with pytest.raises(ValueError, match="airspeed_m_s = 0.0"):
         solve_cycle(CycleInput(0.0, 0.35, 4.0, 0.4, 7.8), wing, SERVO, GEARTRAIN, _options())
+
+
+def test_diverging_aeroelastic_iteration_is_reported_not_raised(wing_c):
+    """Far outside the trade space (10 m/s, 6.4 Hz) the soft wing's iteration diverges (stall
+    flutter of the torsion): the cycle says so instead of overflowing."""
+    inp = CycleInput(airspeed_m_s=9.77, body_angle_rad=0.46, flap_frequency_Hz=6.42,
+                     amplitude_rad=0.65, voltage_V=7.35)
+    res = solve_cycle(inp, wing_c, SERVO, GEARTRAIN, _options(structure="fd"))
+    assert res.info["diverged"]
+    assert not res.converged and not res.feasible
+    assert np.isfinite(res.lift_N) and np.all(np.isfinite(res.current_A))

@@ -271,6 +271,14 @@ def _torque(phi_ddot, defo, forces, geo):
     return inertial - np.sum(y * forces["N"], axis=1) * geo.dy
 
 
+def _sane(defo, wing):
+    """A structural iterate is usable: finite, twist below 90 deg, deflection below the span
+    (beyond that the iteration has diverged, e.g. stall flutter of a very soft wing)."""
+    w, th = defo["w"], defo["th"]
+    return bool(np.all(np.isfinite(w)) and np.all(np.isfinite(th))
+                and np.max(np.abs(th)) < 0.5 * np.pi and np.max(np.abs(w)) < wing.semispan_m)
+
+
 def _rigid_deformation(n_t, n_s):
     z = np.zeros((n_t, n_s))
     return {k: z for k in ("w", "w_dot", "w_ddot", "th", "th_dot", "th_ddot")}
@@ -373,6 +381,8 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
              and opt["structure"] in ("rigid", "fd"))
     anderson = _Anderson(int(opt["anderson_depth"])) if accel else None
     converged = False
+    diverged = False
+    last = None
     means_prev = np.full(4, np.inf)
     change_prev = np.inf
     it = 0
@@ -388,6 +398,11 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
             solver.set_torsion_stiffening(_torsion_stiffening(forces, geo, wing, U, aer))
         if solver is not None:
             new = solver.periodic_response(forces["N"], forces["M"], phi_ddot, defo, omega)
+            if not _sane(new, wing):
+                diverged = True
+                if last is not None:
+                    break
+                new = _rigid_deformation(n, n_s)   # report the rigid first iterate
             scale = max(np.max(np.abs(new["w"])), 1e-6)
             change = float(np.max(np.abs(new["w"] - defo["w"])) / scale)
             defo = new if it == 1 or relax_s == 1.0 or accel else {
@@ -405,6 +420,9 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
         change = max(change, change_means, abs(f_new - f_eff) / f_eff,
                      0.1 * float(np.max(np.abs(phi_new - phi))) / scale[3])
         means_prev = means
+        last = (phi, phi_dot, phi_ddot, forces, defo, torque, tau_m, avail)
+        if diverged:
+            break
         if change < opt["tolerance"]:
             converged = True
             break
@@ -414,7 +432,7 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
                                if x_new is not None else [phi])
             g = np.concatenate([phi_new, x_new.ravel()] if x_new is not None else [phi_new])
             z_next = anderson.step(z, g)
-            phi = z_next[:n]
+            phi = np.clip(z_next[:n], -opt["stroke_limit_rad"], opt["stroke_limit_rad"])
             if x_new is not None:
                 defo = solver.fields_from_dofs(z_next[n:].reshape(x_new.shape), omega)
             continue
@@ -426,8 +444,11 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
             f_eff = f_eff + relax * (f_new - f_eff)
             dt = 1.0 / (f_eff * n)
             t = np.arange(n) * dt
-    return _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot,
-                   phi_ddot, forces, defo, torque, tau_m, avail, converged, it)
+    phi, phi_dot, phi_ddot, forces, defo, torque, tau_m, avail = last
+    res = _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot,
+                  phi_ddot, forces, defo, torque, tau_m, avail, converged, it)
+    res.info["diverged"] = diverged
+    return res
 
 
 class _Anderson:
