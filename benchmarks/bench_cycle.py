@@ -1,9 +1,10 @@
 """Wall time of one converged flapping cycle (issue 4), per structural model.
 
 Prints, for wing C of config/vehicle.yaml at the seed's flight-test point (4 Hz, 0.35 rad,
-5 m/s, commanded half-amplitude 0.4 rad, 7.8 V) and at a torque-saturated point (weaker
-servo), the wall time of :func:`fwav_ident.simulation.cycle.solve_cycle` with the rigid,
-finite-element ("fd") and per-harmonic BVP ("bvp") structure, the iterations and the outputs.
+5 m/s, commanded half-amplitude 0.4 rad, 7.8 V) the wall time of
+:func:`fwav_ident.simulation.cycle.solve_cycle` with the rigid, finite-element ("fd") and
+per-harmonic BVP ("bvp") structure, and at a torque-saturated point (weaker servo) with the rigid
+and fd structure, with the iterations and the outputs.
 
 Servo and geartrain values are representative (the synthetic lab's truth for the servo, a
 small quadratic loss for the geartrain); the timing does not depend on them materially.
@@ -51,7 +52,9 @@ def main() -> None:
     print(f"{'case':<10}{'structure':<10}{'n_steps':>8}{'wall [s]':>10}{'iter':>6}"
           f"{'lift N':>9}{'thrust N':>10}{'amp rad':>9}{'St':>7}{'I A':>7}{'conv':>6}")
     for case, servo in (("nominal", SERVO), ("saturated", WEAK)):
-        for structure in ("rigid", "fd", "bvp"):
+        # the BVP path has no Anderson acceleration: saturated cycles take ~100 relaxation
+        # iterations of ~0.5 s each, so it is timed on the nominal point only
+        for structure in ("rigid", "fd", "bvp") if case == "nominal" else ("rigid", "fd"):
             n_steps = args.bvp_steps if structure == "bvp" else 64
             opt = cycle_options_from_config(vehicle, structure=structure, n_steps=n_steps)
             reps = 1 if structure == "bvp" else args.repeats
