@@ -286,10 +286,10 @@ def _rigid_deformation(n_t, n_s):
 
 def _stroke(drive, inp, torque, phi, phi_dot, phi_ddot, geo, servo, t, dt, f_eff, n,
             stroke_limit):
-    """Achieved stroke for the present torque demand.
+    """Achieved stroke for the present torque demand (servo march, eq. 28, or crank, eq. 29).
 
-    Returns phi, phi_dot (None: from differences), effective frequency, servo torque applied,
-    torque available.
+    Returns the achieved angle over one period, the effective frequency [Hz], the servo torque
+    applied and the torque available at each step [N m].
     """
     v = float(inp.voltage_V)
     tau_s = float(stall_torque(v, servo["a0"], servo["a1"]))
