@@ -153,16 +153,24 @@ def bench_tradespace(cores: int) -> None:
         n = len(ts["wings"]) * len(ts["capacities_mAh"]) * len(ts["objectives"])
         print(f"== whole trade space: {n} cases via Snakemake on {cores} cores ({work}) ==")
         t0 = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-m", "snakemake", "-c", str(cores), "--quiet",
-                               "all", "results/sim/tradespace.csv"], cwd=work, capture_output=True,
+        proc = subprocess.run([sys.executable, "-m", "snakemake", "-c", str(cores),
+                               "results/sim/tradespace.csv"], cwd=work, capture_output=True,
                               text=True)
         wall = time.perf_counter() - t0
         if proc.returncode:
             print(proc.stdout[-2000:], proc.stderr[-4000:])
         print(f"  wall time {wall:.1f} s ({wall / 60:.2f} min), exit {proc.returncode}")
-        bench = sorted((work / "benchmarks/results/vehicle").glob("table_*.tsv"))
-        for b in bench:
-            print(f"  {b.stem}: {b.read_text().splitlines()[1].split()[0]} s")
+        cpu = {}
+        for b in sorted((work / "benchmarks/results/vehicle").glob("*.tsv")):
+            row = dict(zip(*(line.split("\t") for line in b.read_text().splitlines()[:2]), strict=True))
+            cpu[b.stem] = float(row["cpu_time"])
+            if b.stem.startswith("table_"):
+                print(f"  {b.stem}: wall {float(row['s']):.1f} s, cpu {cpu[b.stem]:.1f} s")
+        cases = [v for k, v in cpu.items() if k.startswith("case_")]
+        total = sum(cpu.values())
+        print(f"  case jobs: {len(cases)}, cpu {np.mean(cases):.2f} s each (mean); all benchmarked jobs "
+              f"cpu {total:.0f} s -> {total / cores / 60:.2f} min on {cores} free cores "
+              f"(the wall time above includes other users' load)")
         print((work / "results/sim/tradespace.csv").read_text() if proc.returncode == 0 else "")
     finally:
         shutil.rmtree(work, ignore_errors=True)

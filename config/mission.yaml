@@ -19,6 +19,8 @@ mission:
   max_time_s: 7200.0
   path: fast                    # fast (voltage table) | direct (cycle in every step and trim)
   voltage_step_V: 0.3           # node spacing of the cycle table (fast path)
+  refine_margin: 0.01           # fast path: re-solve at the exact voltage the candidates within 1 %
+                                # of a decision boundary (L = W, St bounds, T = D)
   search: exhaustive            # every lattice point each step (global, history independent) | compass
   warm_start: false             # compass only: start from the previous trim
   n_starts: 3                   # compass only: coarse-grid starts
@@ -35,7 +37,7 @@ mission:
     mean_angle_rad: {value: 0.0}
 
   # Overrides of config/vehicle.yaml's vehicle.cycle for the mission and trade space (speed):
-  # 8 strips x 32 steps change lift and current by < 1-4 % against 16 x 64 (benchmarks print it).
+  # 8 strips x 32 steps change lift and current by < 1 % against 16 x 64 (bench_vehicle.py prints it).
   cycle_overrides:
     n_strips: 8
     n_steps: 32

@@ -128,3 +128,25 @@ def test_fast_path_matches_direct_on_test_double(objective):
     fast = _mission(4.0, objective, Q_Ah=0.5, table=True, max_time_s=200.0)
     assert_paths_agree(direct, fast)
     assert fast.n_evaluations > 0
+
+
+def test_refined_table_resolves_marginal_flying_decision():
+    """Where lift is within the margin of the weight, the fast path re-solves at the exact voltage."""
+    from fwav_ident.simulation.cyclecache import RefinedTable
+    from fwav_ident.simulation.trim import trim
+
+    one = TrimSpace.from_config({**{k: {"value": v} for k, v in {
+        "airspeed_m_s": 4.0, "body_angle_rad": 0.35, "tail_angle_rad": 0.1,
+        "flap_frequency_Hz": 5.0, "amplitude_rad": 0.45, "mean_angle_rad": 0.0}.items()}})
+    solve = fake_solver(1.3)  # saturated servo: lift convex in voltage, the table overestimates it
+    V = 7.15
+    exact = solve(one.point(one.keys[0]), V)
+    table = VoltageTable(solve, 0.3)
+    interp = table(one.keys[0], one.point(one.keys[0]), V)
+    W = exact.lift_N * (1 + 1e-4)
+    assert interp.lift_N > W > exact.lift_N
+    c = TrimConstraints("max_lift", W)
+    assert trim(table, one, c, V).flying
+    assert not trim(DirectEvaluator(solve), one, c, V).flying
+    refined = RefinedTable(VoltageTable(solve, 0.3), solve, margin=0.01)
+    assert not trim(refined, one, c, V).flying and refined.n_direct == 1

@@ -240,11 +240,12 @@ class VoltageTable:
             self._dense_cache[(space, j)] = entry
         return entry
 
-    def batch(self, space, voltage_V: float) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    def batch(self, space, voltage_V: float, constraints=None) -> tuple[dict[str, np.ndarray], np.ndarray]:
         """Interpolated averages of every lattice point of ``space`` (in ``space.keys`` order).
 
         Returns ``({average name: array}, ok)`` where ``ok`` is feasible and converged at both
         bracketing nodes; the same numbers as calling the table point by point, vectorised.
+        ``constraints`` is accepted for the interface of :class:`RefinedTable` and unused.
         """
         x = voltage_V / self.dV
         j = math.floor(x)
@@ -296,6 +297,71 @@ class VoltageTable:
                 K2=K2, feasible=bool(flags[0]), converged=bool(flags[1]),
                 **{n: float(v) for n, v in zip(_NUMERIC, vals, strict=True)})
         return table
+
+
+class RefinedTable:
+    """Voltage table that re-solves, at the exact voltage, the candidates whose trim decision is marginal.
+
+    The table's interpolation error (a few tenths of a percent) is harmless except where a
+    decision hinges on it: a candidate whose lift is within ``margin`` of the weight (flying or
+    not), whose Strouhal number is within ``margin`` of a bound, or whose thrust is within
+    ``margin`` of the drag. For those candidates only, :meth:`batch` replaces the interpolated
+    averages by a direct solve at the exact voltage ("solve the cycle where it is needed",
+    design.md). Everything else comes from the table.
+
+    Parameters
+    ----------
+    table : VoltageTable
+    solve : callable
+        ``solve(point, voltage_V) -> CycleAverages``.
+    margin : float
+        Relative margin around the constraint boundaries. [-]
+    """
+
+    def __init__(self, table: VoltageTable, solve: Solver, margin: float = 0.01):
+        self.table = table
+        self._solve = solve
+        self.margin = float(margin)
+        self.n_direct = 0
+        self._fixed: dict[tuple[Hashable, float], CycleAverages] = {}
+
+    @property
+    def n_solves(self) -> int:
+        return self.table.n_solves + self.n_direct
+
+    def __call__(self, key: Hashable, point: Mapping[str, float], voltage_V: float) -> CycleAverages:
+        hit = self._fixed.get((key, voltage_V))
+        return hit if hit is not None else self.table(key, point, voltage_V)
+
+    def batch(self, space, voltage_V: float, constraints=None):
+        vals, ok = self.table.batch(space, voltage_V)
+        if constraints is None or self.margin <= 0:
+            return vals, ok
+        m = self.margin
+        c = constraints
+        lift, st = vals["lift_N"], vals["strouhal"]
+        near = (np.abs(lift - c.weight_N) <= m * abs(c.weight_N))
+        near |= (np.abs(st - c.strouhal_min) <= m * c.strouhal_min)
+        near |= (np.abs(st - c.strouhal_max) <= m * c.strouhal_max)
+        if c.require_thrust:
+            near |= np.abs(vals["thrust_N"] - vals["drag_N"]) <= m * np.abs(vals["drag_N"])
+        idx = np.flatnonzero(near & ok)
+        if idx.size == 0:
+            return vals, ok
+        vals = {k: v.copy() for k, v in vals.items()}
+        ok = ok.copy()
+        self._fixed = {kv: a for kv, a in self._fixed.items() if kv[1] == voltage_V}
+        for i in idx:
+            key = space.keys[i]
+            a = self._fixed.get((key, voltage_V))
+            if a is None:
+                a = self._solve(space.point(key), voltage_V)
+                self.n_direct += 1
+                self._fixed[(key, voltage_V)] = a
+            for name in _NUMERIC:
+                vals[name][i] = getattr(a, name)
+            ok[i] = a.feasible and a.converged
+        return vals, ok
 
 
 def interpolation_error(solve: Solver, points: list[Mapping[str, float]], voltages_V,

@@ -35,6 +35,7 @@ from fwav_ident.simulation.cycle import CycleInput, cycle_options_from_config, s
 from fwav_ident.simulation.cyclecache import (
     CycleAverages,
     DirectEvaluator,
+    RefinedTable,
     VoltageTable,
     averages_from_result,
 )
@@ -176,12 +177,16 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
     weight = ctx.weight_N(wing_name, capacity_mAh)
     if evaluator is None:
         evaluator = DirectEvaluator(make_solver(ctx, ctx.wing(wing_name)))
+    elif isinstance(evaluator, VoltageTable) and float(ctx.mission.get("refine_margin", 0.0)) > 0:
+        evaluator = RefinedTable(evaluator, make_solver(ctx, ctx.wing(wing_name)),
+                                 float(ctx.mission["refine_margin"]))
     res = run_mission(evaluator, ctx.pack(capacity_mAh), ctx.space,
                       ctx.constraints(objective, weight), ctx.settings(max_time_s=max_time_s))
     return {"wing": wing_name, "capacity_mAh": int(capacity_mAh), "objective": objective,
             **res.summary(weight), "first_grounded_s": res.first_grounded_s,
             "end_reason": res.end_reason, "n_steps": res.n_steps,
             "n_evaluations": res.n_evaluations, "cycle_solves": getattr(evaluator, "n_solves", None),
+            "direct_solves": getattr(evaluator, "n_direct", None),
             "wall_time_s": res.wall_time_s, "initial_trim": res.initial_trim,
             "history": res.history}
 

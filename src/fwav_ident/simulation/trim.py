@@ -288,7 +288,7 @@ def score(a: CycleAverages, c: TrimConstraints, objective: str) -> float | None:
 def _best_of_batch(evaluate, space: TrimSpace, c: TrimConstraints, objective: str,
                    voltage_V: float) -> tuple[int, ...] | None:
     """Vectorised exhaustive search on a table evaluator (same scores as :func:`score`)."""
-    a, ok = evaluate.batch(space, voltage_V)
+    a, ok = evaluate.batch(space, voltage_V, constraints=c)
     lift, st = a["lift_N"], a["strouhal"]
     adm = ok & np.isfinite(lift) & np.isfinite(st) & (st >= c.strouhal_min) & (st <= c.strouhal_max)
     if c.require_thrust:
