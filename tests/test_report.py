@@ -275,3 +275,14 @@ def test_flight_section_shows_segments_and_truth(built):
     assert float(seg[col["Strouhal [-]"]]) == seg_file["strouhal"]
     assert truth[0] == "true" and float(truth[2]) == 4.0 and float(truth[6]) == 5.0  # colspan shifts columns
     assert "not produced" in flight or "skipped" in flight  # no validation file was fabricated
+
+
+def test_palette_one_colour_per_wing_and_load():
+    from fwav_ident.plotting.report_style import load_colour, wing_colour
+
+    wings = [wing_colour(w) for w in "ABCD"]
+    loads = [load_colour(n) for n in ("beam1", "beam2", "beam3", "wing1", "wing2", "wing3", "wing4", "wing5")]
+    assert len(set(wings)) == 4 and len(set(loads)) == 8
+    assert wing_colour("c") == wing_colour("C")
+    assert load_colour("example-beam1") == load_colour("Beam 1") == load_colour("beam1")
+    assert load_colour("a new load") == load_colour("A New Load")  # stable, not order-dependent

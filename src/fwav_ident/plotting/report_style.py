@@ -33,11 +33,13 @@ WING_COLOURS: dict[str, str] = {
     "D": "#CC79A7",
 }
 
-#: Drive-line loads of seed 001 (three inertia beams, five wings) and their colours.
+#: Drive-line loads of seed 001 (inertia beams 1-3, wings 1-5, S1:L138-163) and their colours.
+#: Keys are normalised names (see :func:`load_colour`): ``example-beam1``, ``Beam 1`` and
+#: ``beam1`` share one colour.
 LOAD_COLOURS: dict[str, str] = {
-    "beam80": "#1b9e77",
-    "beam75": "#d95f02",
-    "beam68": "#7570b3",
+    "beam1": "#1b9e77",
+    "beam2": "#d95f02",
+    "beam3": "#7570b3",
     "wing1": "#e7298a",
     "wing2": "#66a61e",
     "wing3": "#e6ab02",
@@ -84,11 +86,13 @@ def wing_colour(wing: str) -> str:
 def load_colour(load: str) -> str:
     """Colour of a drive-line load (``load.name`` of the sweep sidecars).
 
-    Names are matched case-insensitively with separators removed (``"Beam 80"`` is ``beam80``).
-    Unknown names get a colour from a stable hash (CRC-32) of the name, so a load keeps its colour
-    from run to run and from figure to figure.
+    Names are matched case-insensitively with separators and a leading ``example`` (the synthetic
+    lab's prefix) removed: ``"example-beam1"``, ``"Beam 1"`` and ``"beam1"`` are one load. Unknown
+    names get a colour from a stable hash (CRC-32) of the name, so a load keeps its colour from
+    run to run and from figure to figure.
     """
     key = "".join(ch for ch in str(load).lower() if ch.isalnum())
+    key = key.removeprefix("example") or key
     return LOAD_COLOURS.get(key, _hashed(key))
 
 
