@@ -104,7 +104,13 @@ def fabricate_results(root: Path) -> ReportInputs:
     cfg = root / "config" / "config.yaml"
     cfg.parent.mkdir(parents=True, exist_ok=True)
     cfg.write_text("strict: false\n")
-    return ReportInputs(inventory=str(inv), qc=qc_paths, params=[str(servo), str(battery)],
+    selected = res / "params" / "servo.json"
+    selected.write_text(servo.read_text())
+    servo_alt = res / "params" / "servo" / "example-s9352.linear-bandwidth-i0v.json"
+    servo_alt.write_text(json.dumps(_param_file("servo", "example-s9352", "linear-bandwidth-i0v",
+                                                {"a0": (0.51, 0.01, "N m")}, runs=["s9352_a"])))
+    return ReportInputs(inventory=str(inv), qc=qc_paths, params=[str(servo), str(servo_alt), str(battery)],
+                        selected_params=[str(selected)],
                         fit_figures=[str(fig.parent)], vehicle_tables=[str(trade), str(res / "sim" / "table2.csv")],
                         flight=[str(flight)], flight_validation=[str(res / "validation" / "flight" / "f1_tlog.json")],
                         config_files=[str(cfg)])
@@ -182,7 +188,8 @@ def test_parameter_tables_match_files(built, model):
     inputs, _, html = built
     path = next(p for p in inputs.params if f"/{model}/" in p)
     d = json.loads(Path(path).read_text())
-    table = next(t for t in tables_of(section(html, model)) if t["attrs"].get("data-model") == model)
+    table = next(t for t in tables_of(section(html, model))
+                 if t["attrs"].get("data-model") == model and t["attrs"].get("data-form") == d["form"])
     assert table["attrs"]["data-group"] == d["group"]
     header, *rows = table["rows"]
     assert header[:3] == ["parameter", "value ± 1σ", "unit"]
@@ -286,3 +293,11 @@ def test_palette_one_colour_per_wing_and_load():
     assert wing_colour("c") == wing_colour("C")
     assert load_colour("example-beam1") == load_colour("Beam 1") == load_colour("beam1")
     assert load_colour("a new load") == load_colour("A New Load")  # stable, not order-dependent
+
+
+def test_only_the_selected_form_is_marked_used_downstream(built):
+    _, _, html = built
+    servo = section(html, "servo")
+    assert servo.count("used downstream") == 1
+    marked = servo.index("used downstream")
+    assert servo.rfind("form linear-bandwidth<", 0, marked) > servo.rfind("form linear-bandwidth-i0v", 0, marked)

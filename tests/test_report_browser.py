@@ -68,7 +68,7 @@ def test_report_in_headless_chromium(browser, tmp_path):
     assert rejected.count() == 1
     assert "bad_pack" in rejected.first.inner_text()
     servo = json.loads(Path(next(p for p in inputs.params if "/servo/" in p)).read_text())
-    table = page.locator("table.params[data-model='servo']")
+    table = page.locator(f"table.params[data-model='servo'][data-form='{servo['form']}']")
     assert table.count() == 1
     assert table.locator("tbody tr").count() == len(servo["parameters"])
     assert page.locator("table.params[data-success='false']").count() == 1  # the failed battery fit

@@ -130,7 +130,7 @@ def _submodels(inputs: ReportInputs, qc: dict, store: ctx.FigureStore) -> list[d
     for p in inputs.selected_params:
         d = ctx.read_json(p)
         if d:
-            selected[d.get("model", Path(p).stem)] = d.get("group")
+            selected[d.get("model", Path(p).stem)] = (d.get("group"), d.get("form"))
     views = [v for v in (param_view(p, qc, selected_groups=selected) for p in sorted(inputs.params)) if v]
     runs = [r for r in (run_fit_row(p) for p in sorted(inputs.run_params)) if r]
     figures = ctx.expand_figures(inputs.fit_figures)

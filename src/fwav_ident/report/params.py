@@ -73,7 +73,8 @@ def summary_statistics(d: dict) -> dict[str, str]:
     return {k: fmt(stats.get(k)) for k in ("n_points", "rmse", "r2", "aic", "bic")}
 
 
-def param_view(path: str | Path, qc: dict[str, dict], *, selected_groups: dict[str, str] | None = None) -> dict | None:
+def param_view(path: str | Path, qc: dict[str, dict], *,
+               selected_groups: dict[str, tuple[str, str]] | None = None) -> dict | None:
     """Everything the template shows about one parameter file.
 
     Parameters
@@ -83,7 +84,7 @@ def param_view(path: str | Path, qc: dict[str, dict], *, selected_groups: dict[s
     qc : dict
         QC records by run id (for the synthetic truth of the group's logs).
     selected_groups : dict, optional
-        ``{model: group}`` of ``results/params/<model>.json`` (marked "used downstream").
+        ``{model: (group, form)}`` of ``results/params/<model>.json`` (marked "used downstream").
     """
     d = read_json(path)
     if d is None:
@@ -99,7 +100,7 @@ def param_view(path: str | Path, qc: dict[str, dict], *, selected_groups: dict[s
         "group": d.get("group", Path(path).stem.split(".")[0]),
         "form": d.get("form", ""),
         "success": bool(stats.get("success", False)),
-        "selected": (selected_groups or {}).get(model) == d.get("group"),
+        "selected": (selected_groups or {}).get(model) == (d.get("group"), d.get("form")),
         "parameters": parameter_rows(d, truth),
         "has_truth": bool(truth),
         "truth_runs": truth_runs,
