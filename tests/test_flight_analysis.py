@@ -274,3 +274,14 @@ def test_metrics_known_values():
     assert e == {"n": 2, "bias": 0.0, "rmse": 1.0, "mean_relative_error": pytest.approx(0.125)}
     s = metrics.summary([1.0, 2.0, 3.0, np.nan], [1.0, 2.0, 4.0, 5.0])
     assert s["n"] == 3 and s["r2"] == pytest.approx(0.5) and s["nrmse"] == pytest.approx(np.sqrt(1 / 3) / 2)
+
+
+def test_sparse_plunge_is_a_missing_measurement_not_a_crash(rng):
+    table = synthetic_flight(rng, duration=20.0)
+    keep = (table["signal"] != "plunge_left_rad") | (table["time_s"] < 0.1)  # 20 samples of one wing
+    result, cycles = analyse_flight(table[keep], run_id="x", mass_kg=MASS, semi_span_m=SPAN,
+                                    bands=SteadyBands(), options=PlungeOptions())
+    seg = result["segments"][0]
+    assert seg["plunge_amplitude_left_rad"] is None
+    assert seg["plunge_amplitude_right_rad"] == pytest.approx(TRUTH["amp_r"], rel=0.02)
+    assert set(cycles["0"]) == {"right"}

@@ -136,11 +136,16 @@ def _power(table, t0, t1) -> float | None:
 
 
 def _plunge(table, name, t0, t1, opt: PlungeOptions, f_guess) -> HarmonicFit | None:
+    """Periodic fit of one wing's plunge in a segment; ``None`` when the segment holds too few
+    samples or cycles for one (too sparse a signal is a missing measurement, not a crash)."""
     w = _window(table, name, t0, t1)
     if w is None or (t1 - t0) * opt.f_min_Hz < 1.0:
         return None
-    fit = fit_periodic(w[0], w[1], f_min=opt.f_min_Hz, f_max=opt.f_max_Hz,
-                       n_harmonics=opt.n_harmonics, f_guess=f_guess)
+    try:
+        fit = fit_periodic(w[0], w[1], f_min=opt.f_min_Hz, f_max=opt.f_max_Hz,
+                           n_harmonics=opt.n_harmonics, f_guess=f_guess)
+    except (ValueError, np.linalg.LinAlgError):
+        return None
     return fit if (t1 - t0) * fit.frequency_Hz >= opt.min_cycles else None
 
 
