@@ -238,7 +238,12 @@ def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = No
                                          LOOK_AT["driveline_analyses"], exclude=inputs.fit_figures),
         "flight": _flight(inputs, qc, store),
         "provenance": _provenance(inputs, inventory, command),
-        "counts": {"qc": len(qc), "params": len(inputs.params), "flight": len(inputs.flight)},
+        "counts": {"qc": len(qc), "params": sum(Path(p).is_file() for p in inputs.params),
+                   "run_params": sum(Path(p).is_file() for p in inputs.run_params),
+                   "vehicle": sum(Path(p).exists() for p in inputs.vehicle_tables + inputs.vehicle_figures),
+                   "driveline": sum(Path(p).exists() for p in inputs.driveline_tables + inputs.driveline_figures),
+                   "flight": sum(Path(p).is_file() for p in inputs.flight),
+                   "flight_validation": sum(Path(p).is_file() for p in inputs.flight_validation)},
         "wing_colours": {w: ctx.wing_colour(w) for w in "ABCD"},
     }
 
