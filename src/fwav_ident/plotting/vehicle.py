@@ -76,6 +76,7 @@ def bending_surfaces(runs: list[Mapping[str, Any]]) -> plt.Figure:
     fig = plt.figure(figsize=(6.5, 4.8))
     ax = fig.add_subplot(projection="3d")
     cmaps = ["Blues", "Oranges", "Greens"]
+    labels = []
     for k, r in enumerate(runs):
         if r.get("bending_m") is None:
             continue
@@ -86,12 +87,13 @@ def bending_surfaces(runs: list[Mapping[str, Any]]) -> plt.Figure:
         Y, T = np.meshgrid(y, tau)
         ax.plot_surface(Y, T, w / float(r["semispan_m"]), cmap=cmaps[k % 3], alpha=0.7,
                         linewidth=0)
-        ax.text(1.0, 0.0, float(np.max(w)) / float(r["semispan_m"]),
-                f"EI x {r['stiffness_factor']:g}: L = {r['lift_N']:.2f} N")
+        labels.append(f"EI x {r['stiffness_factor']:g} ({cmaps[k % 3][:-1].lower()}): "
+                      f"lift {r['lift_N']:.2f} N, tip w/R max {np.max(np.abs(w[:, -1])) / float(r['semispan_m']):.2f}")
     ax.set_xlabel("span y/R [-]")
     ax.set_ylabel("cycle t f [-]")
     ax.set_zlabel("bending w/R [-]")
     ax.set_title("Wing C spar bending, two stiffnesses (cf. S0 Fig. 14)")
+    fig.text(0.02, 0.02, "\n".join(labels), fontsize=8)
     return fig
 
 
