@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from fwav_ident.exceptions import LogRejected, Problem
-from fwav_ident.fitting.paramfile import atomic_write_text, json_safe
+from fwav_ident.fitting.paramfile import _FILE_MODE, atomic_write_text, json_safe
 from fwav_ident.nomenclature import FLIGHT_TABLE_COLUMNS, columns_for_kind
 from fwav_ident.pipeline.discover import Entry
 
@@ -53,6 +53,7 @@ def atomic_write_parquet(df: pd.DataFrame, path: str | os.PathLike) -> None:
     os.close(fd)
     try:
         df.to_parquet(tmp, index=False)
+        os.chmod(tmp, _FILE_MODE)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
