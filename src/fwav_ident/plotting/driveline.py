@@ -24,19 +24,10 @@ LOAD_TYPES: dict[str, str] = {
 }
 
 
-#: Seed 001 table names -> keys of the report palette (Table 1: beam 1 is the 80 mm beam, ...).
-LOAD_ALIASES: dict[str, str] = {"beam1": "beam80", "beam2": "beam75", "beam3": "beam68"}
-
-
 def load_colour(name: str) -> str:
-    """Colour of a load from the report's palette (:mod:`fwav_ident.plotting.report_style`).
-
-    The ``example-`` prefix of the synthetic groups is ignored and seed 001's table names are
-    mapped to the palette's keys, so ``example-beam1`` and a lab's ``beam80`` share a colour.
-    """
-    key = "".join(ch for ch in str(name).lower() if ch.isalnum())
-    key = key.removeprefix("example")
-    return _report_load_colour(LOAD_ALIASES.get(key, key))
+    """Colour of a load: the report's palette (:func:`fwav_ident.plotting.report_style.load_colour`),
+    so a load has one colour in every figure and table."""
+    return _report_load_colour(name)
 
 
 def model_curve(p: dict, frequency_Hz, current_amplitude):
