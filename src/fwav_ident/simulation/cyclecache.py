@@ -300,14 +300,14 @@ class VoltageTable:
 
 
 class RefinedTable:
-    """Voltage table that re-solves, at the exact voltage, the candidates whose trim decision is marginal.
+    """Voltage table that re-solves, at the exact voltage, the few candidates on which a decision hinges.
 
-    The table's interpolation error (a few tenths of a percent) is harmless except where a
-    decision hinges on it: a candidate whose lift is within ``margin`` of the weight (flying or
-    not), whose Strouhal number is within ``margin`` of a bound, or whose thrust is within
-    ``margin`` of the drag. For those candidates only, :meth:`batch` replaces the interpolated
-    averages by a direct solve at the exact voltage ("solve the cycle where it is needed",
-    design.md). Everything else comes from the table.
+    The table's interpolation error (a few tenths of a percent) is harmless except where the
+    *flying* decision hinges on it: the vehicle flies if the chosen trim has ``L >= W``, so a
+    candidate whose lift is within ``margin`` of the weight, and that is (nearly) the best one,
+    decides it. For at most ``max_points`` such candidates per step, :meth:`batch` replaces the
+    interpolated averages by a direct solve at the exact voltage ("solve the cycle where it is
+    needed", design.md). Everything else comes from the table.
 
     Parameters
     ----------
@@ -315,13 +315,17 @@ class RefinedTable:
     solve : callable
         ``solve(point, voltage_V) -> CycleAverages``.
     margin : float
-        Relative margin around the constraint boundaries. [-]
+        Relative margin ``|L - W| <= margin*W``; also the score window of "nearly the best". [-]
+    max_points : int
+        Most candidates re-solved per step.
     """
 
-    def __init__(self, table: VoltageTable, solve: Solver, margin: float = 0.01):
+    def __init__(self, table: VoltageTable, solve: Solver, margin: float = 0.01,
+                 max_points: int = 3):
         self.table = table
         self._solve = solve
         self.margin = float(margin)
+        self.max_points = int(max_points)
         self.n_direct = 0
         self._fixed: dict[tuple[Hashable, float], CycleAverages] = {}
 
@@ -333,19 +337,32 @@ class RefinedTable:
         hit = self._fixed.get((key, voltage_V))
         return hit if hit is not None else self.table(key, point, voltage_V)
 
+    def _marginal(self, vals, ok, c) -> np.ndarray:
+        m, W = self.margin, abs(c.weight_N)
+        lift, st = vals["lift_N"], vals["strouhal"]
+        adm = ok & np.isfinite(lift) & (st >= c.strouhal_min) & (st <= c.strouhal_max)
+        if c.require_thrust:
+            adm &= vals["thrust_N"] >= vals["drag_N"]
+        near = adm & (np.abs(lift - W) <= m * W)
+        if not near.any():
+            return np.zeros(0, dtype=int)
+        if c.objective == "max_lift":
+            # only if it could be the argmax: lift within the window of the best admissible lift
+            near &= lift >= np.max(lift[adm]) - 2 * m * W
+            order = np.argsort(-lift, kind="stable")
+        else:
+            power = vals["mean_power_W"]
+            feas = adm & (lift >= W)
+            if feas.any():
+                near &= power <= np.min(power[feas]) * (1 + m)
+            order = np.argsort(power, kind="stable")
+        return np.array([i for i in order if near[i]][: self.max_points], dtype=int)
+
     def batch(self, space, voltage_V: float, constraints=None):
         vals, ok = self.table.batch(space, voltage_V)
         if constraints is None or self.margin <= 0:
             return vals, ok
-        m = self.margin
-        c = constraints
-        lift, st = vals["lift_N"], vals["strouhal"]
-        near = (np.abs(lift - c.weight_N) <= m * abs(c.weight_N))
-        near |= (np.abs(st - c.strouhal_min) <= m * c.strouhal_min)
-        near |= (np.abs(st - c.strouhal_max) <= m * c.strouhal_max)
-        if c.require_thrust:
-            near |= np.abs(vals["thrust_N"] - vals["drag_N"]) <= m * np.abs(vals["drag_N"])
-        idx = np.flatnonzero(near & ok)
+        idx = self._marginal(vals, ok, constraints)
         if idx.size == 0:
             return vals, ok
         vals = {k: v.copy() for k, v in vals.items()}
