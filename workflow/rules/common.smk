@@ -95,6 +95,14 @@ def group_outputs(model, group):
     return files
 
 
+def battery_group_files(wildcards):
+    return group_outputs("battery", wildcards.group)
+
+
+def battery_validation_files():
+    return [f"results/validation/battery/{g}.csv" for g in GROUPS["battery"]]
+
+
 def fit_targets():
     """Every per-run fit, every group fit (all forms), its figures, and the selected groups."""
     targets = []
@@ -106,7 +114,7 @@ def fit_targets():
             targets.append(f"results/figures/{model}/{group}")
     for model, group in (config.get("models") or {}).items():
         targets.append(f"results/params/{model}.json")
-    return targets
+    return targets + battery_validation_files()
 
 
 def selected_group_file(wildcards):

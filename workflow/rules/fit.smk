@@ -64,3 +64,14 @@ rule select_group:
         "logs/fit/{model}.select.log",
     script:
         "../scripts/select_group.py"
+
+
+rule validate_battery:
+    input:
+        battery_group_files,
+    output:
+        "results/validation/battery/{group}.csv",
+    log:
+        "logs/validation/battery/{group}.log",
+    script:
+        "../scripts/validate_battery.py"

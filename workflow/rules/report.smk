@@ -33,7 +33,7 @@ def report_inputs(wildcards):
         "selected_params": [f"results/params/{m}.json" for m in (config.get("models") or {})],
         "run_params": runs,
         "fit_figures": figures,
-        "battery_validation": other["battery_validation"],
+        "battery_validation": other["battery_validation"] + battery_validation_files(),
         "vehicle_tables": other["vehicle_tables"],
         "vehicle_figures": other["vehicle_figures"],
         "driveline_tables": other["driveline_tables"],

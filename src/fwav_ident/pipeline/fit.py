@@ -163,3 +163,24 @@ def figures(model: str, param_path: str, qc_paths: list[str], table_paths: list[
     (out / "index.json").write_text(json.dumps({"model": model, "group": d.get("group"),
                                                 "figures": [Path(w).name for w in written]}, indent=2))
     return written
+
+
+def battery_validation(param_paths: list[str], out_csv: str) -> pd.DataFrame:
+    """Measured vs model per discharge log, for every form of one battery group.
+
+    Writes ``results/validation/battery/<group>.csv``: RMSE above cutoff and time to cutoff
+    (measured, model, error in %) per log and form, from the fits' own per-run statistics.
+    """
+    from fwav_ident.fitting.battery import per_run_table
+    from fwav_ident.fitting.paramfile import load_param_file
+
+    frames = []
+    for path in param_paths:
+        d = load_param_file(path, allow_failed=True)
+        table = per_run_table(d)
+        table.insert(0, "group", d.get("group"))
+        table["success"] = bool(d["statistics"].get("success"))
+        frames.append(table)
+    df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    atomic_write_text(out_csv, df.to_csv(index=False, lineterminator="\n"))
+    return df
