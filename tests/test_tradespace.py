@@ -13,15 +13,15 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from conftest import REPO
-from test_mission import assert_paths_agree
 
+from conftest import REPO
 from fwav_ident.models.battery_mass import battery_mass
 from fwav_ident.simulation import published, tradespace
 from fwav_ident.simulation.cyclecache import VoltageTable
 from fwav_ident.synth.discharge import TRUTH as BATTERY
 from fwav_ident.synth.dynamometer import TRUTH as SERVO
 from fwav_ident.synth.geartrain import TRUTH as GEARTRAIN
+from test_mission import assert_paths_agree
 
 REDUCED_TRIM = {
     "airspeed_m_s": {"lo": 4.0, "hi": 8.0, "coarse": 5, "refine": 0},
