@@ -302,12 +302,14 @@ class VoltageTable:
 class RefinedTable:
     """Voltage table that re-solves, at the exact voltage, the few candidates on which a decision hinges.
 
-    The table's interpolation error (a few tenths of a percent) is harmless except where the
-    *flying* decision hinges on it: the vehicle flies if the chosen trim has ``L >= W``, so a
-    candidate whose lift is within ``margin`` of the weight, and that is (nearly) the best one,
-    decides it. For at most ``max_points`` such candidates per step, :meth:`batch` replaces the
-    interpolated averages by a direct solve at the exact voltage ("solve the cycle where it is
-    needed", design.md). Everything else comes from the table.
+    The table's interpolation error (a few tenths of a percent) is harmless except where a
+    decision hinges on it: (1) the vehicle flies if the chosen trim has ``L >= W``, so a candidate
+    whose lift is within ``margin`` of the weight, and that is (nearly) the best one, decides it;
+    (2) a candidate feasible at one bracketing node and infeasible (stalled, unconverged) at the
+    other has its feasibility boundary inside the interval, and the table rejects it over the whole
+    interval. For at most ``max_points`` candidates of each kind per step that could win,
+    :meth:`batch` replaces the interpolated averages by a direct solve at the exact voltage ("solve
+    the cycle where it is needed", design.md). Everything else comes from the table.
 
     Parameters
     ----------
@@ -358,11 +360,37 @@ class RefinedTable:
             order = np.argsort(power, kind="stable")
         return np.array([i for i in order if near[i]][: self.max_points], dtype=int)
 
+    def _uncertain(self, space, voltage_V, vals, ok, c) -> np.ndarray:
+        """Candidates feasible at one bracketing node only, that would win if feasible."""
+        x = voltage_V / self.table.dV
+        j = math.floor(x)
+        if x - j < 1e-9:
+            return np.zeros(0, dtype=int)
+        mixed = self.table._dense(space, j)[1] ^ self.table._dense(space, j + 1)[1]
+        if not mixed.any():
+            return np.zeros(0, dtype=int)
+        lift, st = vals["lift_N"], vals["strouhal"]
+        crit = np.isfinite(lift) & (st >= c.strouhal_min) & (st <= c.strouhal_max)
+        if c.require_thrust:
+            crit &= vals["thrust_N"] >= vals["drag_N"]
+        if c.objective == "max_lift":
+            score = lift - c.weight_N
+        else:
+            score = np.where(lift >= c.weight_N, -vals["mean_power_W"], -np.inf)
+        certain = np.where(crit & ok, score, -np.inf)
+        best = np.max(certain)
+        window = self.margin * (abs(c.weight_N) if c.objective == "max_lift"
+                                else np.nanmax(np.abs(vals["mean_power_W"])))
+        cand = mixed & crit & np.isfinite(score) & (score >= best - window)
+        order = np.argsort(-score, kind="stable")
+        return np.array([i for i in order if cand[i]][: self.max_points], dtype=int)
+
     def batch(self, space, voltage_V: float, constraints=None):
         vals, ok = self.table.batch(space, voltage_V)
         if constraints is None or self.margin <= 0:
             return vals, ok
-        idx = self._marginal(vals, ok, constraints)
+        idx = np.union1d(self._marginal(vals, ok, constraints),
+                         self._uncertain(space, voltage_V, vals, ok, constraints)).astype(int)
         if idx.size == 0:
             return vals, ok
         vals = {k: v.copy() for k, v in vals.items()}
