@@ -22,16 +22,15 @@ over runs when several).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
-from importlib import resources
 from typing import Any
 
 import lmfit
 import numpy as np
 
-from fwav_ident.exceptions import ConfigError, FitError
+from fwav_ident.exceptions import FitError
 from fwav_ident.fitting import paramfile
+from fwav_ident.fitting.options import check_options as _check_options
 from fwav_ident.models import geartrain
 from fwav_ident.signal.savgol import default_window, savgol_derivative
 
@@ -51,21 +50,8 @@ BOUNDS = {"p0": (-100.0, 100.0), "p1": (0.0, 10.0), "p2": (0.0, 1.0)}
 
 
 def check_options(options: dict[str, Any] | None) -> dict[str, Any]:
-    """Validate ``options`` against ``schemas/fit_geartrain.json`` and merge them over :data:`DEFAULT_OPTIONS`.
-
-    Raises
-    ------
-    ConfigError
-        Listing every violation with its key.
-    """
-    import jsonschema
-
-    schema = json.loads(resources.files("fwav_ident.schemas").joinpath("fit_geartrain.json").read_text("utf-8"))
-    errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(options or {}), key=str)
-    if errors:
-        raise ConfigError("config fit.geartrain: " + "; ".join(
-            f"{'.'.join(map(str, e.absolute_path)) or '(top)'}: {e.message}" for e in errors))
-    return {**DEFAULT_OPTIONS, **(options or {})}
+    """Validate ``options`` (schema ``schemas/fit_geartrain.json``) over :data:`DEFAULT_OPTIONS`."""
+    return _check_options("geartrain", options, DEFAULT_OPTIONS)
 
 
 @dataclass

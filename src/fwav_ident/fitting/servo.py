@@ -26,16 +26,15 @@ sigmas matter for the values; the covariance is scaled by the reduced chi-square
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
-from importlib import resources
 from typing import Any
 
 import lmfit
 import numpy as np
 
-from fwav_ident.exceptions import ConfigError, FitError
+from fwav_ident.exceptions import FitError
 from fwav_ident.fitting import paramfile
+from fwav_ident.fitting.options import check_options as _check_options
 from fwav_ident.models import servo
 
 DEFAULT_OPTIONS: dict[str, Any] = {
@@ -57,21 +56,8 @@ REQUIRED = ("voltage_V", "current_A", "torque_Nm", "speed_rad_s")
 
 
 def check_options(options: dict[str, Any] | None) -> dict[str, Any]:
-    """Validate ``options`` against ``schemas/fit_servo.json`` and merge them over :data:`DEFAULT_OPTIONS`.
-
-    Raises
-    ------
-    ConfigError
-        Listing every violation with its key.
-    """
-    import jsonschema
-
-    schema = json.loads(resources.files("fwav_ident.schemas").joinpath("fit_servo.json").read_text("utf-8"))
-    errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(options or {}), key=str)
-    if errors:
-        raise ConfigError("config fit.servo: " + "; ".join(
-            f"{'.'.join(map(str, e.absolute_path)) or '(top)'}: {e.message}" for e in errors))
-    return {**DEFAULT_OPTIONS, **(options or {})}
+    """Validate ``options`` (schema ``schemas/fit_servo.json``) over :data:`DEFAULT_OPTIONS`."""
+    return _check_options("servo", options, DEFAULT_OPTIONS)
 
 
 @dataclass
