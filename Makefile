@@ -29,9 +29,14 @@ test: $(STAMP) browser
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest
 
+# `snakemake --lint` asks for a conda environment or container per rule: every rule runs in the
+# project's own environment instead (README, "snakemake --lint"). Any other lint fails.
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks workflow/scripts
-	$(BIN)/snakemake --lint
+	@out=$$($(BIN)/snakemake --lint 2>&1 || true); \
+	other=$$(printf '%s\n' "$$out" | grep -E '^ +\* ' | grep -v 'Specify a conda environment or container for each rule' || true); \
+	if [ -n "$$other" ]; then printf '%s\n' "$$out"; echo "snakemake --lint: unexplained warnings above"; exit 1; fi; \
+	echo "snakemake --lint: only the documented conda/container lint remains"
 
 # Regenerate the shipped example logs (raw_data/ is otherwise never written).
 examples: $(STAMP)

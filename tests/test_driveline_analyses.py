@@ -177,7 +177,7 @@ def test_frequency_response_stage_from_an_ingested_sweep(tmp_path, config):
     assert rec["status"] == "accepted", rec["problems"]
     params = res / "params" / "driveline" / "example-beam1.json"
     fit_group("driveline", "example-beam1", [str(qc)], [str(table)], {"fit": {"driveline": {}}}, str(params))
-    pdl.frequency_response([str(params)], str(res), str(tmp_path / "pts.csv"), str(tmp_path / "sum.csv"),
+    pdl.frequency_response([str(params)], [str(qc)], [str(table)], str(tmp_path / "pts.csv"), str(tmp_path / "sum.csv"),
                            str(tmp_path / "fr.png"), config)
     pts = pd.read_csv(tmp_path / "pts.csv")
     assert len(pts) == len(spec.frequencies_Hz)

@@ -11,7 +11,7 @@ validate_config(config)
 
 RAW = config.get("raw_data", "raw_data")
 ENTRIES = _discover.discover(RAW, root=".")
-LOGS = {e.kind + "/" + e.run_id: e for e in ENTRIES if e.is_log}
+LOGS = {f"{e.kind}/{e.run_id}": e for e in ENTRIES if e.is_log}
 GROUPS = _discover.groups(ENTRIES, ".", config.get("defaults"))
 
 
@@ -137,3 +137,145 @@ def summary_line():
         return f"fwav-ident: all {n_logs} logs accepted or excluded (results/qc/inventory.tsv)"
     return (f"fwav-ident: {n_rej} of {n_logs} logs rejected (see results/qc/inventory.tsv): "
             + ", ".join(ids))
+
+
+# ---- vehicle stage: constants and input functions (rules in vehicle.smk) ----
+VEHICLE_PARAMS = {
+    "servo": "results/params/servo.json",
+    "geartrain": "results/params/geartrain.json",
+    "battery": "results/params/battery.json",
+}
+VEHICLE_CONFIGS = ["config/mission.yaml", "config/vehicle.yaml"]
+_TS = config["mission"]["tradespace"]
+_SWEEP_WING = config["mission"].get("strouhal_sweep", {}).get("wing", "C")
+_BEND_WING = config["mission"].get("bending", {}).get("wing", "C")
+_FIG_NO = {"A": 9, "B": 10, "C": 11, "D": 12}
+
+
+wildcard_constraints:
+    wing=r"[A-Za-z0-9]+",
+    capacity=r"\d+",
+    objective="max_lift|endurance",
+
+
+def vehicle_cases():
+    return expand("results/sim/cases/{wing}_{capacity}_{objective}.json",
+                  wing=_TS["wings"], capacity=_TS["capacities_mAh"], objective=_TS["objectives"])
+
+
+def vehicle_figures():
+    figs = [f"results/sim/figures/fig{_FIG_NO.get(w, 0):02d}_net_lift_wing{w}.png"
+            for w in _TS["wings"] if "max_lift" in _TS["objectives"]]
+    return figs + [f"results/sim/figures/{n}.png" for n in
+                   ("fig13_lift_vs_strouhal_wingC", "fig14_bending_wingC",
+                    "fig15_discharge_time", "fig16_endurance")]
+
+
+# ---- driveline stage: constants and input functions (rules in driveline.smk) ----
+DRIVELINE_LOADS = sorted(GROUPS.get("driveline", {}))
+DL_SIM = "results/sim/driveline"
+DL_FIG = "results/figures/driveline"
+
+
+def driveline_params(loads):
+    """Group parameter files of the given loads."""
+    return [f"results/params/driveline/{g}.json" for g in loads]
+
+
+def driveline_reference_load():
+    """The configured reference load, else the first group named like a wing, else the first."""
+    ref = config["driveline"]["reference_load"]
+    if ref in DRIVELINE_LOADS:
+        return ref
+    wings = [g for g in DRIVELINE_LOADS if "wing" in g.lower()]
+    return (wings or DRIVELINE_LOADS)[0]
+
+
+def driveline_members(kind_files):
+    """QC records or tables of every run of every drive-line group."""
+    runs = sorted({r for g in DRIVELINE_LOADS for r in GROUPS["driveline"][g]})
+    return kind_files("driveline_sweep", runs)
+
+
+def driveline_targets(loads=DRIVELINE_LOADS):
+    """Every output of the drive-line analyses (empty when no drive-line log exists)."""
+    if not loads:
+        return []
+    return [
+        f"{DL_SIM}/frequency_response_points.csv",
+        f"{DL_SIM}/resonance_summary.csv",
+        f"{DL_SIM}/power_curves.csv",
+        f"{DL_SIM}/power_extrema.csv",
+        f"{DL_SIM}/torques.csv",
+        f"{DL_SIM}/sensitivity.json",
+        "results/sim/driveline_conclusions.csv",
+        f"{DL_FIG}/frequency_response.png",
+        f"{DL_FIG}/power.png",
+        f"{DL_FIG}/efficiency.png",
+        f"{DL_FIG}/torques.png",
+        f"{DL_FIG}/gear_ratio.png",
+        f"{DL_FIG}/spring.png",
+        f"{DL_FIG}/grid.png",
+    ]
+
+
+# ---- flight stage: constants and input functions (rules in flight.smk) ----
+def flight_params(wildcards):
+    """The fitted servo and geartrain files the coupled model needs (when config selects them)."""
+    models = config.get("models") or {}
+    return {m: f"results/params/{m}.json" for m in ("servo", "geartrain") if m in models}
+
+
+def flight_targets():
+    """Every flight log's segments file, validation file and figures."""
+    targets = []
+    for r in runs_of("flight"):
+        targets += [f"results/flight/{r}.json", f"results/validation/flight/{r}.json",
+                    f"results/figures/flight/{r}/plunge_cycle.png",
+                    f"results/figures/flight/{r}/lift.png"]
+    return targets
+
+
+# ---- report stage: constants and input functions (rules in report.smk) ----
+from pathlib import Path as _Path
+
+from snakemake.exceptions import WorkflowError
+
+from fwav_ident.pipeline.report import classify_results
+
+
+def _rule_inputs(name):
+    """Inputs of an aggregate rule of another stage (empty when that stage is not included)."""
+    try:
+        return [str(p) for p in getattr(rules, name).input]
+    except (AttributeError, KeyError, WorkflowError):
+        return []
+
+
+def report_inputs(wildcards):
+    """Named input lists of build_report (ReportInputs field names)."""
+    params, runs, figures = [], [], []
+    for model in MODELS:
+        for group in GROUPS[model]:
+            params += group_outputs(model, group)
+            figures.append(f"results/figures/{model}/{group}")
+        runs += [f"results/params/{model}/runs/{r}.json" for r in runs_of(kind_of(model))]
+    flights = runs_of("flight")
+    other = classify_results(_rule_inputs("vehicle_all"), _rule_inputs("driveline_all"))
+    return {
+        "inventory": "results/qc/inventory.tsv",
+        "qc": all_qc(),
+        "params": params,
+        "selected_params": [f"results/params/{m}.json" for m in (config.get("models") or {})],
+        "run_params": runs,
+        "fit_figures": figures,
+        "battery_validation": other["battery_validation"] + battery_validation_files(),
+        "vehicle_tables": other["vehicle_tables"],
+        "vehicle_figures": other["vehicle_figures"],
+        "driveline_tables": other["driveline_tables"],
+        "driveline_figures": other["driveline_figures"],
+        "flight": [f"results/flight/{r}.json" for r in flights],
+        "flight_validation": [f"results/validation/flight/{r}.json" for r in flights],
+        "flight_figures": [f"results/figures/flight/{r}/{n}.png" for r in flights for n in ("plunge_cycle", "lift")],
+        "config_files": sorted(str(p) for p in _Path("config").glob("*.yaml")),
+    }

@@ -3,53 +3,6 @@
 # common.smk: GROUPS["driveline"] (group ids = load.name), qc_of, tables_of. Config: the
 # `driveline` section of config/driveline.yaml.
 
-DRIVELINE_LOADS = sorted(GROUPS.get("driveline", {}))
-DL_SIM = "results/sim/driveline"
-DL_FIG = "results/figures/driveline"
-
-
-def driveline_params(loads):
-    """Group parameter files of the given loads."""
-    return [f"results/params/driveline/{g}.json" for g in loads]
-
-
-def driveline_reference_load():
-    """The configured reference load, else the first group named like a wing, else the first."""
-    ref = config["driveline"]["reference_load"]
-    if ref in DRIVELINE_LOADS:
-        return ref
-    wings = [g for g in DRIVELINE_LOADS if "wing" in g.lower()]
-    return (wings or DRIVELINE_LOADS)[0]
-
-
-def driveline_members(kind_files):
-    """QC records or tables of every run of every drive-line group."""
-    runs = sorted({r for g in DRIVELINE_LOADS for r in GROUPS["driveline"][g]})
-    return kind_files("driveline_sweep", runs)
-
-
-def driveline_targets(loads=DRIVELINE_LOADS):
-    """Every output of the drive-line analyses (empty when no drive-line log exists)."""
-    if not loads:
-        return []
-    return [
-        f"{DL_SIM}/frequency_response_points.csv",
-        f"{DL_SIM}/resonance_summary.csv",
-        f"{DL_SIM}/power_curves.csv",
-        f"{DL_SIM}/power_extrema.csv",
-        f"{DL_SIM}/torques.csv",
-        f"{DL_SIM}/sensitivity.json",
-        "results/sim/driveline_conclusions.csv",
-        f"{DL_FIG}/frequency_response.png",
-        f"{DL_FIG}/power.png",
-        f"{DL_FIG}/efficiency.png",
-        f"{DL_FIG}/torques.png",
-        f"{DL_FIG}/gear_ratio.png",
-        f"{DL_FIG}/spring.png",
-        f"{DL_FIG}/grid.png",
-    ]
-
-
 rule driveline_all:
     input:
         driveline_targets(),
@@ -64,8 +17,6 @@ rule driveline_frequency_response:
         points=f"{DL_SIM}/frequency_response_points.csv",
         summary=f"{DL_SIM}/resonance_summary.csv",
         figure=report(f"{DL_FIG}/frequency_response.png", category="Drive line"),
-    params:
-        results_dir="results",
     log:
         "logs/driveline/frequency_response.log",
     script:

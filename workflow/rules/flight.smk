@@ -2,23 +2,6 @@
 # vehicle model at the measured conditions -> results/validation/flight/<run_id>.json; figures.
 # Logic: fwav_ident.pipeline.flight. Config: config/flight.yaml (section `flight`).
 
-
-def flight_params(wildcards):
-    """The fitted servo and geartrain files the coupled model needs (when config selects them)."""
-    models = config.get("models") or {}
-    return {m: f"results/params/{m}.json" for m in ("servo", "geartrain") if m in models}
-
-
-def flight_targets():
-    """Every flight log's segments file, validation file and figures."""
-    targets = []
-    for r in runs_of("flight"):
-        targets += [f"results/flight/{r}.json", f"results/validation/flight/{r}.json",
-                    f"results/figures/flight/{r}/plunge_cycle.png",
-                    f"results/figures/flight/{r}/lift.png"]
-    return targets
-
-
 rule flight_analyse:
     input:
         table="results/ingest/flight/{run_id}.parquet",

@@ -71,12 +71,16 @@ def _limits(cfg) -> dict[str, float]:
 
 
 # ----------------------------------------------------------------------- frequency response
-def _measured_points(d: dict, results_dir) -> pd.DataFrame:
+def _run_files(qc_paths: list[str], table_paths: list[str]) -> dict[str, tuple[str, str]]:
+    """``{run_id: (qc, table)}`` of the declared inputs (a QC file is named after its run id)."""
+    return {Path(q).stem: (q, t) for q, t in zip(qc_paths, table_paths, strict=True)}
+
+
+def _measured_points(d: dict, files: dict[str, tuple[str, str]]) -> pd.DataFrame:
     frames = []
     for run_id in d.get("runs", []):
-        qc = Path(results_dir) / "qc" / KIND / f"{run_id}.json"
-        table = Path(results_dir) / "ingest" / KIND / f"{run_id}.parquet"
-        rec = json.loads(qc.read_text(encoding="utf-8"))
+        qc, table = files[run_id]
+        rec = json.loads(Path(qc).read_text(encoding="utf-8"))
         dw = dwell_sine_fits(pd.read_parquet(table),
                              dwell_s=(rec["metadata"].get("excitation") or {}).get("dwell_s"))
         dw.insert(0, "run_id", run_id)
@@ -99,8 +103,9 @@ def resonance_summary(p: dict, current_amplitude: float, f_grid) -> dict[str, An
             "peak_below_f0": bool(f_peak < p["f0_Hz"])}
 
 
-def frequency_response(param_paths: list[str], results_dir: str, out_points: str,
-                       out_summary: str, out_figure: str, config: dict[str, Any]) -> None:
+def frequency_response(param_paths: list[str], qc_paths: list[str], table_paths: list[str],
+                       out_points: str, out_summary: str, out_figure: str,
+                       config: dict[str, Any]) -> None:
     """Amplitude vs frequency, measured and model, per load type (seed 001 Figs. 7–9).
 
     Writes the dwell table with model amplitudes (``out_points``), one summary row per load
@@ -110,11 +115,12 @@ def frequency_response(param_paths: list[str], results_dir: str, out_points: str
     from fwav_ident.plotting.driveline import frequency_response_figure
 
     cfg = _cfg(config)
+    files = _run_files(qc_paths, table_paths)
     loads, rows, pts_all = [], [], []
     for path in param_paths:
         d = _load(path, config)
         p = sim.drive_parameters(d)
-        pts = _measured_points(d, results_dir)
+        pts = _measured_points(d, files)
         amp, lag = harmonic_response(2 * np.pi * pts["frequency_Hz"].to_numpy(dtype=float),
                                      pts["current_amplitude_A"].to_numpy(dtype=float), p["J_s"],
                                      p["B_l"], p["B_aero"], p["K_s"], p["N"], p["K_t"])
