@@ -10,7 +10,7 @@ import pytest
 
 from fwav_ident.exceptions import ConfigError
 from fwav_ident.pipeline import ingest as ing
-from fwav_ident.pipeline.config import load_schema, validate_config
+from fwav_ident.pipeline.config import coerce_flags, load_schema, validate_config
 from fwav_ident.pipeline.discover import discover
 from fwav_ident.pipeline.fit import fit_group
 
@@ -112,3 +112,14 @@ def test_config_validation_names_every_bad_key():
     with pytest.raises(ConfigError) as err:
         validate_config({"models": {"servo": "x", "batery": "y"}, "defaults": {}, "fit": {}, "strictt": True})
     assert "batery" in str(err.value) and "strictt" in str(err.value)
+
+
+def test_command_line_flags_become_booleans_and_nonsense_is_still_rejected():
+    cfg = {"models": {}, "defaults": {}, "fit": {}, "strict": "true", "allow_failed_fits": "No"}
+    coerce_flags(cfg)
+    assert cfg["strict"] is True and cfg["allow_failed_fits"] is False
+    validate_config(cfg)
+    cfg["strict"] = "maybe"
+    coerce_flags(cfg)
+    with pytest.raises(ConfigError, match="strict"):
+        validate_config(cfg)

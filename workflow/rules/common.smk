@@ -4,9 +4,10 @@ from pathlib import Path
 
 from fwav_ident.nomenclature import KINDS, MODELS
 from fwav_ident.pipeline import discover as _discover
-from fwav_ident.pipeline.config import validate_config
+from fwav_ident.pipeline.config import coerce_flags, validate_config
 from fwav_ident.pipeline.ingest import rejection_summary
 
+coerce_flags(config)
 validate_config(config)
 
 RAW = config.get("raw_data", "raw_data")

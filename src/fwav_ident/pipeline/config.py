@@ -26,6 +26,22 @@ def load_schema(name: str) -> dict[str, Any] | None:
     return json.loads(path.read_text(encoding="utf-8"))
 
 
+#: Top-level switches that may be given on the command line (``--config strict=true``).
+FLAGS = ("strict", "allow_failed_fits")
+_TRUE, _FALSE = {"true", "yes", "1", "on"}, {"false", "no", "0", "off"}
+
+
+def coerce_flags(config: dict[str, Any]) -> None:
+    """Turn ``--config strict=true`` (which Snakemake passes as a string) into a boolean, in place.
+
+    Any other string is left alone, so the schema still rejects ``strict=maybe``.
+    """
+    for key in FLAGS:
+        value = config.get(key)
+        if isinstance(value, str) and value.strip().lower() in _TRUE | _FALSE:
+            config[key] = value.strip().lower() in _TRUE
+
+
 def _errors(instance: Any, schema: dict[str, Any], where: str) -> list[str]:
     from jsonschema import Draft202012Validator
 
