@@ -14,10 +14,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+import jsonschema
 import pandas as pd
 import pytest
+import yaml
 
 from conftest import REPO
+from fwav_ident.nomenclature import MODELS
+from fwav_ident.pipeline.config import load_schema
+from fwav_ident.pipeline.fit import FORM_UNITS
 
 pytestmark = pytest.mark.slow
 
@@ -37,10 +42,9 @@ def _project(tmp_path: Path) -> Path:
     shutil.copytree(REPO / "config", proj / "config")
     shutil.copytree(REPO / "profiles", proj / "profiles")
     raw = proj / "raw_data"
-    for kind in ("discharge", "dynamometer"):
+    for kind in ("discharge", "dynamometer", "geartrain_sweep", "driveline_sweep"):
         shutil.copytree(REPO / "raw_data" / kind, raw / kind)
-    for kind in ("geartrain_sweep", "driveline_sweep", "flight"):
-        (raw / kind).mkdir(parents=True)
+    (raw / "flight").mkdir(parents=True)
     # one bad discharge log: text in a numeric column
     bad = raw / "discharge" / "bad pack.csv"
     bad.write_text("time_s,voltage_V,current_A\n0,8.1,1.0\n1,oops,1.0\n2,8.0,1.0\n")
@@ -91,9 +95,25 @@ def test_ingest_stage_rejects_the_bad_log_and_keeps_the_good_ones(tmp_path):
 
 def test_fits_run_on_accepted_logs_and_a_new_log_reruns_only_its_dependants(tmp_path):
     proj = _project(tmp_path)
+    before = _digests(proj / "raw_data")
+    loads = sorted({yaml.safe_load(p.read_text())["load"]["name"]
+                    for p in (proj / "raw_data/driveline_sweep").glob("*.yaml")})
     res = _run(proj, "results/params/battery/example-turnigy-2s-370.json",
-               "results/params/servo.json")
+               "results/params/servo.json", "results/params/geartrain.json",
+               *[f"results/params/driveline/{name}.json" for name in loads])
     assert res.returncode == 0, res.stderr[-4000:]
+    assert _digests(proj / "raw_data") == before
+    # every parameter file validates against the contract's schema and carries every parameter of
+    # its default form (models.md) with its unit
+    schema = load_schema("paramfile.json")
+    files = sorted((proj / "results/params").rglob("*.json"))
+    assert len(files) >= 4 + len(loads)
+    for path in files:
+        d = json.loads(path.read_text())
+        jsonschema.validate(d, schema)
+        if d["form"] == MODELS[d["model"]][2]:
+            for name, unit in FORM_UNITS[d["model"]].items():
+                assert d["parameters"][name]["unit"] == unit, (path, name)
     d = json.loads((proj / "results/params/battery/example-turnigy-2s-370.json").read_text())
     assert d["statistics"]["success"] is True
     assert "bad_pack" not in d["runs"] and len(d["runs"]) >= 4
