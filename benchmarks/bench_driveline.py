@@ -88,7 +88,9 @@ def bench_analyses(paths, res: Path, config) -> None:
     print("\n== analyses (wall time of each stage, figures included; compute-only in brackets) ==")
     sim_dir, fig = res / "sim", res / "fig"
     ref = next(p for p in paths if "wing4" in p)
-    t, _ = _timed(pdl.frequency_response, paths, str(res), str(sim_dir / "pts.csv"),
+    qc = sorted(str(p) for p in (res / "qc" / "driveline_sweep").glob("*.json"))
+    tables = [q.replace("/qc/", "/ingest/").replace(".json", ".parquet") for q in qc]
+    t, _ = _timed(pdl.frequency_response, paths, qc, tables, str(sim_dir / "pts.csv"),
                   str(sim_dir / "sum.csv"), str(fig / "fr.png"), config)
     print(f"frequency response (Figs. 7-9)        {t:6.2f} s")
     t, tm = _timed(pdl.power_efficiency, paths, str(sim_dir / "curves.csv"), str(sim_dir / "ext.csv"),
