@@ -13,6 +13,7 @@ configfile: "config/flight.yaml"
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/vehicle_common.smk"
 include: "workflow/rules/ingest.smk"
 include: "workflow/rules/fit.smk"
 include: "workflow/rules/vehicle.smk"

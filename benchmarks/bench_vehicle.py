@@ -148,6 +148,7 @@ def bench_tradespace(cores: int) -> None:
             (work / f"results/params/{model}.json").write_text(json.dumps(d))
         (work / "Snakefile").write_text(
             'configfile: "config/vehicle.yaml"\nconfigfile: "config/mission.yaml"\n'
+            f'include: "{REPO}/workflow/rules/vehicle_common.smk"\n'
             f'include: "{REPO}/workflow/rules/vehicle.smk"\n')
         ts = yaml.safe_load((work / "config/mission.yaml").read_text())["mission"]["tradespace"]
         n = len(ts["wings"]) * len(ts["capacities_mAh"]) * len(ts["objectives"])

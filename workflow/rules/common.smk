@@ -140,38 +140,6 @@ def summary_line():
             + ", ".join(ids))
 
 
-# ---- vehicle stage: constants and input functions (rules in vehicle.smk) ----
-VEHICLE_PARAMS = {
-    "servo": "results/params/servo.json",
-    "geartrain": "results/params/geartrain.json",
-    "battery": "results/params/battery.json",
-}
-VEHICLE_CONFIGS = ["config/mission.yaml", "config/vehicle.yaml"]
-_TS = config["mission"]["tradespace"]
-_SWEEP_WING = config["mission"].get("strouhal_sweep", {}).get("wing", "C")
-_BEND_WING = config["mission"].get("bending", {}).get("wing", "C")
-_FIG_NO = {"A": 9, "B": 10, "C": 11, "D": 12}
-
-
-wildcard_constraints:
-    wing=r"[A-Za-z0-9]+",
-    capacity=r"\d+",
-    objective="max_lift|endurance",
-
-
-def vehicle_cases():
-    return expand("results/sim/cases/{wing}_{capacity}_{objective}.json",
-                  wing=_TS["wings"], capacity=_TS["capacities_mAh"], objective=_TS["objectives"])
-
-
-def vehicle_figures():
-    figs = [f"results/sim/figures/fig{_FIG_NO.get(w, 0):02d}_net_lift_wing{w}.png"
-            for w in _TS["wings"] if "max_lift" in _TS["objectives"]]
-    return figs + [f"results/sim/figures/{n}.png" for n in
-                   ("fig13_lift_vs_strouhal_wingC", "fig14_bending_wingC",
-                    "fig15_discharge_time", "fig16_endurance")]
-
-
 # ---- driveline stage: constants and input functions (rules in driveline.smk) ----
 DRIVELINE_LOADS = sorted(GROUPS.get("driveline", {}))
 DL_SIM = "results/sim/driveline"
