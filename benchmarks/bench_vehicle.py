@@ -40,26 +40,19 @@ import yaml
 from fwav_ident.simulation import tradespace
 from fwav_ident.simulation.cycle import CycleInput, solve_cycle
 from fwav_ident.simulation.cyclecache import VoltageTable, interpolation_error
+from fwav_ident.simulation.trim import REDUCED_TRIM
 from fwav_ident.synth.discharge import TRUTH as BATTERY
 from fwav_ident.synth.dynamometer import TRUTH as SERVO
 from fwav_ident.synth.geartrain import TRUTH as GEARTRAIN
 
 REPO = Path(__file__).resolve().parents[1]
-REDUCED_TRIM = {
-    "airspeed_m_s": {"lo": 4.0, "hi": 8.0, "coarse": 5, "refine": 0},
-    "body_angle_rad": {"lo": 0.35, "hi": 0.5, "coarse": 2, "refine": 0},
-    "tail_angle_rad": {"value": 0.0},
-    "flap_frequency_Hz": {"lo": 4.0, "hi": 5.0, "coarse": 2, "refine": 0},
-    "amplitude_rad": {"value": 0.436},
-    "mean_angle_rad": {"value": 0.0},
-}
 
 
 def context(lattice: str) -> tradespace.Context:
     vehicle = yaml.safe_load((REPO / "config/vehicle.yaml").read_text())["vehicle"]
     mission = copy.deepcopy(yaml.safe_load((REPO / "config/mission.yaml").read_text())["mission"])
     if lattice == "reduced":
-        mission["trim"] = REDUCED_TRIM
+        mission["trim"] = copy.deepcopy(REDUCED_TRIM)
     return tradespace.Context(servo=SERVO, geartrain=GEARTRAIN, battery=BATTERY, n_s=2,
                               vehicle=vehicle, mission=mission)
 

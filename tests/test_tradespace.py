@@ -18,19 +18,11 @@ from conftest import REPO
 from fwav_ident.models.battery_mass import battery_mass
 from fwav_ident.simulation import published, tradespace
 from fwav_ident.simulation.cyclecache import VoltageTable
+from fwav_ident.simulation.trim import REDUCED_TRIM
 from fwav_ident.synth.discharge import TRUTH as BATTERY
 from fwav_ident.synth.dynamometer import TRUTH as SERVO
 from fwav_ident.synth.geartrain import TRUTH as GEARTRAIN
 from test_mission import assert_paths_agree
-
-REDUCED_TRIM = {
-    "airspeed_m_s": {"lo": 4.0, "hi": 8.0, "coarse": 5, "refine": 0},
-    "body_angle_rad": {"lo": 0.35, "hi": 0.5, "coarse": 2, "refine": 0},
-    "tail_angle_rad": {"value": 0.0},
-    "flap_frequency_Hz": {"lo": 4.0, "hi": 5.0, "coarse": 2, "refine": 0},
-    "amplitude_rad": {"value": 0.436},
-    "mean_angle_rad": {"value": 0.0},
-}
 
 
 def load_yaml(name):
@@ -40,7 +32,7 @@ def load_yaml(name):
 @pytest.fixture(scope="module")
 def ctx():
     mission = copy.deepcopy(load_yaml("mission.yaml")["mission"])
-    mission["trim"] = REDUCED_TRIM
+    mission["trim"] = copy.deepcopy(REDUCED_TRIM)
     mission["dt_s"] = 10.0
     return tradespace.Context(servo=SERVO, geartrain=GEARTRAIN, battery=BATTERY, n_s=2,
                               vehicle=load_yaml("vehicle.yaml")["vehicle"], mission=mission)

@@ -21,7 +21,7 @@ import pandas as pd
 
 from fwav_ident.exceptions import LogRejected, Problem
 from fwav_ident.fitting.paramfile import _FILE_MODE, atomic_write_text, json_safe
-from fwav_ident.nomenclature import FLIGHT_TABLE_COLUMNS, columns_for_kind
+from fwav_ident.nomenclature import FLIGHT_TABLE_COLUMNS
 from fwav_ident.pipeline.discover import Entry
 
 INVENTORY_COLUMNS = ("run_id", "kind", "path", "sha256", "status", "reason")
@@ -42,7 +42,9 @@ def empty_table(kind: str) -> pd.DataFrame:
         return pd.DataFrame({"time_s": pd.Series(dtype="float64"),
                              "signal": pd.Series(dtype="string"),
                              "value": pd.Series(dtype="float64")})[list(FLIGHT_TABLE_COLUMNS)]
-    return pd.DataFrame({c: pd.Series(dtype="float64") for c in columns_for_kind(kind)})
+    from fwav_ident.io.csvlog import empty_table as empty_csv_table
+
+    return empty_csv_table(kind)
 
 
 def atomic_write_parquet(df: pd.DataFrame, path: str | os.PathLike) -> None:

@@ -42,6 +42,17 @@ import numpy as np
 
 from fwav_ident.simulation.cyclecache import CycleAverages, interpolate
 
+#: A 20-point trim lattice (``mission.trim`` form) for quick checks: the fast-vs-direct tests
+#: and the full-mission benchmark run the direct path on it.
+REDUCED_TRIM = {
+    "airspeed_m_s": {"lo": 4.0, "hi": 8.0, "coarse": 5, "refine": 0},
+    "body_angle_rad": {"lo": 0.35, "hi": 0.5, "coarse": 2, "refine": 0},
+    "tail_angle_rad": {"value": 0.0},
+    "flap_frequency_Hz": {"lo": 4.0, "hi": 5.0, "coarse": 2, "refine": 0},
+    "amplitude_rad": {"value": 0.436},
+    "mean_angle_rad": {"value": 0.0},
+}
+
 #: Cycle inputs a trim may vary (the CycleInput fields other than the voltage).
 TRIM_FIELDS = ("airspeed_m_s", "body_angle_rad", "tail_angle_rad", "flap_frequency_Hz",
                "amplitude_rad", "mean_angle_rad")
