@@ -4,11 +4,13 @@ Prints (nothing is asserted):
 
 1. wall time of one converged flapping cycle (FD structure) with the vehicle.yaml options and with
    the mission's ``cycle_overrides``, and their difference in lift and current;
-2. stated error of the voltage table: interpolation error at mid-node voltages;
+2. stated error of the fast path's table (simulation/bandtable.py) against direct solves, above
+   each trim point's saturation voltage (exact reuse) and between saturated voltage nodes;
 3. full missions by the direct path (cycle in every step and trim iteration) and the fast path
-   (voltage table) for at least two cases: wall times, cycle solves, ratio, and the differences in
-   discharge time, endurance, mean lift, mean current and final SOC; the fast path's cost is given
-   both stand-alone (its own table) and amortised (one table serves the 30 cases of a wing);
+   (bandwidth table) for at least two cases: wall times, cycle solves, ratio, the differences in
+   discharge time, endurance, mean lift, mean current and final SOC, and the per-step differences
+   in lift, current and SOC; the fast path's cost is given both stand-alone (its own table, built
+   during the mission) and amortised (one table serves the 30 cases of a wing);
 4. the whole trade space (wings x capacities x objectives of config/mission.yaml) through
    Snakemake on 2 cores in a scratch directory, with synthetic-truth parameter files.
 
@@ -39,7 +41,6 @@ import yaml
 
 from fwav_ident.simulation import tradespace
 from fwav_ident.simulation.cycle import CycleInput, solve_cycle
-from fwav_ident.simulation.cyclecache import VoltageTable, interpolation_error
 from fwav_ident.simulation.trim import REDUCED_TRIM
 from fwav_ident.synth.discharge import TRUTH as BATTERY
 from fwav_ident.synth.dynamometer import TRUTH as SERVO
@@ -81,16 +82,31 @@ def bench_cycle(ctx) -> None:
               f"{rb.mean_current_A:.3f} A ({(rb.mean_current_A / ra.mean_current_A - 1) * 100:+.1f} %)")
 
 
-def bench_interpolation(ctx) -> None:
-    solve = tradespace.make_solver(ctx, ctx.wing("B"))
-    space = ctx.space
-    pts = [space.point(k) for k in space.all_keys()[:: max(1, space.size // 8)]]
-    dv = ctx.voltage_step_V
-    volts = (np.arange(20, 28) + 0.5) * dv
-    err = interpolation_error(solve, pts, volts, dv)
-    print(f"== voltage table, dV = {dv} V: max relative error at mid-node voltages "
-          f"({len(pts)} points x {len(volts)} voltages, wing B) ==")
-    print("   " + ", ".join(f"{k} {v * 100:.2f} %" for k, v in err.items()))
+def bench_table_error(ctx, wing: str = "B") -> None:
+    """Stated error of the fast path's table: exact region and saturated nodes vs direct solves."""
+    table = tradespace.new_table(ctx, ctx.wing(wing))
+    direct = tradespace.make_solver(ctx, ctx.wing(wing))
+    names = ("lift_N", "mean_current_A", "mean_power_W", "strouhal")
+    worst = {"exact": dict.fromkeys(names, 0.0), "saturated": dict.fromkeys(names, 0.0)}
+    count = {"exact": 0, "saturated": 0}
+    for key in ctx.space.keys:
+        point = ctx.space.point(key)
+        p = table.entry(key, point)
+        volts = ([("exact", v) for v in np.linspace(p.v_sat + 0.01, table.reference_V - 0.05, 2)]
+                 if np.isfinite(p.v_sat) else [])
+        volts += [("saturated", min(p.v_sat, table.reference_V) - table.dV * m) for m in (0.5, 1.5, 2.5)]
+        for region, v in volts:
+            t, d = table(key, point, v), direct(point, v)
+            if not (t.feasible and d.feasible) or v < table.entry(key, point).volts[0]:
+                continue
+            count[region] += 1
+            for n in names:
+                worst[region][n] = max(worst[region][n], abs(getattr(t, n) - getattr(d, n))
+                                       / max(abs(getattr(d, n)), 1e-9))
+    print(f"== fast-path table, wing {wing}, dV = {table.dV} V: max relative error vs direct solves ==")
+    for region in ("exact", "saturated"):
+        print(f"   {region:9s} ({count[region]:3d} comparisons): "
+              + ", ".join(f"{k} {v * 100:.3f} %" for k, v in worst[region].items()))
 
 
 def _summary(rec):
@@ -100,13 +116,24 @@ def _summary(rec):
             "soc_end": h["soc"][-1], "steps": rec["n_steps"]}
 
 
+def per_step(direct, fast, tol=0.02) -> dict[str, tuple[float, float]]:
+    """Per quantity: largest relative step difference and the fraction of steps above ``tol``."""
+    n = min(len(direct["history"]["t_s"]), len(fast["history"]["t_s"]))
+    out = {}
+    for k in ("lift_N", "mean_current_A", "soc"):
+        d, f = (np.asarray(r["history"][k][:n], dtype=float) for r in (direct, fast))
+        rel = np.abs(f - d) / np.abs(d)
+        out[k] = (float(np.nanmax(rel)), float(np.mean(rel > tol)))
+    return out
+
+
 def bench_missions(ctx, cases) -> None:
     print(f"== full missions, direct vs fast (lattice {ctx.space.size} points, dt {ctx.mission['dt_s']} s) ==")
     for wing, q, obj in cases:
         t0 = time.perf_counter()
         direct = tradespace.run_case(ctx, wing, q, obj)
         t_direct = time.perf_counter() - t0
-        table = VoltageTable(tradespace.make_solver(ctx, ctx.wing(wing)), ctx.voltage_step_V)
+        table = tradespace.new_table(ctx, ctx.wing(wing))
         t0 = time.perf_counter()
         fast = tradespace.run_case(ctx, wing, q, obj, evaluator=table)
         t_fast = time.perf_counter() - t0
@@ -117,12 +144,16 @@ def bench_missions(ctx, cases) -> None:
         t_amort = t_march + (t_fast - t_march) / 30.0
         d, f = _summary(direct), _summary(fast)
         print(f"  {wing} {q} mAh {obj}: direct {t_direct:7.1f} s ({direct['cycle_solves']} cycles, "
-              f"{d['steps']} steps) | fast {t_fast:6.2f} s stand-alone ({fast['cycle_solves']} cycles), "
+              f"{d['steps']} steps) | fast {t_fast:6.2f} s stand-alone ({fast['cycle_solves']} cycles: "
+              f"{table.n_points} reference + {fast['cycle_solves'] - table.n_points} saturated nodes), "
               f"{t_amort:5.2f} s amortised | ratio {t_direct / t_fast:6.1f}x stand-alone, "
               f"{t_direct / t_amort:6.1f}x amortised")
         for k in ("discharge", "endurance", "lift", "current", "soc_end"):
             rel = (f[k] - d[k]) / d[k] * 100 if d[k] else float("nan")
             print(f"      {k:9s}: direct {d[k]:9.3f}  fast {f[k]:9.3f}  ({rel:+.2f} %)")
+        for k, (worst, frac) in per_step(direct, fast).items():
+            print(f"      per step {k:14s}: max difference {worst * 100:6.2f} %, "
+                  f"{frac * 100:5.1f} % of steps above 2 %")
 
 
 def bench_tradespace(cores: int) -> None:
@@ -180,7 +211,7 @@ def main() -> None:
     args = ap.parse_args()
     ctx = context(args.lattice)
     bench_cycle(ctx)
-    bench_interpolation(ctx)
+    bench_table_error(ctx)
     if not args.skip_missions:
         cases = [(w, int(q), o) for w, q, o in (c.split(":") for c in args.cases.split(","))]
         bench_missions(ctx, cases)

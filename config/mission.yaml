@@ -15,12 +15,11 @@ mission:
     k_m_kg_per_mAh: 5.5e-5
 
   # ---- mission stepping (equations.md 9) ----
-  dt_s: 5.0                     # battery step; tau_b of the fit is ~25 s
+  dt_s: 2.0                     # battery step: 10 cycles at 5 Hz, 6 at 3 Hz (equations.md 9:
+                                # 1-10 flapping cycles); tau_b of the fit is ~25 s
   max_time_s: 7200.0
   path: fast                    # fast (voltage table) | direct (cycle in every step and trim)
-  voltage_step_V: 0.3           # node spacing of the cycle table (fast path)
-  refine_margin: 0.01           # fast path: re-solve at the exact voltage the candidates within 1 %
-                                # of a decision boundary (L = W, St bounds, T = D)
+  voltage_step_V: 0.3           # fast path: node spacing below each point's saturation voltage
   search: exhaustive            # every lattice point each step (global, history independent) | compass
   warm_start: false             # compass only: start from the previous trim
   n_starts: 3                   # compass only: coarse-grid starts
@@ -42,7 +41,8 @@ mission:
     n_strips: 8
     n_steps: 32
     tolerance: 1.0e-3
-    max_iter: 40
+    max_iter: 60                # saturated cycles need 20-40 iterations; 40 left some unconverged
+    anderson_depth: 10          # fewer unconverged saturated cycles than the default 5
 
   # ---- trade space (S0:L90; one Snakemake job per case) ----
   tradespace:

@@ -1,7 +1,8 @@
-"""Mission marching: <g(i)> not g(<i>), end times, fast vs direct path.
+"""Mission marching: <g(i)> not g(<i>), end times, Strouhal bounds, the direct evaluator.
 
-Unit tests run on the cycle TEST DOUBLE (tests/vehicle_test_double.py); the integration tests at
-the end use the real aeroelastic cycle solver.
+These unit tests run on the cycle TEST DOUBLE (tests/vehicle_test_double.py); the fast path
+against the direct path with the real aeroelastic cycle solver is in tests/test_tradespace.py
+and tests/test_bandtable.py.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 
 from fwav_ident.models import battery
-from fwav_ident.simulation.cyclecache import DirectEvaluator, VoltageTable
+from fwav_ident.simulation.cyclecache import DirectEvaluator
 from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_mission
 from fwav_ident.simulation.trim import TrimConstraints, TrimSpace
 from vehicle_test_double import fake_solver
@@ -69,22 +70,21 @@ def test_ripple_shortens_bench_discharge_at_same_mean_current():
     assert np.isnan(smooth.endurance_s)
 
 
-def _mission(weight_N, objective="max_lift", Q_Ah=0.2, table=False, max_time_s=4000.0):
-    solve = fake_solver(1.3)
-    ev = VoltageTable(solve, 0.1) if table else DirectEvaluator(solve)
-    return run_mission(ev, pack(Q_Ah, K2=1.3), TrimSpace.from_config(SPACE_CFG),
-                       TrimConstraints(objective, weight_N), MissionSettings(dt_s=4.0,
-                                                                             max_time_s=max_time_s))
+def _mission(weight_N, objective="max_lift", Q_Ah=0.2, max_time_s=4000.0):
+    return run_mission(DirectEvaluator(fake_solver(1.3)), pack(Q_Ah, K2=1.3),
+                       TrimSpace.from_config(SPACE_CFG),
+                       TrimConstraints(objective, weight_N),
+                       MissionSettings(dt_s=8.0, max_time_s=max_time_s))
 
 
 def test_cutoff_and_feasibility_end_times_distinguished():
     # light vehicle: flies to the voltage cutoff, both end times equal
-    light = _mission(1.0, Q_Ah=0.3, table=True)
+    light = _mission(1.0, Q_Ah=0.3)
     assert light.end_reason == "voltage_cutoff"
     assert light.endurance_s == light.discharge_time_s
     # heavier: bandwidth loss ends the flight before the cutoff
     assert np.isnan(light.first_grounded_s)
-    heavy = _mission(3.0, Q_Ah=0.3, table=True)
+    heavy = _mission(3.0, Q_Ah=0.3)
     assert heavy.end_reason == "voltage_cutoff"
     assert 0 < heavy.endurance_s < heavy.discharge_time_s - 10.0
     fly = np.asarray(heavy.history["flying"])
@@ -92,7 +92,7 @@ def test_cutoff_and_feasibility_end_times_distinguished():
     assert fly[t < heavy.endurance_s].all() and not fly[t >= heavy.endurance_s].any()
     assert heavy.first_grounded_s == heavy.endurance_s
     # far too heavy: never flies, still discharges
-    never = _mission(50.0, Q_Ah=0.3, table=True)
+    never = _mission(50.0, Q_Ah=0.3)
     assert never.endurance_s == 0.0 and np.isfinite(never.discharge_time_s)
 
 
@@ -104,49 +104,13 @@ def test_strouhal_bounds_hold_whenever_flying():
         assert st.min() >= 0.3 and st.max() <= 0.4
 
 
-def assert_paths_agree(direct, fast, tol=0.02, switch_fraction=0.05):
-    """The agreement criterion of the fast path (docs/mission.md).
-
-    SOC agrees within ``tol`` at every step; the time means of lift and pack current agree within
-    ``tol``; per step, lift and current agree within ``tol`` except at trim-switching steps (the
-    lattice optimum changes at a slightly different voltage on the two paths), which may be at
-    most ``switch_fraction`` of the steps.
-    """
-    n = min(len(direct.history["t_s"]), len(fast.history["t_s"]))
-    assert n > 5
-    d_soc, f_soc = (np.asarray(r.history["soc"][:n]) for r in (direct, fast))
-    assert np.max(np.abs(f_soc - d_soc) / d_soc) < tol
-    for name in ("lift_N", "mean_current_A"):
-        d, f = (np.asarray(r.history[name][:n]) for r in (direct, fast))
-        assert abs(f.mean() - d.mean()) / abs(d.mean()) < tol, name
-        assert np.mean(np.abs(f - d) / np.abs(d) > tol) <= switch_fraction, name
-
-
-@pytest.mark.parametrize("objective", ["max_lift", "endurance"])
-def test_fast_path_matches_direct_on_test_double(objective):
-    direct = _mission(4.0, objective, Q_Ah=0.5, max_time_s=200.0)
-    fast = _mission(4.0, objective, Q_Ah=0.5, table=True, max_time_s=200.0)
-    assert_paths_agree(direct, fast)
-    assert fast.n_evaluations > 0
-
-
-def test_refined_table_resolves_marginal_flying_decision():
-    """Where lift is within the margin of the weight, the fast path re-solves at the exact voltage."""
-    from fwav_ident.simulation.cyclecache import RefinedTable
-    from fwav_ident.simulation.trim import trim
-
-    one = TrimSpace.from_config({**{k: {"value": v} for k, v in {
-        "airspeed_m_s": 4.0, "body_angle_rad": 0.35, "tail_angle_rad": 0.1,
-        "flap_frequency_Hz": 5.0, "amplitude_rad": 0.45, "mean_angle_rad": 0.0}.items()}})
-    solve = fake_solver(1.3)  # saturated servo: lift convex in voltage, the table overestimates it
-    V = 7.15
-    exact = solve(one.point(one.keys[0]), V)
-    table = VoltageTable(solve, 0.3)
-    interp = table(one.keys[0], one.point(one.keys[0]), V)
-    W = exact.lift_N * (1 + 1e-4)
-    assert interp.lift_N > W > exact.lift_N
-    c = TrimConstraints("max_lift", W)
-    assert trim(table, one, c, V).flying
-    assert not trim(DirectEvaluator(solve), one, c, V).flying
-    refined = RefinedTable(VoltageTable(solve, 0.3), solve, margin=0.01)
-    assert not trim(refined, one, c, V).flying and refined.n_direct == 1
+def test_direct_evaluator_solves_each_point_once_per_voltage():
+    calls = []
+    ev = DirectEvaluator(fake_solver(1.3, calls=calls))
+    space = TrimSpace.from_config(SPACE_CFG)
+    k = space.keys[5]
+    a = ev(k, space.point(k), 7.5)
+    assert ev(k, space.point(k), 7.5) is a and ev.n_solves == 1
+    ev(k, space.point(k), 7.4)
+    ev(k, space.point(k), 7.5)
+    assert ev.n_solves == 3 and [v for _, v in calls] == [7.5, 7.4, 7.5]

@@ -8,6 +8,7 @@ config/mission.yaml with a reduced trim lattice so that the direct path runs in 
 from __future__ import annotations
 
 import copy
+import dataclasses
 
 import numpy as np
 import pandas as pd
@@ -17,12 +18,10 @@ import yaml
 from conftest import REPO
 from fwav_ident.models.battery_mass import battery_mass
 from fwav_ident.simulation import published, tradespace
-from fwav_ident.simulation.cyclecache import VoltageTable
 from fwav_ident.simulation.trim import REDUCED_TRIM
 from fwav_ident.synth.discharge import TRUTH as BATTERY
 from fwav_ident.synth.dynamometer import TRUTH as SERVO
 from fwav_ident.synth.geartrain import TRUTH as GEARTRAIN
-from test_mission import assert_paths_agree
 
 
 def load_yaml(name):
@@ -33,15 +32,13 @@ def load_yaml(name):
 def ctx():
     mission = copy.deepcopy(load_yaml("mission.yaml")["mission"])
     mission["trim"] = copy.deepcopy(REDUCED_TRIM)
-    mission["dt_s"] = 10.0
     return tradespace.Context(servo=SERVO, geartrain=GEARTRAIN, battery=BATTERY, n_s=2,
                               vehicle=load_yaml("vehicle.yaml")["vehicle"], mission=mission)
 
 
 @pytest.fixture(scope="module")
 def tables(ctx):
-    return {w: VoltageTable(tradespace.make_solver(ctx, ctx.wing(w)), ctx.voltage_step_V)
-            for w in ("B", "C", "D")}
+    return {w: tradespace.new_table(ctx, ctx.wing(w)) for w in ("B", "C", "D")}
 
 
 def test_configs_validate_against_schema():
@@ -54,21 +51,28 @@ def test_configs_validate_against_schema():
     assert any("objective" in e for e in _errors(bad, load_schema("config_mission.json"), "m"))
 
 
-@pytest.mark.parametrize("case", [("B", 600, "max_lift"), ("C", 900, "endurance"),
-                                  ("D", 1400, "max_lift")])
+@pytest.mark.parametrize("case", [("B", 600, "max_lift", 1.0), ("C", 900, "endurance", 1.0),
+                                  pytest.param(("D", 1400, "max_lift", 0.25),
+                                               marks=pytest.mark.slow)])
 def test_fast_path_matches_direct_first_60_s(ctx, tables, case):
-    """Fast (voltage table) vs direct (cycle in every step and trim), FD structure, first 60 s."""
-    wing, q, objective = case
-    assert ctx.cycle_options()["structure"] == "fd"
-    direct = tradespace.run_case(ctx, wing, q, objective, max_time_s=60.0)
-    fast = tradespace.run_case(ctx, wing, q, objective, evaluator=tables[wing], max_time_s=60.0)
-
-    class R:  # adapter to the shared agreement criterion
-        def __init__(self, rec):
-            self.history = rec["history"]
-
-    assert_paths_agree(R(direct), R(fast))
-    assert direct["cycle_solves"] > fast["cycle_solves"]
+    """Fast (bandwidth table) vs direct (cycle in every step and trim), FD structure, first 60 s:
+    lift, pack current and SOC agree within 2 % at every step. The third case starts at 25 %
+    charge, where the servos saturate and the table interpolates between voltage nodes."""
+    wing, q, objective, soc0 = case
+    c = dataclasses.replace(ctx, mission={**ctx.mission, "initial_soc": soc0})
+    assert c.cycle_options()["structure"] == "fd"
+    direct = tradespace.run_case(c, wing, q, objective, max_time_s=60.0)
+    fast = tradespace.run_case(c, wing, q, objective, evaluator=tables[wing], max_time_s=60.0)
+    n = len(direct["history"]["t_s"])
+    assert n == len(fast["history"]["t_s"]) >= 30
+    for name in ("lift_N", "mean_current_A", "soc"):
+        d, f = (np.asarray(r["history"][name], dtype=float) for r in (direct, fast))
+        assert np.max(np.abs(f - d) / np.abs(d)) < 0.02, name
+    assert direct["cycle_solves"] > 5 * fast["cycle_solves"]
+    if soc0 < 1.0:
+        v = np.asarray(fast["history"]["voltage_V"])
+        assert any(v.max() < p.v_sat for p in tables[wing]._points.values()), \
+            "no trim point saturated: the low-charge case would not test the saturated nodes"
 
 
 def test_reduced_tradespace_respects_strouhal_bounds(ctx, tables):
@@ -91,16 +95,6 @@ def test_reduced_tradespace_respects_strouhal_bounds(ctx, tables):
     t2 = tradespace.table2(records)
     assert set(t2["wing"]) == {"B", "C"}
     assert np.all((t2["strouhal"] >= 0.3) & (t2["strouhal"] <= 0.4) | t2["max_net_lift_N"].lt(0))
-
-
-def test_table_round_trip(ctx, tables):
-    tab = tables["C"]
-    assert len(tab) > 0
-    again = VoltageTable.from_arrays(tab.to_arrays())
-    key, j = next(iter(tab._table))
-    assert again.node(key, {}, j) == tab.node(key, {}, j)
-    with pytest.raises(KeyError, match="no entry"):
-        again((99,) * 6, {"airspeed_m_s": 1.0}, 7.0)
 
 
 def test_weight_uses_battery_mass_law(ctx):

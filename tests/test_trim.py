@@ -6,7 +6,7 @@ import itertools
 
 import pytest
 
-from fwav_ident.simulation.cyclecache import DirectEvaluator, VoltageTable
+from fwav_ident.simulation.cyclecache import DirectEvaluator
 from fwav_ident.simulation.trim import (
     TrimConstraints,
     TrimSpace,
@@ -124,23 +124,3 @@ def test_endurance_falls_back_to_best_effort_when_too_heavy(space, evaluator):
 def test_no_admissible_candidate_returns_none(space, evaluator):
     c = TrimConstraints("max_lift", weight_N=3.0, strouhal_min=5.0, strouhal_max=6.0)
     assert trim(evaluator, space, c, voltage_V=8.0, method="compass") is None
-
-
-def test_vectorised_table_search_equals_pointwise_search():
-    """The table's batch scoring picks the same trim as scoring the same table point by point."""
-    small = TrimSpace.from_config({**SPACE_CFG,
-                                   "airspeed_m_s": {"lo": 3.0, "hi": 8.0, "coarse": 11, "refine": 0},
-                                   "body_angle_rad": {"lo": 0.2, "hi": 0.5, "coarse": 3, "refine": 0},
-                                   "flap_frequency_Hz": {"lo": 3.0, "hi": 5.0, "coarse": 5, "refine": 0},
-                                   "amplitude_rad": {"lo": 0.25, "hi": 0.45, "coarse": 3, "refine": 0}})
-    table = VoltageTable(fake_solver(1.3), 0.1)
-
-    def pointwise(key, point, voltage_V):  # same table, without the batch method
-        return table(key, point, voltage_V)
-
-    for objective, W in (("max_lift", 3.0), ("endurance", 3.0)):
-        c = TrimConstraints(objective, weight_N=W)
-        for v in (7.93, 7.41, 6.66):
-            a = trim(table, small, c, voltage_V=v)
-            b = trim(pointwise, small, c, voltage_V=v)
-            assert a.key == b.key and a.averages == b.averages

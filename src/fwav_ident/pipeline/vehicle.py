@@ -27,7 +27,7 @@ from fwav_ident.fitting.paramfile import (
     values,
 )
 from fwav_ident.simulation import published, tradespace
-from fwav_ident.simulation.cyclecache import VoltageTable
+from fwav_ident.simulation.bandtable import BandwidthTable
 
 log = logging.getLogger(__name__)
 
@@ -68,19 +68,19 @@ def _write_npz(path, arrays: Mapping[str, np.ndarray]) -> None:
         raise
 
 
-def load_table(path, ctx: tradespace.Context, wing: str) -> VoltageTable:
+def load_table(path, ctx: tradespace.Context, wing: str) -> BandwidthTable:
     """A saved cycle table; entries it lacks are solved on demand (and counted)."""
     with np.load(path) as z:
         arrays = {k: z[k] for k in z.files}
-    return VoltageTable.from_arrays(arrays, tradespace.make_solver(ctx, ctx.wing(wing)))
+    return BandwidthTable.from_arrays(arrays, tradespace.make_result_solver(ctx, ctx.wing(wing)))
 
 
 def cycle_table(wing: str, servo_path, geartrain_path, battery_path, config, out_path) -> None:
     """Build and save the per-wing cycle table of the fast path."""
     ctx = load_context(servo_path, geartrain_path, battery_path, config)
     table = tradespace.build_table(ctx, wing)
-    log.info("wing %s: %d cycles solved (%d lattice points x voltage nodes)", wing, table.n_solves,
-             len(table))
+    log.info("wing %s: %d cycles solved (%d reference cycles, %d saturated voltage nodes)", wing,
+             table.n_solves, table.n_points, len(table) - table.n_points)
     _write_npz(out_path, table.to_arrays())
 
 

@@ -101,6 +101,8 @@ class CycleResult:
     - ``current_A``: **pack** current over the cycle, ``n_servos * (i0 + |tau|/k_tau +
       P_acc/V)``. [A]
     - ``mean_current_A``, ``mean_power_W = V * mean_current_A``. [A], [W]
+    - ``acceleration_power_W``: geartrain acceleration power ``P_acc`` per servo over the cycle;
+      ``current_A - n_servos * P_acc/V`` is the voltage-independent part of the current. [W]
     - ``feasible``: converged, no stall (``|tau| < tau_s``), the wing never on its end stops
       (``stroke_limit_rad``) and achieved amplitude at least ``min_amplitude_ratio`` of the
       command.
@@ -137,6 +139,7 @@ class CycleResult:
     separation_min: float = 1.0
     saturated_fraction: float = 0.0
     mean_shaft_power_W: float = 0.0
+    acceleration_power_W: np.ndarray | None = None
     iterations: int = 0
     info: dict = field(default_factory=dict)
 
@@ -451,6 +454,62 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
     return res
 
 
+def saturation_voltage(result: CycleResult, servo: dict) -> float:
+    """Lowest supply voltage at which a converged, unsaturated cycle stays unsaturated. [V]
+
+    An unsaturated servo follows the command exactly, so the whole fixed point (stroke,
+    deformation, loads, required torque) does not depend on the supply voltage; only the
+    geartrain term ``P_acc/V`` of the current does. The cycle at any voltage ``V`` is therefore
+    the same cycle as long as, at every step ``k``, the servo's torque demand ``d_k`` stays inside
+    the bandwidth of :func:`fwav_ident.models.kinematics.servo_track` at ``V``
+    (``|d_k| < tau_s(V) (1 - |v_k|/omega_0(V))`` while driving, ``|d_k| < tau_s(V)`` while
+    braking, ``v_k`` the achieved rate) and the required torque stays below stall
+    (``|tau_k| < tau_s(V)``). Both limits rise with ``V`` (``a1, b1 > 0``), so the set of such
+    voltages is ``[V_sat, inf)``; this returns ``V_sat`` (bisection to 1e-9 V).
+
+    Parameters
+    ----------
+    result : CycleResult
+        A cycle solved with the servo drive at some voltage ``V_ref``.
+    servo : dict
+        Bandwidth coefficients ``a0, a1, b0, b1`` (models.md 1).
+
+    Returns
+    -------
+    float
+        ``V_sat`` [V]; ``nan`` when the cycle is unconverged, saturated or stalled at its own
+        voltage, or was solved with another drive than the velocity-saturated servo.
+    """
+    if (result.info.get("drive") != "servo" or not result.converged
+            or result.saturated_fraction > 0 or result.servo_torque_Nm is None):
+        return float("nan")
+    a0, a1, b0, b1 = (float(servo[k]) for k in ("a0", "a1", "b0", "b1"))
+    if not (a1 > 0 and b1 > 0):
+        return float("nan")
+    demand = np.abs(np.asarray(result.servo_torque_Nm, dtype=float))
+    phi = np.asarray(result.phi_rad, dtype=float)
+    dt = float(result.t_s[1] - result.t_s[0])
+    rate = (phi - np.roll(phi, 1)) / dt
+    driving = np.asarray(result.servo_torque_Nm) * rate >= 0.0
+    speed = np.abs(rate)
+    required = float(np.max(np.abs(result.torque_Nm)))
+
+    def margin(v):
+        ts, w0 = a0 + a1 * v, b0 + b1 * v
+        avail = np.where(driving, ts * np.clip(1.0 - speed / w0, 0.0, None)
+                         if w0 > 0 else 0.0, ts)
+        return min(float(np.min(avail - demand)), ts - required)
+
+    hi = float(result.info.get("voltage_V", np.nan))
+    if not (np.isfinite(hi) and margin(hi) > 0):
+        return float("nan")
+    lo = 0.0
+    while hi - lo > 1e-9:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if margin(mid) > 0 else (mid, hi)
+    return hi
+
+
 class _Anderson:
     """Anderson (type II) acceleration of a fixed point ``z = g(z)`` (Walker & Ni 2011)."""
 
@@ -519,6 +578,7 @@ def _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot
         separation_min=float(np.min(forces["x"])),
         saturated_fraction=float(np.mean(np.abs(tau_m) >= avail * (1 - 1e-9))),
         mean_shaft_power_W=float(opt["n_servos"] * np.mean(torque * phi_dot)),
-        iterations=iterations,
+        acceleration_power_W=np.asarray(p_acc, dtype=float), iterations=iterations,
         info={"stalled": stalled, "on_stop": on_stop, "stall_torque_Nm": tau_s, "structure": opt["structure"],
-              "drive": opt["drive"], "mode": opt["mode"]})
+              "drive": opt["drive"], "mode": opt["mode"],
+              "n_servos": int(opt["n_servos"]), "voltage_V": v})

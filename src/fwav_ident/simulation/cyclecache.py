@@ -3,33 +3,24 @@
 The battery discharges over minutes while the wing flaps at a few hertz. A mission step needs only
 the averages of one converged flapping cycle (lift, thrust, drag, power, current moments, achieved
 amplitude, Strouhal number). This module turns a :class:`~fwav_ident.simulation.cycle.CycleResult`
-into those averages (:class:`CycleAverages`) and offers two evaluators with one call signature
-``evaluator(key, point, voltage_V) -> CycleAverages``:
+into those averages (:class:`CycleAverages`) and offers the direct evaluator; both evaluators
+share one call signature ``evaluator(key, point, voltage_V) -> CycleAverages``:
 
 * :class:`DirectEvaluator` solves the cycle at the exact voltage on every call (the paper's way:
   a cycle inside every battery step and every trim iteration);
-* :class:`VoltageTable` solves converged cycles only at voltage nodes ``V_j = j*dV`` and
-  interpolates every average linearly in voltage between the two bracketing nodes. Each
-  (trim point, node) pair is solved once and reused for every later mission step and trim
-  iteration that needs it (the fast path).
+* :class:`~fwav_ident.simulation.bandtable.BandwidthTable` (the fast path) solves one reference
+  cycle per trim point, exact wherever its servo is unsaturated, and tabulates the saturated
+  cycles on voltage nodes.
 
 Battery moments. The polarisation of the rate-kernel battery is driven by ``<g(i)>``, the cycle
 mean of the nonlinear rate term, not ``g(<i>)`` (models.md section 5). Because
 ``g(i) = K1*sign(i)*|i/Q_Ah|**K2 = K1*Q_Ah**(-K2) * sign(i)*|i|**K2``, the capacity-independent
 moment ``<sign(i)*|i|**K2>`` is stored for the fitted ``K2``; :meth:`CycleAverages.rate_term_mean`
 scales it by ``K1*Q_Ah**(-K2)``. ``<i>`` and ``<i**2>`` are stored too.
-
-Stated error of the table: linear interpolation in voltage has an error bounded by
-``dV**2/8 * max|d2y/dV2|`` for each smooth average ``y``; where the servo bandwidth switches a
-trim point between saturated and unsaturated the averages have a kink and the error is first order
-in ``dV`` over one node interval. :func:`interpolation_error` measures it against direct solves at
-mid-node voltages (benchmarks/bench_vehicle.py prints it; tests/test_mission.py bounds the effect
-on a truncated mission to 2 %).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Hashable, Mapping
 from dataclasses import dataclass, fields
 from typing import Any
@@ -172,272 +163,25 @@ class DirectEvaluator:
     ----------
     solve : callable
         ``solve(point, voltage_V) -> CycleAverages``.
+
+    Notes
+    -----
+    Within one voltage a point is solved once: the trim's fallback search and the endurance
+    blend ask again for candidates the exhaustive search has already solved at that voltage, and
+    solving an identical cycle twice would only inflate the direct path's cost.
     """
 
     def __init__(self, solve: Solver):
         self._solve = solve
         self.n_solves = 0
+        self._voltage: float | None = None
+        self._memo: dict[Hashable, CycleAverages] = {}
 
     def __call__(self, key: Hashable, point: Mapping[str, float], voltage_V: float) -> CycleAverages:
-        self.n_solves += 1
-        return self._solve(point, voltage_V)
-
-
-class VoltageTable:
-    """Cycle averages tabulated at voltage nodes and interpolated linearly in between (fast path).
-
-    Parameters
-    ----------
-    solve : callable
-        ``solve(point, voltage_V) -> CycleAverages``.
-    voltage_step_V : float
-        Node spacing ``dV``; nodes sit at integer multiples of it. [V]
-
-    Notes
-    -----
-    Entries are keyed by the trim point's lattice key and the node index, so the table is exact
-    at the nodes and its content does not depend on the order of the calls (deterministic).
-    """
-
-    def __init__(self, solve: Solver, voltage_step_V: float):
-        if not voltage_step_V > 0:
-            raise ValueError(f"VoltageTable: voltage_step_V must be > 0 [V], got {voltage_step_V!r}")
-        self._solve = solve
-        self.dV = float(voltage_step_V)
-        self._table: dict[tuple[Hashable, int], CycleAverages] = {}
-        self._dense_cache: dict = {}
-        self.n_solves = 0
-        self.n_calls = 0
-
-    def node(self, key: Hashable, point: Mapping[str, float], j: int) -> CycleAverages:
-        """Averages at node ``j`` (voltage ``j*dV``), solved on first use."""
-        entry = self._table.get((key, j))
-        if entry is None:
-            entry = self._solve(point, j * self.dV)
-            self._table[(key, j)] = entry
+        if voltage_V != self._voltage:
+            self._voltage, self._memo = voltage_V, {}
+        hit = self._memo.get(key)
+        if hit is None:
             self.n_solves += 1
-        return entry
-
-    def __call__(self, key: Hashable, point: Mapping[str, float], voltage_V: float) -> CycleAverages:
-        self.n_calls += 1
-        x = voltage_V / self.dV
-        j = math.floor(x)
-        w = x - j
-        if w < 1e-9:
-            return self.node(key, point, j)
-        return interpolate(self.node(key, point, j), self.node(key, point, j + 1), w)
-
-    def __len__(self) -> int:
-        return len(self._table)
-
-    def _dense(self, space, j: int):
-        """All lattice points of ``space`` at node ``j`` as arrays (solved on first use)."""
-        entry = self._dense_cache.get((space, j))
-        if entry is None:
-            avs = [self.node(k, space.point(k), j) for k in space.keys]
-            entry = (np.array([[getattr(a, n) for n in _NUMERIC] for a in avs], dtype=float),
-                     np.array([a.feasible and a.converged for a in avs], dtype=bool))
-            self._dense_cache[(space, j)] = entry
-        return entry
-
-    def batch(self, space, voltage_V: float, constraints=None) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        """Interpolated averages of every lattice point of ``space`` (in ``space.keys`` order).
-
-        Returns ``({average name: array}, ok)`` where ``ok`` is feasible and converged at both
-        bracketing nodes; the same numbers as calling the table point by point, vectorised.
-        ``constraints`` is accepted for the interface of :class:`RefinedTable` and unused.
-        """
-        x = voltage_V / self.dV
-        j = math.floor(x)
-        w = x - j
-        va, oka = self._dense(space, j)
-        if w < 1e-9:
-            vals, ok = va, oka
-        else:
-            vb, okb = self._dense(space, j + 1)
-            vals, ok = (1.0 - w) * va + w * vb, oka & okb
-        return {n: vals[:, i] for i, n in enumerate(_NUMERIC)}, ok
-
-    def fill(self, keys_points: list[tuple[Hashable, Mapping[str, float]]], nodes: list[int]) -> int:
-        """Solve every (point, node) pair not yet in the table; returns how many were solved."""
-        before = self.n_solves
-        for j in nodes:
-            for key, point in keys_points:
-                self.node(key, point, j)
-        return self.n_solves - before
-
-    def to_arrays(self) -> dict[str, np.ndarray]:
-        """The table as arrays (integer lattice keys only), for ``numpy.savez``."""
-        items = sorted(self._table.items(), key=lambda kv: (kv[0][1], kv[0][0]))
-        return {
-            "keys": np.array([k for (k, _), _ in items], dtype=np.int64),
-            "nodes": np.array([j for (_, j), _ in items], dtype=np.int64),
-            "values": np.array([[getattr(a, n) for n in _NUMERIC] for _, a in items], dtype=float),
-            "flags": np.array([[a.feasible, a.converged] for _, a in items], dtype=bool),
-            "K2": np.array([items[0][1].K2 if items else np.nan]),
-            "voltage_step_V": np.array([self.dV]),
-            "columns": np.array(_NUMERIC),
-        }
-
-    @classmethod
-    def from_arrays(cls, arrays: Mapping[str, np.ndarray], solve: Solver | None = None) -> VoltageTable:
-        """Rebuild a table saved with :meth:`to_arrays`; ``solve`` fills entries it lacks."""
-        cols = [str(c) for c in arrays["columns"]]
-        if cols != list(_NUMERIC):
-            raise ValueError(f"cycle table columns {cols}: expected {list(_NUMERIC)}")
-
-        def missing(point, voltage_V):
-            raise KeyError(f"cycle table has no entry for {dict(point)} at {voltage_V:.3f} V")
-
-        table = cls(solve or missing, float(arrays["voltage_step_V"][0]))
-        K2 = float(arrays["K2"][0])
-        for key, j, vals, flags in zip(arrays["keys"], arrays["nodes"], arrays["values"],
-                                       arrays["flags"], strict=True):
-            table._table[(tuple(int(k) for k in key), int(j))] = CycleAverages(
-                K2=K2, feasible=bool(flags[0]), converged=bool(flags[1]),
-                **{n: float(v) for n, v in zip(_NUMERIC, vals, strict=True)})
-        return table
-
-
-class RefinedTable:
-    """Voltage table that re-solves, at the exact voltage, the few candidates on which a decision hinges.
-
-    The table's interpolation error (a few tenths of a percent) is harmless except where a
-    decision hinges on it: (1) the vehicle flies if the chosen trim has ``L >= W``, so a candidate
-    whose lift is within ``margin`` of the weight, and that is (nearly) the best one, decides it;
-    (2) a candidate feasible at one bracketing node and infeasible (stalled, unconverged) at the
-    other has its feasibility boundary inside the interval, and the table rejects it over the whole
-    interval. For at most ``max_points`` candidates of each kind per step that could win,
-    :meth:`batch` replaces the interpolated averages by a direct solve at the exact voltage ("solve
-    the cycle where it is needed", design.md). Everything else comes from the table.
-
-    Parameters
-    ----------
-    table : VoltageTable
-    solve : callable
-        ``solve(point, voltage_V) -> CycleAverages``.
-    margin : float
-        Relative margin ``|L - W| <= margin*W``; also the score window of "nearly the best". [-]
-    max_points : int
-        Most candidates re-solved per step.
-    """
-
-    def __init__(self, table: VoltageTable, solve: Solver, margin: float = 0.01,
-                 max_points: int = 3):
-        self.table = table
-        self._solve = solve
-        self.margin = float(margin)
-        self.max_points = int(max_points)
-        self.n_direct = 0
-        self._fixed: dict[tuple[Hashable, float], CycleAverages] = {}
-
-    @property
-    def n_solves(self) -> int:
-        return self.table.n_solves + self.n_direct
-
-    def __call__(self, key: Hashable, point: Mapping[str, float], voltage_V: float) -> CycleAverages:
-        hit = self._fixed.get((key, voltage_V))
-        return hit if hit is not None else self.table(key, point, voltage_V)
-
-    def _marginal(self, vals, ok, c) -> np.ndarray:
-        m, W = self.margin, abs(c.weight_N)
-        lift, st = vals["lift_N"], vals["strouhal"]
-        adm = ok & np.isfinite(lift) & (st >= c.strouhal_min) & (st <= c.strouhal_max)
-        if c.require_thrust:
-            adm &= vals["thrust_N"] >= vals["drag_N"]
-        near = adm & (np.abs(lift - W) <= m * W)
-        if not near.any():
-            return np.zeros(0, dtype=int)
-        if c.objective == "max_lift":
-            # only if it could be the argmax: lift within the window of the best admissible lift
-            near &= lift >= np.max(lift[adm]) - 2 * m * W
-            order = np.argsort(-lift, kind="stable")
-        else:
-            power = vals["mean_power_W"]
-            feas = adm & (lift >= W)
-            if feas.any():
-                near &= power <= np.min(power[feas]) * (1 + m)
-            order = np.argsort(power, kind="stable")
-        return np.array([i for i in order if near[i]][: self.max_points], dtype=int)
-
-    def _uncertain(self, space, voltage_V, vals, ok, c) -> np.ndarray:
-        """Candidates feasible at one bracketing node only, that would win if feasible."""
-        x = voltage_V / self.table.dV
-        j = math.floor(x)
-        if x - j < 1e-9:
-            return np.zeros(0, dtype=int)
-        mixed = self.table._dense(space, j)[1] ^ self.table._dense(space, j + 1)[1]
-        if not mixed.any():
-            return np.zeros(0, dtype=int)
-        lift, st = vals["lift_N"], vals["strouhal"]
-        crit = np.isfinite(lift) & (st >= c.strouhal_min) & (st <= c.strouhal_max)
-        if c.require_thrust:
-            crit &= vals["thrust_N"] >= vals["drag_N"]
-        if c.objective == "max_lift":
-            score = lift - c.weight_N
-        else:
-            score = np.where(lift >= c.weight_N, -vals["mean_power_W"], -np.inf)
-        certain = np.where(crit & ok, score, -np.inf)
-        best = np.max(certain)
-        window = self.margin * (abs(c.weight_N) if c.objective == "max_lift"
-                                else np.nanmax(np.abs(vals["mean_power_W"])))
-        cand = mixed & crit & np.isfinite(score) & (score >= best - window)
-        order = np.argsort(-score, kind="stable")
-        return np.array([i for i in order if cand[i]][: self.max_points], dtype=int)
-
-    def batch(self, space, voltage_V: float, constraints=None):
-        vals, ok = self.table.batch(space, voltage_V)
-        if constraints is None or self.margin <= 0:
-            return vals, ok
-        idx = np.union1d(self._marginal(vals, ok, constraints),
-                         self._uncertain(space, voltage_V, vals, ok, constraints)).astype(int)
-        if idx.size == 0:
-            return vals, ok
-        vals = {k: v.copy() for k, v in vals.items()}
-        ok = ok.copy()
-        self._fixed = {kv: a for kv, a in self._fixed.items() if kv[1] == voltage_V}
-        for i in idx:
-            key = space.keys[i]
-            a = self._fixed.get((key, voltage_V))
-            if a is None:
-                a = self._solve(space.point(key), voltage_V)
-                self.n_direct += 1
-                self._fixed[(key, voltage_V)] = a
-            for name in _NUMERIC:
-                vals[name][i] = getattr(a, name)
-            ok[i] = a.feasible and a.converged
-        return vals, ok
-
-
-def interpolation_error(solve: Solver, points: list[Mapping[str, float]], voltages_V,
-                        voltage_step_V: float) -> dict[str, float]:
-    """Largest relative error of the table at mid-node voltages, per average.
-
-    Parameters
-    ----------
-    solve : callable
-        ``solve(point, voltage_V) -> CycleAverages``.
-    points : list of dict
-        Trim points to test.
-    voltages_V : array_like
-        Voltages at which to compare (typically mid-node). [V]
-    voltage_step_V : float
-        Node spacing of the table. [V]
-
-    Returns
-    -------
-    dict
-        ``{average name: max |table - direct| / max(|direct|, tiny)}`` over the feasible pairs.
-    """
-    table = VoltageTable(solve, voltage_step_V)
-    worst = {name: 0.0 for name in ("lift_N", "mean_current_A", "mean_power_W", "strouhal")}
-    for k, p in enumerate(points):
-        for v in np.atleast_1d(voltages_V):
-            ref = solve(p, float(v))
-            est = table(k, p, float(v))
-            if not (ref.feasible and est.feasible):
-                continue
-            for name in worst:
-                r = getattr(ref, name)
-                worst[name] = max(worst[name], abs(getattr(est, name) - r) / max(abs(r), 1e-9))
-    return worst
+            hit = self._memo[key] = self._solve(point, voltage_V)
+        return hit

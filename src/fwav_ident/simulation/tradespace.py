@@ -1,11 +1,12 @@
 """The wing x battery trade space of seed 000 (S0:L86-120): cases, cycle tables and the summary.
 
 A *case* is one wing, one rated capacity and one objective (``max_lift`` or ``endurance``). Its
-mission (:mod:`fwav_ident.simulation.mission`) reads cycle averages from a per-wing voltage table
-(:class:`~fwav_ident.simulation.cyclecache.VoltageTable`) that holds every trim-lattice point at
-every voltage node: a flapping cycle depends on the wing, the trim point and the voltage only, not
-on the battery capacity or the objective, so the 30 cases of a wing share one table. The direct
-path solves the cycle at the exact voltage instead.
+mission (:mod:`fwav_ident.simulation.mission`) reads cycle averages from a per-wing table
+(:class:`~fwav_ident.simulation.bandtable.BandwidthTable`): one reference cycle per trim-lattice
+point, exact at every voltage where its servo is unsaturated, and voltage nodes below that. A
+flapping cycle depends on the wing, the trim point and the voltage only, not on the battery
+capacity or the objective, so the 30 cases of a wing share one table. The direct path solves the
+cycle at the exact voltage instead.
 
 Everything here is pure computation on already-loaded parameters and configuration;
 :mod:`fwav_ident.pipeline.vehicle` does the file I/O.
@@ -19,8 +20,6 @@ spec/equations.md sections 8-11; spec/models.md section 5; design.md "Two time s
 from __future__ import annotations
 
 import dataclasses
-import itertools
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -31,12 +30,11 @@ import pandas as pd
 from fwav_ident.models import battery
 from fwav_ident.models.battery_mass import battery_weight
 from fwav_ident.models.wing import Wing, empty_weight_N, wing_from_config
+from fwav_ident.simulation.bandtable import BandwidthTable
 from fwav_ident.simulation.cycle import CycleInput, cycle_options_from_config, solve_cycle
 from fwav_ident.simulation.cyclecache import (
     CycleAverages,
     DirectEvaluator,
-    RefinedTable,
-    VoltageTable,
     averages_from_result,
 )
 from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_mission
@@ -119,40 +117,58 @@ class Context:
         return float(self.mission.get("voltage_step_V", 0.3))
 
 
-def make_solver(ctx: Context, wing: Wing, **option_overrides):
-    """``solve(point, voltage_V) -> CycleAverages`` with the fitted servo and geartrain."""
+def make_result_solver(ctx: Context, wing: Wing, **option_overrides):
+    """``solve(point, voltage_V) -> CycleResult`` with the fitted servo and geartrain."""
     opt = ctx.cycle_options(**option_overrides)
 
-    def solve(point: Mapping[str, float], voltage_V: float) -> CycleAverages:
+    def solve(point: Mapping[str, float], voltage_V: float):
         # a diverging cycle overflows inside the strip model; it comes back non-finite or
         # unconverged and the trim rejects it, so the floating-point warnings are silenced here
         with np.errstate(all="ignore"):
-            res = solve_cycle(CycleInput(voltage_V=float(voltage_V), **point), wing,
-                              dict(ctx.servo), dict(ctx.geartrain), opt)
-            return averages_from_result(res, ctx.K2)
+            return solve_cycle(CycleInput(voltage_V=float(voltage_V), **point), wing,
+                               dict(ctx.servo), dict(ctx.geartrain), opt)
 
     return solve
 
 
-def table_nodes(ctx: Context) -> list[int]:
-    """Voltage nodes covering the cutoff (one node below) to the full-charge open-circuit voltage."""
+def make_solver(ctx: Context, wing: Wing, **option_overrides):
+    """``solve(point, voltage_V) -> CycleAverages`` with the fitted servo and geartrain."""
+    solve_result = make_result_solver(ctx, wing, **option_overrides)
+
+    def solve(point: Mapping[str, float], voltage_V: float) -> CycleAverages:
+        return averages_from_result(solve_result(point, voltage_V), ctx.K2)
+
+    return solve
+
+
+def voltage_range(ctx: Context) -> tuple[float, float]:
+    """``(cutoff, full-charge open-circuit voltage)`` of the pack. [V]"""
     ocv = {k: v for k, v in ctx.battery.items() if k.startswith("ocv_")}
     v_max = ctx.n_s * float(battery.open_circuit_voltage(1.0, **ocv))
-    v_min = ctx.n_s * float(ctx.mission.get("cutoff_V_per_cell", 3.0))
-    dv = ctx.voltage_step_V
-    return list(range(math.floor(v_min / dv) - 1, math.ceil(v_max / dv) + 1))
+    return ctx.n_s * float(ctx.mission.get("cutoff_V_per_cell", 3.0)), v_max
+
+
+def new_table(ctx: Context, wing: Wing, trims: bool = True, **option_overrides) -> BandwidthTable:
+    """An empty fast-path table of one wing: reference cycles at the full-charge voltage.
+
+    ``trims``: the table serves trims with the mission's Strouhal bounds and thrust condition
+    (nodes below the admissible set are not solved); ``False`` for the bench, which has neither.
+    """
+    c = ctx.constraints("max_lift", 0.0)
+    return BandwidthTable(make_result_solver(ctx, wing, **option_overrides), ctx.K2, ctx.servo,
+                          reference_V=voltage_range(ctx)[1], voltage_step_V=ctx.voltage_step_V,
+                          admissible_floor=(c.strouhal_min, c.require_thrust) if trims else None)
 
 
 def lattice(space: TrimSpace) -> list[tuple[tuple[int, ...], dict[str, float]]]:
     """Every (key, point) of the trim lattice."""
-    axes = [range(v.n_max + 1) for v in space.variables]
-    return [(k, space.point(k)) for k in itertools.product(*axes)]
+    return [(k, space.point(k)) for k in space.keys]
 
 
-def build_table(ctx: Context, wing_name: str) -> VoltageTable:
-    """Solve the cycle at every lattice point and voltage node of one wing (the fast path's table)."""
-    table = VoltageTable(make_solver(ctx, ctx.wing(wing_name)), ctx.voltage_step_V)
-    table.fill(lattice(ctx.space), table_nodes(ctx))
+def build_table(ctx: Context, wing_name: str) -> BandwidthTable:
+    """The fast path's table of one wing, filled down to one node step below the cutoff."""
+    table = new_table(ctx, ctx.wing(wing_name))
+    table.fill(lattice(ctx.space), voltage_range(ctx)[0] - ctx.voltage_step_V)
     return table
 
 
@@ -169,25 +185,21 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
     objective : str
         ``max_lift`` or ``endurance``.
     evaluator : callable, optional
-        The cycle evaluator (a :class:`VoltageTable` for the fast path); by default the direct
-        path (a cycle solved in every step and trim iteration).
+        The cycle evaluator (a :class:`~fwav_ident.simulation.bandtable.BandwidthTable` for the
+        fast path); by default the direct path (a cycle solved in every step and trim iteration).
     max_time_s : float, optional
         Truncate the mission (tests, benchmarks). [s]
     """
     weight = ctx.weight_N(wing_name, capacity_mAh)
     if evaluator is None:
         evaluator = DirectEvaluator(make_solver(ctx, ctx.wing(wing_name)))
-    elif isinstance(evaluator, VoltageTable) and float(ctx.mission.get("refine_margin", 0.0)) > 0:
-        evaluator = RefinedTable(evaluator, make_solver(ctx, ctx.wing(wing_name)),
-                                 float(ctx.mission["refine_margin"]))
     res = run_mission(evaluator, ctx.pack(capacity_mAh), ctx.space,
                       ctx.constraints(objective, weight), ctx.settings(max_time_s=max_time_s))
     return {"wing": wing_name, "capacity_mAh": int(capacity_mAh), "objective": objective,
             **res.summary(weight), "first_grounded_s": res.first_grounded_s,
             "end_reason": res.end_reason, "n_steps": res.n_steps,
             "n_evaluations": res.n_evaluations, "cycle_solves": getattr(evaluator, "n_solves", None),
-            "direct_solves": getattr(evaluator, "n_direct", None),
-            "wall_time_s": res.wall_time_s, "initial_trim": res.initial_trim,
+                        "wall_time_s": res.wall_time_s, "initial_trim": res.initial_trim,
             "history": res.history}
 
 
@@ -259,11 +271,10 @@ def bench_mission(ctx: Context, wing_name: str, capacity_mAh: float) -> dict[str
              "flap_frequency_Hz": float(b.get("flap_frequency_Hz", 4.0)),
              "amplitude_rad": float(b.get("amplitude_rad", 0.436)),
              "mean_angle_rad": float(b.get("mean_angle_rad", 0.0))}
-    # structure: "rigid" by default, because the FD structure diverges at zero airspeed in the
-    # present cycle solver (non-finite loads); config mission.bench.structure selects another
-    table = VoltageTable(make_solver(ctx, ctx.wing(wing_name), mode="bench",
-                                     structure=str(b.get("structure", "rigid"))),
-                         ctx.voltage_step_V / 3)
+    # structure: "rigid" by default, because the flexible structures (fd and bvp) diverge at zero
+    # airspeed in the present cycle solver; config mission.bench.structure selects another
+    table = new_table(ctx, ctx.wing(wing_name), trims=False, mode="bench",
+                      structure=str(b.get("structure", "rigid")))
     res = run_mission(table, ctx.pack(capacity_mAh), ctx.space, ctx.constraints("max_lift", 0.0),
                       ctx.settings(bench=True), bench_point=point)
     i = np.asarray(res.history["mean_current_A"], dtype=float)

@@ -1,0 +1,339 @@
+"""The fast path's cycle table: exact above each trim point's saturation voltage, tabulated below.
+
+The flapping cycle depends on the battery voltage only through the servo bandwidth (eqs. 1, 27,
+28) and the geartrain term ``P_acc/V`` of the current. While the servo follows its command
+(unsaturated) the whole converged cycle is the same at every voltage, so one solve per trim point
+gives its averages *exactly* at every voltage above the point's saturation voltage ``V_sat``
+(:func:`fwav_ident.simulation.cycle.saturation_voltage`), with the current recomputed from the
+stored cycle arrays (``i_k(V) = base_k + n_servos*P_acc,k/V``). Only below ``V_sat``, where the
+servo saturates and the amplitude falls, is the cycle solved at voltage nodes
+``V_sat - m*dV`` (``m = 1, 2, ...``) and every average interpolated linearly between the two
+bracketing nodes; the node at ``V_sat`` is the exact unsaturated cycle, so the kink of the averages
+at the onset of saturation is a node and not interpolated across.
+
+Where a point is feasible at one bracketing node and infeasible at the other (stall, amplitude
+below the minimum, unconverged), the interval is bisected towards the boundary until it is at most
+``min_step_V`` wide; a candidate is feasible only if both bracketing nodes are. The nodes of an
+interval are always the same dyadic points, so the table's answer at a voltage does not depend on
+the order of the calls.
+
+Stated error: zero (the cycle solver's convergence tolerance) above ``V_sat``; below it the linear
+interpolation error of the saturated averages over one node interval, which
+``benchmarks/bench_vehicle.py`` measures against direct solves (tenths of a percent in lift,
+up to about 1 % in current at ``dV = 0.3 V``, of the order of the solver's own convergence noise
+there).
+
+References
+----------
+design.md "Two time scales"; models.md section 5; seed 000 eqs. (1), (27), (28).
+"""
+
+from __future__ import annotations
+
+import bisect
+from collections.abc import Callable, Hashable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from fwav_ident.simulation.cycle import saturation_voltage
+from fwav_ident.simulation.cyclecache import (
+    _NUMERIC,
+    CycleAverages,
+    averages_from_result,
+    interpolate,
+)
+
+ResultSolver = Callable[[Mapping[str, float], float], Any]
+
+
+@dataclass
+class _Point:
+    """One trim point: the reference cycle and its saturated voltage nodes (ascending)."""
+
+    v_sat: float                      # exact at V >= v_sat; inf if the reference saturates
+    ref: CycleAverages                # reference cycle (averages at its own voltage)
+    base: np.ndarray | None           # voltage-independent pack current over the cycle [A]
+    pacc: np.ndarray | None           # n_servos * P_acc over the cycle [W]
+    anchor: float                     # top node voltage (v_sat, or the reference voltage)
+    volts: list[float] = field(default_factory=list)
+    nodes: list[CycleAverages] = field(default_factory=list)
+    n_grid: int = 0                   # grid nodes anchor - m*dV solved so far (m = 1..n_grid)
+
+
+def _exact(p: _Point, v: float, K2: float) -> CycleAverages:
+    """The unsaturated reference cycle with its current taken at voltage ``v``."""
+    i = p.base + p.pacc / v
+    mean_i = float(np.mean(i))
+    r = p.ref
+    return CycleAverages(lift_N=r.lift_N, thrust_N=r.thrust_N, drag_N=r.drag_N,
+                         mean_current_A=mean_i, mean_current_sq_A2=float(np.mean(i * i)),
+                         rate_moment=float(np.mean(np.sign(i) * np.abs(i) ** K2)), K2=K2,
+                         mean_power_W=v * mean_i, strouhal=r.strouhal,
+                         achieved_amplitude_rad=r.achieved_amplitude_rad,
+                         torque_peak_Nm=r.torque_peak_Nm, feasible=r.feasible,
+                         converged=r.converged)
+
+
+class BandwidthTable:
+    """Cycle averages, exact where the servo is unsaturated and tabulated where it saturates.
+
+    Parameters
+    ----------
+    solve : callable
+        ``solve(point, voltage_V) -> CycleResult`` (the full result: its current and
+        acceleration-power arrays are needed).
+    K2 : float
+        Rate exponent of the battery fit. [-]
+    servo : dict
+        Bandwidth coefficients ``a0, a1, b0, b1``.
+    reference_V : float
+        Voltage of the reference solve; the highest voltage of the mission (full-charge
+        open-circuit voltage). [V]
+    voltage_step_V : float
+        Node spacing ``dV`` below ``V_sat``. [V]
+    min_step_V : float, optional
+        Width to which a feasibility boundary is bisected (default ``dV/8``). [V]
+    admissible_floor : tuple (float, bool), optional
+        ``(St_min, require_thrust)`` of the trims the table serves. Below a saturated node whose
+        Strouhal number is under ``St_min`` (or whose thrust is short of the drag by more than
+        ``thrust_margin_N``, if thrust is required) no further node is solved: the achieved
+        amplitude, hence ``St``, and the thrust only fall as the voltage falls (the servo's
+        bandwidth shrinks), so every lower voltage is inadmissible too, and the table returns
+        that node there. ``None`` solves every node.
+    thrust_margin_N : float, optional
+        Margin of the thrust criterion, against the cycle solver's convergence noise. [N]
+
+    Notes
+    -----
+    The call signature is that of every evaluator (``table(key, point, voltage_V)``), plus
+    :meth:`batch` for the vectorised exhaustive trim. ``n_solves`` counts cycle solves.
+    """
+
+    def __init__(self, solve: ResultSolver, K2: float, servo: Mapping[str, float],
+                 reference_V: float, voltage_step_V: float, min_step_V: float | None = None,
+                 admissible_floor: tuple[float, bool] | None = None, thrust_margin_N: float = 0.005):
+        if not voltage_step_V > 0 or not reference_V > 0:
+            raise ValueError(f"BandwidthTable: voltage_step_V ({voltage_step_V!r}) and reference_V "
+                             f"({reference_V!r}) must be > 0 [V]")
+        self._solve = solve
+        self.K2 = float(K2)
+        self.servo = {k: float(servo[k]) for k in ("a0", "a1", "b0", "b1")}
+        self.reference_V = float(reference_V)
+        self.dV = float(voltage_step_V)
+        self.min_step_V = float(min_step_V if min_step_V is not None else voltage_step_V / 8)
+        self.admissible_floor = (None if admissible_floor is None else
+                                 (float(admissible_floor[0]), bool(admissible_floor[1])))
+        self.thrust_margin_N = float(thrust_margin_N)
+        self._points: dict[Hashable, _Point] = {}
+        self._stacks: dict = {}
+        self.n_solves = 0
+        self.n_calls = 0
+
+    # ---- construction -------------------------------------------------------------------
+    def _cycle(self, point: Mapping[str, float], v: float) -> Any:
+        self.n_solves += 1
+        return self._solve(point, v)
+
+    def entry(self, key: Hashable, point: Mapping[str, float]) -> _Point:
+        """The point's table entry; its reference cycle is solved on first use."""
+        p = self._points.get(key)
+        if p is None:
+            res = self._cycle(point, self.reference_V)
+            ref = averages_from_result(res, self.K2)
+            v_sat = saturation_voltage(res, self.servo) if ref.feasible else float("nan")
+            if np.isfinite(v_sat):
+                n = int(res.info.get("n_servos", 2))
+                pacc = n * np.asarray(res.acceleration_power_W, dtype=float)
+                base = np.asarray(res.current_A, dtype=float) - pacc / self.reference_V
+                p = _Point(v_sat=v_sat, ref=ref, base=base, pacc=pacc, anchor=v_sat)
+                p.volts, p.nodes = [v_sat], [_exact(p, v_sat, self.K2)]
+            else:
+                p = _Point(v_sat=float("inf"), ref=ref, base=None, pacc=None,
+                           anchor=self.reference_V, volts=[self.reference_V], nodes=[ref])
+            self._points[key] = p
+            self._stacks.clear()
+        return p
+
+    def _insert(self, p: _Point, point: Mapping[str, float], v: float) -> None:
+        a = averages_from_result(self._cycle(point, v), self.K2)
+        j = bisect.bisect_left(p.volts, v)
+        p.volts.insert(j, v)
+        p.nodes.insert(j, a)
+
+    def _out(self, a: CycleAverages) -> bool:
+        """A feasible saturated cycle already outside the admissible set for good: below
+        ``St_min`` or short of thrust (both only fall further as the voltage falls)."""
+        if self.admissible_floor is None or not (a.feasible and a.converged):
+            return False
+        st_min, require_thrust = self.admissible_floor
+        return bool(a.strouhal < st_min
+                    or (require_thrust and a.thrust_N - a.drag_N < -self.thrust_margin_N))
+
+    def _extend(self, p: _Point, point: Mapping[str, float], v: float) -> None:
+        """Solve grid nodes ``anchor - m*dV`` until one lies at or below ``v``, or until the
+        lowest node is out of the admissible set for good (:meth:`_out`)."""
+        while p.volts[0] > v and not self._out(p.nodes[0]):
+            p.n_grid += 1
+            self._insert(p, point, p.anchor - p.n_grid * self.dV)
+
+    def _bracket(self, p: _Point, point: Mapping[str, float], v: float) -> int:
+        """Index ``j`` with ``volts[j] <= v < volts[j+1]``, the feasibility boundary bisected."""
+        while True:
+            j = bisect.bisect_right(p.volts, v) - 1
+            if not self._mixed(p, j) or p.volts[j + 1] - p.volts[j] <= self.min_step_V * (1 + 1e-9):
+                return j
+            self._insert(p, point, 0.5 * (p.volts[j] + p.volts[j + 1]))
+
+    @staticmethod
+    def _mixed(p: _Point, j: int) -> bool:
+        """Feasible (and converged) at one end of node interval ``j`` only."""
+        lo, hi = p.nodes[j], p.nodes[j + 1]
+        return (lo.feasible and lo.converged) != (hi.feasible and hi.converged)
+
+    # ---- evaluation -----------------------------------------------------------------------
+    def __call__(self, key: Hashable, point: Mapping[str, float], voltage_V: float) -> CycleAverages:
+        self.n_calls += 1
+        p = self.entry(key, point)
+        v = float(voltage_V)
+        if v >= p.v_sat:
+            return _exact(p, v, self.K2)
+        if v >= p.anchor:
+            return p.nodes[-1]
+        self._extend(p, point, v)
+        if v < p.volts[0]:
+            return p.nodes[0]   # below a node that is out for good: inadmissible (see _out)
+        j = self._bracket(p, point, v)
+        v0, v1 = p.volts[j], p.volts[j + 1]
+        w = (v - v0) / (v1 - v0)
+        return p.nodes[j] if w < 1e-12 else interpolate(p.nodes[j], p.nodes[j + 1], w)
+
+    def _stack(self, space) -> tuple[list, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Arrays of the exact region of every point of ``space`` (rows in ``space.keys`` order)."""
+        s = self._stacks.get(space)
+        if s is None:
+            pts = [self.entry(k, space.point(k)) for k in space.keys]
+            n = max((len(p.base) for p in pts if p.base is not None), default=1)
+            v_sat = np.array([p.v_sat for p in pts])
+            base = np.array([p.base if p.base is not None else np.zeros(n) for p in pts])
+            pacc = np.array([p.pacc if p.pacc is not None else np.zeros(n) for p in pts])
+            ref = np.array([[getattr(p.ref, c) for c in _NUMERIC] for p in pts], dtype=float)
+            s = (pts, v_sat, base, pacc, ref)
+            self._stacks[space] = s
+        return s
+
+    def batch(self, space, voltage_V: float, constraints=None) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """Averages of every lattice point of ``space`` at ``voltage_V`` (``space.keys`` order).
+
+        Returns ``({average name: array}, ok)`` with ``ok`` feasible and converged; the same
+        numbers as calling the table point by point, the exact region vectorised.
+        ``constraints`` is accepted for the evaluator interface and unused.
+        """
+        pts, v_sat, base, pacc, ref = self._stack(space)
+        v = float(voltage_V)
+        vals = ref.copy()
+        ok = np.array([p.ref.feasible and p.ref.converged for p in pts], dtype=bool)
+        exact = v >= v_sat
+        if exact.any():
+            i = base[exact] + pacc[exact] / v
+            mean_i = i.mean(axis=1)
+            col = {c: n for n, c in enumerate(_NUMERIC)}
+            vals[exact, col["mean_current_A"]] = mean_i
+            vals[exact, col["mean_current_sq_A2"]] = (i * i).mean(axis=1)
+            vals[exact, col["rate_moment"]] = (np.sign(i) * np.abs(i) ** self.K2).mean(axis=1)
+            vals[exact, col["mean_power_W"]] = v * mean_i
+        for r in np.flatnonzero(~exact):
+            a = self(space.keys[r], space.point(space.keys[r]), v)
+            self.n_calls -= 1
+            vals[r] = [getattr(a, c) for c in _NUMERIC]
+            ok[r] = a.feasible and a.converged
+        return {c: vals[:, n] for n, c in enumerate(_NUMERIC)}, ok
+
+    # ---- filling and persistence -----------------------------------------------------------
+    def fill(self, keys_points, floor_V: float) -> int:
+        """Solve every reference and every node down to ``floor_V`` (feasibility boundaries
+        bisected), so that a saved table answers every mission voltage without solving."""
+        before = self.n_solves
+        for key, point in keys_points:
+            p = self.entry(key, point)
+            if floor_V >= p.anchor:
+                continue
+            self._extend(p, point, floor_V)   # stops early at a node that is out for good
+            j = 0
+            while j < len(p.volts) - 1:
+                if self._mixed(p, j) and p.volts[j + 1] - p.volts[j] > self.min_step_V * (1 + 1e-9):
+                    self._insert(p, point, 0.5 * (p.volts[j] + p.volts[j + 1]))
+                else:
+                    j += 1
+        return self.n_solves - before
+
+    def __len__(self) -> int:
+        """Stored cycles: one per point (reference or ``V_sat`` node) plus its saturated nodes."""
+        return sum(len(p.nodes) for p in self._points.values())
+
+    @property
+    def n_points(self) -> int:
+        """Trim points with a reference cycle."""
+        return len(self._points)
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """The table as arrays (integer lattice keys only), for ``numpy.savez``."""
+        keys = list(self._points)
+        pts = [self._points[k] for k in keys]
+        n = max((len(p.base) for p in pts if p.base is not None), default=1)
+        nodes = [(i, v, a) for i, p in enumerate(pts) for v, a in zip(p.volts, p.nodes, strict=True)]
+        return {
+            "keys": np.array(keys, dtype=np.int64),
+            "v_sat": np.array([p.v_sat for p in pts]), "anchor": np.array([p.anchor for p in pts]),
+            "n_grid": np.array([p.n_grid for p in pts], dtype=np.int64),
+            "ref": np.array([[getattr(p.ref, c) for c in _NUMERIC] for p in pts], dtype=float),
+            "ref_flags": np.array([[p.ref.feasible, p.ref.converged] for p in pts], dtype=bool),
+            "base": np.array([p.base if p.base is not None else np.full(n, np.nan) for p in pts]),
+            "pacc": np.array([p.pacc if p.pacc is not None else np.full(n, np.nan) for p in pts]),
+            "node_point": np.array([i for i, _, _ in nodes], dtype=np.int64),
+            "node_V": np.array([v for _, v, _ in nodes], dtype=float),
+            "node_values": np.array([[getattr(a, c) for c in _NUMERIC] for _, _, a in nodes], dtype=float),
+            "node_flags": np.array([[a.feasible, a.converged] for _, _, a in nodes], dtype=bool),
+            "scalars": np.array([self.K2, self.reference_V, self.dV, self.min_step_V,
+                                 self.thrust_margin_N]),
+            "admissible_floor": np.array([] if self.admissible_floor is None
+                                         else [self.admissible_floor[0], float(self.admissible_floor[1])]),
+            "servo": np.array([self.servo[k] for k in ("a0", "a1", "b0", "b1")]),
+            "columns": np.array(_NUMERIC),
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays: Mapping[str, np.ndarray], solve: ResultSolver | None = None) -> BandwidthTable:
+        """Rebuild a table saved with :meth:`to_arrays`; ``solve`` fills entries it lacks."""
+        cols = [str(c) for c in arrays["columns"]]
+        if cols != list(_NUMERIC):
+            raise ValueError(f"cycle table columns {cols}: expected {list(_NUMERIC)}")
+
+        def missing(point, voltage_V):
+            raise KeyError(f"cycle table has no entry for {dict(point)} at {voltage_V:.3f} V")
+
+        K2, ref_V, dV, min_V, margin_T = (float(x) for x in arrays["scalars"])
+        servo = dict(zip(("a0", "a1", "b0", "b1"), (float(x) for x in arrays["servo"]), strict=True))
+        floor = arrays["admissible_floor"]
+        table = cls(solve or missing, K2, servo, ref_V, dV, min_V,
+                    admissible_floor=(float(floor[0]), bool(floor[1])) if len(floor) else None,
+                    thrust_margin_N=margin_T)
+
+        def averages(values, flags):
+            return CycleAverages(K2=K2, feasible=bool(flags[0]), converged=bool(flags[1]),
+                                 **{c: float(x) for c, x in zip(_NUMERIC, values, strict=True)})
+
+        for i, key in enumerate(arrays["keys"]):
+            exact = np.isfinite(arrays["v_sat"][i])
+            table._points[tuple(int(k) for k in key)] = _Point(
+                v_sat=float(arrays["v_sat"][i]), ref=averages(arrays["ref"][i], arrays["ref_flags"][i]),
+                base=np.array(arrays["base"][i]) if exact else None,
+                pacc=np.array(arrays["pacc"][i]) if exact else None,
+                anchor=float(arrays["anchor"][i]), n_grid=int(arrays["n_grid"][i]))
+        points = list(table._points.values())
+        for i, v, vals, flags in zip(arrays["node_point"], arrays["node_V"], arrays["node_values"],
+                                     arrays["node_flags"], strict=True):
+            points[int(i)].volts.append(float(v))
+            points[int(i)].nodes.append(averages(vals, flags))
+        return table
