@@ -15,9 +15,10 @@ Each mission step of length ``dt``:
 In bench mode (models.md section 5) there is no forward speed, no trim and no Strouhal bound: the
 servos flap at the commanded frequency and amplitude and only the voltage cutoff ends the run.
 
-Whether the cycle averages come from a direct solve at every call or from the voltage table is
-decided by the evaluator handed in (:mod:`fwav_ident.simulation.cyclecache`); the marching is the
-same for both paths.
+Whether the cycle averages come from a direct solve at every call
+(:class:`~fwav_ident.simulation.cyclecache.DirectEvaluator`) or from the fast path's table
+(:class:`~fwav_ident.simulation.bandtable.BandwidthTable`) is decided by the evaluator handed in;
+the marching is the same for both paths.
 
 References
 ----------
@@ -189,7 +190,7 @@ def run_mission(evaluate: Evaluator, pack: BatterySpec, space: TrimSpace,
     Parameters
     ----------
     evaluate : callable
-        ``evaluate(key, point, voltage_V) -> CycleAverages`` (direct path or voltage table).
+        ``evaluate(key, point, voltage_V) -> CycleAverages`` (direct path or fast-path table).
     pack : BatterySpec
         The battery of the case.
     space : TrimSpace

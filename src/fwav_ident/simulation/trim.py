@@ -396,7 +396,7 @@ def trim(evaluate: Evaluator, space: TrimSpace, constraints: TrimConstraints, vo
     ----------
     evaluate : callable
         ``evaluate(key, point, voltage_V) -> CycleAverages`` (direct or tabulated, see
-        :mod:`fwav_ident.simulation.cyclecache`).
+        :mod:`fwav_ident.simulation.cyclecache`, :mod:`fwav_ident.simulation.bandtable`).
     space : TrimSpace
         Lattice of candidates.
     constraints : TrimConstraints
