@@ -124,3 +124,18 @@ def test_lift_deficiency_limits():
     F0, G0 = aero.lift_deficiency(0.2, 25.0, 0.0, 6.0)       # bench: k -> infinity
     assert F0 == pytest.approx(1.0 - c1)
     assert G0 == 0.0
+
+
+@pytest.mark.parametrize("axis_frac", [0.0, 0.25, 0.75])
+def test_pitch_rate_moves_three_quarter_chord_about_the_pitch_axis(axis_frac):
+    """Pure pitch rate about an axis at x_ea: the 3/4-chord normal velocity is (0.75 c - x_ea)
+    theta_dot; pitching about the 3/4-chord point itself induces none."""
+    c = np.array([0.2])
+    one, zero = np.ones((1, 1)), np.zeros((1, 1))
+    flow = aero.strip_inflow(h_dot=zero, h_ddot=zero, theta=0.1 * one, theta_dot=2.0 * one,
+                             theta_ddot=3.0 * one, theta_a=0.1, chord=c, airspeed=5.0, omega=0.0,
+                             aspect_ratio=6.0, alpha0=0.0, theta_bar=0.1,
+                             elastic_axis=axis_frac * c)
+    lever = (0.75 - axis_frac) * 0.2
+    assert flow["v_alpha"][0, 0] == pytest.approx(lever * 2.0, abs=1e-12)
+    assert flow["v_alpha_dot"][0, 0] == pytest.approx(lever * 3.0 + 5.0 * 2.0, abs=1e-12)

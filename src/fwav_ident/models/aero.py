@@ -186,13 +186,14 @@ def skin_friction_coefficient(reynolds):
 
 
 def strip_inflow(*, h_dot, h_ddot, theta, theta_dot, theta_ddot, theta_a, chord, airspeed,
-                 omega, aspect_ratio, alpha0, theta_bar):
+                 omega, aspect_ratio, alpha0, theta_bar, elastic_axis=0.0):
     """Relative flow at each strip from the motion (DeLaurier's kinematic terms).
 
     Parameters
     ----------
     h_dot, h_ddot : array_like
-        Plunge velocity and acceleration, positive downward. [m/s], [m/s^2]
+        Plunge velocity and acceleration of the pitch axis (the elastic axis), positive
+        downward. [m/s], [m/s^2]
     theta, theta_dot, theta_ddot : array_like
         Strip pitch relative to U and its rates. [rad], [rad/s], [rad/s^2]
     theta_a : float
@@ -209,6 +210,10 @@ def strip_inflow(*, h_dot, h_ddot, theta, theta_dot, theta_ddot, theta_a, chord,
         Zero-lift angle of the section (positive camber gives positive alpha0 here). [rad]
     theta_bar : float
         Mean chord pitch relative to the flapping axis. [rad]
+    elastic_axis : array_like, optional
+        Position of the pitch axis aft of the leading edge; the pitch rate moves the 3/4-chord
+        point with the lever ``0.75 c - elastic_axis`` (DeLaurier's ``0.75 c`` is the leading-edge
+        case). [m]
 
     Returns
     -------
@@ -224,8 +229,9 @@ def strip_inflow(*, h_dot, h_ddot, theta, theta_dot, theta_ddot, theta_a, chord,
     c = np.asarray(chord, dtype=float)
     rel = theta - theta_a
     cos_r, sin_r = np.cos(rel), np.sin(rel)
-    v_alpha = h_dot * cos_r + 0.75 * c * theta_dot + airspeed * (theta - theta_bar)
-    v_alpha_dot = (h_ddot * cos_r - h_dot * sin_r * theta_dot + 0.75 * c * theta_ddot
+    lever = 0.75 * c - np.asarray(elastic_axis, dtype=float)
+    v_alpha = h_dot * cos_r + lever * theta_dot + airspeed * (theta - theta_bar)
+    v_alpha_dot = (h_ddot * cos_r - h_dot * sin_r * theta_dot + lever * theta_ddot
                    + airspeed * theta_dot)
     F, G_term = lift_deficiency(c, omega, airspeed, aspect_ratio)
     fin = aspect_ratio / (2.0 + aspect_ratio)

@@ -104,11 +104,12 @@ def linear_aero_coefficients(chord, elastic_axis, *, airspeed, reference_speed, 
     am = 0.25 * rho * np.pi * c**2
     z = np.zeros_like(c)
     U = airspeed
+    lever = 0.75 * c - np.asarray(elastic_axis, dtype=float)   # pitch axis to 3/4 chord
     P_w = np.stack([z, -cc, -am])
-    Q_w = np.stack([U * cc, 0.75 * c * cc + U * am, 0.5 * c * am])
+    Q_w = np.stack([U * cc, lever * cc + U * am, -e2 * am])
     P_th = np.stack([z, -e1 * cc, -e2 * am])
-    Q_th = np.stack([e1 * U * cc, e1 * 0.75 * c * cc + e2 * U * am - rho * np.pi * c**3 * U / 16,
-                     e2 * 0.5 * c * am - rho * np.pi * c**4 / 128])
+    Q_th = np.stack([e1 * U * cc, e1 * lever * cc + e2 * U * am - rho * np.pi * c**3 * U / 16,
+                     -e2 * e2 * am - rho * np.pi * c**4 / 128])
     return P_w, Q_w, P_th, Q_th
 
 

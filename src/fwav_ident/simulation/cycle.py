@@ -231,7 +231,7 @@ def _aero_cycle(phi, phi_dot, phi_ddot, defo, geo, wing, U, theta_a, omega, dt, 
                   theta_bar=wing.rigging_angle_rad)
     flow = aero.strip_inflow(h_dot=h_dot, h_ddot=h_ddot, theta=theta, theta_dot=defo["th_dot"],
                              theta_ddot=defo["th_ddot"], omega=omega,
-                             aspect_ratio=wing.aspect_ratio, **common)
+                             aspect_ratio=wing.aspect_ratio, elastic_axis=geo.x_ea, **common)
     a_dot = kinematics.periodic_derivative(flow["alpha_e"], dt)
     x = aero.gk_periodic(flow["alpha_e"], a_dot, flow["V_e"], geo.chord, dt,
                          aer["gk_a1_per_rad"], aer["gk_alpha_star_rad"], aer["gk_k1"],
