@@ -123,3 +123,8 @@ def test_published_table_has_the_predicted_items():
     row = df[df["quantity"] == "wing B capacity of max net lift"].iloc[0]
     assert row["ours"] == 1000 and row["paper"] == 1300
     assert df["assumption"].str.len().min() > 10
+    # a diverged (unconverged) bending cycle has no lift to compare
+    bending[1]["converged"] = False
+    again = published.comparison(ts, sweep, bending, bench, weights)
+    soft = again[again["quantity"] == "wing C lift, section modulus / 10"].iloc[0]
+    assert np.isnan(soft["ours"])

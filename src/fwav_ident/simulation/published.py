@@ -23,6 +23,9 @@ COLUMNS = ("item", "quantity", "unit", "paper", "ours", "ratio", "assumption")
 
 _GEOMETRY = ("wings A-D are our documented choice (S0 Table 1 not recovered, config/vehicle.yaml), "
              "so absolute lift and the capacity optimum move with span and chord")
+_TWIST = ("torsional stiffness GJ = 0.05 N m^2 (3 mm rod + 40 %) is not identified: the wing washes "
+          "out about 0.26 rad at the tip, and flight-point lift is 2.2/3.0/3.5 N at GJ 0.05/0.1/0.2 "
+          "(docs/vehicle-model.md)")
 _FITS = "servo/geartrain/battery from the fitted parameter files, not the paper's Appendix 2"
 _ST = "St bounds 0.3-0.4 enforced on the achieved amplitude (candidates outside rejected)"
 _MASS = "battery mass law 2 g + 0.055 g/mAh (equations.md 3.5, MEMORY) and empty weight 2.65 N with wing C"
@@ -99,8 +102,10 @@ def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str,
     rows.append(_row(13, "wing C Strouhal of maximum lift (full charge)", "-", 0.320, st_opt,
                      f"{_ST}; lift rises as St falls, so the optimum sits at the lower bound by construction"))
     rows.append(_row(13, "wing C maximum lift vs experimental 3.39 N", "N", 3.39, lift_opt,
-                     f"{_GEOMETRY}; trim lattice (0.5 m/s, 0.5 Hz) limits the optimum"))
-    by_f = {round(float(r["stiffness_factor"]), 6): float(r["lift_N"]) for r in bending}
+                     f"{_TWIST}; {_GEOMETRY}; trim lattice (0.5 m/s, 0.5 Hz) limits the optimum"))
+    # an unconverged cycle (a diverged structural iteration) has no lift to compare
+    by_f = {round(float(r["stiffness_factor"]), 6): float(r["lift_N"]) if r.get("converged", True)
+            else np.nan for r in bending}
     rows.append(_row(18, "wing C lift, section modulus / 10", "N", 3.36, by_f.get(0.1, np.nan),
                      "EI of a 3 mm CFRP rod (config/vehicle.yaml); FD structure; same trim point"))
     rows.append(_row(18, "wing C lift, material stiffness", "N", 3.23, by_f.get(1.0, np.nan),

@@ -310,6 +310,7 @@ def bending_cases(ctx: Context, evaluator, wing_name: str, capacity_mAh: float, 
                             dict(ctx.geartrain), ctx.cycle_options(structure="fd"))
         out.append({"stiffness_factor": float(f), "point": point, "voltage_V": v,
                     "lift_N": r.lift_N, "strouhal": r.strouhal, "feasible": r.feasible,
+                    "converged": r.converged,
                     "t_s": np.asarray(r.t_s), "y_m": None if r.bending_y_m is None
                     else np.asarray(r.bending_y_m),
                     "bending_m": None if r.bending is None else np.asarray(r.bending),
