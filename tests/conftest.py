@@ -27,3 +27,27 @@ def repo() -> Path:
 @pytest.fixture
 def realdata() -> Path:
     return REALDATA
+
+
+@pytest.fixture(scope="session")
+def vehicle_ctx():
+    """Vehicle context for the integration tests of the vehicle model: config/vehicle.yaml,
+    config/mission.yaml with the 20-point reduced trim lattice, and the synthetic lab's known
+    servo, geartrain and battery parameters (the fits recover them)."""
+    import copy
+
+    import yaml
+
+    from fwav_ident.simulation import tradespace
+    from fwav_ident.simulation.trim import REDUCED_TRIM
+    from fwav_ident.synth.discharge import TRUTH as battery
+    from fwav_ident.synth.dynamometer import TRUTH as servo
+    from fwav_ident.synth.geartrain import TRUTH as geartrain
+
+    def load(name):
+        return yaml.safe_load((REPO / "config" / name).read_text(encoding="utf-8"))
+
+    mission = copy.deepcopy(load("mission.yaml")["mission"])
+    mission["trim"] = copy.deepcopy(REDUCED_TRIM)
+    return tradespace.Context(servo=servo, geartrain=geartrain, battery=battery, n_s=2,
+                              vehicle=load("vehicle.yaml")["vehicle"], mission=mission)

@@ -1,40 +1,28 @@
 """The fast path's cycle table against direct solves of the real aeroelastic cycle.
 
 Wing C of config/vehicle.yaml, the mission's cycle options and the synthetic lab's known servo,
-geartrain and battery parameters; the 20-point reduced trim lattice.
+geartrain and battery parameters; the 20-point reduced trim lattice (the ``vehicle_ctx`` fixture
+of tests/conftest.py).
 """
 
 from __future__ import annotations
 
-import copy
-
 import numpy as np
 import pytest
-import yaml
 
-from conftest import REPO
 from fwav_ident.simulation import tradespace
 from fwav_ident.simulation.bandtable import BandwidthTable
 from fwav_ident.simulation.cycle import saturation_voltage
-from fwav_ident.simulation.trim import REDUCED_TRIM, TrimConstraints, trim
-from fwav_ident.synth.discharge import TRUTH as BATTERY
+from fwav_ident.simulation.trim import TrimConstraints, trim
 from fwav_ident.synth.dynamometer import TRUTH as SERVO
-from fwav_ident.synth.geartrain import TRUTH as GEARTRAIN
 
 #: Stated error of the saturated nodes (docs/mission.md): linear interpolation over dV = 0.3 V.
 SATURATED_TOL = {"lift_N": 0.005, "mean_current_A": 0.015, "strouhal": 0.01}
 
 
-def _yaml(name):
-    return yaml.safe_load((REPO / "config" / name).read_text(encoding="utf-8"))
-
-
 @pytest.fixture(scope="module")
-def ctx():
-    mission = copy.deepcopy(_yaml("mission.yaml")["mission"])
-    mission["trim"] = copy.deepcopy(REDUCED_TRIM)
-    return tradespace.Context(servo=SERVO, geartrain=GEARTRAIN, battery=BATTERY, n_s=2,
-                              vehicle=_yaml("vehicle.yaml")["vehicle"], mission=mission)
+def ctx(vehicle_ctx):
+    return vehicle_ctx
 
 
 @pytest.fixture(scope="module")

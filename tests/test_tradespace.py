@@ -18,10 +18,6 @@ import yaml
 from conftest import REPO
 from fwav_ident.models.battery_mass import battery_mass
 from fwav_ident.simulation import published, tradespace
-from fwav_ident.simulation.trim import REDUCED_TRIM
-from fwav_ident.synth.discharge import TRUTH as BATTERY
-from fwav_ident.synth.dynamometer import TRUTH as SERVO
-from fwav_ident.synth.geartrain import TRUTH as GEARTRAIN
 
 
 def load_yaml(name):
@@ -29,11 +25,8 @@ def load_yaml(name):
 
 
 @pytest.fixture(scope="module")
-def ctx():
-    mission = copy.deepcopy(load_yaml("mission.yaml")["mission"])
-    mission["trim"] = copy.deepcopy(REDUCED_TRIM)
-    return tradespace.Context(servo=SERVO, geartrain=GEARTRAIN, battery=BATTERY, n_s=2,
-                              vehicle=load_yaml("vehicle.yaml")["vehicle"], mission=mission)
+def ctx(vehicle_ctx):
+    return vehicle_ctx
 
 
 @pytest.fixture(scope="module")
