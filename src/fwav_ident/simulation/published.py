@@ -27,6 +27,10 @@ _TWIST = ("torsional stiffness GJ = 0.05 N m^2 (3 mm rod + 40 %) is not identifi
           "out about 0.26 rad at the tip, and flight-point lift is 2.2/3.0/3.5 N at GJ 0.05/0.1/0.2 "
           "(docs/vehicle-model.md)")
 _FITS = "servo/geartrain/battery from the fitted parameter files, not the paper's Appendix 2"
+_CAPACITY = ("the trimmed lift is a function of the pack voltage only and every pack passes through "
+             "the same voltages (the best lift comes late, near 6.6-6.8 V, where the saturated servo's "
+             "smaller stroke twists the wing less), so the best lift is the same for every capacity "
+             "and the net lift falls by the pack weight, 0.054 N per 100 mAh: the lightest pack wins")
 _ST = "St bounds 0.3-0.4 enforced on the achieved amplitude (candidates outside rejected)"
 _MASS = "battery mass law 2 g + 0.055 g/mAh (equations.md 3.5, MEMORY) and empty weight 2.65 N with wing C"
 
@@ -83,13 +87,13 @@ def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str,
                      lift_a, _GEOMETRY))
     lift_b, cap_b = _best(ts, "B", "max_lift", "max_net_lift_N")
     rows.append(_row(9, "wing B max instantaneous net lift", "N", 0.32, lift_b, f"{_GEOMETRY}; {_FITS}"))
-    rows.append(_row(9, "wing B capacity of max net lift", "mAh", 1300, cap_b, _MASS))
+    rows.append(_row(9, "wing B capacity of max net lift", "mAh", 1300, cap_b, f"{_CAPACITY}; {_MASS}"))
     end_b, cap_eb = _best(ts, "B", "endurance", "endurance_s")
     rows.append(_row(10, "wing B max endurance", "s", 777.3, end_b, f"{_FITS}; {_ST}"))
     rows.append(_row(10, "wing B capacity of max endurance", "mAh", 1400, cap_eb, _MASS))
     lift_c, cap_c = _best(ts, "C", "max_lift", "max_net_lift_N")
     rows.append(_row(11, "wing C max net lift", "N", 0.15, lift_c, _GEOMETRY))
-    rows.append(_row(11, "wing C capacity of max net lift", "mAh", 1000, cap_c, _MASS))
+    rows.append(_row(11, "wing C capacity of max net lift", "mAh", 1000, cap_c, f"{_CAPACITY}; {_MASS}"))
     end_c, cap_ec = _best(ts, "C", "endurance", "endurance_s")
     rows.append(_row(11, "wing C max endurance", "s", 280.3, end_c, f"{_FITS}; {_ST}"))
     rows.append(_row(11, "wing C capacity of max endurance", "mAh", 1300, cap_ec, _MASS))
