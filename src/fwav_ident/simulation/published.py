@@ -29,7 +29,7 @@ _TWIST = ("torsional stiffness GJ = 0.05 N m^2 (3 mm rod + 40 %) is not identifi
 _FITS = "servo/geartrain/battery from the fitted parameter files, not the paper's Appendix 2"
 _CAPACITY = ("the trimmed lift is a function of the pack voltage only and every pack passes through "
              "the same voltages (the best lift comes late, near 6.6-6.8 V, where the saturated servo's "
-             "smaller stroke twists the wing less), so the best lift is the same for every capacity "
+             "smaller stroke gives the flexible wing more lift), so the best lift is the same for every capacity "
              "and the net lift falls by the pack weight, 0.054 N per 100 mAh: the lightest pack wins")
 _ST = "St bounds 0.3-0.4 enforced on the achieved amplitude (candidates outside rejected)"
 _MASS = "battery mass law 2 g + 0.055 g/mAh (equations.md 3.5, MEMORY) and empty weight 2.65 N with wing C"
