@@ -20,7 +20,7 @@ Usage::
         [--cases B:400:max_lift,C:500:endurance] [--cores 2]
 
 ``--lattice reduced`` (default) runs the direct full missions on the 20-point lattice of
-tests/test_tradespace.py (the direct path on the 330-point production lattice takes ~8 s per
+tests/test_tradespace.py (the direct path on the 330-point production lattice takes 5-8 s per
 mission step); ``config`` uses config/mission.yaml's lattice.
 """
 
