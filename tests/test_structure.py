@@ -83,3 +83,30 @@ def test_fd_and_bvp_cycles_agree_within_one_percent():
     assert np.max(np.abs(fd.tip_deflection_m - bvp.tip_deflection_m)) < 0.01 * np.ptp(
         bvp.tip_deflection_m)
     assert fd.lift_N == pytest.approx(bvp.lift_N, rel=0.01)
+
+
+def test_pitch_speed_is_the_airspeed_in_flight_and_the_flapping_speed_on_the_bench():
+    assert structure.pitch_speed(5.0, 6.0) == 5.0
+    assert structure.pitch_speed(0.0, 4.6) == 4.6
+
+
+def test_fd_and_bvp_bench_cycles_converge_and_agree():
+    """Bench mode (U = 0): with ``U`` in its pitch terms the preconditioner had no aero pitch
+    stiffness or damping and the iteration diverged (map spectral radius 2.2 at the fixed point);
+    with the flapping speed both structures converge to the same feathering wing."""
+    wing = Wing("C", semispan_m=0.56, root_chord_m=0.26, tip_chord_m=0.148, mass_kg=0.0119,
+                EI_root_Nm2=0.477, GJ_Nm2=0.05)
+    inp = CycleInput(airspeed_m_s=0.0, body_angle_rad=0.0, flap_frequency_Hz=4.0,
+                     amplitude_rad=0.436, voltage_V=8.2)
+    out = {}
+    for kind in ("fd", "bvp"):
+        out[kind] = solve_cycle(inp, wing, SERVO, GEARTRAIN,
+                                {"structure": kind, "mode": "bench", "n_steps": 32,
+                                 "n_strips": 8, "tolerance": 1e-4})
+        assert out[kind].converged and not out[kind].info["diverged"]
+    fd, bvp = out["fd"], out["bvp"]
+    assert np.max(np.abs(fd.twist_tip_rad)) > 0.5            # the wing really feathers
+    assert np.max(np.abs(fd.twist_tip_rad)) == pytest.approx(
+        np.max(np.abs(bvp.twist_tip_rad)), rel=0.01)
+    assert fd.thrust_N == pytest.approx(bvp.thrust_N, rel=0.01)
+    assert fd.mean_current_A == pytest.approx(bvp.mean_current_A, rel=0.01)

@@ -66,6 +66,30 @@ def euler_bernoulli_tip_deflection(load_per_span, length, EI):
     return load_per_span * length**4 / (8.0 * EI)
 
 
+def pitch_speed(airspeed, reference_speed):
+    """Chordwise flow speed of the pitch terms of the load linearisation. [m/s]
+
+    ``U`` in flight. At ``U = 0`` (bench mode) a section still sees a chordwise flow, its own
+    flapping speed (``V_x = -h_dot sin(theta)`` in models/aero.py, ~ the plunge speed once the
+    section feathers), which carries the pitch stiffness and the pitch-rate damping (apparent
+    mass, ``M_a``) that ``U`` carries in flight; the linearisation then uses
+    ``reference_speed`` instead.
+
+    Parameters
+    ----------
+    airspeed : float
+        ``U``. [m/s]
+    reference_speed : float
+        ``max(U, typical flapping speed, 1 m/s)``. [m/s]
+
+    Returns
+    -------
+    float
+        ``U`` if ``U > 0``, else ``reference_speed``. [m/s]
+    """
+    return float(airspeed) if airspeed > 0 else float(reference_speed)
+
+
 def linear_aero_coefficients(chord, elastic_axis, *, airspeed, reference_speed, rho,
                              aspect_ratio):
     """Quasi-steady attached-flow linearisation of the strip loads in ``w`` and ``th``.
@@ -80,7 +104,8 @@ def linear_aero_coefficients(chord, elastic_axis, *, airspeed, reference_speed, 
     chord, elastic_axis : array_like
         Chord and elastic-axis position aft of the leading edge. [m]
     airspeed : float
-        ``U``. [m/s]
+        Chordwise speed of the pitch terms: ``U`` in flight, :func:`pitch_speed` at ``U = 0``.
+        [m/s]
     reference_speed : float
         Speed of the circulatory term (``max(U, typical flapping speed)``). [m/s]
     rho : float
@@ -144,6 +169,7 @@ class _Discretisation:
         self.airspeed = float(airspeed)
         flap_speed = 2 * np.pi * frequency * abs(amplitude) * 0.75 * wing.semispan_m
         self.reference_speed = max(self.airspeed, flap_speed, 1.0)
+        self.pitch_speed = pitch_speed(self.airspeed, self.reference_speed)
         self.rho = float(aero_constants.get("rho_kg_m3", 1.225))
         self.eta = wing.kelvin_voigt_s
         self.torsion_extra = np.zeros(self.n_s)
@@ -159,7 +185,7 @@ class _Discretisation:
         w = self.wing
         c = w.chord(y)
         m = w.mass_per_span(y)
-        coeffs = linear_aero_coefficients(c, w.elastic_axis_frac * c, airspeed=self.airspeed,
+        coeffs = linear_aero_coefficients(c, w.elastic_axis_frac * c, airspeed=self.pitch_speed,
                                           reference_speed=self.reference_speed, rho=self.rho,
                                           aspect_ratio=w.aspect_ratio)
         if np.any(self.torsion_extra):
@@ -444,7 +470,10 @@ class BVPSolver(_Discretisation):
         rh = np.fft.rfft(phi_ddot)
         pts = np.concatenate([self.edges, self.y_mid])
         vals = np.zeros((qh.shape[0], 2, pts.size), dtype=complex)
+        skip = _unresolved(n_t, qh.shape[0])
         for n in range(qh.shape[0]):
+            if skip[n]:
+                continue  # not carried by the response: left zero, no BVP to solve
             prev = self._previous_sol.get(n)
             old = None
             if prev is not None:
@@ -457,7 +486,6 @@ class BVPSolver(_Discretisation):
             vals[n, 0] = s[0] + 1j * s[6]
             vals[n, 1] = s[4] + 1j * s[10]
         Om = omega * np.arange(qh.shape[0])
-        vals[_unresolved(n_t, qh.shape[0])] = 0.0
         d1 = 1j * Om
         def series(k, factor=None):
             v = vals[:, k, :] if factor is None else factor[:, None] * vals[:, k, :]

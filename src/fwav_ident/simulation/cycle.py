@@ -262,7 +262,8 @@ def _torsion_stiffening(forces, geo, wing, U, aer):
     dx0 = 0.5 * aer["gk_a1_per_rad"] / np.cosh(
         aer["gk_a1_per_rad"] * (np.abs(forces["alpha_e"]) - aer["gk_alpha_star_rad"])) ** 2
     k_break = np.max(np.abs(forces["N_c"]) * aer["cp_k1"] * c * dx0, axis=0)
-    k_pre = arm * np.pi * aer["rho_kg_m3"] * c * geo.reference_speed * U * fin
+    u_pitch = structure.pitch_speed(U, geo.reference_speed)
+    k_pre = arm * np.pi * aer["rho_kg_m3"] * c * geo.reference_speed * u_pitch * fin
     return np.maximum(k_circ + k_break - k_pre, 0.0)
 
 
