@@ -57,7 +57,7 @@ mission:
     flap_frequency_Hz: 4.0      # the flight-test frequency, S0:L131 (bench command not printed)
     amplitude_rad: 0.436        # 50 deg stroke, S0:L108
     mean_angle_rad: 0.0
-    structure: rigid            # the FD structure diverges at zero airspeed (cycle solver issue)
+    structure: rigid            # fd converges but feathers ~80 deg at the tip (docs/vehicle-model.md)
 
   # ---- Fig. 13: lift vs Strouhal trim, wing C, full battery (S0:L104) ----
   strouhal_sweep:
