@@ -271,8 +271,8 @@ def bench_mission(ctx: Context, wing_name: str, capacity_mAh: float) -> dict[str
              "flap_frequency_Hz": float(b.get("flap_frequency_Hz", 4.0)),
              "amplitude_rad": float(b.get("amplitude_rad", 0.436)),
              "mean_angle_rad": float(b.get("mean_angle_rad", 0.0))}
-    # structure: "rigid" by default, because the flexible structures (fd and bvp) diverge at zero
-    # airspeed in the present cycle solver; config mission.bench.structure selects another
+    # structure: "rigid" by default, because the flexible structures feather to ~80 deg of tip
+    # twist at zero airspeed (docs/vehicle-model.md); config mission.bench.structure selects another
     table = new_table(ctx, ctx.wing(wing_name), trims=False, mode="bench",
                       structure=str(b.get("structure", "rigid")))
     res = run_mission(table, ctx.pack(capacity_mAh), ctx.space, ctx.constraints("max_lift", 0.0),
