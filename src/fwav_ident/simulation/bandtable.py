@@ -39,7 +39,7 @@ import numpy as np
 
 from fwav_ident.simulation.cycle import saturation_voltage
 from fwav_ident.simulation.cyclecache import (
-    _NUMERIC,
+    NUMERIC_FIELDS,
     CycleAverages,
     averages_from_result,
     interpolate,
@@ -218,7 +218,7 @@ class BandwidthTable:
             v_sat = np.array([p.v_sat for p in pts])
             base = np.array([p.base if p.base is not None else np.zeros(n) for p in pts])
             pacc = np.array([p.pacc if p.pacc is not None else np.zeros(n) for p in pts])
-            ref = np.array([[getattr(p.ref, c) for c in _NUMERIC] for p in pts], dtype=float)
+            ref = np.array([[getattr(p.ref, c) for c in NUMERIC_FIELDS] for p in pts], dtype=float)
             s = (pts, v_sat, base, pacc, ref)
             self._stacks[space] = s
         return s
@@ -238,7 +238,7 @@ class BandwidthTable:
         if exact.any():
             i = base[exact] + pacc[exact] / v
             mean_i = i.mean(axis=1)
-            col = {c: n for n, c in enumerate(_NUMERIC)}
+            col = {c: n for n, c in enumerate(NUMERIC_FIELDS)}
             vals[exact, col["mean_current_A"]] = mean_i
             vals[exact, col["mean_current_sq_A2"]] = (i * i).mean(axis=1)
             vals[exact, col["rate_moment"]] = (np.sign(i) * np.abs(i) ** self.K2).mean(axis=1)
@@ -246,9 +246,9 @@ class BandwidthTable:
         for r in np.flatnonzero(~exact):
             a = self(space.keys[r], space.point(space.keys[r]), v)
             self.n_calls -= 1
-            vals[r] = [getattr(a, c) for c in _NUMERIC]
+            vals[r] = [getattr(a, c) for c in NUMERIC_FIELDS]
             ok[r] = a.feasible and a.converged
-        return {c: vals[:, n] for n, c in enumerate(_NUMERIC)}, ok
+        return {c: vals[:, n] for n, c in enumerate(NUMERIC_FIELDS)}, ok
 
     # ---- filling and persistence -----------------------------------------------------------
     def fill(self, keys_points, floor_V: float) -> int:
@@ -287,28 +287,28 @@ class BandwidthTable:
             "keys": np.array(keys, dtype=np.int64),
             "v_sat": np.array([p.v_sat for p in pts]), "anchor": np.array([p.anchor for p in pts]),
             "n_grid": np.array([p.n_grid for p in pts], dtype=np.int64),
-            "ref": np.array([[getattr(p.ref, c) for c in _NUMERIC] for p in pts], dtype=float),
+            "ref": np.array([[getattr(p.ref, c) for c in NUMERIC_FIELDS] for p in pts], dtype=float),
             "ref_flags": np.array([[p.ref.feasible, p.ref.converged] for p in pts], dtype=bool),
             "base": np.array([p.base if p.base is not None else np.full(n, np.nan) for p in pts]),
             "pacc": np.array([p.pacc if p.pacc is not None else np.full(n, np.nan) for p in pts]),
             "node_point": np.array([i for i, _, _ in nodes], dtype=np.int64),
             "node_V": np.array([v for _, v, _ in nodes], dtype=float),
-            "node_values": np.array([[getattr(a, c) for c in _NUMERIC] for _, _, a in nodes], dtype=float),
+            "node_values": np.array([[getattr(a, c) for c in NUMERIC_FIELDS] for _, _, a in nodes], dtype=float),
             "node_flags": np.array([[a.feasible, a.converged] for _, _, a in nodes], dtype=bool),
             "scalars": np.array([self.K2, self.reference_V, self.dV, self.min_step_V,
                                  self.thrust_margin_N]),
             "admissible_floor": np.array([] if self.admissible_floor is None
                                          else [self.admissible_floor[0], float(self.admissible_floor[1])]),
             "servo": np.array([self.servo[k] for k in ("a0", "a1", "b0", "b1")]),
-            "columns": np.array(_NUMERIC),
+            "columns": np.array(NUMERIC_FIELDS),
         }
 
     @classmethod
     def from_arrays(cls, arrays: Mapping[str, np.ndarray], solve: ResultSolver | None = None) -> BandwidthTable:
         """Rebuild a table saved with :meth:`to_arrays`; ``solve`` fills entries it lacks."""
         cols = [str(c) for c in arrays["columns"]]
-        if cols != list(_NUMERIC):
-            raise ValueError(f"cycle table columns {cols}: expected {list(_NUMERIC)}")
+        if cols != list(NUMERIC_FIELDS):
+            raise ValueError(f"cycle table columns {cols}: expected {list(NUMERIC_FIELDS)}")
 
         def missing(point, voltage_V):
             raise KeyError(f"cycle table has no entry for {dict(point)} at {voltage_V:.3f} V")
@@ -322,7 +322,7 @@ class BandwidthTable:
 
         def averages(values, flags):
             return CycleAverages(K2=K2, feasible=bool(flags[0]), converged=bool(flags[1]),
-                                 **{c: float(x) for c, x in zip(_NUMERIC, values, strict=True)})
+                                 **{c: float(x) for c, x in zip(NUMERIC_FIELDS, values, strict=True)})
 
         for i, key in enumerate(arrays["keys"]):
             exact = np.isfinite(arrays["v_sat"][i])

@@ -27,9 +27,11 @@ from typing import Any
 
 import numpy as np
 
-#: Averages interpolated linearly in voltage by the table.
-_NUMERIC = ("lift_N", "thrust_N", "drag_N", "mean_current_A", "mean_current_sq_A2",
-            "rate_moment", "mean_power_W", "strouhal", "achieved_amplitude_rad", "torque_peak_Nm")
+#: The numeric averages of :class:`CycleAverages` (interpolated between voltage nodes, stored in
+#: tables).
+NUMERIC_FIELDS = ("lift_N", "thrust_N", "drag_N", "mean_current_A", "mean_current_sq_A2",
+                  "rate_moment", "mean_power_W", "strouhal", "achieved_amplitude_rad",
+                  "torque_peak_Nm")
 
 
 @dataclass(frozen=True)
@@ -148,7 +150,7 @@ def averages_from_result(result: Any, K2: float) -> CycleAverages:
 
 def interpolate(a: CycleAverages, b: CycleAverages, w: float) -> CycleAverages:
     """Linear interpolation ``(1-w)*a + w*b`` of every average; flags must hold at both ends."""
-    vals = {name: (1.0 - w) * getattr(a, name) + w * getattr(b, name) for name in _NUMERIC}
+    vals = {name: (1.0 - w) * getattr(a, name) + w * getattr(b, name) for name in NUMERIC_FIELDS}
     return CycleAverages(K2=a.K2, feasible=a.feasible and b.feasible,
                          converged=a.converged and b.converged, **vals)
 

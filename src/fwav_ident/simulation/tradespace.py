@@ -199,7 +199,7 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
             **res.summary(weight), "first_grounded_s": res.first_grounded_s,
             "end_reason": res.end_reason, "n_steps": res.n_steps,
             "n_evaluations": res.n_evaluations, "cycle_solves": getattr(evaluator, "n_solves", None),
-                        "wall_time_s": res.wall_time_s, "initial_trim": res.initial_trim,
+            "wall_time_s": res.wall_time_s, "initial_trim": res.initial_trim,
             "history": res.history}
 
 
