@@ -195,6 +195,9 @@ class BandwidthTable:
     # ---- evaluation -----------------------------------------------------------------------
     def __call__(self, key: Hashable, point: Mapping[str, float], voltage_V: float) -> CycleAverages:
         self.n_calls += 1
+        return self._lookup(key, point, voltage_V)
+
+    def _lookup(self, key: Hashable, point: Mapping[str, float], voltage_V: float) -> CycleAverages:
         p = self.entry(key, point)
         v = float(voltage_V)
         if v >= p.v_sat:
@@ -244,8 +247,7 @@ class BandwidthTable:
             vals[exact, col["rate_moment"]] = (np.sign(i) * np.abs(i) ** self.K2).mean(axis=1)
             vals[exact, col["mean_power_W"]] = v * mean_i
         for r in np.flatnonzero(~exact):
-            a = self(space.keys[r], space.point(space.keys[r]), v)
-            self.n_calls -= 1
+            a = self._lookup(space.keys[r], space.point(space.keys[r]), v)
             vals[r] = [getattr(a, c) for c in NUMERIC_FIELDS]
             ok[r] = a.feasible and a.converged
         return {c: vals[:, n] for n, c in enumerate(NUMERIC_FIELDS)}, ok

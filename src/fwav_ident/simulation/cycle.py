@@ -28,7 +28,13 @@ import numpy as np
 from fwav_ident.exceptions import ConfigError
 from fwav_ident.models import aero, kinematics, structure
 from fwav_ident.models.geartrain import acceleration_power
-from fwav_ident.models.servo import free_speed, max_speed, stall_torque, supply_current
+from fwav_ident.models.servo import (
+    available_torque,
+    free_speed,
+    max_speed,
+    stall_torque,
+    supply_current,
+)
 from fwav_ident.models.wing import Wing
 
 #: Aerodynamic constants (equations.md section 10; config/vehicle.yaml ``vehicle.aero``).
@@ -496,9 +502,8 @@ def saturation_voltage(result: CycleResult, servo: dict) -> float:
     required = float(np.max(np.abs(result.torque_Nm)))
 
     def margin(v):
-        ts, w0 = a0 + a1 * v, b0 + b1 * v
-        avail = np.where(driving, ts * np.clip(1.0 - speed / w0, 0.0, None)
-                         if w0 > 0 else 0.0, ts)
+        ts = float(stall_torque(v, a0, a1))
+        avail = np.where(driving, available_torque(speed, v, a0, a1, b0, b1), max(ts, 0.0))
         return min(float(np.min(avail - demand)), ts - required)
 
     hi = float(result.info.get("voltage_V", np.nan))
