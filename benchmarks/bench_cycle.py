@@ -2,7 +2,7 @@
 
 Prints, for wing C of config/vehicle.yaml at the seed's flight-test point (4 Hz, 0.35 rad,
 5 m/s, commanded half-amplitude 0.4 rad, 7.8 V) the wall time of
-:func:`fwav_ident.simulation.cycle.solve_cycle` with the rigid, finite-element ("fd") and
+:func:`fwav_ident.models.cycle.solve_cycle` with the rigid, finite-element ("fd") and
 per-harmonic BVP ("bvp") structure, and at a torque-saturated point (weaker servo) with the rigid
 and fd structure, with the iterations and the outputs.
 
@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from fwav_ident.models.cycle import CycleInput, cycle_options_from_config, solve_cycle
 from fwav_ident.models.wing import wing_from_config
-from fwav_ident.simulation.cycle import CycleInput, cycle_options_from_config, solve_cycle
 
 REPO = Path(__file__).resolve().parents[1]
 SERVO = {"a0": -1.02, "a1": 0.42, "b0": -18.3, "b1": 5.25, "i0": 0.35, "k_tau": 0.45}

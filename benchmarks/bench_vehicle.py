@@ -39,8 +39,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from fwav_ident.models.cycle import CycleInput, solve_cycle
 from fwav_ident.simulation import tradespace
-from fwav_ident.simulation.cycle import CycleInput, solve_cycle
 from fwav_ident.simulation.trim import REDUCED_TRIM
 from fwav_ident.synth.discharge import TRUTH as BATTERY
 from fwav_ident.synth.dynamometer import TRUTH as SERVO

@@ -116,7 +116,7 @@ vehicle:
     cp_k1: 0.2                # 0.45 c fully separated (flat plate post stall)
     cp_k2: 0.0
 
-  # ---- one flapping cycle (simulation/cycle.py) ----
+  # ---- one flapping cycle (models/cycle.py) ----
   cycle:
     structure: fd             # rigid | fd | bvp
     n_strips: 16

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from fwav_ident.models import aero
+from fwav_ident.models.cycle import CycleInput, solve_cycle
 from fwav_ident.models.wing import Wing
-from fwav_ident.simulation.cycle import CycleInput, solve_cycle
 
 RHO, NU = 1.225, 1.5e-5
 STRONG_SERVO = {"a0": 50.0, "a1": 0.0, "b0": 500.0, "b1": 0.0, "i0": 0.3, "k_tau": 0.5}

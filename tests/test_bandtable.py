@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from fwav_ident.models.cycle import saturation_voltage
 from fwav_ident.simulation import tradespace
 from fwav_ident.simulation.bandtable import BandwidthTable
-from fwav_ident.simulation.cycle import saturation_voltage
 from fwav_ident.simulation.trim import TrimConstraints, trim
 from fwav_ident.synth.dynamometer import TRUTH as SERVO
 

@@ -1,4 +1,4 @@
-"""Converged flapping cycle (simulation/cycle.py): actuator feasibility, current law, Strouhal,
+"""Converged flapping cycle (models/cycle.py): actuator feasibility, current law, Strouhal,
 bench mode, crank-rocker drive and the vehicle config."""
 
 from __future__ import annotations
@@ -13,15 +13,15 @@ import yaml
 from conftest import REPO
 from fwav_ident.exceptions import ConfigError
 from fwav_ident.models import kinematics
-from fwav_ident.models.geartrain import acceleration_power
-from fwav_ident.models.servo import stall_torque
-from fwav_ident.models.wing import empty_weight_N, wing_from_config
-from fwav_ident.simulation.cycle import (
+from fwav_ident.models.cycle import (
     CycleInput,
     cycle_options_from_config,
     resolve_options,
     solve_cycle,
 )
+from fwav_ident.models.geartrain import acceleration_power
+from fwav_ident.models.servo import stall_torque
+from fwav_ident.models.wing import empty_weight_N, wing_from_config
 
 VEHICLE = yaml.safe_load((REPO / "config" / "vehicle.yaml").read_text())
 SCHEMA = json.loads((REPO / "src" / "fwav_ident" / "schemas" / "config_vehicle.json").read_text())

@@ -213,8 +213,8 @@ def test_real_logs_list_missing_signals(tmp_path, name, reader):
 
 
 def test_coupled_model_at_measured_conditions(tmp_path, rng, repo):
-    """The real vehicle model (simulation.cycle.solve_cycle) at a synthetic flight's conditions."""
-    pytest.importorskip("fwav_ident.simulation.cycle")
+    """The real vehicle model (models.cycle.solve_cycle) at a synthetic flight's conditions."""
+    pytest.importorskip("fwav_ident.models.cycle")
     vehicle_yaml = repo / "config" / "vehicle.yaml"
     if not vehicle_yaml.is_file():
         pytest.skip("config/vehicle.yaml not present")

@@ -7,8 +7,8 @@ import pytest
 import scipy.linalg
 
 from fwav_ident.models import structure
+from fwav_ident.models.cycle import CycleInput, solve_cycle
 from fwav_ident.models.wing import Wing
-from fwav_ident.simulation.cycle import CycleInput, solve_cycle
 
 SERVO = {"a0": -1.02, "a1": 0.42, "b0": -18.3, "b1": 5.25, "i0": 0.35, "k_tau": 0.45}
 GEARTRAIN = {"p0": 0.1, "p1": 0.002, "p2": 1e-5}

@@ -1,7 +1,7 @@
 """TEST DOUBLE of the flapping-cycle solver, for the unit tests of trim and mission marching only.
 
 ``fake_solve_cycle`` is NOT a physical model. It mimics the *interface* of
-``fwav_ident.simulation.cycle.solve_cycle`` with smooth closed-form trends (lift grows with airspeed,
+``fwav_ident.models.cycle.solve_cycle`` with smooth closed-form trends (lift grows with airspeed,
 angle, frequency and amplitude; the servo saturates at low voltage and high frequency, reducing the
 achieved amplitude; the pack current oscillates at twice the flapping frequency) so that the trim
 and battery logic can be tested in milliseconds and independently of the aeroelastic model.

@@ -22,7 +22,7 @@ harmonic responses. Two discretisations of the same continuous problem are provi
   i.e. the BVP of every time step of the cycle, diagonalised by the discrete Fourier transform.
 
 Aero loads depend on the deformation (``w_t`` enters the strip incidence, ``th`` the pitch), so
-the cycle iterates loads and deformation (simulation/cycle.py). To make that iteration converge
+the cycle iterates loads and deformation (models/cycle.py). To make that iteration converge
 for a light wing in air (aerodynamic damping and added mass exceed the structural ones), each
 solver moves a quasi-steady linearisation of the strip loads to the left-hand side and adds the
 same linearisation of the previous iterate to the right: the converged answer is unchanged.

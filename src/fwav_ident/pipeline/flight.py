@@ -6,7 +6,7 @@ Two functions with explicit paths, called by ``workflow/scripts/flight_*.py``:
   (data-contract.md section 5, "Flight segments file"), with the measured one-cycle plunge waveform
   of each segment under ``cycles``.
 - :func:`validate_flight_log`: that file + fitted servo/geartrain parameter files -> the coupled
-  model (``simulation.cycle.solve_cycle``) at each segment's measured battery voltage, flap
+  model (``models.cycle.solve_cycle``) at each segment's measured battery voltage, flap
   frequency, airspeed and pitch -> ``results/validation/flight/<run_id>.json``: measured vs
   simulated plunge over one cycle (seed 000 Fig. 19) and measured vs predicted lift per segment
   (seed 000 Table 3).
@@ -189,8 +189,8 @@ def run_vehicle_model(conditions: dict, *, wing: str, servo: dict, geartrain: di
     amplitude (seed 000 Fig. 19: "flapping bandwidth").
     """
     from fwav_ident.fitting.paramfile import values
+    from fwav_ident.models.cycle import CycleInput, cycle_options_from_config, solve_cycle
     from fwav_ident.models.wing import wing_from_config
-    from fwav_ident.simulation.cycle import CycleInput, cycle_options_from_config, solve_cycle
 
     climb = conditions.get("climb_m_s") or 0.0
     commanded = options.get("commanded_amplitude_rad") or conditions["plunge_amplitude_rad"]

@@ -4,7 +4,7 @@ The flapping cycle depends on the battery voltage only through the servo bandwid
 28) and the geartrain term ``P_acc/V`` of the current. While the servo follows its command
 (unsaturated) the whole converged cycle is the same at every voltage, so one solve per trim point
 gives its averages *exactly* at every voltage above the point's saturation voltage ``V_sat``
-(:func:`fwav_ident.simulation.cycle.saturation_voltage`), with the current recomputed from the
+(:func:`fwav_ident.models.cycle.saturation_voltage`), with the current recomputed from the
 stored cycle arrays (``i_k(V) = base_k + n_servos*P_acc,k/V``). Only below ``V_sat``, where the
 servo saturates and the amplitude falls, is the cycle solved at voltage nodes
 ``V_sat - m*dV`` (``m = 1, 2, ...``) and every average interpolated linearly between the two
@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from fwav_ident.simulation.cycle import saturation_voltage
+from fwav_ident.models.cycle import saturation_voltage
 from fwav_ident.simulation.cyclecache import (
     NUMERIC_FIELDS,
     CycleAverages,

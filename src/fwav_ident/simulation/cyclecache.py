@@ -2,7 +2,7 @@
 
 The battery discharges over minutes while the wing flaps at a few hertz. A mission step needs only
 the averages of one converged flapping cycle (lift, thrust, drag, power, current moments, achieved
-amplitude, Strouhal number). This module turns a :class:`~fwav_ident.simulation.cycle.CycleResult`
+amplitude, Strouhal number). This module turns a :class:`~fwav_ident.models.cycle.CycleResult`
 into those averages (:class:`CycleAverages`) and offers the direct evaluator; both evaluators
 share one call signature ``evaluator(key, point, voltage_V) -> CycleAverages``:
 
@@ -119,7 +119,7 @@ def averages_from_result(result: Any, K2: float) -> CycleAverages:
     Parameters
     ----------
     result : CycleResult
-        Result of :func:`fwav_ident.simulation.cycle.solve_cycle` (or a test double with the same
+        Result of :func:`fwav_ident.models.cycle.solve_cycle` (or a test double with the same
         fields: ``t_s, current_A, lift_N, thrust_N, drag_N, mean_power_W, strouhal,
         achieved_amplitude_rad, torque_Nm, feasible, converged``).
     K2 : float

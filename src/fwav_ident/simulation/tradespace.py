@@ -29,9 +29,9 @@ import pandas as pd
 
 from fwav_ident.models import battery
 from fwav_ident.models.battery_mass import battery_weight
+from fwav_ident.models.cycle import CycleInput, cycle_options_from_config, solve_cycle
 from fwav_ident.models.wing import Wing, empty_weight_N, wing_from_config
 from fwav_ident.simulation.bandtable import BandwidthTable
-from fwav_ident.simulation.cycle import CycleInput, cycle_options_from_config, solve_cycle
 from fwav_ident.simulation.cyclecache import (
     CycleAverages,
     DirectEvaluator,
