@@ -134,7 +134,7 @@ def nan_run_too_long(tmp, rng):
 
 def text_in_numeric_column(tmp, rng):
     cols = _with(rng, "current_A", [1233], "0.37A")
-    return Case(_log(tmp, cols=cols), code="text_in_numeric", words=("log.csv line 1235", "current_A", "'0.37A'"),
+    return Case(_log(tmp, cols=cols), code="text_in_numeric", words=("log.csv line 1235", "current_A", "5 characters: letters, digits, symbols"),
                 where={"line": 1235, "column": "current_A"})
 
 
@@ -238,7 +238,7 @@ def bad_iso_timestamp(tmp, rng):
     stamps[77] = "half past ten"
     cols = discharge_columns(rng, N, RATE)
     raw = {"timestamp": stamps, "voltage_V": cols["voltage_V"], "current_A": cols["current_A"]}
-    return Case(_log(tmp, cols=raw), code="bad_timestamp", words=("line 79", "'half past ten'", "ISO-8601"),
+    return Case(_log(tmp, cols=raw), code="bad_timestamp", words=("line 79", "13 characters: letters", "ISO-8601"),
                 where={"line": 79})
 
 

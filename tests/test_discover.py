@@ -62,13 +62,13 @@ def test_two_files_mapping_to_one_run_id_are_both_rejected_naming_each_other(tmp
 
 def test_groups_read_from_sidecars_and_defaults(tmp_path):
     raw = tmp_path / "raw_data"
-    _touch(raw / "discharge" / "a.csv")
-    _touch(raw / "discharge" / "a.yaml", "kind: discharge\nbattery: {type: pack.370 v2}\n")
-    _touch(raw / "discharge" / "b.csv")  # no sidecar: the defaults name the group
-    _touch(raw / "discharge" / "c.csv")
-    _touch(raw / "discharge" / "c.yaml", "kind: [unclosed\n")  # unreadable: falls back to defaults
+    _touch(raw / "discharge" / "run_a.csv")
+    _touch(raw / "discharge" / "run_a.yaml", "kind: discharge\nbattery: {type: pack.370 v2}\n")
+    _touch(raw / "discharge" / "run_b.csv")  # no sidecar: the defaults name the group
+    _touch(raw / "discharge" / "run_c.csv")
+    _touch(raw / "discharge" / "run_c.yaml", "kind: [unclosed\n")  # unreadable: falls back to defaults
     g = groups(discover(raw), tmp_path, {"discharge": {"battery": {"type": "lab-default"}}})
-    assert g["battery"] == {"lab-default": ["b", "c"], "pack_370_v2": ["a"]}
+    assert g["battery"] == {"lab-default": ["run_b", "run_c"], "pack_370_v2": ["run_a"]}
     assert g["servo"] == {}
 
 

@@ -7,10 +7,30 @@ Severity decides a log's status: any ``error`` rejects it; ``warning`` keeps it.
 
 from __future__ import annotations
 
+import re
 from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
 Severity = Literal["error", "warning", "info"]
+
+#: Characters shown escaped wherever a name or a text from a file reaches a message: C0 and C1
+#: controls (tab, newline, ...), and the bidirectional controls that reorder what a reader sees
+#: (U+061C, U+200E, U+200F, U+202A-U+202E, U+2066-U+2069).
+_UNPRINTABLE = re.compile(r"[\x00-\x1f\x7f-\x9f\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+_SHORT_ESCAPES = {"\t": "\\t", "\n": "\\n", "\r": "\\r"}
+
+
+def _escape_char(m: re.Match) -> str:
+    c = m.group(0)
+    if c in _SHORT_ESCAPES:
+        return _SHORT_ESCAPES[c]
+    return f"\\x{ord(c):02x}" if ord(c) < 0x100 else f"\\u{ord(c):04x}"
+
+
+def printable(text: object) -> str:
+    """``text`` with control and bidirectional-control characters escaped (``\\t``, ``\\n``,
+    ``\\u202e``), so a file name is shown as typed, on one line, in reading order."""
+    return _UNPRINTABLE.sub(_escape_char, str(text))
 
 
 @dataclass(frozen=True)
@@ -36,7 +56,7 @@ class Problem:
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
-        d["message"] = " ".join(str(d["message"]).split())
+        d["message"] = printable(" ".join(str(d["message"]).split()))
         return d
 
 

@@ -9,6 +9,7 @@ rule ingest:
         qc="results/qc/{kind}/{run_id}.json",
     params:
         defaults=ingest_defaults,
+        limits=config.get("qc", {}),
     log:
         "logs/ingest/{kind}/{run_id}.log",
     script:

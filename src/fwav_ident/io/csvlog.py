@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from fwav_ident.exceptions import LogRejected, Problem
+from fwav_ident.exceptions import LogRejected, Problem, printable
 from fwav_ident.io import ReadResult
 from fwav_ident.io.units import UnitProblem, factor_offset
 from fwav_ident.nomenclature import (
@@ -34,6 +34,10 @@ from fwav_ident.nomenclature import (
 MAX_DROP_FRACTION = 0.01
 #: Longest run of non-finite samples that may still be dropped [s].
 MAX_NAN_RUN_S = 1.0
+#: Longest line a CSV log may hold [bytes] (a data row is ~100 bytes; a header with 1000 columns fits).
+MAX_LINE_BYTES = 64 * 1024
+#: The only tokens that are non-finite values (with the empty field); any other text is an error.
+NON_FINITE_TOKENS = ("nan", "NaN", "inf", "-inf")
 _HEAD_BYTES = 1 << 20
 _ISO = "iso8601"
 
@@ -99,7 +103,7 @@ class _Reporter:
     def problem(self, severity: str, code: str, text: str, **where: Any) -> Problem:
         where = {k: v for k, v in where.items() if v is not None}
         loc = f" line {where['line']}" if "line" in where else ""
-        return Problem(severity, code, f"{self.path.name}{loc}: {text}", {"file": str(self.path), **where})
+        return Problem(severity, code, f"{printable(self.path.name)}{loc}: {text}", {"file": str(self.path), **where})
 
     def error(self, code: str, text: str, previous: list[Problem] | None = None, **where: Any) -> LogRejected:
         return LogRejected([*(previous or []), self.problem("error", code, text, **where)])
@@ -146,7 +150,13 @@ def _check_head(path: Path, dialect: Dialect) -> str:
         raise rep.error("binary_file", f"binary data, not CSV text (control byte 0x{head[first]:02x} at byte "
                         f"offset {first}); expected {dialect.encoding} text with one row per line",
                         offset=first)
+    if not complete and b"\n" not in head:
+        raise rep.error("line_too_long", f"line 1 is longer than {MAX_LINE_BYTES} bytes (no line break "
+                        f"in the first {_HEAD_BYTES} bytes; the line-length limit of a CSV log); "
+                        "expected one row per line", line=1)
     try:
+        if not getattr(codecs.lookup(dialect.codec), "_is_text_encoding", True):
+            raise LookupError(dialect.codec)
         decoder = codecs.getincrementaldecoder(dialect.codec)()
         return decoder.decode(head, final=complete)
     except UnicodeDecodeError as exc:
@@ -155,8 +165,11 @@ def _check_head(path: Path, dialect: Dialect) -> str:
                         f"{exc.start}; declare the encoding in the sidecar (csv: {{encoding: latin-1}})",
                         line=line, offset=exc.start) from exc
     except LookupError as exc:
-        raise rep.error("unknown_dialect", f"csv.encoding {dialect.encoding!r} is not a known text "
-                        "encoding (expected e.g. utf-8, latin-1, cp1252)") from exc
+        raise rep.error("unknown_dialect", f"csv.encoding {printable(dialect.encoding)!r} is not a known "
+                        "text encoding (expected e.g. utf-8, latin-1, cp1252)") from exc
+    except (TypeError, ValueError) as exc:  # a codec that does not decode bytes to text
+        raise rep.error("unknown_dialect", f"csv.encoding {printable(dialect.encoding)!r} does not decode "
+                        "bytes to text (expected e.g. utf-8, latin-1, cp1252)") from exc
 
 
 def _layout(path: Path, dialect: Dialect, head: str) -> Layout:
@@ -171,7 +184,15 @@ def _layout(path: Path, dialect: Dialect, head: str) -> Layout:
                         "skipped lines); expected a header line and data rows")
     has_data = any(s.strip() for s in lines[i + (1 if dialect.header else 0):])
     if dialect.header:
-        fields = tuple(f.strip() for f in next(csv.reader([lines[i]], delimiter=dialect.delimiter)))
+        if len(lines[i].encode("utf-8", "replace")) > MAX_LINE_BYTES:
+            raise rep.error("line_too_long", f"the header line is longer than {MAX_LINE_BYTES} bytes "
+                            "(the line-length limit of a CSV log)", line=i + 1)
+        try:
+            fields = tuple(f.strip() for f in next(csv.reader([lines[i]], delimiter=dialect.delimiter)))
+        except (csv.Error, StopIteration) as exc:
+            raise rep.error("malformed_row", f"the header line cannot be split into fields ({exc})",
+                            line=i + 1) from exc
+        _check_unique(fields, rep, line=i + 1, what="header")
         if not has_data:
             raise rep.error("header_only", f"a header ({', '.join(fields)}) but no data rows "
                             "(expected at least two samples)", line=i + 1)
@@ -179,7 +200,18 @@ def _layout(path: Path, dialect: Dialect, head: str) -> Layout:
     if not dialect.names:
         raise rep.error("missing_field", "csv.header is false but csv.names is not given "
                         "(expected the list of column names)", key="csv.names")
+    _check_unique(dialect.names, rep, line=None, what="csv.names")
     return Layout(i, None, i + 1, dialect.names)
+
+
+def _check_unique(fields, rep: _Reporter, line: int | None, what: str) -> None:
+    """A column name that appears twice is an error (the parser would rename one silently)."""
+    seen: set[str] = set()
+    dups = [f for f in fields if f in seen or seen.add(f)]
+    if dups:
+        names = ", ".join(repr(printable(d)) for d in dict.fromkeys(dups))
+        raise rep.error("duplicate_column", f"column name(s) {names} appear more than once in the {what} "
+                        "(expected each column name once)", line=line, column=printable(dups[0]))
 
 
 # ------------------------------------------------------------------------------ column mapping
@@ -252,11 +284,15 @@ def _unit_factors(specs: dict[str, ColumnSpec], rep: _Reporter) -> tuple[dict[st
 # ---------------------------------------------------------------------------------- parsing
 def _check_field_counts(path: Path, dialect: Dialect, layout: Layout, rep: _Reporter,
                         chunk_bytes: int = 1 << 24) -> None:
-    """Reject a data row with more fields than the header (the parser would silently drop them).
+    """Reject a line longer than :data:`MAX_LINE_BYTES`, and a data row with more or fewer fields
+    than the header (the parser would drop extra fields, or fill missing ones with NaN).
 
-    Vectorised over chunks of the raw bytes: delimiters are counted per line with numpy. Chunks
-    that contain a quote character are not checked (a quoted field may hold the delimiter), nor
-    are files in encodings where the delimiter is not one byte.
+    Vectorised over chunks of the raw bytes: line lengths and delimiters are counted per line with
+    numpy. The last line of a file without a final newline may be short (a file cut off
+    mid-write: its missing cells become non-finite values, docs/data-contract.md section 5). Field
+    counts are not checked in chunks that contain a quote character (a quoted field may hold the
+    delimiter), nor in encodings where the delimiter is not one byte (UTF-16/32: only there the
+    line length is not checked either).
     """
     delim = dialect.delimiter.encode(dialect.codec.replace("-sig", ""), errors="ignore")
     if len(delim) != 1 or dialect.codec.lower().startswith(("utf-16", "utf-32", "utf16", "utf32")):
@@ -269,21 +305,40 @@ def _check_field_counts(path: Path, dialect: Dialect, layout: Layout, rep: _Repo
             data = carry + block
             cut = data.rfind(b"\n") + 1 if block else len(data)
             chunk, carry = data[:cut], data[cut:]
+            if len(carry) > MAX_LINE_BYTES:
+                cut = len(data)  # the line is too long whatever follows: check it now
+                chunk, carry = data, b""
             if chunk:
                 arr = np.frombuffer(chunk, dtype=np.uint8)
                 ends = np.flatnonzero(arr == 10)
-                if not block and (ends.size == 0 or ends[-1] != arr.size - 1):
+                unterminated = ends.size == 0 or ends[-1] != arr.size - 1
+                if unterminated:
                     ends = np.append(ends, arr.size)  # last line without newline
+                starts = np.concatenate(([0], ends[:-1] + 1))
+                lengths = ends - starts
+                numbers = first_line + np.arange(ends.size)
+                long = np.flatnonzero(lengths > MAX_LINE_BYTES)
+                if long.size:
+                    raise rep.error("line_too_long", f"a line of {int(lengths[long[0]])} bytes or more; "
+                                    f"the line-length limit of a CSV log is {MAX_LINE_BYTES} bytes "
+                                    "(expected one row of values per line)", line=int(numbers[long[0]]))
                 if b'"' not in chunk:
                     before = np.searchsorted(np.flatnonzero(arr == delim[0]), ends)  # delimiters before each end
                     counts = np.diff(before, prepend=0)
-                    numbers = first_line + np.arange(ends.size)
-                    bad = np.flatnonzero((counts > expected) & (numbers >= layout.data_line))
+                    cr = arr[np.maximum(ends - 1, 0)] == 13
+                    blank = (lengths == 0) | ((lengths == 1) & cr)
+                    data_rows = (numbers >= layout.data_line) & ~blank
+                    last_cut = np.zeros(ends.size, dtype=bool)
+                    if not block and unterminated:
+                        last_cut[-1] = True  # cut off mid-write: a short last row is tolerated
+                    bad = np.flatnonzero(data_rows & ((counts > expected) | ((counts < expected) & ~last_cut)))
                     if bad.size:
-                        line = int(numbers[bad[0]])
-                        raise rep.error("malformed_row", f"{int(counts[bad[0]]) + 1} fields where the file has "
-                                        f"{expected + 1} columns (delimiter {dialect.delimiter!r}; {bad.size} such "
-                                        f"row(s) in this part of the file)", line=line)
+                        line, n = int(numbers[bad[0]]), int(counts[bad[0]]) + 1
+                        more = "more" if n > expected + 1 else "fewer"
+                        raise rep.error("malformed_row", f"{n} fields where the file has {expected + 1} "
+                                        f"columns (delimiter {printable(dialect.delimiter)!r}; {bad.size} row(s) "
+                                        f"with {more} or a different number of fields in this part of the "
+                                        "file; expected every row to have one field per column)", line=line)
                 first_line += ends.size
             if not block:
                 return
@@ -300,7 +355,8 @@ def _parse(path: Path, dialect: Dialect, layout: Layout, specs: dict[str, Column
     usecols = sorted({s.source for s in specs.values()})
     iso = {s.source for s in specs.values() if s.unit == _ISO}
     kwargs: dict[str, Any] = dict(sep=dialect.delimiter, decimal=dialect.decimal, skiprows=layout.skip,
-                                  usecols=usecols, encoding=dialect.codec, engine="c", skip_blank_lines=True)
+                                  usecols=usecols, encoding=dialect.codec, engine="c", skip_blank_lines=True,
+                                  keep_default_na=False, na_values=list(NON_FINITE_TOKENS[:2]))
     if dialect.header:
         kwargs["header"] = 0
     else:
@@ -320,7 +376,8 @@ def _parse(path: Path, dialect: Dialect, layout: Layout, specs: dict[str, Column
         if m:
             raise rep.error("malformed_row", f"{m.group(2)} fields where the file has {len(layout.fields)} "
                             f"columns (delimiter {dialect.delimiter!r})", line=int(m.group(1))) from exc
-        raise rep.error("unreadable_file", f"not parseable as CSV: {' '.join(str(exc).split())}") from exc
+        text = re.sub(r"'[^']*'|\"[^\"]*\"", "'...'", " ".join(str(exc).split()))[:300]
+        raise rep.error("unreadable_file", f"not parseable as CSV: {printable(text)}") from exc
 
 
 def _numeric(series: pd.Series, spec: ColumnSpec, rep: _Reporter) -> np.ndarray:
@@ -335,11 +392,25 @@ def _numeric(series: pd.Series, spec: ColumnSpec, rep: _Reporter) -> np.ndarray:
     row = int(bad[0])
     line = rep.line_of(row)
     more = f" ({bad.size} such cells, first shown)" if bad.size > 1 else ""
-    if spec.key == "time" and re.match(r"\s*\d{4}-\d{2}-\d{2}", str(series.iloc[row])):
+    cell = str(series.iloc[row])
+    if spec.key == "time" and re.match(r"\s*\d{4}-\d{2}-\d{2}", cell):
         more += "; for timestamps declare columns: {time: {name: ..., unit: iso8601}}"
-    raise rep.error("text_in_numeric", f"{spec.label} holds text "
-                    f"{str(series.iloc[row])[:40]!r}{more}; expected a number with decimal point "
-                    f"{rep.dialect.decimal!r}", line=line, column=spec.canonical)
+    raise rep.error("text_in_numeric", f"{spec.label} holds text that is not a number "
+                    f"({_describe(cell)}){more}; expected a number with decimal point "
+                    f"{rep.dialect.decimal!r}, or one of {', '.join(NON_FINITE_TOKENS)} or an empty "
+                    "field for a missing value", line=line, column=spec.canonical)
+
+
+def _describe(cell: str) -> str:
+    """What a cell holds, without quoting it (a reason never quotes file content)."""
+    kinds = []
+    if any(c.isalpha() for c in cell):
+        kinds.append("letters")
+    if any(c.isdigit() for c in cell):
+        kinds.append("digits")
+    if any(not c.isalnum() and not c.isspace() for c in cell):
+        kinds.append("symbols")
+    return f"{len(cell)} characters: {', '.join(kinds) or 'blanks'}"
 
 
 def _seconds(series: pd.Series, spec: ColumnSpec, rep: _Reporter) -> np.ndarray:
@@ -351,7 +422,8 @@ def _seconds(series: pd.Series, spec: ColumnSpec, rep: _Reporter) -> np.ndarray:
         bad = np.flatnonzero((ts.isna() & series.notna()).to_numpy())
         if bad.size:
             row = int(bad[0])
-            raise rep.error("bad_timestamp", f"{spec.label} holds {str(series.iloc[row])[:40]!r}; "
+            raise rep.error("bad_timestamp", f"{spec.label} holds a value that is not a timestamp "
+                            f"({_describe(str(series.iloc[row]))}); "
                             "expected an ISO-8601 timestamp such as 2026-03-14T10:22:00.125Z",
                             line=rep.line_of(row), column="time_s")
     valid = ts.dropna()

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from fwav_ident.exceptions import LogRejected, Problem, reject
+from fwav_ident.exceptions import LogRejected, Problem, printable, reject
 from fwav_ident.io import ReadResult
 from fwav_ident.io.units import UnitProblem, factor_offset
 from fwav_ident.nomenclature import FLIGHT_SIGNAL_KEYS, FLIGHT_SIGNALS
@@ -73,13 +73,13 @@ def where_file(path: Path | str, **extra: Any) -> dict[str, Any]:
 
 def warn(path: Path | str, code: str, message: str, **where: Any) -> Problem:
     """A warning Problem whose message starts with the file name."""
-    return Problem("warning", code, f"{path}: {message}", where_file(path, **where))
+    return Problem("warning", code, f"{printable(path)}: {message}", where_file(path, **where))
 
 
 def fail(path: Path | str, code: str, message: str, previous: list[Problem] | None = None,
          **where: Any) -> LogRejected:
     """A :class:`LogRejected` for one error, message starting with the file name."""
-    return reject(code, f"{path}: {message}", previous=previous, **where_file(path, **where))
+    return reject(code, f"{printable(path)}: {message}", previous=previous, **where_file(path, **where))
 
 
 def check_file(path: Path, previous: list[Problem] | None = None) -> int:

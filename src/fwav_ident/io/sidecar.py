@@ -24,7 +24,7 @@ from typing import Any
 
 import yaml
 
-from fwav_ident.exceptions import LogRejected, Problem
+from fwav_ident.exceptions import LogRejected, Problem, printable
 from fwav_ident.nomenclature import KINDS
 
 #: Defaults the contract itself sets (below config ``defaults.<kind>``), as dotted paths.
@@ -55,25 +55,149 @@ _FLOAT12 = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[
 _Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT12, list("-+0123456789."))
 
 
+#: Largest sidecar read [bytes]; a sidecar is a few hundred bytes of metadata.
+MAX_SIDECAR_BYTES = 256 * 1024
+#: Deepest nesting of mappings and lists in a sidecar (the schemas need 4).
+MAX_YAML_DEPTH = 32
+#: Most nodes a sidecar may hold once its aliases are expanded ("billion laughs" guard).
+MAX_YAML_NODES = 20_000
+
+
+def _limit_error(path: Path, code: str, text: str, line: int | None = None) -> LogRejected:
+    at = f" line {line}" if line else ""
+    return LogRejected(Problem("error", code, f"{printable(path.name)}{at}: {text}",
+                               {"file": str(path), **({"line": line} if line else {})}))
+
+
+def _check_events(text: str, path: Path) -> None:
+    """Reject a document nested deeper than :data:`MAX_YAML_DEPTH` before it is composed
+    (the composer recurses; the event parser does not)."""
+    depth = 0
+    for event in yaml.parse(text, Loader=_Loader):
+        if isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_YAML_DEPTH:
+                line = event.start_mark.line + 1 if event.start_mark else None
+                raise _limit_error(path, "yaml_too_deep", f"mappings and lists nested more than "
+                                   f"{MAX_YAML_DEPTH} levels deep (the depth limit of a sidecar; "
+                                   "expected a few levels of keys)", line)
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
+
+
+def _expanded_shape(node, limit: int) -> tuple[int, int]:
+    """``(nodes, depth)`` of ``node`` with every alias expanded, found without expanding
+    (memoised per node); counting stops once above ``limit``. A recursive alias (a node inside
+    itself) counts as unbounded."""
+    memo: dict[int, tuple[int, int]] = {}
+    active: set[int] = set()
+
+    def shape(n) -> tuple[int, int]:
+        key = id(n)
+        if key in memo:
+            return memo[key]
+        if key in active:
+            return limit + 1, limit + 1
+        active.add(key)
+        total, height = 1, 1
+        if isinstance(n, yaml.MappingNode):
+            children = [c for pair in n.value for c in pair]
+        elif isinstance(n, yaml.SequenceNode):
+            children = n.value
+        else:
+            children = []
+        for c in children:
+            size, h = shape(c)
+            total += size
+            height = max(height, h + 1)
+            if total > limit or height > MAX_YAML_DEPTH:
+                break
+        active.discard(key)
+        memo[key] = (total, height)
+        return total, height
+
+    return shape(node)
+
+
 def _parse_yaml(text: str, path: Path) -> tuple[Any, dict[str, int]]:
-    """Parse ``text``; return the data and a map dotted key -> 1-based line. Raises LogRejected."""
+    """Parse ``text`` within the limits; return the data and a map dotted key -> 1-based line.
+
+    Raises
+    ------
+    LogRejected
+        ``yaml_syntax``, ``yaml_too_deep`` (more than :data:`MAX_YAML_DEPTH` levels),
+        ``yaml_alias_limit`` (more than :data:`MAX_YAML_NODES` nodes with aliases expanded),
+        ``duplicate_key``.
+    """
     try:
+        _check_events(text, path)
         node = yaml.compose(text, Loader=_Loader)
+        nodes, depth = _expanded_shape(node, MAX_YAML_NODES) if node is not None else (0, 0)
+        if nodes > MAX_YAML_NODES:
+            raise _limit_error(path, "yaml_alias_limit", f"more than {MAX_YAML_NODES} values once "
+                               f"its aliases (*name) are expanded, or an alias inside itself (the "
+                               "alias-expansion limit of a sidecar; expected plain metadata keys)")
+        if depth > MAX_YAML_DEPTH:
+            raise _limit_error(path, "yaml_too_deep", f"nested more than {MAX_YAML_DEPTH} levels "
+                               "deep once its aliases are expanded (the depth limit of a sidecar)")
         data = yaml.load(text, Loader=_Loader)
+        lines: dict[str, int] = {}
+        problems: list[Problem] = []
+        _walk_nodes(node, "", lines, problems, path)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         line = mark.line + 1 if mark is not None else None
-        what = " ".join(str(getattr(exc, "problem", None) or exc).split())
+        what = printable(" ".join(str(getattr(exc, "problem", None) or exc).split())[:200])
         at = f" line {line}" if line else ""
         raise LogRejected(Problem("error", "yaml_syntax",
-                                  f"{path.name}{at}: YAML syntax error: {what} (expected a YAML mapping of keys)",
+                                  f"{printable(path.name)}{at}: YAML syntax error: {what} (expected a YAML "
+                                  "mapping of keys)",
                                   {"file": str(path), **({"line": line} if line else {})})) from exc
-    lines: dict[str, int] = {}
-    problems: list[Problem] = []
-    _walk_nodes(node, "", lines, problems, path)
+    except RecursionError as exc:  # not expected after the depth check; never let it escape
+        raise _limit_error(path, "yaml_too_deep", "nested too deeply to parse (the depth limit of a "
+                           "sidecar)") from exc
     if problems:
         raise LogRejected(problems)
     return data, lines
+
+
+def read_sidecar_text(path: Path) -> str:
+    """The text of a sidecar, at most :data:`MAX_SIDECAR_BYTES` (UTF-8, a BOM accepted).
+
+    Raises
+    ------
+    LogRejected
+        ``sidecar_unreadable`` or ``sidecar_too_large``.
+    """
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_SIDECAR_BYTES + 1)
+    except OSError as exc:
+        raise LogRejected(Problem("error", "sidecar_unreadable", f"{printable(path.name)}: cannot be "
+                                  f"read ({exc.strerror or exc})", {"file": str(path)})) from exc
+    if len(raw) > MAX_SIDECAR_BYTES:
+        raise _limit_error(path, "sidecar_too_large", f"larger than {MAX_SIDECAR_BYTES // 1024} KiB "
+                           "(the size limit of a sidecar; expected a few lines of metadata)")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise LogRejected(Problem("error", "sidecar_unreadable", f"{printable(path.name)} line {line}: "
+                                  f"cannot be read as UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
+                                  f"{exc.start})", {"file": str(path), "line": line,
+                                                    "offset": exc.start})) from exc
+
+
+def parse_bounded(path: str | Path) -> Any:
+    """Read and parse one sidecar within the size, depth and alias limits (no validation).
+
+    Raises
+    ------
+    LogRejected
+        As :func:`read_sidecar_text` and :func:`_parse_yaml`.
+    """
+    path = Path(path)
+    return _parse_yaml(read_sidecar_text(path), path)[0]
 
 
 def _walk_nodes(node, prefix: str, lines: dict[str, int], problems: list[Problem], path: Path) -> None:
@@ -86,7 +210,7 @@ def _walk_nodes(node, prefix: str, lines: dict[str, int], problems: list[Problem
         line = key_node.start_mark.line + 1
         if key in seen:
             problems.append(Problem("error", "duplicate_key",
-                                    f"{path.name} line {line}: key {key} appears twice (expected each key once)",
+                                    f"{printable(path.name)} line {line}: key {key} appears twice (expected each key once)",
                                     {"file": str(path), "line": line, "key": key}))
         seen.add(key)
         lines.setdefault(key, line)
@@ -151,13 +275,18 @@ def schema_for(kind: str) -> dict:
 def validator_for(kind: str):
     """A draft 2020-12 validator for ``kind``, with ``sidecar_common.json`` resolvable."""
     from jsonschema import Draft202012Validator
+    from jsonschema.validators import extend
     from referencing import Registry, Resource
 
     common = _schema_text("sidecar_common.json")
     registry = Registry().with_resource(_SCHEMA_BASE + "sidecar_common.json", Resource.from_contents(common))
     schema = schema_for(kind)
     Draft202012Validator.check_schema(schema)
-    return Draft202012Validator(schema, registry=registry)
+    # an integer field takes an integer only: ``cells_series: 2.0`` or ``1.0e+308`` is a wrong type
+    checker = Draft202012Validator.TYPE_CHECKER.redefine(
+        "integer", lambda _checker, value: isinstance(value, int) and not isinstance(value, bool))
+    strict = extend(Draft202012Validator, type_checker=checker)
+    return strict(schema, registry=registry)
 
 
 def _dotted(parts) -> str:
@@ -221,7 +350,8 @@ class _Context:
         line = self.lines.get(key)
         if line is None and "." in key:  # a missing child: point at its parent
             line = self.lines.get(key.rsplit(".", 1)[0])
-        origin = self.path.name if self.exists else f"{self.path.name} (missing)"
+        name = printable(self.path.name)
+        origin = name if self.exists else f"{name} (missing)"
         if line is not None:
             where["line"] = line
             origin += f" line {line}"
@@ -300,15 +430,10 @@ def load_sidecar(log_path: str | Path, kind: str,
     own: Any = {}
     lines: dict[str, int] = {}
     if exists:
-        try:
-            text = path.read_text(encoding="utf-8-sig")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise LogRejected(Problem("error", "sidecar_unreadable", f"{path.name}: cannot be read as UTF-8 "
-                                      f"text ({exc})", {"file": str(path)})) from exc
-        own, lines = _parse_yaml(text, path)
+        own, lines = _parse_yaml(read_sidecar_text(path), path)
         own = {} if own is None else _normalise(own)
         if not isinstance(own, dict):
-            raise LogRejected(Problem("error", "wrong_type", f"{path.name}: the sidecar is {_found(own)}, "
+            raise LogRejected(Problem("error", "wrong_type", f"{printable(path.name)}: the sidecar is {_found(own)}, "
                                       "expected a mapping of keys (kind: ..., ...)",
                                       {"file": str(path), "key": "(top level)"}))
     base = deep_merge(CONTRACT_DEFAULTS.get(kind, {}), _normalise(defaults or {}))
@@ -323,12 +448,12 @@ def load_sidecar(log_path: str | Path, kind: str,
         if errors:
             missing = [p.where.get("key") for p in errors if p.code == "missing_field"]
             need = f" (missing: {', '.join(missing)})" if missing else ""
-            head = Problem("error", "sidecar_missing", f"no sidecar {path.name} next to {log_path.name}, and "
+            head = Problem("error", "sidecar_missing", f"no sidecar {printable(path.name)} next to {printable(log_path.name)}, and "
                            f"config defaults.{kind} do not supply every required field{need}",
                            {"file": str(path)})
             raise LogRejected([head, *errors])
-        problems.append(Problem("warning", "sidecar_missing", f"no sidecar {path.name} next to "
-                                f"{log_path.name}; all metadata taken from config defaults.{kind}",
+        problems.append(Problem("warning", "sidecar_missing", f"no sidecar {printable(path.name)} next to "
+                                f"{printable(log_path.name)}; all metadata taken from config defaults.{kind}",
                                 {"file": str(path)}))
     if errors:
         raise LogRejected(errors)

@@ -81,8 +81,11 @@ def load_inventory(path: str | Path | None) -> dict | None:
     """Rows of ``results/qc/inventory.tsv``, counts per status, rejected rows first."""
     if path is None or not Path(path).is_file():
         return None
-    with open(path, encoding="utf-8", newline="") as fh:
-        rows = list(csv.DictReader(fh, delimiter="\t"))
+    from fwav_ident.exceptions import printable
+    from fwav_ident.pipeline.ingest import read_inventory
+
+    # shown escaped: a tab, newline or bidirectional control in a file name is seen as typed
+    rows = [{k: printable(v) for k, v in r.items()} for r in read_inventory(path)]
     statuses = ("accepted", "rejected", "excluded", "ignored")
     counts = {s: sum(r.get("status") == s for r in rows) for s in statuses}
     order = {"rejected": 0, "excluded": 1, "accepted": 2, "ignored": 3}

@@ -135,8 +135,12 @@ def moving_mean(y: np.ndarray, n: int) -> np.ndarray:
     y = np.asarray(y, dtype=float)
     good = np.isfinite(y)
     kernel = np.ones(int(n))
-    s = np.convolve(np.where(good, y, 0.0), kernel, mode="same")
-    c = np.convolve(good.astype(float), kernel, mode="same")
+    # zero padding keeps the output as long as y also when y is shorter than the window
+    # (np.convolve's "same" returns the longer of the two lengths)
+    pad = np.zeros(int(n))
+    m = slice(int(n), int(n) + y.size)
+    s = np.convolve(np.concatenate([pad, np.where(good, y, 0.0), pad]), kernel, mode="same")[m]
+    c = np.convolve(np.concatenate([pad, good.astype(float), pad]), kernel, mode="same")[m]
     with np.errstate(invalid="ignore", divide="ignore"):
         out = s / c
     out[c < 0.5 * n] = np.nan
