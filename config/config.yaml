@@ -56,19 +56,19 @@ qc:
   # voltage: packs up to 12 cells at 4.35 V (52 V); current: hobby packs and bench supplies stay
   # under 200 A; torque: micro servos stall below 5 N m (Futaba S9352HV: 1.0 N m), bounds 50 N m;
   # speed: servo outputs turn below 100 rad/s, bounds 2000 rad/s; angle: unwrapped multi-turn
-  # encoders, 1e4 rad (1600 turns); temperature: lab -60..200 degC; drive frequency: the flapping
-  # drives of [ISMA2018] run below 100 Hz, bounds 2000 Hz; time: +-1e10 s (Unix seconds until the
+  # encoders, 1e+4 rad (1600 turns); temperature: lab -60..200 degC; drive frequency: the flapping
+  # drives of [ISMA2018] run below 100 Hz, bounds 2000 Hz; time: +-1e+10 s (Unix seconds until the
   # year 2286); flight attitude angles within +-50 rad (unwrapped heading), altitude -1 km..20 km,
   # speeds below 200 m/s, plunge within +-10 rad.
   plausible:
-    dynamometer: &bench {time_s: [-1.0e10, 1.0e10], voltage_V: [-1, 60], current_A: [-200, 200],
-                         torque_Nm: [-50, 50], speed_rad_s: [-2000, 2000], angle_rad: [-1.0e4, 1.0e4],
-                         encoder_count: [-1.0e12, 1.0e12], temperature_C: [-60, 200],
+    dynamometer: &bench {time_s: [-1.0e+10, 1.0e+10], voltage_V: [-1, 60], current_A: [-200, 200],
+                         torque_Nm: [-50, 50], speed_rad_s: [-2000, 2000], angle_rad: [-1.0e+4, 1.0e+4],
+                         encoder_count: [-1.0e+12, 1.0e+12], temperature_C: [-60, 200],
                          drive_frequency_Hz: [0, 2000], saturated: [0, 1]}
     geartrain_sweep: *bench
     driveline_sweep: *bench
     discharge: *bench
-    flight: {time_s: [-1.0e10, 1.0e10], voltage_V: [-1, 60], current_A: [-200, 200],
+    flight: {time_s: [-1.0e+10, 1.0e+10], voltage_V: [-1, 60], current_A: [-200, 200],
              roll_rad: [-50, 50], pitch_rad: [-50, 50], yaw_rad: [-50, 50], heading_rad: [-50, 50],
              altitude_m: [-1000, 20000], airspeed_m_s: [-200, 200], climb_m_s: [-200, 200],
              plunge_left_rad: [-10, 10], plunge_right_rad: [-10, 10]}

@@ -404,3 +404,52 @@ def test_steady_segments_of_a_0_14_s_stub_do_not_crash():
     table = pd.DataFrame(rows, columns=["time_s", "signal", "value"])
     search = find_steady_segments(table, SteadyBands())
     assert search.segments == [] and search.checked == ["roll", "pitch", "heading_rate", "climb"]
+
+
+# ------------------------------------------------------------- downstream failures are confined
+def test_a_failing_flight_analysis_writes_a_failed_result_that_the_report_lists(tmp_path, monkeypatch):
+    from fwav_ident.pipeline import flight as fl
+    from fwav_ident.report.context import downstream_failures
+
+    table = pd.DataFrame({"time_s": np.arange(0.0, 10.0, 0.1), "signal": "voltage_V", "value": 7.4})
+    table.to_parquet(tmp_path / "t.parquet")
+    (tmp_path / "q.json").write_text(json.dumps({"run_id": "f1_tlog", "status": "accepted",
+                                                  "metadata": {"vehicle": {"wing": "C", "mass_kg": 0.4}}}))
+
+    def broken(*args, **kwargs):
+        raise ValueError("operands could not be broadcast together with shapes (4,) (20,) (4,)")
+
+    monkeypatch.setattr(fl, "analyse_flight", broken)
+    out = tmp_path / "flight.json"
+    res = fl.analyse_flight_log(tmp_path / "t.parquet", tmp_path / "q.json", {}, out)
+    assert res["segments"] == [] and res["failed"]["stage"] == "flight_analyse"
+    assert "ValueError" in res["failed"]["reason"]
+    val = fl.validate_flight_log(out, None, None, {}, tmp_path / "val.json")
+    assert val["status"] == "skipped" and "flight analysis failed" in val["reason"]
+    fl.flight_figures(out, tmp_path / "val.json", tmp_path / "a.png", tmp_path / "b.png")
+    assert (tmp_path / "a.png").stat().st_size > 0 and (tmp_path / "b.png").stat().st_size > 0
+    listed = downstream_failures([out, tmp_path / "val.json"], [])
+    assert [(r["run_id"], r["stage"]) for r in listed] == [("f1_tlog", "flight_analyse")]
+
+
+def test_a_crashing_fit_writes_a_failed_parameter_file_that_the_report_lists(tmp_path, monkeypatch):
+    from fwav_ident.pipeline import fit as fit_mod
+    from fwav_ident.report.context import downstream_failures
+
+    folder = tmp_path / "raw_data" / "discharge"
+    folder.mkdir(parents=True)
+    log = _discharge(folder)
+    rec = ing.ingest_log(str(log), "discharge", "log", {}, str(tmp_path / "t.parquet"),
+                         str(tmp_path / "q.json"))
+    assert rec["status"] == "accepted"
+
+    def broken(runs, options):
+        raise ZeroDivisionError("float division by zero")
+
+    monkeypatch.setattr(fit_mod, "fitter", lambda model: broken)
+    out = tmp_path / "runs" / "log.json"
+    d = fit_mod.fit_run("battery", str(tmp_path / "q.json"), str(tmp_path / "t.parquet"),
+                        {"fit": {}}, str(out))
+    assert d["statistics"]["success"] is False and d["flags"][0]["code"] == "stage_failed"
+    listed = downstream_failures([], [out])
+    assert listed and listed[0]["stage"] == "fit battery" and "ZeroDivisionError" in listed[0]["reason"]

@@ -5,7 +5,6 @@ from pathlib import Path
 from fwav_ident.nomenclature import KINDS, MODELS
 from fwav_ident.pipeline import discover as _discover
 from fwav_ident.pipeline.config import coerce_flags, validate_config
-from fwav_ident.pipeline.ingest import rejection_summary
 
 coerce_flags(config)
 validate_config(config)
@@ -130,6 +129,8 @@ def selected_group_file(wildcards):
 
 
 def summary_line():
+    from fwav_ident.pipeline.ingest import rejection_summary
+
     inv = Path("results/qc/inventory.tsv")
     if not inv.exists():
         return "fwav-ident: no inventory written yet"

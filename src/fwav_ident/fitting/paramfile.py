@@ -16,10 +16,12 @@ import os
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:  # pandas costs ~3 s to import; the workflow imports this module at parse time
+    import pandas as pd
 
 SCHEMA_VERSION = 1
 

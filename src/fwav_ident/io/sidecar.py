@@ -54,6 +54,14 @@ _Loader.yaml_implicit_resolvers = copy.deepcopy(yaml.SafeLoader.yaml_implicit_re
 _FLOAT12 = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
 _Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT12, list("-+0123456789."))
 
+if getattr(yaml, "__with_libyaml__", False):
+    class _FastLoader(yaml.CSafeLoader):
+        """The same loader on libyaml's parser (about 10x faster; discovery parses every sidecar)."""
+
+    _FastLoader.yaml_implicit_resolvers = copy.deepcopy(_Loader.yaml_implicit_resolvers)
+else:  # pragma: no cover - PyYAML built without libyaml
+    _FastLoader = _Loader
+
 
 #: Largest sidecar read [bytes]; a sidecar is a few hundred bytes of metadata.
 MAX_SIDECAR_BYTES = 256 * 1024
@@ -73,7 +81,7 @@ def _check_events(text: str, path: Path) -> None:
     """Reject a document nested deeper than :data:`MAX_YAML_DEPTH` before it is composed
     (the composer recurses; the event parser does not)."""
     depth = 0
-    for event in yaml.parse(text, Loader=_Loader):
+    for event in yaml.parse(text, Loader=_FastLoader):
         if isinstance(event, yaml.CollectionStartEvent):
             depth += 1
             if depth > MAX_YAML_DEPTH:
@@ -131,16 +139,20 @@ def _parse_yaml(text: str, path: Path) -> tuple[Any, dict[str, int]]:
     """
     try:
         _check_events(text, path)
-        node = yaml.compose(text, Loader=_Loader)
-        nodes, depth = _expanded_shape(node, MAX_YAML_NODES) if node is not None else (0, 0)
-        if nodes > MAX_YAML_NODES:
-            raise _limit_error(path, "yaml_alias_limit", f"more than {MAX_YAML_NODES} values once "
-                               f"its aliases (*name) are expanded, or an alias inside itself (the "
-                               "alias-expansion limit of a sidecar; expected plain metadata keys)")
-        if depth > MAX_YAML_DEPTH:
-            raise _limit_error(path, "yaml_too_deep", f"nested more than {MAX_YAML_DEPTH} levels "
-                               "deep once its aliases are expanded (the depth limit of a sidecar)")
-        data = yaml.load(text, Loader=_Loader)
+        loader = _FastLoader(text)
+        try:
+            node = loader.get_single_node()
+            nodes, depth = _expanded_shape(node, MAX_YAML_NODES) if node is not None else (0, 0)
+            if nodes > MAX_YAML_NODES:
+                raise _limit_error(path, "yaml_alias_limit", f"more than {MAX_YAML_NODES} values once "
+                                   f"its aliases (*name) are expanded, or an alias inside itself (the "
+                                   "alias-expansion limit of a sidecar; expected plain metadata keys)")
+            if depth > MAX_YAML_DEPTH:
+                raise _limit_error(path, "yaml_too_deep", f"nested more than {MAX_YAML_DEPTH} levels "
+                                   "deep once its aliases are expanded (the depth limit of a sidecar)")
+            data = loader.construct_document(node) if node is not None else None
+        finally:
+            loader.dispose()
         lines: dict[str, int] = {}
         problems: list[Problem] = []
         _walk_nodes(node, "", lines, problems, path)
@@ -148,6 +160,10 @@ def _parse_yaml(text: str, path: Path) -> tuple[Any, dict[str, int]]:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         line = mark.line + 1 if mark is not None else None
         what = printable(" ".join(str(getattr(exc, "problem", None) or exc).split())[:200])
+        if "nesting depth" in what:  # libyaml's own guard (1000 levels), before ours
+            raise _limit_error(path, "yaml_too_deep", f"mappings and lists nested more than "
+                               f"{MAX_YAML_DEPTH} levels deep (the depth limit of a sidecar; "
+                               "expected a few levels of keys)", line) from exc
         at = f" line {line}" if line else ""
         raise LogRejected(Problem("error", "yaml_syntax",
                                   f"{printable(path.name)}{at}: YAML syntax error: {what} (expected a YAML "

@@ -28,6 +28,7 @@ from fwav_ident.fitting.paramfile import (
     write_param_file,
 )
 from fwav_ident.nomenclature import MODELS
+from fwav_ident.pipeline.qc import STAGE_FAILED
 
 #: Units of every parameter of each default form (models.md); used for failed-fit files.
 FORM_UNITS: dict[str, dict[str, str]] = {
@@ -101,6 +102,10 @@ def fit_group(model: str, group: str, qc_paths: list[str], table_paths: list[str
         except FitError as exc:
             forms = {f: failed(model, f, FORM_UNITS[model] if f == default_form else {},
                                f"{exc}", code="fit_setup_failed") for f in wanted}
+        except Exception as exc:  # a failure is confined to this group's files (docs/qc-codes.md)
+            why = f"the fit failed with {type(exc).__name__}: {' '.join(str(exc).split())[:300]}"
+            forms = {f: failed(model, f, FORM_UNITS[model] if f == default_form else {}, why,
+                               code=STAGE_FAILED) for f in wanted}
     comparison = [{"form": f, "aic": d["statistics"].get("aic"), "bic": d["statistics"].get("bic"),
                    "path": wanted.get(f, "")} for f, d in forms.items() if f in wanted]
     out = {}

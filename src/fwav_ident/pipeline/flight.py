@@ -69,6 +69,10 @@ def _plunge_options(cfg: dict) -> PlungeOptions:
     return PlungeOptions(**cfg.get("plunge", {}))
 
 
+def _why(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"
+
+
 def _write_json(obj: dict, path: str | Path) -> None:
     atomic_write_text(path, json.dumps(json_safe(obj), indent=2, allow_nan=False) + "\n")
 
@@ -129,8 +133,18 @@ def analyse_flight_log(table_path: str | Path, qc_path: str | Path, config: dict
         return result
     table = pd.read_parquet(table_path)
     span = semi_span(wing, config, vehicle_cfg)
-    analysed, cycles = analyse_flight(table, run_id=run_id, mass_kg=float(vehicle.get("mass_kg", np.nan)),
-                                      semi_span_m=span, bands=_bands(config), options=_plunge_options(config))
+    try:
+        analysed, cycles = analyse_flight(table, run_id=run_id, mass_kg=float(vehicle.get("mass_kg", np.nan)),
+                                          semi_span_m=span, bands=_bands(config),
+                                          options=_plunge_options(config))
+    except Exception as exc:  # confined to this log: the file says why, the report lists it
+        from fwav_ident.nomenclature import FLIGHT_SIGNALS
+
+        reason = f"flight analysis failed: {_why(exc)}"
+        result = {**base, "segments": [], "missing": list(FLIGHT_SIGNALS), "cycles": {}, "skipped": reason,
+                  "failed": {"stage": "flight_analyse", "reason": reason}}
+        _write_json(result, out)
+        return result
     command = (meta.get("command") or {}).get("flap_frequency_Hz")
     result = {**base, "semi_span_m": span, "commanded_flap_frequency_Hz": command, **analysed,
               "cycles": cycles}
@@ -270,8 +284,12 @@ def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,
     elif not vehicle_cfg or not flight.get("wing"):
         result = _skip(flight, "no vehicle configuration (config/vehicle.yaml) or no wing in the sidecar")
     else:
-        result = _compare_segments(flight, servo_path, geartrain_path, vcfg, load_param_file, simulate,
-                                   vehicle_cfg)
+        try:
+            result = _compare_segments(flight, servo_path, geartrain_path, vcfg, load_param_file, simulate,
+                                       vehicle_cfg)
+        except Exception as exc:  # confined to this log: the file says why, the report lists it
+            reason = f"flight validation failed: {_why(exc)}"
+            result = _skip(flight, reason, failed={"stage": "flight_validate", "reason": reason})
     _write_json(result, out)
     return result
 
@@ -340,9 +358,26 @@ def flight_figures(flight_path: str | Path, validation_path: str | Path, plunge_
 
     flight = json.loads(Path(flight_path).read_text(encoding="utf-8"))
     validation = json.loads(Path(validation_path).read_text(encoding="utf-8"))
-    for fig, path in ((plunge_cycle_figure(flight, validation), plunge_png),
-                      (lift_figure(validation, flight), lift_png)):
+    for make, path in ((lambda: plunge_cycle_figure(flight, validation), plunge_png),
+                       (lambda: lift_figure(validation, flight), lift_png)):
+        try:
+            fig = make()
+        except Exception as exc:  # confined to this log: a figure that says why it is empty
+            fig = _failed_figure(f"{Path(path).stem} of {flight.get('run_id')}: {_why(exc)}")
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(path).with_name(f".{Path(path).name}.tmp.png")
         fig.savefig(tmp, dpi=110)
         tmp.replace(path)
+
+
+def _failed_figure(text: str):
+    """A figure that only says why it could not be drawn."""
+    import textwrap
+
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 2))
+    ax.axis("off")
+    ax.text(0.5, 0.5, "figure not drawn:\n" + "\n".join(textwrap.wrap(text, 70)), ha="center", va="center",
+            fontsize=9, color="#cf222e", transform=ax.transAxes)
+    return fig

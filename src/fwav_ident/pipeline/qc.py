@@ -45,6 +45,10 @@ LIMIT_CODES: dict[str, tuple[str, str]] = {
     "outside_raw_data": ("error", "the log or its sidecar resolves outside raw_data/ (not read)"),
 }
 
+#: Flag code of a downstream result (a fit, a flight analysis, a model comparison) whose stage
+#: failed for that log or group: the result file is written with the reason and the report lists it.
+STAGE_FAILED = "stage_failed"
+
 #: Per-file time budget of a reader when config sets none [s].
 DEFAULT_READ_BUDGET_S = 600.0
 

@@ -237,6 +237,8 @@ def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = No
         "driveline": _tables_and_figures(inputs.driveline_tables, inputs.driveline_figures, "driveline", store,
                                          LOOK_AT["driveline_analyses"], exclude=inputs.fit_figures),
         "flight": _flight(inputs, qc, store),
+        "downstream_failures": ctx.downstream_failures(inputs.flight + inputs.flight_validation,
+                                                       inputs.run_params + inputs.params),
         "provenance": _provenance(inputs, inventory, command),
         "counts": {"qc": len(qc), "params": sum(Path(p).is_file() for p in inputs.params),
                    "run_params": sum(Path(p).is_file() for p in inputs.run_params),

@@ -98,6 +98,34 @@ def load_inventory(path: str | Path | None) -> dict | None:
     }
 
 
+def downstream_failures(result_paths: list[str | Path], param_paths: list[str | Path]) -> list[dict]:
+    """Results whose stage failed for one log or group (the stage wrote the file with the reason
+    instead of stopping the run): flight analyses and comparisons with ``failed``, parameter
+    files flagged ``stage_failed``."""
+    from fwav_ident.exceptions import printable
+    from fwav_ident.pipeline.qc import STAGE_FAILED
+
+    out = []
+    for p in result_paths:
+        try:
+            d = read_json(p)
+        except (OSError, ValueError):
+            d = {"run_id": Path(p).stem, "failed": {"stage": "?", "reason": "unreadable result file"}}
+        if d and d.get("failed"):
+            out.append({"run_id": printable(d.get("run_id", Path(p).stem)), "stage": d["failed"].get("stage"),
+                        "reason": printable(d["failed"].get("reason", "")), "path": str(p)})
+    for p in param_paths:
+        try:
+            d = read_json(p)
+        except (OSError, ValueError):
+            continue
+        for flag in (d or {}).get("flags", []):
+            if flag.get("code") == STAGE_FAILED:
+                out.append({"run_id": printable(d.get("group") or Path(p).stem), "stage": f"fit {d.get('model')}",
+                            "reason": printable(flag.get("message", "")), "path": str(p)})
+    return out
+
+
 def load_qc(paths: list[str | Path]) -> dict[str, dict]:
     """QC records by run id."""
     out = {}

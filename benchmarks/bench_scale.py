@@ -1,0 +1,130 @@
+"""Scale of the workflow: DAG build time at 20, 320 and 500 logs, and optionally a full run.
+
+Generates a lab in a temporary project: copies of the shipped example logs under new names (mixed
+kinds: dynamometer, geartrain sweep, drive-line sweep, discharge, flight, in the shipped
+proportions), 5 % of them defective (text in a numeric column, a truncated sidecar, a one-line
+stub), and times ``snakemake -n`` (parse + DAG + dry-run job list) on it.
+
+    .venv/bin/python benchmarks/bench_scale.py                  # DAG build at 20/320/500 logs
+    .venv/bin/python benchmarks/bench_scale.py --sizes 20 --noop  # + dry run with nothing to do
+    .venv/bin/python benchmarks/bench_scale.py --sizes 500 --run  # + end-to-end run (long)
+
+``--noop`` first marks every output up to date (``snakemake --touch``) and then times a dry run
+with nothing to do. ``--run`` runs the whole workflow (``--cores 2``) and prints its wall time,
+the peak resident memory of the process tree (``ru_maxrss`` of the children) and jobs per second.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
+KINDS = ("dynamometer", "geartrain_sweep", "driveline_sweep", "discharge", "flight")
+
+
+def _sources() -> dict[str, list[tuple[Path, Path | None]]]:
+    out: dict[str, list[tuple[Path, Path | None]]] = {}
+    for kind in KINDS:
+        logs = sorted(p for p in (REPO / "raw_data" / kind).iterdir()
+                      if p.suffix in (".csv", ".tlog", ".bin", ".BIN", ".mcap"))
+        out[kind] = [(p, p.with_suffix(".yaml") if p.with_suffix(".yaml").is_file() else None) for p in logs]
+    return out
+
+
+def make_project(root: Path, n_logs: int, defective: float = 0.05) -> Path:
+    """A project under ``root`` with ``n_logs`` logs (copies of the shipped ones), some defective."""
+    proj = root / f"lab{n_logs}"
+    proj.mkdir(parents=True)
+    shutil.copy(REPO / "Snakefile", proj / "Snakefile")
+    for d in ("workflow", "config", "profiles"):
+        shutil.copytree(REPO / d, proj / d)
+    src = _sources()
+    pool = [(k, log, side) for k in KINDS for log, side in src[k]]
+    n_bad = int(round(defective * n_logs))
+    for i in range(n_logs):
+        kind, log, side = pool[i % len(pool)]
+        folder = proj / "raw_data" / kind
+        folder.mkdir(parents=True, exist_ok=True)
+        name = f"{log.stem}_n{i:04d}"
+        dst = folder / f"{name}{log.suffix}"
+        if i < n_bad:
+            flavour = i % 3
+            if flavour == 0 and log.suffix == ".csv":
+                dst.write_text(log.read_text().replace("\n", "\n1.0,n/a,oops\n", 1))
+            elif flavour == 1:
+                dst.write_bytes(log.read_bytes()[:200])
+            else:
+                dst.write_bytes(log.read_bytes())
+                (folder / f"{name}.yaml").write_text("kind: " + kind + "\nnotes: [unclosed\n")
+                continue
+        else:
+            try:
+                os.link(log, dst)  # a hard link: a real file inside raw_data/, no copy
+            except OSError:
+                shutil.copy(log, dst)
+        if side is not None:
+            (folder / f"{name}.yaml").write_text(side.read_text())
+    return proj
+
+
+def _snakemake(proj: Path, *args: str) -> tuple[float, subprocess.CompletedProcess]:
+    t0 = time.perf_counter()
+    res = subprocess.run([SNAKEMAKE, "--cores", "2", *args], cwd=proj, capture_output=True, text=True)
+    return time.perf_counter() - t0, res
+
+
+def _jobs(res: subprocess.CompletedProcess) -> int:
+    m = re.search(r"^total\s+(\d+)", res.stdout + res.stderr, re.M)
+    return int(m.group(1)) if m else 0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[20, 320, 500])
+    ap.add_argument("--noop", action="store_true", help="also time a dry run with nothing to do")
+    ap.add_argument("--run", action="store_true", help="also run the workflow end to end (long)")
+    ap.add_argument("--keep", action="store_true", help="keep the temporary projects")
+    args = ap.parse_args()
+    root = Path(tempfile.mkdtemp(prefix="fwav-scale-"))
+    try:
+        print(f"{'logs':>6} {'dry-run s':>10} {'jobs':>6}  (snakemake -n: parse + DAG)")
+        for n in args.sizes:
+            proj = make_project(root, n)
+            dt, res = _snakemake(proj, "-n", "--quiet", "rules")
+            if res.returncode != 0:
+                print(res.stderr[-2000:])
+                raise SystemExit(f"dry run failed at {n} logs")
+            _, full = _snakemake(proj, "-n")
+            print(f"{n:>6} {dt:>10.2f} {_jobs(full):>6}")
+            if args.noop:
+                _snakemake(proj, "--touch", "--quiet", "all")
+                dt2, res2 = _snakemake(proj, "-n", "--quiet", "rules")
+                print(f"{n:>6} {dt2:>10.2f} {'-':>6}  (nothing to do after --touch; {res2.returncode=})")
+            if args.run:
+                for p in (proj / "results", proj / "reports"):
+                    shutil.rmtree(p, ignore_errors=True)
+                before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+                dt3, res3 = _snakemake(proj, "--keep-going")
+                peak = max(before, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024
+                done = len(re.findall(r"^Finished job", res3.stdout + res3.stderr, re.M))
+                print(f"{n:>6} full run: {dt3:.1f} s wall, exit {res3.returncode}, {done} jobs, "
+                      f"{done / dt3:.2f} jobs/s, peak RSS of one process {peak:.0f} MiB")
+    finally:
+        if args.keep:
+            print(f"projects kept in {root}")
+        else:
+            shutil.rmtree(root, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
