@@ -77,10 +77,18 @@ def make_project(root: Path, n_logs: int, defective: float = 0.05) -> Path:
     return proj
 
 
+CPU = {"last": 0.0}
+
+
 def _snakemake(proj: Path, *args: str) -> tuple[float, subprocess.CompletedProcess]:
+    """Run snakemake; returns its wall time [s] (its CPU time, user + system, in ``CPU["last"]``)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     res = subprocess.run([SNAKEMAKE, "--cores", "2", *args], cwd=proj, capture_output=True, text=True)
-    return time.perf_counter() - t0, res
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    CPU["last"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, res
 
 
 def _jobs(res: subprocess.CompletedProcess) -> int:
@@ -97,19 +105,23 @@ def main() -> None:
     args = ap.parse_args()
     root = Path(tempfile.mkdtemp(prefix="fwav-scale-"))
     try:
-        print(f"{'logs':>6} {'dry-run s':>10} {'jobs':>6}  (snakemake -n: parse + DAG)")
+        print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs (wall time grows with it; "
+              "CPU time is the cost of the run itself)")
+        print(f"{'logs':>6} {'wall s':>8} {'CPU s':>7} {'jobs':>6}  (snakemake -n: parse + DAG + job list)")
         for n in args.sizes:
             proj = make_project(root, n)
             dt, res = _snakemake(proj, "-n", "--quiet", "rules")
             if res.returncode != 0:
                 print(res.stderr[-2000:])
                 raise SystemExit(f"dry run failed at {n} logs")
+            cpu = CPU["last"]
             _, full = _snakemake(proj, "-n")
-            print(f"{n:>6} {dt:>10.2f} {_jobs(full):>6}")
+            print(f"{n:>6} {dt:>8.2f} {cpu:>7.2f} {_jobs(full):>6}")
             if args.noop:
                 _snakemake(proj, "--touch", "--quiet", "all")
                 dt2, res2 = _snakemake(proj, "-n", "--quiet", "rules")
-                print(f"{n:>6} {dt2:>10.2f} {'-':>6}  (nothing to do after --touch; {res2.returncode=})")
+                print(f"{n:>6} {dt2:>8.2f} {CPU['last']:>7.2f} {'-':>6}  (nothing to do, after --touch; "
+                      f"exit {res2.returncode})")
             if args.run:
                 for p in (proj / "results", proj / "reports"):
                     shutil.rmtree(p, ignore_errors=True)

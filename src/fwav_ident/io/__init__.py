@@ -6,9 +6,10 @@ This is the only package that touches pymavlink or mcap, and it imports them laz
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
+if TYPE_CHECKING:  # the workflow imports fwav_ident.io.sidecar at parse time; pandas costs ~3 s
+    import pandas as pd
 
 from fwav_ident.exceptions import Problem
 
