@@ -325,8 +325,11 @@ def _check_field_counts(path: Path, dialect: Dialect, layout: Layout, rep: _Repo
                 if b'"' not in chunk:
                     before = np.searchsorted(np.flatnonzero(arr == delim[0]), ends)  # delimiters before each end
                     counts = np.diff(before, prepend=0)
-                    cr = arr[np.maximum(ends - 1, 0)] == 13
-                    blank = (lengths == 0) | ((lengths == 1) & cr)
+                    ink = np.cumsum((arr != 32) & (arr != 9) & (arr != 13) & (arr != 10))
+                    ink_at_end = np.where(ends > 0, ink[np.maximum(ends - 1, 0)], 0)
+                    blank = np.diff(ink_at_end, prepend=0) == 0  # empty or only blanks
+                    if ends.size and ends[0] == 0:
+                        blank[0] = True
                     data_rows = (numbers >= layout.data_line) & ~blank
                     last_cut = np.zeros(ends.size, dtype=bool)
                     if not block and unterminated:
