@@ -1,4 +1,4 @@
-"""Canonical signal names, units and log kinds (data-contract.md sections 1, 2 and 4).
+"""Canonical signal names, units and log kinds (docs/data-contract.md sections 1, 2, 4 and 6).
 
 One quantity, one name, one unit: the unit is part of every canonical column name, and every
 column inside the package is SI (temperature in degrees Celsius is the one exception).
@@ -7,8 +7,9 @@ column inside the package is SI (temperature in degrees Celsius is the one excep
 from __future__ import annotations
 
 #: Log kinds and the folder under ``raw_data/`` that holds each.
-KINDS: tuple[str, ...] = ("dynamometer", "geartrain_sweep", "driveline_sweep", "discharge", "flight")
-CSV_KINDS: tuple[str, ...] = ("dynamometer", "geartrain_sweep", "driveline_sweep", "discharge")
+KINDS: tuple[str, ...] = ("dynamometer", "geartrain_sweep", "driveline_sweep", "discharge", "flight",
+                          "wing_bench")
+CSV_KINDS: tuple[str, ...] = ("dynamometer", "geartrain_sweep", "driveline_sweep", "discharge", "wing_bench")
 
 #: File extensions that are logs, per kind (case-sensitive, as the contract lists them).
 LOG_EXTENSIONS: dict[str, tuple[str, ...]] = {
@@ -17,6 +18,7 @@ LOG_EXTENSIONS: dict[str, tuple[str, ...]] = {
     "driveline_sweep": (".csv",),
     "discharge": (".csv",),
     "flight": (".tlog", ".bin", ".BIN", ".mcap"),
+    "wing_bench": (".csv",),
 }
 
 #: Sidecar key -> canonical CSV column.
@@ -31,6 +33,9 @@ CANONICAL_COLUMNS: dict[str, str] = {
     "temperature": "temperature_C",
     "drive_frequency": "drive_frequency_Hz",
     "saturated": "saturated",
+    "lift": "lift_N",
+    "thrust": "thrust_N",
+    "airspeed": "airspeed_m_s",
 }
 
 #: Canonical column -> unit string understood by the units library (pint).
@@ -46,6 +51,9 @@ CANONICAL_UNITS: dict[str, str | None] = {
     "temperature_C": "degC",
     "drive_frequency_Hz": "Hz",
     "saturated": None,
+    "lift_N": "N",
+    "thrust_N": "N",
+    "airspeed_m_s": "m/s",
 }
 
 #: Required and optional signal keys per CSV kind. A tuple inside ``REQUIRED`` means "one of".
@@ -54,12 +62,14 @@ REQUIRED_SIGNALS: dict[str, tuple[str | tuple[str, ...], ...]] = {
     "geartrain_sweep": ("time", "voltage", "current", ("angle", "encoder_count")),
     "driveline_sweep": ("time", "current", "angle"),
     "discharge": ("time", "voltage", "current"),
+    "wing_bench": ("time", "lift", "thrust", ("angle", "encoder_count")),
 }
 OPTIONAL_SIGNALS: dict[str, tuple[str, ...]] = {
     "dynamometer": ("saturated", "temperature"),
     "geartrain_sweep": ("drive_frequency",),
     "driveline_sweep": ("voltage", "drive_frequency"),
     "discharge": ("temperature",),
+    "wing_bench": ("voltage", "current", "airspeed", "drive_frequency"),
 }
 
 #: Canonical flight signals (data-contract.md section 4), in report order.
@@ -102,6 +112,19 @@ MODELS: dict[str, tuple[str, str, str]] = {
     "battery": ("discharge", "battery.type", "rate-kernel"),
     "driveline": ("driveline_sweep", "load.name", "quadratic-damping"),
 }
+
+#: Models whose logs are grouped like those of :data:`MODELS` but whose fit has a rule of its own
+#: (not the generic per-model fit rules): model -> (log kind, group key, default form).
+#: The wing is fitted per ``wing.name`` from ``wing_bench`` logs (docs/model-forms.md section 6).
+OWN_RULE_MODELS: dict[str, tuple[str, str, str]] = {
+    "wing": ("wing_bench", "wing.name", "torsion-gk"),
+}
+
+
+def group_key_of(model: str) -> tuple[str, str]:
+    """``(log kind, sidecar key naming the group)`` of a model of MODELS or OWN_RULE_MODELS."""
+    kind, key, _form = MODELS.get(model) or OWN_RULE_MODELS[model]
+    return kind, key
 
 
 def columns_for_kind(kind: str) -> list[str]:

@@ -2,7 +2,7 @@
 # this file only connects it to Snakemake (input functions, wildcard constraints).
 from pathlib import Path
 
-from fwav_ident.nomenclature import KINDS, MODELS
+from fwav_ident.nomenclature import KINDS, MODELS, group_key_of
 from fwav_ident.pipeline import discover as _discover
 from fwav_ident.pipeline.config import coerce_flags, validate_config
 from fwav_ident.pipeline.ingest import rejection_summary
@@ -54,7 +54,7 @@ def ingest_defaults(wildcards):
 
 
 def kind_of(model):
-    return MODELS[model][0]
+    return group_key_of(model)[0]
 
 
 def group_members(wildcards):
@@ -138,6 +138,21 @@ def summary_line():
         return f"fwav-ident: all {n_logs} logs accepted or excluded (results/qc/inventory.tsv)"
     return (f"fwav-ident: {n_rej} of {n_logs} logs rejected (see results/qc/inventory.tsv): "
             + ", ".join(ids))
+
+
+# ---- wing identification: groups of wing_bench logs by wing.name (the fit rule is its own) ----
+WING_GROUPS = sorted(GROUPS.get("wing", {}))
+
+
+def wing_members(wildcards):
+    """QC records and tables of every wing_bench log whose sidecar names this wing (``{group}``)."""
+    runs = GROUPS.get("wing", {}).get(wildcards.group, [])
+    return {"qc": qc_of("wing_bench", runs), "tables": tables_of("wing_bench", runs)}
+
+
+def wing_targets():
+    """The joint wing fit of every wing with bench logs, ``results/params/wing/<wing>.json``."""
+    return [f"results/params/wing/{g}.json" for g in WING_GROUPS]
 
 
 # ---- driveline stage: constants and input functions (rules in driveline.smk) ----
