@@ -19,7 +19,7 @@ import pytest
 
 from csvlog_helpers import write_csv, write_yaml
 from fwav_ident.pipeline.ingest import ingest_log
-from wing_bench_helpers import DWELLS, META, REST_S, DwellSpec, wing_bench_columns
+from wing_bench_helpers import DWELLS, META, RATE_HZ, REST_S, DwellSpec, wing_bench_columns
 
 
 @dataclass
@@ -78,7 +78,8 @@ def valid_canonical(tmp, rng):
             assert found["airspeed_m_s"] == 5.0
         starts = [REST_S, 2 * REST_S + DWELLS[0].duration_s]
         for found, t0, spec in zip(rec["dwells"], starts, DWELLS, strict=True):
-            assert t0 < found["t_start_s"] < found["t_end_s"] <= t0 + spec.duration_s + 1e-9
+            # the last crossing is where the stroke ends at rest: within a sample of it (noise)
+            assert t0 < found["t_start_s"] < found["t_end_s"] <= t0 + spec.duration_s + 1.0 / RATE_HZ
         assert len(rec["rests"]) == len(DWELLS) + 1
     return Case(_log(tmp, rng), status="accepted", check=check)
 
