@@ -29,6 +29,7 @@ defaults:
   discharge:
     battery: {initial_soc: 1.0, cutoff_V_per_cell: 3.0}
   flight: {}
+  wing_bench: {}
 
 # Fit options per model (schemas/fit_<model>.json).
 fit:

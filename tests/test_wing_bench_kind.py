@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -116,3 +117,23 @@ def test_other_kinds_do_not_accept_wing_columns(tmp_path, kind):
     with pytest.raises(LogRejected) as exc:
         load_sidecar(tmp_path / "x.csv", kind, {})
     assert any(p.code == "unknown_key" and p.where["key"] == "columns.lift" for p in exc.value.problems)
+
+
+@pytest.mark.parametrize(("unit", "factor"), [("mN", 1e-3), ("gf", 9.80665e-3), ("lbf", 4.4482216152605),
+                                              ("kgf", 9.80665)])
+def test_force_units_convert_to_newton(tmp_path, rng, unit, factor):
+    from fwav_ident.io.csvlog import read_csv_log
+
+    cols, _ = wing_bench_columns(rng)
+    raw = {**cols, "Fz": cols["lift_N"] / factor, "Fx": cols["thrust_N"] / factor,
+           "U": cols["time_s"] * 0 + 18.0}
+    del raw["lift_N"], raw["thrust_N"]
+    meta = {**META, "columns": {"lift": {"name": "Fz", "unit": unit}, "thrust": {"name": "Fx", "unit": unit},
+                                "airspeed": {"name": "U", "unit": "km/h"}}}
+    write_yaml(tmp_path / "x.yaml", meta)
+    write_csv(tmp_path / "x.csv", raw)
+    meta, _, _ = load_sidecar(tmp_path / "x.csv", "wing_bench", {})
+    table = read_csv_log(tmp_path / "x.csv", "wing_bench", meta).table
+    np.testing.assert_allclose(table["lift_N"], cols["lift_N"], rtol=1e-9)
+    np.testing.assert_allclose(table["thrust_N"], cols["thrust_N"], rtol=1e-9)
+    np.testing.assert_allclose(table["airspeed_m_s"], 5.0, rtol=1e-12)

@@ -494,7 +494,7 @@ def read_csv_log(path: str | Path, kind: str, sidecar: dict) -> ReadResult:
     path : str or Path
         The log file.
     kind : str
-        ``dynamometer``, ``geartrain_sweep``, ``driveline_sweep`` or ``discharge``.
+        ``dynamometer``, ``geartrain_sweep``, ``driveline_sweep``, ``discharge`` or ``wing_bench``.
     sidecar : dict
         The merged, validated metadata from :func:`fwav_ident.io.sidecar.load_sidecar`; this function
         uses ``csv``, ``columns`` and ``encoder.counts_per_rev``.
