@@ -184,6 +184,29 @@ def dwell_without_rest_after(tmp, rng):
                 words=("dwell 1", "3 Hz", "no rest with the wing stopped after it"), where={"column": "angle_rad"})
 
 
+def drive_frequency_logged(tmp, rng):
+    cols, spans = wing_bench_columns(rng)
+    command = np.zeros_like(cols["time_s"])
+    for (t0, t1), spec in zip(spans, DWELLS, strict=True):
+        command[(cols["time_s"] >= t0 - 1.0) & (cols["time_s"] <= t1)] = spec.frequency_Hz
+
+    def check(rec, table):
+        assert [d["drive_frequency_Hz"] for d in rec["dwells"]] == [4.0, 3.0]
+    return Case(_log(tmp, rng, cols={**cols, "drive_frequency_Hz": command}), status="accepted", check=check)
+
+
+def stroke_not_following_command(tmp, rng):
+    cols, spans = wing_bench_columns(rng)
+    command = np.zeros_like(cols["time_s"])
+    (t0, t1), (u0, u1) = spans
+    command[(cols["time_s"] >= t0) & (cols["time_s"] <= t1)] = 4.0
+    command[(cols["time_s"] >= u0) & (cols["time_s"] <= u1)] = 3.5          # the servo lagged: 3 Hz
+    return Case(_log(tmp, rng, cols={**cols, "drive_frequency_Hz": command}), status="accepted",
+                code="dwell_frequency_mismatch",
+                words=("dwell 1", "flaps at 3 Hz", "drive_frequency_Hz is 3.5 Hz", "-14.3 %", "within 2 %"),
+                where={"column": "drive_frequency_Hz"})
+
+
 def wing_name_missing(tmp, rng):
     return Case(_log(tmp, rng, meta=_meta(wing__name=None)), code="missing_field",
                 words=("bench.yaml", "wing.name", "required"), where={"key": "wing.name"})
@@ -218,7 +241,7 @@ CASES = {f.__name__: f for f in (
     valid_canonical, valid_mapped_encoder_and_airspeed_column, no_plunge_signal, lift_in_wrong_dimension,
     thrust_in_wrong_dimension, airspeed_missing_without_column, still_air_zero_airspeed,
     no_dwell_never_flapping, no_dwell_unsteady, no_rest_with_tare_rests, no_rest_needed_without_tare,
-    dwell_without_rest_after, wing_name_missing, mount_angle_missing, mount_angle_in_degrees,
+    dwell_without_rest_after, drive_frequency_logged, stroke_not_following_command, wing_name_missing, mount_angle_missing, mount_angle_in_degrees,
     misspelt_stand_key, column_of_another_kind, unknown_tare_mode,
 )}
 

@@ -11,7 +11,9 @@ module adds what only this kind needs, on the canonical (windowed) table:
   (``no_dwell``);
 - with ``stand.tare: rests`` the load-cell zero is interpolated between rests with the wing
   stopped, so a log without any rest is rejected (``no_rest``) and a dwell without a rest on one
-  side is a warning (``dwell_without_rest``).
+  side is a warning (``dwell_without_rest``);
+- a dwell more than 2 % off the logged ``drive_frequency_Hz`` is a warning
+  (``dwell_frequency_mismatch``: the stroke did not follow the command).
 
 The raw table is not tared here: the canonical parquet keeps the calibrated load-cell signal, and
 the wing fit applies the rest tare (taring at ingest would hide the drift from the QC record).
@@ -26,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from fwav_ident.exceptions import Problem
+from fwav_ident.signal.dwells import DWELL_REL_TOL, find_dwells, find_rests
 
 #: Shortest rest the contract asks for on each side of a dwell [s].
 CONTRACT_REST_S = 2.0
@@ -117,6 +120,24 @@ def _rest_problems(dwells: list, rests: list[tuple[float, float]], t: np.ndarray
     return out
 
 
+def _command_problems(records: list[dict[str, Any]], log_path: str) -> list[Problem]:
+    """``dwell_frequency_mismatch`` (warning): a dwell off its logged drive frequency by > 2 %."""
+    out = []
+    for rec in records:
+        command = rec.get("drive_frequency_Hz")
+        if command is None or command <= 0:
+            continue
+        off = rec["frequency_Hz"] / command - 1.0
+        if abs(off) > DWELL_REL_TOL:
+            out.append(_problem("warning", "dwell_frequency_mismatch", log_path,
+                                f"dwell {rec['index']} (t = {rec['t_start_s']:.3f}..{rec['t_end_s']:.3f} s) "
+                                f"flaps at {rec['frequency_Hz']:.4g} Hz but drive_frequency_Hz is "
+                                f"{command:.4g} Hz ({100 * off:+.1f} %); expected within "
+                                f"{100 * DWELL_REL_TOL:g} % (the stroke did not follow the command)",
+                                column="drive_frequency_Hz", time_s=rec["t_start_s"]))
+    return out
+
+
 def check_wing_bench(table: pd.DataFrame, metadata: dict, log_path: str | Path
                      ) -> tuple[list[Problem], dict[str, Any]]:
     """QC of one canonical wing-bench table: airspeed source, dwells, rests.
@@ -135,14 +156,12 @@ def check_wing_bench(table: pd.DataFrame, metadata: dict, log_path: str | Path
     -------
     problems : list of Problem
         Errors ``missing_field`` (no airspeed), ``no_dwell``, ``no_rest``; warnings
-        ``dwell_without_rest``.
+        ``dwell_without_rest``, ``dwell_frequency_mismatch``.
     facts : dict
         ``dwells``: one dict per dwell (``index``, ``t_start_s``, ``t_end_s`` [s],
         ``frequency_Hz`` [Hz], ``amplitude_rad`` [rad], ``n_cycles``, ``airspeed_m_s`` [m/s],
         ``drive_frequency_Hz`` when logged); ``rests``: ``[t_start_s, t_end_s]`` pairs [s].
     """
-    from fwav_ident.signal.dwells import find_dwells, find_rests
-
     log_path = str(log_path)
     stand = metadata.get("stand") or {}
     problems: list[Problem] = []
@@ -164,6 +183,8 @@ def check_wing_bench(table: pd.DataFrame, metadata: dict, log_path: str | Path
     facts["rests"] = [[float(r0), float(r1)] for r0, r1 in rests]
     if not dwells:
         problems.append(_no_dwell_problem(t, a, log_path))
-    elif stand.get("tare") == "rests":
-        problems += _rest_problems(dwells, rests, t, log_path)
+    else:
+        if stand.get("tare") == "rests":
+            problems += _rest_problems(dwells, rests, t, log_path)
+        problems += _command_problems(facts["dwells"], log_path)
     return problems, facts
