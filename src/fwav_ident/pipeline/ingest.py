@@ -178,6 +178,15 @@ def _no_content(text: str) -> str:
     return printable(_QUOTED.sub("'...'", " ".join(str(text).split()))[:300])
 
 
+def _wing_bench_qc(table: pd.DataFrame, record: dict[str, Any], log_path: str) -> list[Problem]:
+    """Dwells and rests of a wing-bench log into its record (docs/data-contract.md section 6)."""
+    from fwav_ident.pipeline.wing_bench import check_wing_bench
+
+    problems, facts = check_wing_bench(table, record["metadata"], log_path)
+    record.update(facts)
+    return problems
+
+
 def ingest_log(log_path: str, kind: str, run_id: str, defaults: dict | None,
                out_table: str, out_qc: str, limits: dict | None = None) -> dict[str, Any]:
     """Read one log with its sidecar, write its canonical table and QC record; return the record.
@@ -195,6 +204,8 @@ def ingest_log(log_path: str, kind: str, run_id: str, defaults: dict | None,
                               "status": "accepted", "problems": [],
                               "n_samples": 0, "duration_s": 0.0, "sample_rate_Hz": {}, "metadata": {},
                               "defaults_used": [], "bad_packets": 0, "info": {}}
+    if kind == "wing_bench":
+        record.update(dwells=[], rests=[])
     problems: list[Problem] = []
     table = empty_table(kind)
     budget = float((limits or {}).get("read_budget_s", DEFAULT_READ_BUDGET_S))
@@ -224,6 +235,8 @@ def ingest_log(log_path: str, kind: str, run_id: str, defaults: dict | None,
                 info.pop(key, None)
             record["info"] = info
             record.update(_table_facts(table, kind))
+            if kind == "wing_bench":
+                problems += _wing_bench_qc(table, record, log_path)
     except LogRejected as exc:
         problems += exc.problems
         table = empty_table(kind)
