@@ -105,6 +105,21 @@ def valid_mapped_encoder_and_airspeed_column(tmp, rng):
     return Case(_log(tmp, rng, meta=meta, cols=raw), status="accepted", check=check)
 
 
+def valid_instrument_names_angle_in_degrees(tmp, rng):
+    """The synthetic lab's layout: "t [s]", "Fz [N]" (cell z down), "Fx [N]", "enc [deg]"."""
+    cols, _ = wing_bench_columns(rng)
+    raw = {"t [s]": cols["time_s"], "Fz [N]": -cols["lift_N"], "Fx [N]": cols["thrust_N"],
+           "enc [deg]": np.rad2deg(cols["angle_rad"])}
+    meta = _meta(columns={"time": {"name": "t [s]", "unit": "s"}, "lift": {"name": "Fz [N]", "unit": "N", "scale": -1},
+                          "thrust": {"name": "Fx [N]", "unit": "N"}, "angle": {"name": "enc [deg]", "unit": "deg"}})
+
+    def check(rec, table):
+        np.testing.assert_allclose(table["angle_rad"], cols["angle_rad"], rtol=1e-9, atol=1e-15)
+        np.testing.assert_allclose(table["lift_N"], cols["lift_N"], rtol=1e-9)
+        assert [round(d["amplitude_rad"], 2) for d in rec["dwells"]] == [0.4, 0.3]
+    return Case(_log(tmp, rng, meta=meta, cols=raw), status="accepted", check=check)
+
+
 def no_plunge_signal(tmp, rng):
     cols, _ = wing_bench_columns(rng)
     del cols["angle_rad"]
@@ -238,10 +253,11 @@ def unknown_tare_mode(tmp, rng):
 
 
 CASES = {f.__name__: f for f in (
-    valid_canonical, valid_mapped_encoder_and_airspeed_column, no_plunge_signal, lift_in_wrong_dimension,
-    thrust_in_wrong_dimension, airspeed_missing_without_column, still_air_zero_airspeed,
-    no_dwell_never_flapping, no_dwell_unsteady, no_rest_with_tare_rests, no_rest_needed_without_tare,
-    dwell_without_rest_after, drive_frequency_logged, stroke_not_following_command, wing_name_missing, mount_angle_missing, mount_angle_in_degrees,
+    valid_canonical, valid_mapped_encoder_and_airspeed_column, valid_instrument_names_angle_in_degrees,
+    no_plunge_signal, lift_in_wrong_dimension, thrust_in_wrong_dimension, airspeed_missing_without_column,
+    still_air_zero_airspeed, no_dwell_never_flapping, no_dwell_unsteady, no_rest_with_tare_rests,
+    no_rest_needed_without_tare, dwell_without_rest_after, drive_frequency_logged,
+    stroke_not_following_command, wing_name_missing, mount_angle_missing, mount_angle_in_degrees,
     misspelt_stand_key, column_of_another_kind, unknown_tare_mode,
 )}
 
