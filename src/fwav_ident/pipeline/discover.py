@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fwav_ident.nomenclature import KINDS, LOG_EXTENSIONS, MODELS, OWN_RULE_MODELS
+from fwav_ident.nomenclature import KINDS, LOG_EXTENSIONS, MODELS
 
 _RUN_ID_BAD = re.compile(r"[^A-Za-z0-9._-]")
 _GROUP_BAD = re.compile(r"[^A-Za-z0-9_-]")
@@ -162,11 +162,10 @@ def read_group(entry: Entry, root: str | Path, defaults: dict | None, key: str) 
 
 
 def groups(entries: list[Entry], root: str | Path, defaults: dict | None) -> dict[str, dict[str, list[str]]]:
-    """``{model: {group: [run_id, ...]}}`` over the logs of each model's kind.
-
-    Covers the models of ``MODELS`` and of ``OWN_RULE_MODELS`` (the wing, grouped by ``wing.name``).
-    """
+    """``{model: {group: [run_id, ...]}}`` over the logs of each model's kind."""
     out: dict[str, dict[str, list[str]]] = {}
+    from fwav_ident.nomenclature import OWN_RULE_MODELS  # the wing, grouped by wing.name
+
     for model, (kind, key, _form) in {**MODELS, **OWN_RULE_MODELS}.items():
         by_group: dict[str, list[str]] = defaultdict(list)
         for e in entries:

@@ -126,15 +126,6 @@ def _table_facts(table: pd.DataFrame, kind: str) -> dict[str, Any]:
     return {"n_samples": n, "duration_s": float(np.nanmax(t) - np.nanmin(t)), "sample_rate_Hz": rates}
 
 
-def _wing_bench_qc(table: pd.DataFrame, record: dict[str, Any], log_path: str) -> list[Problem]:
-    """Dwells and rests of a wing-bench log into its record (docs/data-contract.md section 6)."""
-    from fwav_ident.pipeline.wing_bench import check_wing_bench
-
-    problems, facts = check_wing_bench(table, record["metadata"], log_path)
-    record.update(facts)
-    return problems
-
-
 def ingest_log(log_path: str, kind: str, run_id: str, defaults: dict | None,
                out_table: str, out_qc: str) -> dict[str, Any]:
     """Read one log with its sidecar, write its canonical table and QC record; return the record.
@@ -170,8 +161,12 @@ def ingest_log(log_path: str, kind: str, run_id: str, defaults: dict | None,
                 info.pop(key, None)
             record["info"] = info
             record.update(_table_facts(table, kind))
-            if kind == "wing_bench":
-                problems += _wing_bench_qc(table, record, log_path)
+            if kind == "wing_bench":  # dwells and rests into the record (docs/data-contract.md section 6)
+                from fwav_ident.pipeline.wing_bench import check_wing_bench
+
+                wing_problems, facts = check_wing_bench(table, metadata, log_path)
+                problems += wing_problems
+                record.update(facts)
     except LogRejected as exc:
         problems += exc.problems
         table = empty_table(kind)
