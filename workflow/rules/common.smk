@@ -40,12 +40,24 @@ def all_qc():
 
 
 def ingest_inputs(wildcards):
-    """The raw log and, when present, its sidecar (so editing a sidecar reruns the job)."""
+    """The raw log and, when present, its sidecar (so editing one reruns the job).
+
+    Snakemake fills ``{name}`` in every path an input function returns with the job's wildcards
+    and has no escape for a literal brace, so a file whose name holds braces is left out of the
+    inputs (the job still runs; it reads the path from ``params.log_path``, but editing that file
+    does not rerun it).
+    """
     entry = LOGS[f"{wildcards.kind}/{wildcards.run_id}"]
-    files = {"log": entry.path}
-    if entry.sidecar:
-        files["sidecar"] = entry.sidecar
+    files = {}
+    for key, path in (("log", entry.path), ("sidecar", entry.sidecar)):
+        if path and "{" not in path and "}" not in path:
+            files[key] = path
     return files
+
+
+def ingest_log_path(wildcards):
+    """The raw log's path, verbatim (params of a function are not filled with wildcards)."""
+    return LOGS[f"{wildcards.kind}/{wildcards.run_id}"].path
 
 
 def ingest_defaults(wildcards):

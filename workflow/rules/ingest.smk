@@ -8,6 +8,7 @@ rule ingest:
         table="results/ingest/{kind}/{run_id}.parquet",
         qc="results/qc/{kind}/{run_id}.json",
     params:
+        log_path=ingest_log_path,
         defaults=ingest_defaults,
         limits=config.get("qc", {}),
     log:
