@@ -19,6 +19,7 @@ models:
 alternative_forms:
   servo: [linear-bandwidth-i0v]
   battery: [kibam, two-rc]
+  driveline: [quadratic-damping-motor]
 
 # Shared rig constants, deep-merged under every sidecar of the kind (the sidecar wins).
 defaults:

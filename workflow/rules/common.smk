@@ -160,6 +160,20 @@ def driveline_reference_load():
     return (wings or DRIVELINE_LOADS)[0]
 
 
+def driveline_sensitivity_load():
+    """The configured sensitivity load (the one fitted over several gear ratios), else the
+    reference load."""
+    load = config["driveline"].get("sensitivity_load")
+    return load if load in DRIVELINE_LOADS else driveline_reference_load()
+
+
+def driveline_motor_params(loads):
+    """The quadratic-damping-motor files of the given loads, when config fits that form."""
+    if "quadratic-damping-motor" not in alternative_forms("driveline"):
+        return []
+    return [f"results/params/driveline/{g}.quadratic-damping-motor.json" for g in loads]
+
+
 def driveline_members(kind_files):
     """QC records or tables of every run of every drive-line group."""
     runs = sorted({r for g in DRIVELINE_LOADS for r in GROUPS["driveline"][g]})
@@ -177,7 +191,7 @@ def driveline_targets(loads=DRIVELINE_LOADS):
         f"{DL_SIM}/power_extrema.csv",
         f"{DL_SIM}/torques.csv",
         f"{DL_SIM}/sensitivity.json",
-        "results/sim/driveline_conclusions.csv",
+        "results/validation/driveline_conclusions.csv",
         f"{DL_FIG}/frequency_response.png",
         f"{DL_FIG}/power.png",
         f"{DL_FIG}/efficiency.png",
@@ -185,6 +199,7 @@ def driveline_targets(loads=DRIVELINE_LOADS):
         f"{DL_FIG}/gear_ratio.png",
         f"{DL_FIG}/spring.png",
         f"{DL_FIG}/grid.png",
+        f"{DL_FIG}/loss_components.png",
     ]
 
 

@@ -1,7 +1,7 @@
-# Drive-line analyses (issue 5): fitted loads -> results/sim/driveline/* and figures.
-# Logic lives in fwav_ident.pipeline.driveline; these rules only connect files. Needs from
-# common.smk: GROUPS["driveline"] (group ids = load.name), qc_of, tables_of. Config: the
-# `driveline` section of config/driveline.yaml.
+# Drive-line analyses: fitted loads -> results/sim/driveline/*, figures, and the conclusions table
+# results/validation/driveline_conclusions.csv. Logic lives in fwav_ident.pipeline.driveline;
+# these rules only connect files. Needs from common.smk: GROUPS["driveline"] (group ids =
+# load.name), qc_of, tables_of. Config: the `driveline` section of config/driveline.yaml.
 
 rule driveline_all:
     input:
@@ -54,7 +54,8 @@ rule driveline_torques:
 
 rule driveline_sensitivity:
     input:
-        params=driveline_params([driveline_reference_load()] if DRIVELINE_LOADS else []),
+        params=driveline_params([driveline_sensitivity_load()] if DRIVELINE_LOADS else []),
+        motor=driveline_motor_params([driveline_sensitivity_load()] if DRIVELINE_LOADS else []),
     output:
         gear=f"{DL_SIM}/gear_ratio.csv",
         spring=f"{DL_SIM}/spring.csv",
@@ -63,6 +64,7 @@ rule driveline_sensitivity:
         fig_gear=report(f"{DL_FIG}/gear_ratio.png", category="Drive line"),
         fig_spring=report(f"{DL_FIG}/spring.png", category="Drive line"),
         fig_grid=report(f"{DL_FIG}/grid.png", category="Drive line"),
+        fig_losses=report(f"{DL_FIG}/loss_components.png", category="Drive line"),
     log:
         "logs/driveline/sensitivity.log",
     benchmark:
@@ -78,7 +80,7 @@ rule driveline_conclusions:
         torques=f"{DL_SIM}/torques.json",
         sensitivity=f"{DL_SIM}/sensitivity.json",
     output:
-        "results/sim/driveline_conclusions.csv",
+        "results/validation/driveline_conclusions.csv",
     log:
         "logs/driveline/conclusions.log",
     script:

@@ -51,6 +51,7 @@ DEFAULT_OPTIONS: dict[str, Any] = {
     "C_D_initial": 2.0,
     "C_D_max": 10.0,
     "method": "leastsq",
+    "single_gear_J_m": 5.0e-10,              # rotor inertia of the motor form with one gear ratio
 }
 
 
@@ -77,13 +78,14 @@ def run_constants(meta: dict[str, Any]) -> dict[str, Any]:
          "rho": (meta.get("air") or {}).get("density_kg_m3", DEFAULT_AIR_DENSITY),
          "R_w": load.get("length_m"), "c_mean": load.get("mean_chord_m"),
          "r3_hat": load.get("r3_hat"), "n_wings": load.get("n_wings"),
-         "load_type": load.get("type"), "load_name": load.get("name")}
+         "load_type": load.get("type"), "load_name": load.get("name"),
+         "I_nl": drive.get("no_load_current_A"), "V_supply": drive.get("supply_voltage_V")}
     return c
 
 
 CONSTANT_UNITS = {"K_s": "N m/rad", "N": "-", "K_t": "N m/A", "R": "ohm", "J_L": "kg m^2",
                   "rho": "kg/m^3", "R_w": "m", "c_mean": "m", "r3_hat": "-", "n_wings": "-",
-                  "load_type": "-", "load_name": "-"}
+                  "load_type": "-", "load_name": "-", "I_nl": "A", "V_supply": "V"}
 
 
 def sweep_points(runs: list[RunData], options: dict[str, Any]) -> SweepPoints:
@@ -110,7 +112,8 @@ def sweep_points(runs: list[RunData], options: dict[str, Any]) -> SweepPoints:
             raise FitError(f"{run.run_id}: load type {c['load_type']!r} differs from "
                            f"{first['load_type']!r} of {runs[0].run_id} in the same group")
         else:
-            diff = [k for k in ("K_s", "N", "K_t", "R", "J_L", "R_w", "c_mean", "r3_hat", "n_wings")
+            diff = [k for k in ("K_s", "N", "K_t", "R", "J_L", "R_w", "c_mean", "r3_hat", "n_wings",
+                                "I_nl", "V_supply")
                     if c[k] is not None and first[k] is not None and not np.isclose(c[k], first[k])]
             if diff:
                 flags.append({"parameter": None, "code": "constants_differ",
@@ -233,9 +236,11 @@ def fit_driveline(runs: list[RunData], options: dict[str, Any] | None = None) ->
     Returns
     -------
     dict
-        ``{"quadratic-damping": parameter-file dict}`` (data-contract.md section 5): ``J_s, B_l,
-        C_D`` with stderr and bounds, ``f0_Hz`` derived, the sidecar constants, statistics on the
-        stroke amplitude [rad], flags (stroke-limit dwells, generic identifiability flags).
+        ``{"quadratic-damping": parameter-file dict, "quadratic-damping-motor": ...}``
+        (docs/data-contract.md section 5): ``J_s, B_l, C_D`` with stderr and bounds, ``f0_Hz``
+        derived, the sidecar constants, statistics on the stroke amplitude [rad], flags
+        (stroke-limit dwells, generic identifiability flags); the motor-loss form of
+        :func:`fwav_ident.fitting.driveline_motor.fit_motor` on the same dwells.
 
     Raises
     ------
@@ -265,7 +270,10 @@ def fit_driveline(runs: list[RunData], options: dict[str, Any] | None = None) ->
                                      "rmse_phase_rad": float(np.sqrt(np.mean(lag_res**2))),
                                      "model_amplitude": opts["model_amplitude"],
                                      "segmentation": points.table.attrs.get("segmentation", "")})
-    return {FORM: d}
+    from fwav_ident.fitting.driveline_motor import FORM as MOTOR_FORM
+    from fwav_ident.fitting.driveline_motor import fit_motor
+
+    return {FORM: d, MOTOR_FORM: fit_motor(points, mask, p, opts)}
 
 
 def natural_frequency_Hz(d: dict) -> float:

@@ -245,13 +245,26 @@ def _axis(spec) -> np.ndarray:
 
 
 def sensitivity(param_path: str, out_gear: str, out_spring: str, out_grid: str, out_json: str,
-                fig_gear: str, fig_spring: str, fig_grid: str, config: dict[str, Any]) -> dict[str, Any]:
+                fig_gear: str, fig_spring: str, fig_grid: str, config: dict[str, Any], *,
+                motor_path: str | None = None, fig_losses: str | None = None) -> dict[str, Any]:
     """Efficiency at the adapted natural frequency vs gear ratio (Fig. 13), spring (Fig. 14) and
-    the gear × spring grid, under each rotor-inertia reading; returns the summary (also written
-    to ``out_json``, with wall times)."""
+    the gear × spring grid; returns the summary (also written to ``out_json``, with wall times).
+
+    With ``motor_path``, a converged ``quadratic-damping-motor`` file, the analyses use the
+    identified motor-side losses (:func:`sensitivity_with_motor`); otherwise the default form
+    under each rotor-inertia reading, and ``fig_losses`` gets a figure saying why it is empty.
+    """
     from fwav_ident.plotting.driveline import grid_figure, sensitivity_figure
 
+    if motor_path is not None:
+        d_motor = load_param_file(motor_path, allow_failed=True)
+        if d_motor["statistics"].get("success"):
+            return sensitivity_with_motor(d_motor, out_gear, out_spring, out_grid, out_json,
+                                          fig_gear, fig_spring, fig_grid, fig_losses, config)
     cfg = _cfg(config)
+    if fig_losses is not None:
+        save_figure(_note_figure("no converged quadratic-damping-motor fit of this load: the loss "
+                                 "components are not split"), fig_losses)
     p = sim.drive_parameters(_load(param_path, config))
     chosen = cfg["motor_inertia"]["reading"]
     common = {"velocity_amplitude": cfg["sensitivity_velocity_m_s"], "r_ac": p["r_ac"],
@@ -322,6 +335,45 @@ def sensitivity(param_path: str, out_gear: str, out_spring: str, out_grid: str, 
     return summary
 
 
+def _note_figure(text: str):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6, 1.5))
+    fig.text(0.5, 0.5, text, ha="center", va="center", fontsize=8, wrap=True)
+    return fig
+
+
+def sensitivity_with_motor(d: dict, out_gear: str, out_spring: str, out_grid: str, out_json: str,
+                           fig_gear: str, fig_spring: str, fig_grid: str, fig_losses: str | None,
+                           config: dict[str, Any]) -> dict[str, Any]:
+    """The gear-ratio and spring analyses with the identified motor-side losses: writes the tables,
+    the summary (with the binding limit at each gear ratio, also printed) and the figures."""
+    from fwav_ident.pipeline.driveline_motor import sensitivity_motor
+    from fwav_ident.plotting.driveline import grid_figure
+    from fwav_ident.plotting.driveline_motor import gear_figure, loss_stack_figure, spring_figure
+
+    cfg = _cfg(config)
+    summary, gear, spring, grid, arr = sensitivity_motor(d, cfg)
+    for line in summary["binding"]:
+        print(line)
+    write_csv(gear, out_gear)
+    write_csv(spring, out_spring)
+    write_csv(grid, out_grid)
+    write_json(summary, out_json)
+    load = summary["load"]
+    v = summary["velocity_amplitude_m_s"]
+    save_figure(gear_figure(gear, f"{load}: efficiency and input power vs gear ratio at the adapted "
+                                  f"resonance, {v:g} m/s (Fig. 13; identified motor-side losses)"), fig_gear)
+    save_figure(spring_figure(spring, f"{load}: efficiency vs spring stiffness at N = "
+                                      f"{summary['spring_gear_ratio']:g}, {v:g} m/s (Fig. 14)"), fig_spring)
+    save_figure(grid_figure(arr["N"], arr["K_s"], arr["efficiency"], arr["feasible"]), fig_grid)
+    if fig_losses is not None:
+        save_figure(loss_stack_figure(gear[gear["spring_case"] == "fixed"],
+                                      f"{load}: where the input power goes at the adapted resonance "
+                                      f"(rig spring), {v:g} m/s"), fig_losses)
+    return summary
+
+
 def _friction_for_optimum(p: dict, cfg: dict, target_N: float) -> dict[str, Any]:
     """Share of ``B_l`` that would have to scale with ``N**2`` (motor-side friction) for the
     unconstrained efficiency optimum to sit at ``target_N`` (with constant ``B_l`` the efficiency
@@ -359,7 +411,8 @@ def _range(eff, feasible) -> float | None:
 # ----------------------------------------------------------------------------- conclusions
 def conclusions(extrema_csv: str, summary_csv: str, torque_json: str, sensitivity_json: str,
                 out_csv: str, config: dict[str, Any]) -> pd.DataFrame:
-    """The paper's claims beside our numbers (``results/sim/driveline_conclusions.csv``)."""
+    """The paper's claims beside our numbers (``results/validation/driveline_conclusions.csv``,
+    docs/data-contract.md section 5), each with the ``basis`` of the loss terms it rests on."""
     from fwav_ident.pipeline.driveline_claims import build_claims
 
     cfg = _cfg(config)

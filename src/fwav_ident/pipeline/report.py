@@ -339,7 +339,7 @@ def classify_results(vehicle: list[str], driveline: list[str]) -> dict[str, list
     dict
         ``battery_validation`` (anything under ``results/validation/battery/``), and for each stage
         ``<stage>_tables`` (CSV/JSON files under ``results/sim/``, not in ``cases/`` or ``tables/``,
-        summaries first, see :data:`TABLE_ORDER`) and ``<stage>_figures`` (PNG/SVG files or figure
+        and directly in ``results/validation/``; summaries first, see :data:`TABLE_ORDER`) and ``<stage>_figures`` (PNG/SVG files or figure
         directories).
     """
     out: dict[str, list[str]] = {"battery_validation": []}
@@ -354,6 +354,8 @@ def classify_results(vehicle: list[str], driveline: list[str]) -> dict[str, list
             elif suffix in (".csv", ".json") and parts[:2] == ("results", "sim") \
                     and not {"cases", "tables"} & set(parts):
                 tables.append(p)
+            elif suffix in (".csv", ".json") and parts[:2] == ("results", "validation") and len(parts) == 3:
+                tables.append(p)  # the published-vs-ours tables (docs/data-contract.md section 5)
         out[f"{stage}_tables"] = sorted(tables, key=_table_rank)
         out[f"{stage}_figures"] = figures
     return out

@@ -121,32 +121,77 @@ def simulate_sweep(spec: SweepSpec, rng: np.random.Generator, *, rtol: float = 1
         ``time_s, current_A, angle_rad, voltage_V, drive_frequency_Hz`` as measured.
     """
     tr = truth(spec)
-    J, Bl, Ba, K = tr["J_s"], tr["B_l"], b_aero(spec), SPRING_NM_PER_RAD
-    gain = GEAR_RATIO * TORQUE_CONSTANT_NM_PER_A
+    Bl, Ba = tr["B_l"], b_aero(spec)
+    return integrate_and_sample(spec.frequencies_Hz, dwell_currents(spec), spec.dwell_s,
+                                J_s=tr["J_s"], K_s=SPRING_NM_PER_RAD, N=GEAR_RATIO,
+                                damping=lambda v: (Bl * v, Ba * abs(v) * v), rng=rng, rtol=rtol)
+
+
+def integrate_and_sample(frequencies_Hz, currents_A, dwell_s, *, J_s, K_s, N, damping, rng,
+                         rtol=1e-10, K_t=TORQUE_CONSTANT_NM_PER_A, R=MOTOR_RESISTANCE_OHM,
+                         atol=1e-13) -> pd.DataFrame:
+    """Integrate a stepped constant-current sweep dwell by dwell and sample it like the rig.
+
+    Parameters
+    ----------
+    frequencies_Hz, currents_A : sequence of float
+        Drive frequency [Hz] and current amplitude [A] of each dwell.
+    dwell_s : float
+        Dwell length. [s]
+    J_s, K_s, N : float
+        Inertia at the load [kg m^2], spring [N m/rad], gear ratio [-].
+    damping : callable
+        The damping torques at the load as a function of the stroke speed (scalar), as a tuple
+        of terms (subtracted in order). [N m]
+    rng : numpy.random.Generator
+        Source of the clock jitter, sensor noise and dropped samples.
+    rtol, atol : float, optional
+        Integrator tolerances.
+    K_t, R : float, optional
+        Torque constant [N m/A] and resistance [ohm] (terminal voltage ``R i + K_t N phi_dot``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``time_s, current_A, angle_rad, voltage_V, drive_frequency_Hz`` as measured.
+    """
+    J, K = J_s, K_s
+    gain = N * K_t
     y = np.zeros(2)
     parts = []
-    for k, (f, amp) in enumerate(zip(spec.frequencies_Hz, dwell_currents(spec), strict=True)):
-        t0 = k * spec.dwell_s
+    for k, (f, amp) in enumerate(zip(frequencies_Hz, currents_A, strict=True)):
+        t0 = k * dwell_s
         w = 2 * np.pi * f
 
         def rhs(t, s, w=w, amp=amp, t0=t0):
             i = amp * np.sin(w * (t - t0))
-            return [s[1], (gain * i - Bl * s[1] - Ba * abs(s[1]) * s[1] - K * s[0]) / J]
+            x = gain * i
+            for term in damping(s[1]):
+                x = x - term
+            return [s[1], (x - K * s[0]) / J]
 
-        n = int(round(spec.dwell_s * SAMPLE_RATE_HZ))
-        tk = t0 + np.arange(n) / SAMPLE_RATE_HZ
-        tk = np.clip(tk + np.clip(rng.normal(0, JITTER_S, n), -4 * JITTER_S, 4 * JITTER_S),
-                     t0, t0 + spec.dwell_s)
-        tk = np.maximum.accumulate(tk)
-        sol = solve_ivp(rhs, (t0, t0 + spec.dwell_s), y, method="DOP853", rtol=rtol, atol=1e-13,
+        tk = sample_times(rng, t0, dwell_s)
+        sol = solve_ivp(rhs, (t0, t0 + dwell_s), y, method="DOP853", rtol=rtol, atol=atol,
                         dense_output=True)
         phi, dphi = sol.sol(tk)
         y = sol.y[:, -1]
         i = amp * np.sin(w * (tk - t0))
         parts.append(pd.DataFrame({"time_s": tk, "current_A": i, "angle_rad": phi,
-                                   "voltage_V": MOTOR_RESISTANCE_OHM * i + TORQUE_CONSTANT_NM_PER_A
-                                   * GEAR_RATIO * dphi, "drive_frequency_Hz": f}))
-    df = pd.concat(parts, ignore_index=True)
+                                   "voltage_V": R * i + K_t * N * dphi, "drive_frequency_Hz": f}))
+    return apply_sensors(pd.concat(parts, ignore_index=True), rng)
+
+
+def sample_times(rng: np.random.Generator, t0: float, dwell_s: float) -> np.ndarray:
+    """Sample times of one dwell: the 1 kHz clock with jitter (non-decreasing). [s]"""
+    n = int(round(dwell_s * SAMPLE_RATE_HZ))
+    tk = t0 + np.arange(n) / SAMPLE_RATE_HZ
+    tk = np.clip(tk + np.clip(rng.normal(0, JITTER_S, n), -4 * JITTER_S, 4 * JITTER_S),
+                 t0, t0 + dwell_s)
+    return np.maximum.accumulate(tk)
+
+
+def apply_sensors(df: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame:
+    """Sensor noise and quantisation, rounded clock, dropped samples and one 25 ms dropout."""
     n = len(df)
     df["angle_rad"] = _quantise(df["angle_rad"] + rng.normal(0, ANGLE_NOISE_RAD, n), ANGLE_LSB_RAD)
     df["current_A"] = _quantise(df["current_A"] + rng.normal(0, CURRENT_NOISE_A, n), CURRENT_LSB_A)
@@ -215,7 +260,8 @@ def write_sweep(out_dir: str | os.PathLike, spec: SweepSpec, seed: int, index: i
 
 
 def write_driveline_examples(out_dir: str | os.PathLike, seed: int = 1,
-                             specs: tuple[SweepSpec, ...] = EXAMPLES) -> list[Path]:
+                             specs: tuple[SweepSpec, ...] = EXAMPLES,
+                             motor_specs: tuple | None = None) -> list[Path]:
     """Write the example drive-line sweeps into ``out_dir``.
 
     Parameters
@@ -226,13 +272,22 @@ def write_driveline_examples(out_dir: str | os.PathLike, seed: int = 1,
         Seed of the sensor noise (each file draws from ``default_rng([seed, index])``).
     specs : tuple of SweepSpec, optional
         The sweeps to write; default :data:`EXAMPLES`.
+    motor_specs : tuple of MotorSweepSpec, optional
+        Gear-swap sweeps (form ``quadratic-damping-motor``); default
+        :data:`fwav_ident.synth.driveline_motor.EXAMPLES`, ``()`` for none.
 
     Returns
     -------
     list of Path
-        The CSV files written (each with its ``.yaml`` sidecar).
+        The CSV files written (each with its ``.yaml`` sidecar), followed by the gear-swap sweeps
+        of :mod:`fwav_ident.synth.driveline_motor` (noise indices after those of ``specs``) when
+        ``motor_specs`` is not empty.
     """
-    return [write_sweep(out_dir, s, seed, k) for k, s in enumerate(specs)]
+    from fwav_ident.synth import driveline_motor
+
+    motor = driveline_motor.EXAMPLES if motor_specs is None else motor_specs
+    out = [write_sweep(out_dir, s, seed, k) for k, s in enumerate(specs)]
+    return out + driveline_motor.write_sweeps(out_dir, motor, seed, len(specs))
 
 
 if __name__ == "__main__":  # pragma: no cover - regenerate the shipped examples
