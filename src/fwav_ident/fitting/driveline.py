@@ -52,6 +52,7 @@ DEFAULT_OPTIONS: dict[str, Any] = {
     "C_D_max": 10.0,
     "method": "leastsq",
     "single_gear_J_m": 5.0e-10,              # rotor inertia of the motor form with one gear ratio
+    "motor_model_amplitude": "harmonic-balance",  # model amplitude of the motor form
 }
 
 

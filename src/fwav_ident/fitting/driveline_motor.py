@@ -109,8 +109,8 @@ def fit_motor(points, mask: np.ndarray, default: dict[str, float], options: dict
     default : dict
         Fitted ``J_s, B_l, C_D`` of the default form (start values).
     options : dict
-        ``fit.driveline`` options (``model_amplitude``, ``use_phase``, ``method``, ``C_D_max``,
-        ``single_gear_J_m``).
+        ``fit.driveline`` options (``motor_model_amplitude``, ``use_phase``, ``method``,
+        ``C_D_max``, ``single_gear_J_m``).
     """
     gears = np.array(sorted({float(x) for x in np.round(points.N[mask], 9)}))
     c = points.constants
@@ -164,7 +164,7 @@ def fit_motor(points, mask: np.ndarray, default: dict[str, float], options: dict
         params.add(f"J_s_{_tag(n)}", expr=f"J_load + {float(n)**2!r}*J_m")
         params.add(f"f0_Hz_{_tag(n)}", expr=f"sqrt({K_s!r}/J_s_{_tag(n)})/(2*pi)")
         units[f"J_s_{_tag(n)}"], units[f"f0_Hz_{_tag(n)}"] = "kg m^2", "Hz"
-    method = options["model_amplitude"]
+    method = options.get("motor_model_amplitude", "harmonic-balance")
     result = lmfit.minimize(_residual, params, args=(points, mask, w_eps, method, options["use_phase"]),
                             method=options["method"])
     p = result.params.valuesdict()
@@ -179,10 +179,11 @@ def fit_motor(points, mask: np.ndarray, default: dict[str, float], options: dict
     coulomb = float(np.max(p["T_c"] / (K_t * points.table["current_amplitude_A"].to_numpy()[mask])))
     flags += [f for f in points.flags if not (f["code"] == "constants_differ" and gears.size >= 2
                                               and "constants ['N'] differ" in f["message"])]
-    if coulomb >= 0.5:
+    if coulomb > dm.HB_COULOMB_VALIDITY and method == "harmonic-balance":
         flags.append({"parameter": "T_c", "code": "coulomb_dominant",
                       "message": f"the Coulomb torque reaches {coulomb:.0%} of the drive torque: the "
-                                 "harmonic balance is checked only below 50 %"})
+                                 "first-harmonic balance is within 1 % of time integration only up to "
+                                 f"{dm.HB_COULOMB_VALIDITY:.0%}"})
     d = from_lmfit("driveline", FORM, result, units, residual=res, constants=constants, r2=r2,
                    extra_flags=flags,
                    extra_statistics={"n_dwells": int(mask.sum()),

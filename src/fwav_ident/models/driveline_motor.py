@@ -33,6 +33,11 @@ from fwav_ident.models.driveline import HB_QUADRATIC_GAIN, MEAN_ABS_COS_CUBED, f
 
 #: Ratio ``w_eps / (smallest dwell's stroke-speed amplitude)`` (docs/model-forms.md section 7).
 W_EPS_FRACTION = 0.02
+#: Largest ratio of Coulomb to drive torque ``T_c/(K_t I)`` at which the first-harmonic balance
+#: is within 1 % in amplitude and 2 deg in phase of time integration over a 16-26 Hz wing sweep
+#: (measured: 0.2 %/0.34 deg at 0.1, 1.2 %/0.63 deg at 0.3, 6.5 %/2.7 deg at 0.5;
+#: benchmarks/bench_driveline.py). The fit flags larger ratios.
+HB_COULOMB_VALIDITY = 0.25
 
 # Gauss-Legendre nodes of the describing-function quadrature (two panels, see coulomb_harmonic).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
@@ -214,7 +219,8 @@ def harmonic_response(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_
     with a bisection step whenever Newton would leave it. The phase is
     ``psi = atan2(Q, Phi D)``. Valid while the first harmonic dominates the motion: the test
     compares with time integration where the Coulomb torque ``N T_c`` is below half the drive
-    torque ``N K_t I`` (agreement within 1 % in amplitude and 2 deg in phase).
+    torque ``N K_t I``; the first harmonic meets 1 % in amplitude and 2 deg in phase up to
+    a ratio of about 0.28 (:data:`HB_COULOMB_VALIDITY`), not up to 0.5.
     """
     w, I_a, J, Bl, Bm, Tc, eps, Ba, K, n, kt = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (
         omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N, K_t)))
