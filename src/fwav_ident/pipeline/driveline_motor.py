@@ -105,13 +105,14 @@ def _case_summary(df: pd.DataFrame) -> dict[str, Any]:
 
 
 def binding_lines(gear: pd.DataFrame) -> list[str]:
-    """One printable line per spring case and gear ratio: efficiency, feasibility, binding limit."""
+    """One printable line per spring case and gear ratio: efficiency, feasibility, and the limit
+    with the largest ratio (binding when infeasible, the closest one otherwise)."""
     lines = []
     for _, r in gear.iterrows():
         ratios = ", ".join(f"{k} {r[f'ratio_{k}']:.2f}" for k in sm.LIMITS)
+        state = ("feasible, closest limit" if r["feasible"] else "infeasible, binding limit")
         lines.append(f"{r['spring_case']:7s} spring  N = {r['gear_ratio']:5g}: efficiency {r['efficiency']:.3f}, "
-                     f"{'feasible  ' if r['feasible'] else 'infeasible'}; binding limit {r['binding_limit']:7s} "
-                     f"(ratios: {ratios})")
+                     f"{state} {r['binding_limit']} (ratios to the limits: {ratios})")
     return lines
 
 
