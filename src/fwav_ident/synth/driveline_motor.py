@@ -27,7 +27,7 @@ True values and where their magnitudes come from
   air at motor speed, 69 %). The split is an assumption (no source gives it for this motor); it
   reproduces ``I_nl = 40.1 mA``.
 * ``B_load = 1.0e-6 N m s/rad`` (hinge and output bearings): with ``N**2*B_m = 8.45e-7`` at
-  ``N = 13`` the motor's share of the viscous damping is 46 % (the issue asks for 30-70 %); the
+  ``N = 13`` the motor's share of the viscous damping is 46 % (within the 30-70 % aimed at); the
   total viscous damping at N = 13, 1.85e-6, is a third of the N = 13 examples' ``B_l = 6e-6``.
 * ``C_D = 3.4`` as the N = 13 wing examples (a 90 deg flat plate).
 * ``w_eps = 0.3 rad/s``: smoothing speed of the simulated sign, of the order of the fit's (0.02 x
