@@ -77,6 +77,9 @@ class CycleInput:
         Mean flap angle ``phi_mean`` (positive up). [rad]
     tail_angle_rad : float
         Tail incidence relative to the body; the tail sees ``body + tail`` angle. [rad]
+    phase_rad : float
+        Phase of the stroke, ``phi = phi_mean + Phi sin(2 pi f t + phase)``; used by
+        ``drive="prescribed"`` only (the measured plunge of a bench dwell). [rad]
     """
 
     airspeed_m_s: float
@@ -86,6 +89,7 @@ class CycleInput:
     voltage_V: float
     mean_angle_rad: float = 0.0
     tail_angle_rad: float = 0.0
+    phase_rad: float = 0.0
 
 
 @dataclass
@@ -157,7 +161,8 @@ def resolve_options(options: dict | None) -> dict:
     opt["aero"] = {**DEFAULT_AERO, **(options or {}).get("aero", {})}
     opt["tail"] = {**DEFAULT_TAIL, **(options or {}).get("tail", {})}
     opt["body"] = {**DEFAULT_BODY, **(options or {}).get("body", {})}
-    checks = {"structure": ("rigid", "fd", "bvp"), "drive": ("servo", "crank-rocker"),
+    checks = {"structure": ("rigid", "fd", "bvp"),
+              "drive": ("servo", "crank-rocker", "prescribed"),
               "acceleration": ("anderson", "relaxation"),
               "mode": ("flight", "bench")}
     for key, allowed in checks.items():
@@ -296,11 +301,14 @@ def _rigid_deformation(n_t, n_s):
 
 def _stroke(drive, inp, torque, phi, phi_dot, phi_ddot, geo, servo, t, dt, f_eff, n,
             stroke_limit):
-    """Achieved stroke for the present torque demand (servo march, eq. 28, or crank, eq. 29).
+    """Achieved stroke for the present torque demand (servo march, eq. 28, or crank, eq. 29;
+    ``"prescribed"``: the given stroke, servo not involved).
 
     Returns the achieved angle over one period, the effective frequency [Hz], the servo torque
     applied and the torque available at each step [N m].
     """
+    if drive == "prescribed":
+        return phi, f_eff, torque, np.full(n, np.inf)
     v = float(inp.voltage_V)
     tau_s = float(stall_torque(v, servo["a0"], servo["a1"]))
     w0 = float(free_speed(v, servo["b0"], servo["b1"]))
@@ -335,7 +343,7 @@ def _stroke(drive, inp, torque, phi, phi_dot, phi_ddot, geo, servo, t, dt, f_eff
 
 
 def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
-                options: dict | None = None) -> CycleResult:
+                options: dict | None = None, initial: CycleResult | None = None) -> CycleResult:
     """Solve one converged flapping cycle (see the module docstring for the loop).
 
     Parameters
@@ -353,6 +361,9 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
     options : dict, optional
         Solver options, see :data:`DEFAULT_OPTIONS`, plus ``aero``, ``tail``, ``body``
         sub-dicts (:func:`cycle_options_from_config` builds them from config/vehicle.yaml).
+    initial : CycleResult, optional
+        Converged cycle of a nearby operating point (same strips and steps): its deformation
+        (and, unless the stroke is prescribed, its stroke) starts the iteration (warm start).
 
     Returns
     -------
@@ -377,17 +388,23 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
     f_eff = float(inp.flap_frequency_Hz)
     dt = 1.0 / (f_eff * n)
     t = np.arange(n) * dt
-    phi = kinematics.commanded_angle(t, f_eff, inp.amplitude_rad, inp.mean_angle_rad)
+    phi = kinematics.commanded_angle(t + inp.phase_rad / (2 * np.pi * f_eff), f_eff,
+                                     inp.amplitude_rad, inp.mean_angle_rad)
     solver = structure.make_solver(opt["structure"], wing, geo.edges, aero_constants=aer,
                                    airspeed=U, amplitude=inp.amplitude_rad, frequency=f_eff,
                                    bvp_tol=opt["bvp_tol"])
     defo = _rigid_deformation(n, n_s)
+    warm = None if initial is None else initial.info.get("deformation")
+    if warm is not None and warm["w"].shape == (n, n_s):
+        defo = warm
+        if opt["drive"] != "prescribed":
+            phi = initial.phi_rad.copy()
     relax = float(opt["relaxation"])
     # the BVP solver's preconditioner correction uses its own (unrelaxed) last iterate
     relax_s = 1.0 if opt["structure"] == "bvp" else float(opt["relaxation_structure"])
     # Anderson acceleration of the whole fixed point (stroke + structural dofs) where the map
     # is a pure function of that state (servo drive; rigid or finite-element structure)
-    accel = (opt["acceleration"] == "anderson" and opt["drive"] == "servo"
+    accel = (opt["acceleration"] == "anderson" and opt["drive"] in ("servo", "prescribed")
              and opt["structure"] in ("rigid", "fd"))
     anderson = _Anderson(int(opt["anderson_depth"])) if accel else None
     converged = False
@@ -555,6 +572,9 @@ def _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot
             cf=float(tail["cf"]), model=str(tail["model"]))
         drag = float(drag_tail) + 0.5 * aer["rho_kg_m3"] * U**2 * float(body["drag_area_m2"])
     v = float(inp.voltage_V)
+    if opt["drive"] == "prescribed":            # bench: no servo or geartrain model involved
+        servo = {"a0": np.inf, "a1": 0.0, "i0": 0.0, "k_tau": np.inf}
+        geartrain = {"p0": 0.0, "p1": 0.0, "p2": 0.0}
     p_acc = acceleration_power(phi_ddot, float(geartrain["p0"]), float(geartrain["p1"]),
                                float(geartrain["p2"]))
     i_servo = supply_current(torque, float(servo["i0"]), float(servo["k_tau"])) + p_acc / v
@@ -587,4 +607,5 @@ def _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot
         acceleration_power_W=np.asarray(p_acc, dtype=float), iterations=iterations,
         info={"stalled": stalled, "on_stop": on_stop, "stall_torque_Nm": tau_s, "structure": opt["structure"],
               "drive": opt["drive"], "mode": opt["mode"],
-              "n_servos": int(opt["n_servos"]), "voltage_V": v})
+              "n_servos": int(opt["n_servos"]), "voltage_V": v, "deformation": defo,
+              "phi_ddot": phi_ddot})
