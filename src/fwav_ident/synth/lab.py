@@ -17,6 +17,7 @@ GENERATORS: dict[str, tuple[str, str]] = {
     "driveline_sweep": ("fwav_ident.synth.driveline", "write_driveline_examples"),
     "discharge": ("fwav_ident.synth.discharge", "write_discharge_examples"),
     "flight": ("fwav_ident.synth.flight", "write_flight_examples"),
+    "wing_bench": ("fwav_ident.synth.wing_bench", "write_wing_bench_examples"),
 }
 
 

@@ -1,0 +1,77 @@
+"""Wing fit benchmark: wall time of the torsion-gk fit of the shipped wing-bench logs.
+
+Run from the repository root::
+
+    .venv/bin/python benchmarks/bench_wing_fit.py [WING ...]
+
+It reads raw_data/wing_bench (through each sidecar's column mapping; the ingest stage's reader is
+not needed for a timing), reduces every log to its dwells, and fits one wing (C) and then all the
+wings given (default A-D), printing the wall time of each fit (dwell extraction included), the
+fitted values against the sidecar truth, the number of model evaluations and the flags. Nothing
+is asserted (goal: all four wings <= 20 s).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from fwav_ident.fitting.wing import fit_wing
+from fwav_ident.models.cycle import cycle_options_from_config
+from fwav_ident.models.wing import wing_from_config
+from fwav_ident.signal.dwells import dwell_records
+
+REPO = Path(__file__).resolve().parents[1]
+RAW = REPO / "raw_data" / "wing_bench"
+CFG = yaml.safe_load((REPO / "config" / "vehicle.yaml").read_text(encoding="utf-8"))
+
+
+def read_log(path: Path) -> tuple[dict, pd.DataFrame]:
+    """Sidecar and canonical table (``time_s, lift_N, thrust_N, angle_rad``) of a bench log."""
+    side = yaml.safe_load(path.with_suffix(".yaml").read_text(encoding="utf-8"))
+    cols = side["columns"]
+    raw = pd.read_csv(path, comment="#")
+
+    def col(key):
+        v = raw[cols[key]["name"]].to_numpy(float) * float(cols[key].get("scale", 1.0))
+        return np.deg2rad(v) if cols[key].get("unit") == "deg" else v
+
+    return side, pd.DataFrame({"time_s": col("time"), "lift_N": col("lift"),
+                               "thrust_N": col("thrust"), "angle_rad": col("angle")})
+
+
+def fit_one(name: str) -> dict:
+    t0 = time.perf_counter()
+    recs, truth = [], {}
+    for p in sorted(RAW.glob(f"wing{name}_*.csv")):
+        side, table = read_log(p)
+        truth = side["synthetic"]["truth"]["wing"]
+        recs += dwell_records(table, airspeed_m_s=side["stand"]["airspeed_m_s"],
+                              mount_angle_rad=side["stand"]["mount_angle_rad"], source=p.name)
+    out = fit_wing(recs, wing_from_config(name, CFG), cycle_options_from_config(CFG))
+    wall = time.perf_counter() - t0
+    p = out["parameters"]
+    print(f"wing {name}: {len(recs)} dwells, fit {wall:.1f} s wall, "
+          f"{out['statistics']['model_evaluations']} model evaluations; "
+          f"GJ {p['GJ_Nm2']['value']:.4f} (truth {truth['GJ_Nm2']}, "
+          f"{p['GJ_Nm2']['value'] / truth['GJ_Nm2'] - 1:+.1%}), "
+          f"gk_k2 {p['gk_k2']['value']:.3f} (truth {truth['gk_k2']}, "
+          f"{p['gk_k2']['value'] / truth['gk_k2'] - 1:+.1%}); "
+          f"flags {[f['code'] for f in out['flags']]}", flush=True)
+    return {"wall_s": wall}
+
+
+def main(wings: list[str]) -> None:
+    t0 = time.perf_counter()
+    for w in wings:
+        fit_one(w)
+    print(f"all {len(wings)} wing(s): {time.perf_counter() - t0:.1f} s wall (goal <= 20 s)")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:] or ["A", "B", "C", "D"])

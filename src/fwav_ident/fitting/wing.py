@@ -1,0 +1,318 @@
+"""Fit of the wing's aeroelastic parameters, form ``torsion-gk`` (docs/model-forms.md section 6).
+
+Data: the dwells of wing-bench logs (:class:`fwav_ident.signal.dwells.DwellRecord`), each
+reduced to its plunge fundamental, its cycle-mean lift and thrust (after the rest tare) and its
+lift ensemble-averaged over the plunge phase, each with a noise estimate.
+
+Model: the vehicle model's own cycle solver with the prescribed stroke
+(:func:`fwav_ident.models.bench.solve_prescribed`) driven by each dwell's measured fundamental, at
+its airspeed and mount angle; the model side is the root reaction (aerodynamic + inertial force
+of both wings) minus the reaction of the stopped wing at the rest angle, which the rest tare
+removed from the data together with the load-cell zero (zero in still air).
+
+Residuals (tunnel dwells, airspeed > 0, only): ``(model - measured) / sigma`` of the cycle-mean
+lift, of the cycle-mean thrust and of the phase-resolved lift in every phase bin. Still-air
+dwells are predicted with the fitted parameters and reported beside them (``dwells`` list of the
+parameter file, ``role: prediction``).
+
+Parameters: ``GJ_Nm2`` and ``gk_k2`` (``EI_Nm2`` fixed at config unless ``fit_EI``). Each varied
+parameter gets a **cost profile**: chi^2 over a log-spaced grid (a factor 2 either side of the
+optimum by default) with the other parameters re-fitted at each grid point (one Gauss-Newton
+step from the optimum). With the chi^2 scaled by its reduced value (when above 1), a rise below
+``flat_delta_chi2`` (3.84, the 95 % level of one parameter) at either end of the grid means the
+data do not bound the parameter within a factor 2: it is flagged ``flat_profile``, held at its
+config value and the others re-fitted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import lmfit
+import numpy as np
+
+from fwav_ident.exceptions import FitError
+from fwav_ident.fitting.paramfile import constant_entry, from_lmfit
+from fwav_ident.models.bench import single_blas_thread, solve_prescribed
+from fwav_ident.models.wing import Wing
+from fwav_ident.signal.dwells import DwellRecord
+
+FORM = "torsion-gk"
+UNITS = {"GJ_Nm2": "N m^2", "gk_k2": "-", "EI_Nm2": "N m^2"}
+PARAMETERS = ("GJ_Nm2", "gk_k2", "EI_Nm2")
+
+#: Options of ``fit.wing`` and their defaults.
+DEFAULT_OPTIONS: dict[str, Any] = {
+    "n_strips": 16, "n_steps": 64,           # the fit's discretisation of the cycle solver
+    "tolerance": 1e-6,                       # fixed point tight enough for finite differences
+    "structure": "fd",
+    "use_phase": True,                       # phase-resolved lift in the residual
+    "fit_EI": False,
+    "bounds": {"GJ_Nm2": [0.005, 2.0], "gk_k2": [0.2, 10.0], "EI_Nm2": [0.05, 5.0]},
+    "diff_step": 1e-3,                       # relative finite-difference step
+    "max_nfev": 40,
+    "profile_points": 5,                     # per parameter, log-spaced, optimum included
+    "profile_factor": 2.0,                   # grid spans optimum / factor ... optimum * factor
+    "flat_delta_chi2": 3.84,
+}
+
+
+class _Model:
+    """Evaluates the dwells at a parameter point (caches the stopped-wing reactions)."""
+
+    def __init__(self, dwells: list[DwellRecord], wing: Wing, cycle_options: dict, opts: dict):
+        self.dwells = dwells
+        self.wing = wing
+        self.opts = opts
+        self.base = {**cycle_options, "n_strips": int(opts["n_strips"]),
+                     "n_steps": int(opts["n_steps"]), "tolerance": float(opts["tolerance"]),
+                     "structure": opts["structure"]}
+        self.nfev = 0
+        self._warm: dict[int, Any] = {}   # last converged cycle of each dwell (warm start)
+
+    def _setup(self, p: dict[str, float]):
+        wing = replace(self.wing, GJ_Nm2=float(p["GJ_Nm2"]), EI_root_Nm2=float(p["EI_Nm2"]))
+        opt = dict(self.base)
+        opt["aero"] = {**self.base.get("aero", {}), "gk_k2": float(p["gk_k2"])}
+        return wing, opt
+
+    def predict(self, p: dict[str, float], dwells: list[DwellRecord] | None = None) -> list[dict]:
+        """Model mean lift, thrust and phase-binned lift of each dwell at parameters ``p``."""
+        wing, opt = self._setup(p)
+        self.nfev += 1
+        rest_cache: dict[tuple, tuple[float, float]] = {}
+        out = []
+        for d in self.dwells if dwells is None else dwells:
+            key = (d.airspeed_m_s, d.mount_angle_rad, round(d.rest_angle_rad, 4))
+            if key not in rest_cache:
+                if d.airspeed_m_s <= 0 or not np.isfinite(d.rest_angle_rad):
+                    rest_cache[key] = (0.0, 0.0)
+                else:
+                    _, rr = solve_prescribed(d.airspeed_m_s, d.mount_angle_rad, d.frequency_Hz,
+                                             0.0, wing, mean_rad=d.rest_angle_rad, options=opt)
+                    rest_cache[key] = (rr.mean_lift_N, rr.mean_thrust_N)
+            r0l, r0t = rest_cache[key]
+            res, rr = solve_prescribed(d.airspeed_m_s, d.mount_angle_rad, d.frequency_Hz,
+                                       d.amplitude_rad, wing, mean_rad=d.mean_rad, options=opt,
+                                       initial=self._warm.get(id(d)))
+            if not res.converged and id(d) in self._warm:   # warm start failed: start cold
+                res, rr = solve_prescribed(d.airspeed_m_s, d.mount_angle_rad, d.frequency_Hz,
+                                           d.amplitude_rad, wing, mean_rad=d.mean_rad,
+                                           options=opt)
+            if res.converged:
+                self._warm[id(d)] = res
+            n = rr.lift_N.size
+            grid = 2 * np.pi * np.arange(n) / n
+            width = 2 * np.pi / d.phase_bins_rad.size
+            sub = d.phase_bins_rad[:, None] + width * (np.arange(8)[None, :] + 0.5 - 4) / 8
+            lp = np.interp(np.mod(sub, 2 * np.pi), grid, rr.lift_N, period=2 * np.pi).mean(axis=1)
+            out.append({"lift_N": rr.mean_lift_N - r0l, "thrust_N": rr.mean_thrust_N - r0t,
+                        "lift_phase_N": lp - r0l, "converged": bool(res.converged)})
+        return out
+
+    def residual(self, p: dict[str, float]) -> np.ndarray:
+        """Weighted residual over the fitted dwells."""
+        pred = self.predict(p)
+        parts = []
+        for d, m in zip(self.dwells, pred, strict=True):
+            parts.append([(m["lift_N"] - d.lift_N) / d.lift_sigma_N,
+                          (m["thrust_N"] - d.thrust_N) / d.thrust_sigma_N])
+            if self.opts["use_phase"]:
+                ok = np.isfinite(d.lift_phase_N)
+                parts.append((m["lift_phase_N"][ok] - d.lift_phase_N[ok])
+                             / d.lift_phase_sigma_N[ok])
+        return np.concatenate([np.atleast_1d(np.asarray(x, dtype=float)) for x in parts])
+
+
+def _params(start: dict[str, float], vary: dict[str, bool], bounds: dict) -> lmfit.Parameters:
+    params = lmfit.Parameters()
+    for name in PARAMETERS:
+        lo, hi = bounds[name]
+        params.add(name, value=float(np.clip(start[name], lo, hi)), min=lo, max=hi,
+                   vary=bool(vary[name]))
+    return params
+
+
+def _minimise(model: _Model, start, vary, opts):
+    def fcn(params):
+        return model.residual(params.valuesdict())
+
+    return lmfit.minimize(fcn, _params(start, vary, opts["bounds"]), method="least_squares",
+                          diff_step=float(opts["diff_step"]), max_nfev=int(opts["max_nfev"]))
+
+
+def cost_profile(model: _Model, best: dict[str, float], name: str, vary: dict[str, bool],
+                 opts: dict) -> dict[str, Any]:
+    """Profile of chi^2 over ``name`` with the other varied parameters re-fitted (one GN step).
+
+    Returns
+    -------
+    dict
+        ``values``, ``chi2`` (raw), ``delta_chi2_scaled`` (rise over the optimum divided by the
+        reduced chi^2 when above 1), ``flat`` and the rise at the low and high end.
+    """
+    lo, hi = opts["bounds"][name]
+    k = int(opts["profile_points"])
+    fac = float(opts["profile_factor"])
+    grid = best[name] * np.logspace(-np.log10(fac), np.log10(fac), k)
+    grid = np.clip(grid, lo, hi)
+    others = [n for n in PARAMETERS if vary[n] and n != name]
+    r_best = model.residual(best)
+    chi2_best = float(r_best @ r_best)
+    dof = max(r_best.size - sum(vary.values()), 1)
+    scale = max(chi2_best / dof, 1.0)
+    chi2 = []
+    for v in grid:
+        p = {**best, name: float(v)}
+        r0 = model.residual(p)
+        if others:
+            cols = []
+            for o in others:
+                h = float(opts["diff_step"]) * max(abs(p[o]), 1e-6)
+                cols.append((model.residual({**p, o: p[o] + h}) - r0) / h)
+            J = np.column_stack(cols)
+            step, *_ = np.linalg.lstsq(J, -r0, rcond=None)
+            for o, s in zip(others, step, strict=True):
+                olo, ohi = opts["bounds"][o]
+                p[o] = float(np.clip(p[o] + s, olo, ohi))
+            r1 = model.residual(p)
+            r0 = r1 if r1 @ r1 < r0 @ r0 else r0
+        chi2.append(float(r0 @ r0))
+    chi2 = np.array(chi2)
+    rise = (chi2 - chi2_best) / scale
+    thr = float(opts["flat_delta_chi2"])
+    return {"parameter": name, "values": grid.tolist(), "chi2": chi2.tolist(),
+            "chi2_min": chi2_best, "scale": scale, "delta_chi2_scaled": rise.tolist(),
+            "rise_low": float(rise[0]), "rise_high": float(rise[-1]),
+            "flat": bool(min(rise[0], rise[-1]) < thr)}
+
+
+def _dwell_table(dwells, pred, role):
+    rows = []
+    for d, m in zip(dwells, pred, strict=True):
+        ok = np.isfinite(d.lift_phase_N)
+        rows.append({"source": d.source, "role": role, "airspeed_m_s": d.airspeed_m_s,
+                     "frequency_Hz": d.frequency_Hz, "amplitude_rad": d.amplitude_rad,
+                     "lift_N": d.lift_N, "lift_model_N": m["lift_N"],
+                     "lift_sigma_N": d.lift_sigma_N, "thrust_N": d.thrust_N,
+                     "thrust_model_N": m["thrust_N"], "thrust_sigma_N": d.thrust_sigma_N,
+                     "lift_phase_rmse_N": float(np.sqrt(np.mean(
+                         (m["lift_phase_N"][ok] - d.lift_phase_N[ok]) ** 2))),
+                     "converged": m["converged"]})
+    return rows
+
+
+def fit_wing(dwells: list[DwellRecord], wing: Wing, cycle_options: dict, *,
+             prior: dict[str, float] | None = None,
+             options: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Joint fit of ``GJ_Nm2`` and ``gk_k2`` (``EI_Nm2`` optional) over the dwells of one wing.
+
+    Parameters
+    ----------
+    dwells : list of DwellRecord
+        All dwells of the wing (tunnel dwells are fitted, still-air dwells predicted).
+    wing : Wing
+        The config wing (geometry, mass; its ``GJ_Nm2`` and ``EI_root_Nm2`` are the priors).
+    cycle_options : dict
+        Cycle options from config (:func:`fwav_ident.models.cycle.cycle_options_from_config`;
+        its ``aero.gk_k2`` is the prior); the fit's discretisation overrides ``n_strips``,
+        ``n_steps``, ``tolerance``, ``structure``.
+    prior : dict, optional
+        Start values and held values of unidentified parameters; default from config.
+    options : dict, optional
+        See :data:`DEFAULT_OPTIONS`.
+
+    Returns
+    -------
+    dict
+        Parameter-file dict (form ``torsion-gk``) with ``profiles`` (cost profile per varied
+        parameter) and ``dwells`` (measured vs model of every dwell, ``role`` ``calibration`` or
+        ``prediction``); flags ``flat_profile`` for parameters the data do not bound.
+
+    Raises
+    ------
+    FitError
+        When no dwell is given. With still-air dwells only, those are fitted (flag
+        ``still_air_only``).
+    """
+    with single_blas_thread():
+        return _fit_wing(dwells, wing, cycle_options, prior, options)
+
+
+def _fit_wing(dwells, wing, cycle_options, prior, options):
+    opts = {**DEFAULT_OPTIONS, **(options or {})}
+    opts["bounds"] = {**DEFAULT_OPTIONS["bounds"], **(options or {}).get("bounds", {})}
+    if prior is None:
+        prior = {"GJ_Nm2": wing.GJ_Nm2, "EI_Nm2": wing.EI_root_Nm2,
+                 "gk_k2": float(cycle_options.get("aero", {}).get("gk_k2", 1.0))}
+    if not dwells:
+        raise FitError("wing fit: no dwell given")
+    fitted = [d for d in dwells if not d.still_air]
+    predicted = [d for d in dwells if d.still_air]
+    flags = []
+    if not fitted:   # still air only: fit them (and say so); nothing is left to predict
+        fitted, predicted = predicted, []
+        flags.append({"parameter": None, "code": "still_air_only",
+                      "message": f"all {len(fitted)} dwells are in still air: fitted to them "
+                                 "(the linear torsion model is weakest in hover)"})
+    model = _Model(fitted, wing, cycle_options, opts)
+    vary = {"GJ_Nm2": True, "gk_k2": True, "EI_Nm2": bool(opts["fit_EI"])}
+    result = _minimise(model, prior, vary, opts)
+    best = result.params.valuesdict()
+    profiles = {n: cost_profile(model, best, n, vary, opts) for n in PARAMETERS if vary[n]}
+    flat = [n for n, pr in profiles.items() if pr["flat"]]
+    for n in flat:
+        pr = profiles[n]
+        flags.append({"parameter": n, "code": "flat_profile",
+                      "message": f"cost profile of {n} rises by {pr['rise_low']:.3g} / "
+                                 f"{pr['rise_high']:.3g} (scaled chi^2) at a factor "
+                                 f"{opts['profile_factor']:g} below / above the optimum "
+                                 f"{best[n]:.4g} (< {opts['flat_delta_chi2']:g}): not identified "
+                                 f"by these dwells; held at its config value {prior[n]:.4g}"})
+    if flat:
+        vary_held = {n: vary[n] and n not in flat for n in PARAMETERS}
+        start = {**best, **{n: prior[n] for n in flat}}
+        if any(vary_held.values()):
+            result = _minimise(model, start, vary_held, opts)
+        else:
+            result = _minimise(model, start, {**vary_held, "GJ_Nm2": True}, opts)
+            result.params["GJ_Nm2"].set(value=prior["GJ_Nm2"], vary=False)
+        best = result.params.valuesdict()
+    pred_fit = model.predict(best)
+    pred_still = model.predict(best, predicted) if predicted else []
+    r_phys = np.concatenate([[m["lift_N"] - d.lift_N for d, m in zip(fitted, pred_fit,
+                                                                       strict=True)],
+                             [m["thrust_N"] - d.thrust_N for d, m in zip(fitted, pred_fit,
+                                                                           strict=True)]])
+    c = wing
+    constants = {
+        "wing_name": constant_entry(getattr(c, "name", ""), "-"),
+        "semispan_m": constant_entry(c.semispan_m, "m"),
+        "root_chord_m": constant_entry(c.root_chord_m, "m"),
+        "tip_chord_m": constant_entry(c.tip_chord_m, "m"),
+        "mass_kg": constant_entry(c.mass_kg, "kg"),
+        "elastic_axis_frac": constant_entry(c.elastic_axis_frac, "-"),
+        "cg_offset_frac": constant_entry(c.cg_offset_frac, "-"),
+        "n_strips": constant_entry(int(opts["n_strips"]), "-"),
+        "n_steps": constant_entry(int(opts["n_steps"]), "-"),
+    }
+    n_unconv = sum(not m["converged"] for m in pred_fit + pred_still)
+    if n_unconv:
+        flags.append({"parameter": None, "code": "cycle_not_converged",
+                      "message": f"{n_unconv} dwell cycle(s) did not converge at the optimum"})
+    if not predicted and not any(f["code"] == "still_air_only" for f in flags):
+        flags.append({"parameter": None, "code": "no_still_air_check",
+                      "message": "no still-air dwell to predict beside the fit"})
+    d = from_lmfit("wing", FORM, result, UNITS, residual=r_phys, constants=constants,
+                   extra_flags=flags,
+                   extra_statistics={"n_dwells_fitted": len(fitted),
+                                     "n_dwells_predicted": len(predicted),
+                                     "chi2": float(np.sum(result.residual**2)),
+                                     "redchi": float(result.redchi),
+                                     "model_evaluations": model.nfev,
+                                     "rmse_units": "N (cycle-mean lift and thrust)"})
+    d["profiles"] = profiles
+    d["dwells"] = _dwell_table(fitted, pred_fit, "calibration") + _dwell_table(
+        predicted, pred_still, "prediction")
+    return d
