@@ -3,6 +3,8 @@ rig: 'synthetic wing bench: wing pair on a 6-axis load cell, servo-driven'
 notes: 6 dwells (3/4/5 Hz x 0.35/0.5 rad), 2.5 s rests; generated at 32 strips x 256 steps; load-cell
   noise 0.02 N RMS, zero drift 0.05 N linear + 0.01 N slow sine; encoder 0.1 deg
 servo: {model: example-futaba-s9352hv}
+wing: {name: D}
+stand: {airspeed_m_s: 0.0, mount_angle_rad: 0.3, load_cell: ATI Nano17 (synthetic), tare: rests}
 columns:
   time: {name: 't [s]', unit: s}
   lift: {name: 'Fz [N]', unit: N, scale: -1}
@@ -13,5 +15,3 @@ synthetic:
   seed: 2582
   truth:
     wing: {GJ_Nm2: 0.2451, gk_k2: 2.5, EI_Nm2: 0.477}
-wing: {name: D}
-stand: {airspeed_m_s: 0.0, mount_angle_rad: 0.3, load_cell: ATI Nano17 (synthetic), tare: rests}

@@ -20,7 +20,7 @@ import yaml
 #: order (the sidecar schema, not this writer, decides which keys are allowed).
 SIDECAR_KEY_ORDER: tuple[str, ...] = (
     "kind", "recorded", "rig", "operator", "notes",
-    "servo", "encoder", "command", "idle_power_W",
+    "servo", "wing", "stand", "encoder", "command", "idle_power_W",
     "battery", "load", "drive", "excitation", "air", "vehicle", "signals",
     "columns", "csv", "use", "exclude", "synthetic",
 )
