@@ -47,6 +47,7 @@ def read_log(path: Path) -> tuple[dict, pd.DataFrame]:
 
 def fit_one(name: str) -> dict:
     t0 = time.perf_counter()
+    c0 = time.process_time()
     recs, truth = [], {}
     for p in sorted(RAW.glob(f"wing{name}_*.csv")):
         side, table = read_log(p)
@@ -55,8 +56,9 @@ def fit_one(name: str) -> dict:
                               mount_angle_rad=side["stand"]["mount_angle_rad"], source=p.name)
     out = fit_wing(recs, wing_from_config(name, CFG), cycle_options_from_config(CFG))
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     p = out["parameters"]
-    print(f"wing {name}: {len(recs)} dwells, fit {wall:.1f} s wall, "
+    print(f"wing {name}: {len(recs)} dwells, fit {wall:.1f} s wall ({cpu:.1f} s CPU), "
           f"{out['statistics']['model_evaluations']} model evaluations; "
           f"GJ {p['GJ_Nm2']['value']:.4f} (truth {truth['GJ_Nm2']}, "
           f"{p['GJ_Nm2']['value'] / truth['GJ_Nm2'] - 1:+.1%}), "
@@ -68,9 +70,11 @@ def fit_one(name: str) -> dict:
 
 def main(wings: list[str]) -> None:
     t0 = time.perf_counter()
+    c0 = time.process_time()
     for w in wings:
         fit_one(w)
-    print(f"all {len(wings)} wing(s): {time.perf_counter() - t0:.1f} s wall (goal <= 20 s)")
+    print(f"all {len(wings)} wing(s): {time.perf_counter() - t0:.1f} s wall "
+          f"({time.process_time() - c0:.1f} s CPU; goal <= 20 s)")
 
 
 if __name__ == "__main__":

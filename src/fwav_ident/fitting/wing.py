@@ -143,7 +143,7 @@ def _minimise(model: _Model, start, vary, opts):
 
 
 def cost_profile(model: _Model, best: dict[str, float], name: str, vary: dict[str, bool],
-                 opts: dict) -> dict[str, Any]:
+                 opts: dict, r_best: np.ndarray | None = None) -> dict[str, Any]:
     """Profile of chi^2 over ``name`` with the other varied parameters re-fitted (one GN step).
 
     Returns
@@ -158,12 +158,15 @@ def cost_profile(model: _Model, best: dict[str, float], name: str, vary: dict[st
     grid = best[name] * np.logspace(-np.log10(fac), np.log10(fac), k)
     grid = np.clip(grid, lo, hi)
     others = [n for n in PARAMETERS if vary[n] and n != name]
-    r_best = model.residual(best)
+    r_best = model.residual(best) if r_best is None else r_best
     chi2_best = float(r_best @ r_best)
     dof = max(r_best.size - sum(vary.values()), 1)
     scale = max(chi2_best / dof, 1.0)
     chi2 = []
     for v in grid:
+        if np.isclose(v, best[name], rtol=1e-9):     # the optimum itself
+            chi2.append(chi2_best)
+            continue
         p = {**best, name: float(v)}
         r0 = model.residual(p)
         if others:
@@ -260,7 +263,9 @@ def _fit_wing(dwells, wing, cycle_options, prior, options):
     vary = {"GJ_Nm2": True, "gk_k2": True, "EI_Nm2": bool(opts["fit_EI"])}
     result = _minimise(model, prior, vary, opts)
     best = result.params.valuesdict()
-    profiles = {n: cost_profile(model, best, n, vary, opts) for n in PARAMETERS if vary[n]}
+    r_best = model.residual(best)
+    profiles = {n: cost_profile(model, best, n, vary, opts, r_best) for n in PARAMETERS
+                if vary[n]}
     flat = [n for n, pr in profiles.items() if pr["flat"]]
     for n in flat:
         pr = profiles[n]
