@@ -4,6 +4,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 
 from fwav_ident.pipeline.wing import fit_wing_group
@@ -29,6 +30,7 @@ def _run(tmp_path, run_id, speed, status="accepted"):
     return str(pq), str(qc)
 
 
+@pytest.mark.slow
 def test_fit_wing_group_writes_joint_and_per_run_files(tmp_path):
     a = _run(tmp_path, "wingA_tunnel_5ms", 5.0)
     b = _run(tmp_path, "wingA_still_air", 0.0)
