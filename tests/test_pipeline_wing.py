@@ -3,10 +3,12 @@
 import json
 from pathlib import Path
 
+import jsonschema
 import numpy as np
 import pytest
 import yaml
 
+from fwav_ident.pipeline.config import load_schema
 from fwav_ident.pipeline.wing import fit_wing_group
 from fwav_ident.synth import wing_bench as wb
 
@@ -40,6 +42,7 @@ def test_fit_wing_group_writes_joint_and_per_run_files(tmp_path):
                        options={"n_strips": 6, "n_steps": 32, "profile_points": 3},
                        per_run_dir=str(tmp_path / "runs"))
     saved = json.loads(out.read_text())
+    jsonschema.validate(saved, load_schema("paramfile.json"))
     assert saved["model"] == "wing" and saved["group"] == "A" and saved["form"] == "torsion-gk"
     assert saved["runs"] == ["wingA_tunnel_5ms", "wingA_still_air"]
     assert saved["statistics"]["success"] is True
@@ -54,5 +57,6 @@ def test_fit_wing_group_without_accepted_logs_writes_a_failed_file(tmp_path):
     out = tmp_path / "A.json"
     d = fit_wing_group([a[0]], [a[1]], CFG, str(out))
     assert d["statistics"]["success"] is False
+    jsonschema.validate(json.loads(out.read_text()), load_schema("paramfile.json"))
     assert d["flags"][0]["code"] == "fit_setup_failed"
     assert "no accepted wing_bench logs" in json.loads(out.read_text())["flags"][0]["message"]
