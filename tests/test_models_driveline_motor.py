@@ -56,37 +56,49 @@ def test_harmonic_balance_solves_the_amplitude_equation_and_inverts():
     np.testing.assert_allclose(eq * w * amp, q, rtol=1e-12)
 
 
-def _agreement(freqs, coulomb_fraction, current=0.3):
+def _agreement(freqs, coulomb_fraction, current=0.3, multi=False):
     w = 2 * np.pi * np.asarray(freqs)
     t_c = coulomb_fraction * K_T * current
     eps = 0.02 * float(np.min(w * dm.harmonic_response(w, current, J_S, B_LOAD, B_M, t_c, 1.0, B_AERO,
                                                        K_S, N, K_T)[0]))
-    hb = dm.harmonic_response(w, current, J_S, B_LOAD, B_M, t_c, eps, B_AERO, K_S, N, K_T)
-    ti = dm.steady_response_integrated(w, current, J_S, B_LOAD, B_M, t_c, eps, B_AERO, K_S, N, K_T)
+    args = (w, current, J_S, B_LOAD, B_M, t_c, eps, B_AERO, K_S, N, K_T)
+    hb = dm.harmonic_response_multi(*args) if multi else dm.harmonic_response(*args)
+    ti = dm.steady_response_integrated(*args)
     return np.abs(hb[0] / ti[0] - 1), np.degrees(np.abs(hb[1] - ti[1]))
 
 
 def test_harmonic_balance_matches_time_integration_with_coulomb_across_resonance():
-    """Below, at and above the natural frequency (19.8 Hz), Coulomb torque 8 % of the drive
-    torque (the example sweeps' largest): 1 % in amplitude, 2 deg in phase (the slow test below
-    covers the whole sweep up to 25 %)."""
-    da, dp = _agreement([17.0, 19.8, 23.0], 0.08)
+    """At the sweep ends and at the natural frequency (19.8 Hz), 1 % in amplitude and 2 deg in
+    phase: the first-harmonic balance at a Coulomb torque of 8 % of the drive torque (the example
+    sweeps' largest), the eight-harmonic balance at 45 %."""
+    da, dp = _agreement([16.0, 19.8, 26.0], 0.08)
+    assert da.max() < 0.01 and dp.max() < 2.0, (da, dp)
+    da, dp = _agreement([16.0, 19.8, 26.0], 0.45, multi=True)
     assert da.max() < 0.01 and dp.max() < 2.0, (da, dp)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("frac", [0.04, 0.08, 0.15, 0.25])
-def test_harmonic_balance_matches_time_integration_over_the_whole_sweep(frac):
-    da, dp = _agreement(np.arange(16.0, 26.01, 1.0), frac)
+@pytest.mark.parametrize(("frac", "multi"), [(0.04, False), (0.08, False), (0.15, False), (0.25, False),
+                                             (0.1, True), (0.3, True), (0.49, True)])
+def test_harmonic_balance_matches_time_integration_over_the_whole_sweep(frac, multi):
+    da, dp = _agreement(np.arange(16.0, 26.01, 0.5), frac, multi=multi)
     assert da.max() < 0.01 and dp.max() < 2.0, (da, dp)
 
 
-def test_harmonic_balance_limit_at_half_the_drive_torque_is_recorded():
-    """The first harmonic does not reach 1 % at a Coulomb torque of half the drive torque (the
-    limit the model states is HB_COULOMB_VALIDITY); if it ever does, the constant is stale."""
+def test_first_harmonic_alone_misses_at_half_the_drive_torque():
+    """The first harmonic alone is off by more than 1 % at a Coulomb torque of half the drive
+    torque, which is why the fit switches to several harmonics above HB_COULOMB_VALIDITY."""
     da, _ = _agreement([16.0, 26.0], 0.5)
     assert da.max() > 0.01
     assert dm.HB_COULOMB_VALIDITY < 0.5
+
+
+def test_multi_harmonic_balance_reduces_to_the_first_harmonic_for_a_linear_drive_line():
+    w = 2 * np.pi * np.linspace(14, 28, 15)
+    a1 = dm.harmonic_response(w, 0.2, J_S, 6e-6, 0.0, 0.0, 1.0, 0.0, K_S, N, K_T)
+    am = dm.harmonic_response_multi(w, 0.2, J_S, 6e-6, 0.0, 0.0, 1.0, 0.0, K_S, N, K_T)
+    np.testing.assert_allclose(am[0], a1[0], rtol=1e-9)
+    np.testing.assert_allclose(am[1], a1[1], atol=1e-9)
 
 
 @pytest.mark.parametrize("f_Hz", [17.0, 19.8, 24.0])

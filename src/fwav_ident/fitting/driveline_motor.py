@@ -56,6 +56,8 @@ def model_response(points, mask, p: dict[str, float], w_eps: float, *, method="h
             w_eps, points.aero_per_CD[mask] * p["C_D"], points.K_s[mask], N, points.K_t[mask])
     if method == "time-integration":
         return dm.steady_response_integrated(*args)
+    if method == "multi-harmonic":
+        return dm.harmonic_response_multi(*args)
     return dm.harmonic_response(*args)
 
 
@@ -168,6 +170,17 @@ def fit_motor(points, mask: np.ndarray, default: dict[str, float], options: dict
     result = lmfit.minimize(_residual, params, args=(points, mask, w_eps, method, options["use_phase"]),
                             method=options["method"])
     p = result.params.valuesdict()
+    coulomb = float(np.max(p["T_c"] / (K_t * points.table["current_amplitude_A"].to_numpy()[mask])))
+    if coulomb > dm.HB_COULOMB_VALIDITY and method == "harmonic-balance":
+        method = "multi-harmonic"
+        flags.append({"parameter": "T_c", "code": "coulomb_dominant",
+                      "message": f"the Coulomb torque reaches {coulomb:.0%} of the drive torque, beyond "
+                                 f"the {dm.HB_COULOMB_VALIDITY:.0%} up to which the first-harmonic balance is "
+                                 "within 1 % of time integration: refitted with eight harmonics"})
+        result = lmfit.minimize(_residual, result.params, args=(points, mask, w_eps, method,
+                                                                options["use_phase"]),
+                                method=options["method"])
+        p = result.params.valuesdict()
     amp, lag = model_response(points, mask, p, w_eps, method=method)
     a_m = points.table["amplitude_rad"].to_numpy()[mask]
     res = amp - a_m
@@ -177,13 +190,12 @@ def fit_motor(points, mask: np.ndarray, default: dict[str, float], options: dict
     constants["w_eps"] = constant_entry(w_eps, "rad/s")
     constants["gear_ratios"] = constant_entry([float(n) for n in gears], "-")
     coulomb = float(np.max(p["T_c"] / (K_t * points.table["current_amplitude_A"].to_numpy()[mask])))
+    if coulomb >= 0.5:
+        flags.append({"parameter": "T_c", "code": "coulomb_beyond_checked_range",
+                      "message": f"the Coulomb torque reaches {coulomb:.0%} of the drive torque: the "
+                                 "harmonic balance is checked against time integration only below 50 %"})
     flags += [f for f in points.flags if not (f["code"] == "constants_differ" and gears.size >= 2
                                               and "constants ['N'] differ" in f["message"])]
-    if coulomb > dm.HB_COULOMB_VALIDITY and method == "harmonic-balance":
-        flags.append({"parameter": "T_c", "code": "coulomb_dominant",
-                      "message": f"the Coulomb torque reaches {coulomb:.0%} of the drive torque: the "
-                                 "first-harmonic balance is within 1 % of time integration only up to "
-                                 f"{dm.HB_COULOMB_VALIDITY:.0%}"})
     d = from_lmfit("driveline", FORM, result, units, residual=res, constants=constants, r2=r2,
                    extra_flags=flags,
                    extra_statistics={"n_dwells": int(mask.sum()),

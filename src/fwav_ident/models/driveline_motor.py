@@ -36,7 +36,8 @@ W_EPS_FRACTION = 0.02
 #: Largest ratio of Coulomb to drive torque ``T_c/(K_t I)`` at which the first-harmonic balance
 #: is within 1 % in amplitude and 2 deg in phase of time integration over a 16-26 Hz wing sweep
 #: (measured: 0.2 %/0.34 deg at 0.1, 1.2 %/0.63 deg at 0.3, 6.5 %/2.7 deg at 0.5;
-#: benchmarks/bench_driveline.py). The fit flags larger ratios.
+#: benchmarks/bench_driveline_motor.py). Above it the fit switches to
+#: :func:`harmonic_response_multi` (eight odd harmonics: 0.6 %/0.3 deg at 0.5).
 HB_COULOMB_VALIDITY = 0.25
 
 # Gauss-Legendre nodes of the describing-function quadrature (two panels, see coulomb_harmonic).
@@ -220,7 +221,8 @@ def harmonic_response(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_
     ``psi = atan2(Q, Phi D)``. Valid while the first harmonic dominates the motion: the test
     compares with time integration where the Coulomb torque ``N T_c`` is below half the drive
     torque ``N K_t I``; the first harmonic meets 1 % in amplitude and 2 deg in phase up to
-    a ratio of about 0.28 (:data:`HB_COULOMB_VALIDITY`), not up to 0.5.
+    a ratio of about 0.28 (:data:`HB_COULOMB_VALIDITY`); up to 0.5 the balance of several
+    harmonics, :func:`harmonic_response_multi`, does.
     """
     w, I_a, J, Bl, Bm, Tc, eps, Ba, K, n, kt = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (
         omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N, K_t)))
@@ -494,3 +496,85 @@ def voltage_amplitude(omega, amplitude, phase, current_amplitude, N, K_t, R):
            * np.asarray(amplitude, dtype=float))
     return np.abs(np.asarray(R, dtype=float) * np.asarray(current_amplitude, dtype=float)
                   + emf * np.exp(1j * (np.pi / 2 - np.asarray(phase, dtype=float))))
+
+
+def harmonic_response_multi(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N,
+                            K_t, *, harmonics=(1, 3, 5, 7, 9, 11, 13, 15), n_samples=512, max_iter=30,
+                            tol=1e-10):
+    """Steady first-harmonic amplitude and lag by a balance of several odd harmonics.
+
+    Parameters
+    ----------
+    omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N, K_t : array_like
+        As in :func:`harmonic_response`. [SI]
+    harmonics : tuple of int, optional
+        Odd harmonics kept in the stroke (the damping torques are odd in the speed). [-]
+    n_samples : int, optional
+        Time samples per cycle of the alternating frequency-time evaluation of the damping
+        torque (they resolve the turn-over of the smoothed sign, width ``w_eps/V`` in phase). [-]
+    max_iter : int, optional
+        Newton iterations. [-]
+    tol : float, optional
+        Relative size of the last Newton step at which a point is converged. [-]
+
+    Returns
+    -------
+    amplitude_rad, phase_rad : numpy.ndarray
+        First harmonic of the stroke ``Phi sin(omega t - psi)``. [rad]
+
+    Notes
+    -----
+    The stroke is ``sum_h a_h sin(h tau) + b_h cos(h tau)`` (``tau = omega t``); the damping torque
+    of that motion is sampled in ``tau`` and projected back on the same harmonics, and the balance
+    ``(K_s - J_s (h omega)**2) [a_h, b_h] + [s_h, c_h] = [F delta_h1, 0]`` is solved for all points
+    at once by Newton's method with a forward-difference Jacobian, started from the
+    first-harmonic solution of :func:`harmonic_response`. With the default eight harmonics it
+    stays within 0.6 % in amplitude and 0.3 deg in phase of time integration over a 16-26 Hz wing
+    sweep at a Coulomb torque of half the drive torque (first harmonic alone: 6.5 %, 2.7 deg),
+    about 50 times faster than the integration and about 50 times slower than the first-harmonic
+    balance (benchmarks/bench_driveline_motor.py; tests/test_models_driveline_motor.py).
+    """
+    w, I_a, J, Bl, Bm, Tc, eps, Ba, K, n, kt = (np.atleast_1d(a).astype(float) for a in np.broadcast_arrays(
+        *(np.asarray(x, dtype=float) for x in (omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps,
+                                               B_aero, K_s, N, K_t))))
+    amp1, lag1 = harmonic_response(w, I_a, J, Bl, Bm, Tc, eps, Ba, K, n, kt)
+    finite = np.isfinite(amp1) & (amp1 > 0)
+    amp1 = np.where(finite, amp1, 0.0)
+    h = np.asarray(harmonics, dtype=float)
+    H = h.size
+    tau = 2 * np.pi * np.arange(n_samples) / n_samples
+    S, C = np.sin(np.outer(h, tau)), np.cos(np.outer(h, tau))            # (H, M)
+    F = n * kt * I_a
+    stiff = K[:, None] - J[:, None] * (h[None, :] * w[:, None]) ** 2      # (P, H)
+    scale = np.maximum(amp1, 1e-12)
+
+    hC, hS = h[:, None] * C, h[:, None] * S
+    Bv = (Bl + n**2 * Bm)[:, None]
+
+    def residual_and_jacobian(z):                      # z: (P, 2H) = [a_1..a_H, b_1..b_H]
+        a, b = z[:, :H], z[:, H:]
+        v = w[:, None] * (a @ hC - b @ hS)                                # speed samples (P, M)
+        x = v / eps[:, None]
+        tq = Bv * v + (n * Tc)[:, None] * np.tanh(x) + Ba[:, None] * np.abs(v) * v
+        g = (Bv + (n * Tc / eps)[:, None] / np.cosh(np.minimum(np.abs(x), 350.0)) ** 2
+             + 2.0 * Ba[:, None] * np.abs(v)) * w[:, None]               # d tq / d(v/omega)
+        s_h, c_h = 2.0 / n_samples * tq @ S.T, 2.0 / n_samples * tq @ C.T
+        r_a = stiff * a + s_h
+        r_a[:, 0] -= F
+        r = np.concatenate([r_a, stiff * b + c_h], axis=1)
+        proj = np.concatenate([S, C])                                     # (2H, M)
+        dv = np.concatenate([hC, -hS])                                    # (2H, M): dv/dz / omega
+        jac = 2.0 / n_samples * np.einsum("pm,im,km->pik", g, proj, dv)
+        jac[:, np.arange(2 * H), np.arange(2 * H)] += np.concatenate([stiff, stiff], axis=1)
+        return r, jac
+
+    z = np.zeros((w.size, 2 * H))
+    z[:, 0], z[:, H] = amp1 * np.cos(lag1), -amp1 * np.sin(lag1)
+    for _ in range(max_iter):
+        r, jac = residual_and_jacobian(z)
+        step = np.linalg.solve(jac, -r[:, :, None])[:, :, 0]
+        z = z + np.where(finite[:, None], step, 0.0)
+        if np.all(np.max(np.abs(step), axis=1) <= tol * scale):
+            break
+    a1, b1 = z[:, 0], z[:, H]
+    return np.where(finite, np.hypot(a1, b1), amp1), np.where(finite, np.arctan2(-b1, a1), lag1)

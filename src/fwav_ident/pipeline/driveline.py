@@ -71,6 +71,14 @@ def _limits(cfg) -> dict[str, float]:
 
 
 # ----------------------------------------------------------------------- frequency response
+def several_gear_ratios(d: dict) -> bool:
+    """Whether a default-form group file pools sweeps at several gear ratios (flag
+    ``constants_differ`` naming ``N``): its single ``J_s`` and the first run's ``N`` cannot draw
+    every sweep, so the default-form analyses leave it out (the motor form covers it)."""
+    return any(f.get("code") == "constants_differ" and "'N'" in f.get("message", "")
+               for f in d.get("flags", []))
+
+
 def _run_files(qc_paths: list[str], table_paths: list[str]) -> dict[str, tuple[str, str]]:
     """``{run_id: (qc, table)}`` of the declared inputs (a QC file is named after its run id)."""
     return {Path(q).stem: (q, t) for q, t in zip(qc_paths, table_paths, strict=True)}
@@ -119,6 +127,8 @@ def frequency_response(param_paths: list[str], qc_paths: list[str], table_paths:
     loads, rows, pts_all = [], [], []
     for path in param_paths:
         d = _load(path, config)
+        if several_gear_ratios(d):
+            continue
         p = sim.drive_parameters(d)
         pts = _measured_points(d, files)
         amp, lag = harmonic_response(2 * np.pi * pts["frequency_Hz"].to_numpy(dtype=float),
@@ -142,11 +152,15 @@ def frequency_response(param_paths: list[str], qc_paths: list[str], table_paths:
 
 # -------------------------------------------------------------- power and efficiency (10–11)
 def analysis_loads(param_paths: list[str], config) -> list[dict]:
-    """Parameter sets of the loads the power analyses use (``analysis_load_types``, wing geometry)."""
+    """Parameter sets of the loads the power analyses use (``analysis_load_types``, wing geometry,
+    one gear ratio per group)."""
     types = set(_cfg(config)["analysis_load_types"])
     out = []
     for path in param_paths:
-        p = sim.drive_parameters(_load(path, config))
+        d = _load(path, config)
+        if several_gear_ratios(d):
+            continue
+        p = sim.drive_parameters(d)
         if p.get("load_type") in types and np.isfinite(p["r_ac"]):
             out.append(p)
     return out
