@@ -8,10 +8,10 @@ Run from the repository root::
    joint fit of each load over its gear ratios (whole ``fit_driveline`` call: sine fits, default
    form, motor form; and the motor form's least squares alone), with the recovery against the
    sidecars' truths. Target: <= 5 s per load.
-2. Times harmonic balance and time integration on the same sweep (the dwells of one sweep at
-   the identified parameters) and prints their agreement. Target: HB >= 20x faster at 1 % in
-   amplitude and 2 deg in phase.
-3. Prints the HB-vs-integration agreement against the ratio of Coulomb to drive torque.
+2. Times harmonic balance (first harmonic, and eight harmonics) and time integration on the
+   same sweep (the dwells of one sweep at the identified parameters) and prints their agreement.
+   Target: HB >= 20x faster at 1 % in amplitude and 2 deg in phase.
+3. Prints both balances' agreement and speed-up against the ratio of Coulomb to drive torque.
 4. Prints the gear-ratio analysis: best N, binding limit at each N.
 
 Nothing is asserted; the figures go into docs/driveline.md.
@@ -90,28 +90,35 @@ def bench_hb_vs_ti(d: dict) -> None:
     runs = pts.table["run_id"].to_numpy()
     for run in sorted(set(runs[mask]))[:2]:
         sel = mask & (runs == run)
-        t_hb, (a_hb, l_hb) = _timed(model_response, pts, sel, p, w_eps, repeat=20)
         t_ti, (a_ti, l_ti) = _timed(model_response, pts, sel, p, w_eps, method="time-integration")
-        print(f"{run:22s} {int(sel.sum())} dwells: HB {1e3 * t_hb:7.2f} ms, TI {t_ti:6.2f} s, "
-              f"ratio {t_ti / t_hb:7.0f}x; max |dA/A| {100 * np.max(np.abs(a_hb / a_ti - 1)):.3f} %, "
-              f"max |d phase| {np.degrees(np.max(np.abs(l_hb - l_ti))):.3f} deg")
+        for label, method, rep in (("HB (1st harmonic)", "harmonic-balance", 20),
+                                   ("HB (8 harmonics) ", "multi-harmonic", 3)):
+            t_hb, (a_hb, l_hb) = _timed(model_response, pts, sel, p, w_eps, method=method, repeat=rep)
+            print(f"{run:20s} {int(sel.sum())} dwells: {label} {1e3 * t_hb:8.2f} ms, TI {t_ti:6.2f} s, "
+                  f"ratio {t_ti / t_hb:7.0f}x; max |dA/A| {100 * np.max(np.abs(a_hb / a_ti - 1)):.3f} %, "
+                  f"max |d phase| {np.degrees(np.max(np.abs(l_hb - l_ti))):.3f} deg")
 
 
 def bench_coulomb_scan(fractions) -> None:
     print("\n== HB vs integration against the ratio of Coulomb to drive torque (wing 4, N = 13, "
-          "0.30 A, 16-26 Hz in 1 Hz steps) ==")
+          "0.30 A, 16-26 Hz in 0.5 Hz steps) ==")
     K_s, K_t, N = 9.815e-3, 8.1e-4, 13.0
     J_s = dm.total_inertia(N, 3.64e-7 + 1.846e-7, 5e-10)
     B_aero = float(dl.aero_damping(1.225, 0.0633, 0.020, 0.57, 3.4, 2))
-    w = 2 * np.pi * np.arange(16.0, 26.01, 1.0)
+    w = 2 * np.pi * np.arange(16.0, 26.01, 0.5)
     for frac in fractions:
         t_c = frac * K_t * 0.3
         eps = 0.02 * float(np.min(w * dm.harmonic_response(w, 0.3, J_s, 1e-6, 5e-9, t_c, 1.0, B_aero,
                                                            K_s, N, K_t)[0]))
-        hb = dm.harmonic_response(w, 0.3, J_s, 1e-6, 5e-9, t_c, eps, B_aero, K_s, N, K_t)
-        ti = dm.steady_response_integrated(w, 0.3, J_s, 1e-6, 5e-9, t_c, eps, B_aero, K_s, N, K_t)
-        print(f"T_c/(K_t I) = {frac:4.2f}: max |dA/A| {100 * np.max(np.abs(hb[0] / ti[0] - 1)):6.3f} %, "
-              f"max |d phase| {np.degrees(np.max(np.abs(hb[1] - ti[1]))):6.3f} deg")
+        args = (w, 0.3, J_s, 1e-6, 5e-9, t_c, eps, B_aero, K_s, N, K_t)
+        t_ti, ti = _timed(dm.steady_response_integrated, *args)
+        t1, hb = _timed(dm.harmonic_response, *args, repeat=5)
+        t8, hm = _timed(dm.harmonic_response_multi, *args, repeat=2)
+        print(f"T_c/(K_t I) = {frac:4.2f}: 1st harmonic {100 * np.max(np.abs(hb[0] / ti[0] - 1)):6.3f} % "
+              f"{np.degrees(np.max(np.abs(hb[1] - ti[1]))):6.3f} deg ({t_ti / t1:6.0f}x faster); "
+              f"8 harmonics {100 * np.max(np.abs(hm[0] / ti[0] - 1)):6.3f} % "
+              f"{np.degrees(np.max(np.abs(hm[1] - ti[1]))):6.3f} deg ({t_ti / t8:4.0f}x faster); "
+              f"TI {t_ti:.1f} s")
 
 
 def bench_analysis(d: dict) -> None:
@@ -136,7 +143,7 @@ def main() -> None:
         first = next(iter(fits.values()))
         bench_analysis({k: v for k, v in first.items() if k != "_points"})
         bench_hb_vs_ti(first)
-    bench_coulomb_scan((0.08, 0.25, 0.5) if quick else (0.04, 0.08, 0.15, 0.25, 0.3, 0.4, 0.5))
+    bench_coulomb_scan((0.08, 0.5) if quick else (0.04, 0.08, 0.15, 0.25, 0.3, 0.4, 0.5))
 
 
 if __name__ == "__main__":
