@@ -106,8 +106,9 @@ def loss_stack_figure(df: pd.DataFrame, title: str) -> Figure:
     ax_s.legend(fontsize=7, loc="center right")
     for (c, lab, col) in COMPONENTS:
         ax_a.plot(N, s[c] * 1e3, color=col, label=lab)
+    ax_a.set_yscale("log")
     ax_a.set_xlabel("gear ratio N [-]")
-    ax_a.set_ylabel("power [mW]")
+    ax_a.set_ylabel("power [mW] (log)")
     ax_a.legend(fontsize=7)
     fig.suptitle(title, fontsize=9)
     return fig
