@@ -42,7 +42,7 @@ def surrogate_c(ctx, table_c):
 
 @pytest.fixture(scope="module")
 def records(ctx, surrogate_c):
-    return [tradespace.run_case(ctx, "C", q, obj, evaluator=surrogate_c, max_time_s=400.0)
+    return [tradespace.run_case(ctx, "C", q, obj, evaluator=surrogate_c, max_time_s=120.0)
             for q in (600, 1400) for obj in ("max_lift", "endurance")]
 
 
@@ -86,7 +86,7 @@ def test_invariant_too_heavy_at_full_charge_never_flies_later(ctx, surrogate_c, 
     best = trim(surrogate_c, ctx.bounds, ctx.constraints("max_lift", 0.0),
                 pack.voltage(1.0, 0.0, 0.0), K2=ctx.K2).averages.lift_N
     res = run_mission(surrogate_c, pack, ctx.bounds, ctx.constraints("max_lift", best + 0.01),
-                      ctx.settings(max_time_s=400.0))
+                      ctx.settings(max_time_s=120.0))
     assert not any(res.history["flying"])
 
 

@@ -203,12 +203,12 @@ class BandwidthTable:
             self._stacks[space] = s
         return s
 
-    def batch(self, space, voltage_V: float, constraints=None) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        """Averages of every lattice point of ``space`` at ``voltage_V`` (``space.keys`` order).
+    def batch(self, space, voltage_V: float) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """Averages of every node of ``space`` (a surrogate grid) at ``voltage_V``.
 
-        Returns ``({average name: array}, ok)`` with ``ok`` feasible and converged; the same
-        numbers as calling the table point by point, the exact region vectorised.
-        ``constraints`` is accepted for the evaluator interface and unused.
+        Returns ``({average name: array}, ok)`` in ``space.keys`` order, ``ok`` feasible and
+        converged; the same numbers as calling the table point by point, the exact region
+        vectorised.
         """
         pts, v_sat, base, pacc, ref = self._stack(space)
         v = float(voltage_V)
@@ -257,7 +257,7 @@ class BandwidthTable:
         return len(self._points)
 
     def to_arrays(self) -> dict[str, np.ndarray]:
-        """The table as arrays (integer lattice keys only), for ``numpy.savez``."""
+        """The table as arrays (integer grid keys only), for ``numpy.savez``."""
         keys = list(self._points)
         pts = [self._points[k] for k in keys]
         n = max((len(p.base) for p in pts if p.base is not None), default=1)

@@ -27,11 +27,12 @@ _TWIST = ("torsional stiffness GJ = 0.05 N m^2 (3 mm rod + 40 %) is not identifi
           "out about 0.26 rad at the tip, and flight-point lift is 2.2/3.0/3.5 N at GJ 0.05/0.1/0.2 "
           "(docs/vehicle-model.md)")
 _FITS = "servo/geartrain/battery from the fitted parameter files, not the paper's Appendix 2"
-_CAPACITY = ("the trimmed lift is a function of the pack voltage only and every pack passes through "
-             "the same voltages (the best lift comes late, near 6.6-6.8 V, where the saturated servo's "
-             "smaller stroke gives the flexible wing more lift), so the best lift is the same for every capacity "
-             "and the net lift falls by the pack weight, 0.054 N per 100 mAh: the lightest pack wins")
-_ST = "St bounds 0.3-0.4 enforced on the achieved amplitude (candidates outside rejected)"
+_CAPACITY = ("the max-lift trim (continuous, steady flight T = D) is a function of the pack voltage "
+             "only and every pack starts near the same full-charge voltage, where the best lift is "
+             "reached; the net lift then falls by the pack weight, 0.054 N per 100 mAh, unless a "
+             "heavier pack's smaller sag keeps the servo bandwidth")
+_ST = ("St bounds 0.3-0.4 enforced on the achieved amplitude, steady level flight |T - D| <= 1e-3 N "
+       "(continuous trim)")
 _MASS = "battery mass law 2 g + 0.055 g/mAh (equations.md 3.5, MEMORY) and empty weight 2.65 N with wing C"
 
 
@@ -104,9 +105,9 @@ def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str,
     else:
         st_opt = lift_opt = np.nan
     rows.append(_row(13, "wing C Strouhal of maximum lift (full charge)", "-", 0.320, st_opt,
-                     f"{_ST}; lift rises as St falls, so the optimum sits at the lower bound by construction"))
+                     f"{_ST}; continuous sweep of the Strouhal target, trim solved at each"))
     rows.append(_row(13, "wing C maximum lift vs experimental 3.39 N", "N", 3.39, lift_opt,
-                     f"{_TWIST}; {_GEOMETRY}; trim lattice (0.5 m/s, 0.5 Hz) limits the optimum"))
+                     f"{_TWIST}; {_GEOMETRY}"))
     # an unconverged cycle (a diverged structural iteration) has no lift to compare
     by_f = {round(float(r["stiffness_factor"]), 6): float(r["lift_N"]) if r.get("converged", True)
             else np.nan for r in bending}

@@ -5,9 +5,9 @@ Every node is a point of a :class:`~fwav_ident.simulation.bandtable.BandwidthTab
 every voltage above its saturation voltage ``V_sat`` (the unsaturated cycle does not depend on
 the voltage; the current is recomputed from the stored arrays), voltage nodes below it. At a
 mission voltage the :class:`Surrogate` takes the node values at that voltage from the table (one
-vectorised batch) and interpolates every average in the four trim variables (``linear``
-tensor-product by default, ``cubic`` optional). A trim-space point is feasible only where every
-node of its interpolation cell is converged and feasible; the smooth actuator margin
+vectorised batch) and interpolates every average in the four trim variables (multilinear by
+default, tensor-product ``cubic`` optional). A trim-space point is feasible only where every
+node of its interpolation cell (the 16 corners) is converged and feasible; the smooth actuator margin
 (:func:`~fwav_ident.simulation.cyclecache.actuator_margin`) is computed from the interpolated
 achieved amplitude and peak torque.
 
@@ -112,6 +112,13 @@ class Surrogate:
         self.min_ratio = float(min_ratio)
         self._v: float | None = None
         self._interp = None
+        self._axes = [np.asarray(a, dtype=float) for a in grid.axes]
+        self._lo = np.array([a[0] for a in grid.axes])
+        self._hi = np.array([a[-1] for a in grid.axes])
+        self._nmax = np.array([len(a) - 2 for a in grid.axes])
+        self._h = (self._hi - self._lo) / (self._nmax + 1)
+        self._uniform = all(np.allclose(np.diff(a), h, rtol=1e-9, atol=0)
+                            for a, h in zip(self._axes, self._h, strict=True))
         self.n_calls = 0
 
     @property
@@ -119,33 +126,54 @@ class Surrogate:
         return self.table.n_solves
 
     def _at_voltage(self, v: float):
+        """Node values (grid shape + fields) and node feasibility at voltage ``v`` (cached)."""
         if v != self._v:
             vals, ok = self.table.batch(self.grid, v)
             arr = np.stack([vals[c] for c in NUMERIC_FIELDS], -1).reshape(*self.grid.shape, -1)
-            okf = ok.reshape(self.grid.shape).astype(float)
             # infeasible nodes keep finite values (their cells are masked by ``ok``)
             arr = np.where(np.isfinite(arr), arr, 0.0)
-            self._interp = (RegularGridInterpolator(self.grid.axes, arr, method=self.method,
-                                                    bounds_error=False, fill_value=None),
-                            RegularGridInterpolator(self.grid.axes, okf, method="linear",
-                                                    bounds_error=False, fill_value=0.0))
+            okg = ok.reshape(self.grid.shape)
+            cubic = (RegularGridInterpolator(self.grid.axes, arr, method="cubic")
+                     if self.method == "cubic" else None)
+            self._interp = (arr, okg, cubic)
             self._v = v
         return self._interp
+
+    def _cells(self, X: np.ndarray):
+        """Lower-corner indices and local coordinates of every row of ``X`` (clipped to the grid)."""
+        if self._uniform:
+            u = (X - self._lo) / self._h
+            idx = np.minimum(np.maximum(np.floor(u).astype(int), 0), self._nmax)
+            return idx, np.minimum(np.maximum(u - idx, 0.0), 1.0)
+        idx, loc = [], []
+        for d, ax in enumerate(self._axes):
+            i = np.clip(np.searchsorted(ax, X[:, d], side="right") - 1, 0, ax.size - 2)
+            idx.append(i)
+            loc.append(np.clip((X[:, d] - ax[i]) / (ax[i + 1] - ax[i]), 0.0, 1.0))
+        return np.stack(idx, 1), np.stack(loc, 1)
 
     def __call__(self, X, voltage_V: float) -> dict[str, np.ndarray]:
         self.n_calls += 1
         v = float(voltage_V)
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        f_vals, f_ok = self._at_voltage(v)
-        lo = np.array([a[0] for a in self.grid.axes])
-        hi = np.array([a[-1] for a in self.grid.axes])
-        Xc = np.clip(X, lo, hi)
-        y = f_vals(Xc)
-        out = {c: y[:, n] for n, c in enumerate(NUMERIC_FIELDS)}
-        inside = np.all((X >= lo - 1e-12) & (X <= hi + 1e-12), axis=1)
-        out["ok"] = (f_ok(Xc) >= 1 - 1e-9) & inside
+        arr, okg, cubic = self._at_voltage(v)
+        idx, loc = self._cells(X)
+        corner = idx[:, None, :] + _CORNERS[None, :, :]            # (n, 16, 4)
+        c = tuple(corner[..., d] for d in range(4))
+        w = np.prod(np.where(_CORNERS[None, :, :] == 1, loc[:, None, :], 1 - loc[:, None, :]), -1)
+        if cubic is None:
+            y = np.einsum("nk,nkf->nf", w, arr[c])
+        else:
+            y = cubic(np.clip(X, self._lo, self._hi))
+        out = {name: y[:, n] for n, name in enumerate(NUMERIC_FIELDS)}
+        inside = np.all((X >= self._lo - 1e-12) & (X <= self._hi + 1e-12), axis=1)
+        out["ok"] = np.all(okg[c], axis=1) & inside
         ts = float(stall_torque(v, self.a0, self.a1))
         m = actuator_margin(out["achieved_amplitude_rad"], X[:, 3], out["torque_peak_Nm"], ts,
                             self.min_ratio)
         out["margin"] = np.where(out["ok"], m, np.minimum(m, -1e-3))
         return out
+
+
+#: The 16 corners of a cell of the 4-D grid (offsets 0/1 per axis).
+_CORNERS = np.array(list(itertools.product((0, 1), repeat=4)), dtype=int)

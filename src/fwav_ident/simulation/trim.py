@@ -22,9 +22,9 @@ surrogate):
    bound-scaled variables ``z in [0, 1]^4`` with ``T - D = 0`` (and ``L = W`` for endurance) as
    equality constraints and the Strouhal band and the actuator margin as inequalities; finite-
    difference gradients with a fixed scaled step;
-3. **acceptance**: the refined point is evaluated once more and kept only if it satisfies every
-   constraint within its tolerance; otherwise the best admissible coarse root is kept (its
-   airspeed polished by a bracketed root find).
+3. **acceptance**: the refined points are evaluated once more and the best that satisfies every
+   constraint within its tolerance is kept; if none does, the coarse roots with their airspeed
+   polished by a bracketed root find (Brent) are tried instead.
 
 A state where no converged point reaches ``T >= D`` is ``no_steady_flight``: the vehicle does not
 fly there (it keeps flapping at the point of largest ``T - D`` so that the discharge goes on).
@@ -423,17 +423,19 @@ def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstra
                           res.n_evals + p.n, res.margin)
     scored = sorted(((-_penalised(_interp_row(v, k, w), c, objective), i, x, k)
                      for i, (x, w, k) in enumerate(roots)), key=lambda t: (t[0], t[1]))
-    cands = []
-    for _, _, x0, k in scored[:bounds.n_starts]:
-        # the coarse root with its airspeed polished to T = D, then the SLSQP refinement
-        xp = _polish_airspeed(p, x0, (flatX[k][0], flatX[k + 1][0]))
-        cands.append(xp)
-        cands.append(bounds.unscale(_refine(p, bounds.scale(xp), maxiter)))
+    cands = [bounds.unscale(_refine(p, bounds.scale(x0), maxiter))
+             for _, _, x0, _ in scored[:bounds.n_starts]]
     C = np.array(cands)
     vc = p.values(bounds.scale(C))
+    good = [i for i in range(len(C)) if _satisfied(vc, i, c, objective)]
+    if not good:
+        # no refinement met every constraint: the coarse roots, airspeed polished to T = D
+        C = np.array([_polish_airspeed(p, x0, (flatX[k][0], flatX[k + 1][0]))
+                      for _, _, x0, k in scored[:bounds.n_starts]])
+        vc = p.values(bounds.scale(C))
+        good = [i for i in range(len(C)) if _satisfied(vc, i, c, objective)]
     sign = 1.0 if objective == "max_lift" else -1.0
     score = sign * np.where(objective == "max_lift", vc["lift_N"], vc["mean_power_W"])
-    good = [i for i in range(len(C)) if _satisfied(vc, i, c, objective)]
     if good:
         i = max(good, key=lambda j: (score[j], -j))
         status = "ok"
