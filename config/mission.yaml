@@ -28,23 +28,26 @@ mission:
   strouhal_bounds: [0.3, 0.4]   # on the achieved amplitude [Roberts2019, eq. 30]
   thrust_tol_N: 1.0e-3          # steady level flight |T - D| (and |L - W| for endurance)
   trim:
-    airspeed_m_s: {lo: 2.0, hi: 14.0}       # T = D roots lie at 4-12 m/s for every wing
-    body_angle_rad: {lo: 0.0, hi: 0.7}      # 0.35 rad in the flight test [Roberts2019]; the
+    airspeed_m_s: {lo: 3.0, hi: 12.0}       # the T = D roots of the admissible trims lie inside
+    body_angle_rad: {lo: 0.1, hi: 0.6}      # 0.35 rad in the flight test [Roberts2019]; the
                                             # optimum lies inside (docs/mission.md)
-    flap_frequency_Hz: {lo: 2.0, hi: 8.0}   # 8 Hz: the commanded rate 2 pi f A at the 50 deg
+    flap_frequency_Hz: {lo: 3.0, hi: 8.0}   # 8 Hz: the commanded rate 2 pi f A at the 50 deg
                                             # stroke exceeds the servo's free speed at full charge
-    amplitude_rad: {lo: 0.15, hi: 0.436}    # hi: the 50 deg stroke of the mechanism [Roberts2019]
+    amplitude_rad: {lo: 0.2, hi: 0.436}     # hi: the 50 deg stroke of the mechanism [Roberts2019]
     tail_angle_rad: {value: 0.0}
     mean_angle_rad: {value: 0.0}
     search:                                 # coarse multi-start, then SLSQP (simulation/trim.py)
       starts: {body_angle_rad: 3, flap_frequency_Hz: 4, amplitude_rad: 3}
-      airspeed_scan: 13
-      n_starts: 2
+      airspeed_scan: 10
+      n_starts: 1
 
   # ---- fast path: surrogate over the trim box (simulation/surrogate.py) ----
   surrogate:
-    nodes: {airspeed_m_s: 13, body_angle_rad: 4, flap_frequency_Hz: 7, amplitude_rad: 4}
-    method: linear              # linear | cubic tensor-product interpolation of the node values
+    # cubic needs >= 4 nodes per axis; 7 x 4 x 4 x 4 over the reduced box of the tests met the
+    # stated error at full charge (docs/mission.md); 5 x 4 x 4 x 4 here keeps the table cost
+    # near that of the old lattice
+    nodes: {airspeed_m_s: 5, body_angle_rad: 4, flap_frequency_Hz: 4, amplitude_rad: 4}
+    method: cubic               # cubic | linear tensor-product interpolation of the node values
     voltage_step_V: 0.3         # node spacing below each grid point's saturation voltage
     verify: true                # direct solve of the trimmed point at each accepted trim change
     verify_move: 0.05           # ... i.e. a move of > 5 % of a range, or a new active set

@@ -375,7 +375,7 @@ def _refine(p: _Problem, z0: np.ndarray, maxiter: int) -> np.ndarray:
 
 def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstraints,
          voltage_V: float, K2: float = 1.0, fd_step: float = 2e-3,
-         maxiter: int = 40) -> TrimResult:
+         maxiter: int = 25) -> TrimResult:
     """Trim the vehicle at one battery voltage (module docstring: algorithm and statuses).
 
     Parameters
