@@ -13,6 +13,7 @@ import pytest
 import yaml
 
 from conftest import REPO
+from dense_search import dense_search
 from fwav_ident.models.battery_mass import battery_mass
 from fwav_ident.simulation import published, tradespace
 from fwav_ident.simulation.mission import run_mission
@@ -103,6 +104,21 @@ def test_invariant_no_lift_jump_without_a_change_of_active_constraints(records):
             assert key[k] != key[k + 1], (r["capacity_mAh"], r["objective"], h["t_s"][k], key[k])
             n_change += 1
     assert len(records) == 4
+
+
+@pytest.mark.parametrize("objective", ["max_lift", "endurance"])
+def test_invariant_continuous_trim_no_worse_than_a_dense_search(ctx, surrogate_c, objective):
+    """Invariant (d) on the surrogate (what the fast path's trim uses): 20 points per variable in
+    (body angle, f, A), the airspeed solved for T = D at each, at 5 states (voltage, weight)."""
+    states = [(8.3, 3.0), (7.8, 3.2), (7.3, 3.1), (6.9, 3.0), (6.6, 2.9)]
+    for v, w in states:
+        c = ctx.constraints(objective, w)
+        r = trim(surrogate_c, ctx.bounds, c, v, K2=ctx.K2)
+        best = dense_search(surrogate_c, ctx.bounds, c, v)
+        if objective == "max_lift":
+            assert r.averages.lift_N - w >= best - 0.005, (v, w, r.averages.lift_N - w, best)
+        elif np.isfinite(best):
+            assert r.flying and r.averages.mean_power_W <= best * 1.005, (v, w)
 
 
 @pytest.mark.slow

@@ -8,6 +8,7 @@ import functools
 import numpy as np
 import pytest
 
+from dense_search import dense_search
 from fwav_ident.simulation.trim import (
     VARIABLES,
     TrimBounds,
@@ -19,30 +20,6 @@ from vehicle_test_double import fake_points
 BOUNDS = TrimBounds((2.0, 0.1, 2.0, 0.15), (12.0, 0.9, 8.0, 0.45),
                     {"tail_angle_rad": 0.1, "mean_angle_rad": 0.0})
 W = 3.0
-
-
-def dense_search(evaluate, bounds, c, V, n=20):
-    """Invariant (d): >= 20 points per variable in (body angle, f, A), the airspeed solved for
-    T = D at each by bisection; best net lift (max_lift) or least power with L >= W (endurance)."""
-    axes = [np.linspace(a, b, n) for a, b in zip(bounds.lo[1:], bounds.hi[1:], strict=True)]
-    G = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
-    lo, hi = np.full(len(G), bounds.lo[0]), np.full(len(G), bounds.hi[0])
-
-    def g(u):
-        v = evaluate(np.column_stack([u, G]), V)
-        return v["thrust_N"] - v["drag_N"]
-
-    has = (g(lo) >= 0) & (g(hi) < 0)
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        pos = g(mid) >= 0
-        lo, hi = np.where(pos, mid, lo), np.where(pos, hi, mid)
-    v = evaluate(np.column_stack([lo, G]), V)
-    adm = has & v["ok"] & (v["margin"] >= 0) & (v["strouhal"] >= c.strouhal_min) & (
-        v["strouhal"] <= c.strouhal_max)
-    if c.objective == "max_lift":
-        return float(np.max(np.where(adm, v["lift_N"] - c.weight_N, -np.inf)))
-    return float(np.min(np.where(adm & (v["lift_N"] >= c.weight_N), v["mean_power_W"], np.inf)))
 
 
 def test_bounds_checked_and_read_from_config():
