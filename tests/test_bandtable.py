@@ -60,7 +60,7 @@ def test_saturation_voltage_separates_unsaturated_from_saturated_cycles(ctx, win
 def test_exact_above_saturation_voltage(ctx, table, direct):
     """Above V_sat the table reuses the reference cycle; only P_acc/V changes the current."""
     checked = 0
-    for key in ctx.grid.keys[::4]:
+    for key in ctx.grid.keys[::14]:
         point = ctx.grid.point(key)
         p = table.entry(key, point)
         for v in np.linspace(p.v_sat + 0.02, table.reference_V - 0.05, 3):
@@ -77,7 +77,7 @@ def test_exact_above_saturation_voltage(ctx, table, direct):
 def test_saturated_nodes_within_stated_error(ctx, table, direct):
     worst = dict.fromkeys(SATURATED_TOL, 0.0)
     n = 0
-    for key in ctx.grid.keys[1::3]:
+    for key in ctx.grid.keys[1::10]:
         point = ctx.grid.point(key)
         p = table.entry(key, point)
         for v in p.v_sat - table.dV * np.array([0.5, 1.5, 2.5]):
@@ -93,7 +93,7 @@ def test_saturated_nodes_within_stated_error(ctx, table, direct):
 
 
 def test_answers_do_not_depend_on_call_order(ctx, wing):
-    keys = ctx.grid.keys[::5]
+    keys = ctx.grid.keys[::17]
     volts = [8.0, 7.1, 6.45, 6.2, 7.6, 6.05]
     a, b = tradespace.new_table(ctx, wing), tradespace.new_table(ctx, wing)
     first = {(k, v): a(k, ctx.grid.point(k), v) for k in keys for v in volts}

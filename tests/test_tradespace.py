@@ -7,6 +7,8 @@ config/mission.yaml with the reduced trim box and surrogate grid (tests/conftest
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -27,6 +29,19 @@ def load_yaml(name):
 @pytest.fixture(scope="module")
 def ctx(vehicle_ctx):
     return vehicle_ctx
+
+
+def test_configs_validate_against_schema():
+    from fwav_ident.pipeline.config import _errors, load_schema
+
+    cfg = load_yaml("mission.yaml")
+    assert _errors(cfg, load_schema("config_mission.json"), "mission") == []
+    bad = copy.deepcopy(cfg)
+    bad["mission"]["tradespace"]["objective"] = ["max_lift"]
+    assert any("objective" in e for e in _errors(bad, load_schema("config_mission.json"), "m"))
+    bad = copy.deepcopy(cfg)
+    bad["mission"]["trim"]["airspeed_m_s"] = {"lo": 3.0, "hi": 12.0, "coarse": 5}
+    assert any("coarse" in e for e in _errors(bad, load_schema("config_mission.json"), "m"))
 
 
 @pytest.fixture(scope="module")
