@@ -208,7 +208,8 @@ def bench_tradespace(cores: int) -> None:
         wall = time.perf_counter() - t0
         if proc.returncode:
             print(proc.stdout[-2000:], proc.stderr[-4000:])
-        print(f"  wall time {wall:.1f} s ({wall / 60:.2f} min), exit {proc.returncode}")
+        print(f"  wall time {wall:.1f} s ({wall / 60:.2f} min), exit {proc.returncode} (the machine "
+              "may be shared: compare the CPU times below)")
         cpu = {}
         for b in sorted((work / "benchmarks/results/vehicle").glob("*.tsv")):
             row = dict(zip(*(line.split("\t") for line in b.read_text().splitlines()[:2]), strict=True))
