@@ -80,7 +80,8 @@ def test_saturated_nodes_within_stated_error(ctx, table, direct):
     for key in ctx.grid.keys[1::10]:
         point = ctx.grid.point(key)
         p = table.entry(key, point)
-        for v in p.v_sat - table.dV * np.array([0.5, 1.5, 2.5]):
+        # a node saturated already at the reference voltage has v_sat = inf
+        for v in min(p.v_sat, table.reference_V) - table.dV * np.array([0.5, 1.5, 2.5]):
             t, d = table(key, point, v), direct(point, v)
             if not (t.feasible and d.feasible):
                 continue
