@@ -124,6 +124,27 @@ def _dry_jobs(proj: Path) -> dict[str, int]:
     return jobs
 
 
+def _mark_done(proj: Path) -> None:
+    """Create every missing output (listed by ``snakemake --summary``) empty, then let
+    ``snakemake --touch`` order their times as if the workflow had run."""
+    res = _run(proj, "--summary")
+    assert res.returncode == 0, res.stderr[-3000:]
+    lines = res.stdout.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("output_file"))
+    for line in lines[start + 1:]:
+        fields = line.split("\t")
+        if len(fields) < 5 or fields[4] != "missing":
+            continue
+        out = proj / fields[0]
+        if fields[2] == "fit_figures":            # a directory() output
+            out.mkdir(parents=True, exist_ok=True)
+        else:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.touch()
+    touched = _run(proj, "--touch", "--quiet", "all")
+    assert touched.returncode == 0, touched.stderr[-3000:]
+
+
 def test_incremental_reruns_plan_only_what_a_new_log_changes(tmp_path):
     proj = tmp_path / "proj"
     proj.mkdir()
@@ -133,23 +154,23 @@ def test_incremental_reruns_plan_only_what_a_new_log_changes(tmp_path):
     for kind in ("discharge", "dynamometer", "geartrain_sweep", "driveline_sweep", "flight"):
         shutil.copytree(REPO / "raw_data" / kind, proj / "raw_data" / kind)
     # mark every output up to date without computing it, then plan against that state
-    touched = _run(proj, "--touch", "--quiet", "all")
-    assert touched.returncode == 0, touched.stderr[-3000:]
+    _mark_done(proj)
     assert _dry_jobs(proj) == {}
 
-    src = proj / "raw_data" / "discharge" / "example-turnigy-2s-370_flap-2.0A"
+    folder = proj / "raw_data" / "discharge"
+    src = folder / "example-turnigy-2s-370_flap-2.0A"
     time.sleep(1.1)
-    shutil.copy(src.with_suffix(".csv"), src.with_name("added_pack.csv"))
-    shutil.copy(src.with_suffix(".yaml"), src.with_name("added_pack.yaml"))
+    shutil.copy(f"{src}.csv", folder / "added_pack.csv")
+    shutil.copy(f"{src}.yaml", folder / "added_pack.yaml")
     jobs = _dry_jobs(proj)
     assert jobs["ingest"] == 1 and jobs["fit_run"] == 1 and jobs["fit_group_battery"] == 1
     for rule in ("fit_group_servo", "fit_group_geartrain", "fit_group_driveline", "flight_analyse"):
         assert rule not in jobs, jobs
     assert jobs.get("inventory") == 1 and jobs.get("report") == 1
 
-    for p in (src.with_name("added_pack.csv"), src.with_name("added_pack.yaml")):
+    for p in (folder / "added_pack.csv", folder / "added_pack.yaml"):
         p.unlink()
-    assert _run(proj, "--touch", "--quiet", "all").returncode == 0
+    _mark_done(proj)
     flight = proj / "raw_data" / "flight" / "rr2_example_f1"
     time.sleep(1.1)
     shutil.copy(flight.with_suffix(".tlog"), flight.with_name("added_flight.tlog"))
