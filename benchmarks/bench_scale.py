@@ -9,7 +9,7 @@ stub), and times ``snakemake -n`` (parse + DAG + dry-run job list) on it.
     .venv/bin/python benchmarks/bench_scale.py --sizes 20 --noop  # + dry run with nothing to do
     .venv/bin/python benchmarks/bench_scale.py --sizes 500 --run  # + end-to-end run (long)
 
-``--noop`` first marks every output up to date (``snakemake --touch``) and then times a dry run
+``--noop`` first marks every output up to date (:func:`mark_done`) and then times a dry run
 with nothing to do. ``--run`` runs the whole workflow (``--cores 2``) and prints its wall time,
 the peak resident memory of the process tree (``ru_maxrss`` of the children) and jobs per second.
 """
@@ -91,6 +91,25 @@ def _snakemake(proj: Path, *args: str) -> tuple[float, subprocess.CompletedProce
     return wall, res
 
 
+def mark_done(proj: Path) -> None:
+    """Create every missing output listed by ``snakemake --summary`` (empty), then order their
+    times with ``snakemake --touch``: the state of a finished run, without running it."""
+    _, res = _snakemake(proj, "--summary")
+    lines = res.stdout.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("output_file"))
+    for line in lines[start + 1:]:
+        fields = line.split("\t")
+        if len(fields) < 5 or fields[4] != "missing":
+            continue
+        out = proj / fields[0]
+        if fields[2] == "fit_figures":
+            out.mkdir(parents=True, exist_ok=True)
+        else:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.touch()
+    _snakemake(proj, "--touch", "--quiet", "all")
+
+
 def _jobs(res: subprocess.CompletedProcess) -> int:
     m = re.search(r"^total\s+(\d+)", res.stdout + res.stderr, re.M)
     return int(m.group(1)) if m else 0
@@ -118,9 +137,9 @@ def main() -> None:
             _, full = _snakemake(proj, "-n")
             print(f"{n:>6} {dt:>8.2f} {cpu:>7.2f} {_jobs(full):>6}")
             if args.noop:
-                _snakemake(proj, "--touch", "--quiet", "all")
+                mark_done(proj)
                 dt2, res2 = _snakemake(proj, "-n", "--quiet", "rules")
-                print(f"{n:>6} {dt2:>8.2f} {CPU['last']:>7.2f} {'-':>6}  (nothing to do, after --touch; "
+                print(f"{n:>6} {dt2:>8.2f} {CPU['last']:>7.2f} {'-':>6}  (nothing to do; "
                       f"exit {res2.returncode})")
             if args.run:
                 for p in (proj / "results", proj / "reports"):
