@@ -45,7 +45,8 @@ qc:
   # Fewest samples per kind: more than the parameters of any per-run fit of the kind (the
   # battery and servo forms have at most 7, docs/model-forms.md) with margin; for flight the
   # signal with the most samples counts.
-  min_samples: {dynamometer: 20, geartrain_sweep: 20, driveline_sweep: 20, discharge: 20, flight: 20}
+  min_samples: {dynamometer: 20, geartrain_sweep: 20, driveline_sweep: 20, discharge: 20,
+                flight: 20}
   # Shortest duration per kind [s]: two periods of the slowest 1 Hz geartrain sweep
   # [Roberts2019, Fig. 10]; one dwell of a drive-line sweep; a discharge covering at least a few
   # time constants of the fastest RC branch (docs/model-forms.md section 4); one second of
@@ -53,16 +54,19 @@ qc:
   min_duration_s: {dynamometer: 0.5, geartrain_sweep: 2.0, driveline_sweep: 1.0, discharge: 10.0,
                    flight: 1.0}
   # Plausible range [min, max] of every canonical column, in its canonical unit. Sources:
-  # voltage: packs up to 12 cells at 4.35 V (52 V); current: hobby packs and bench supplies stay
-  # under 200 A; torque: micro servos stall below 5 N m (Futaba S9352HV: 1.0 N m), bounds 50 N m;
+  # voltage: packs up to 12 cells at 4.35 V (52 V), either sign on a bench (the drive-line rig
+  # drives its motor with a bipolar voltage; a flight log's pack is positive); current: hobby
+  # packs and bench supplies stay under 200 A; torque: micro servos stall below 5 N m (Futaba
+  # S9352HV: 1.0 N m), bounds 50 N m;
   # speed: servo outputs turn below 100 rad/s, bounds 2000 rad/s; angle: unwrapped multi-turn
   # encoders, 1e+4 rad (1600 turns); temperature: lab -60..200 degC; drive frequency: the flapping
   # drives of [ISMA2018] run below 100 Hz, bounds 2000 Hz; time: +-1e+10 s (Unix seconds until the
   # year 2286); flight attitude angles within +-50 rad (unwrapped heading), altitude -1 km..20 km,
   # speeds below 200 m/s, plunge within +-10 rad.
   plausible:
-    dynamometer: &bench {time_s: [-1.0e+10, 1.0e+10], voltage_V: [-1, 60], current_A: [-200, 200],
-                         torque_Nm: [-50, 50], speed_rad_s: [-2000, 2000], angle_rad: [-1.0e+4, 1.0e+4],
+    dynamometer: &bench {time_s: [-1.0e+10, 1.0e+10], voltage_V: [-60, 60], current_A: [-200, 200],
+                         torque_Nm: [-50, 50], speed_rad_s: [-2000, 2000],
+                         angle_rad: [-1.0e+4, 1.0e+4],
                          encoder_count: [-1.0e+12, 1.0e+12], temperature_C: [-60, 200],
                          drive_frequency_Hz: [0, 2000], saturated: [0, 1]}
     geartrain_sweep: *bench
