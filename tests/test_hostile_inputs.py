@@ -453,3 +453,16 @@ def test_a_crashing_fit_writes_a_failed_parameter_file_that_the_report_lists(tmp
     assert d["statistics"]["success"] is False and d["flags"][0]["code"] == "stage_failed"
     listed = downstream_failures([], [out])
     assert listed and listed[0]["stage"] == "fit battery" and "ZeroDivisionError" in listed[0]["reason"]
+
+
+@pytest.mark.slow
+def test_every_shipped_log_passes_the_configured_limits(tmp_path):
+    """The plausible ranges and minimum sizes reject no log of the shipped lab."""
+    cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    entries = [e for e in discover(REPO / "raw_data", root=REPO) if e.is_log]
+    assert len(entries) >= 20
+    for e in entries:
+        rec = ing.ingest_log(str(REPO / e.path), e.kind, e.run_id, (cfg["defaults"] or {}).get(e.kind),
+                             str(tmp_path / f"{e.run_id}.parquet"), str(tmp_path / f"{e.run_id}.json"),
+                             limits=cfg["qc"])
+        assert rec["status"] == "accepted", (e.path, rec["problems"])
