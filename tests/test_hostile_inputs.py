@@ -466,3 +466,17 @@ def test_every_shipped_log_passes_the_configured_limits(tmp_path):
                              str(tmp_path / f"{e.run_id}.parquet"), str(tmp_path / f"{e.run_id}.json"),
                              limits=cfg["qc"])
         assert rec["status"] == "accepted", (e.path, rec["problems"])
+
+
+def test_a_file_name_that_is_not_utf8_is_rejected_and_shown_escaped(tmp_path):
+    folder = tmp_path / "raw_data" / "discharge"
+    folder.mkdir(parents=True)
+    with open(os.fsencode(folder) + b"/bad\xffname.csv", "w") as fh:
+        fh.write("time_s,voltage_V,current_A\n0,8,1\n")
+    _discharge(folder, "good")
+    entries = {e.run_id: e for e in discover(tmp_path / "raw_data")}
+    bad = next(e for e in entries.values() if e.run_id != "good")
+    assert bad.status == "rejected" and "not UTF-8" in bad.reason and bad.path.endswith("bad\\xffname.csv")
+    inv = tmp_path / "inventory.tsv"
+    ing.write_inventory(entries.values(), [], tmp_path, str(inv))
+    assert len(ing.read_inventory(inv)) == 2

@@ -153,6 +153,18 @@ def classify(path: Path, raw_real: Path) -> tuple[str, str]:
     return "file", ""
 
 
+def _utf8(name: str) -> bool:
+    """Whether a file name decoded from UTF-8 without loss (undecodable bytes become surrogates)."""
+    return not any("\udc80" <= c <= "\udcff" for c in name)
+
+
+def _shown(text: str) -> str:
+    """A path as text that can be written: undecodable bytes of a name shown as ``\\xff``."""
+    if _utf8(text):
+        return text
+    return os.fsencode(text).decode("utf-8", "backslashreplace")
+
+
 def discover(raw_dir: str | Path, root: str | Path | None = None) -> list[Entry]:
     """List every entry of every kind folder of ``raw_dir``, sorted by kind then path.
 
@@ -169,9 +181,10 @@ def discover(raw_dir: str | Path, root: str | Path | None = None) -> list[Entry]
 
     def rel(p: Path) -> str:
         try:
-            return p.relative_to(root).as_posix()
+            text = p.relative_to(root).as_posix()
         except ValueError:
-            return p.as_posix()
+            text = p.as_posix()
+        return _shown(text)
 
     if not raw_dir.is_dir():
         return entries
@@ -196,7 +209,7 @@ def discover(raw_dir: str | Path, root: str | Path | None = None) -> list[Entry]
             continue
         names = sorted(p for p in folder.iterdir() if not is_skipped(p.name))
         kinds = {p: classify(p, raw_real) for p in names}
-        files = [p for p in names if kinds[p][0] == "file"]
+        files = [p for p in names if kinds[p][0] == "file" and _utf8(p.name)]
         logs = [p for p in files if _is_log(kind, p)]
         side_of = {p.stem: p for p in names if p.suffix == ".yaml"}
         log_stems = {p.stem for p in names if _is_log(kind, p)}
@@ -205,7 +218,11 @@ def discover(raw_dir: str | Path, root: str | Path | None = None) -> list[Entry]
             by_id[run_id_for(kind, p)].append(p)
         for p in names:
             what, why = kinds[p]
-            if _is_log(kind, p):
+            if not _utf8(p.name):
+                entries.append(Entry(kind, rel(p), sanitize_id(_shown(p.name)),
+                                     "rejected" if _is_log(kind, p) else "ignored",
+                                     "the file name is not UTF-8 text (not read; rename it)", regular=False))
+            elif _is_log(kind, p):
                 rid = run_id_for(kind, p)
                 side_path = side_of.get(p.stem)
                 side_what, side_why = kinds[side_path] if side_path is not None else ("none", "")
