@@ -130,8 +130,9 @@ def _table_facts(table: pd.DataFrame, kind: str) -> dict[str, Any]:
     return {"n_samples": n, "duration_s": float(np.nanmax(t) - np.nanmin(t)), "sample_rate_Hz": rates}
 
 
-class ReadTimeout(Exception):
-    """The reader ran past the per-file time budget."""
+class ReadTimeout(BaseException):
+    """The reader ran past the per-file time budget (a BaseException, so that no ``except
+    Exception`` inside a reader swallows it)."""
 
 
 @contextmanager
