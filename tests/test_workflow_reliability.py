@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -85,29 +86,25 @@ def _run(proj: Path, *args: str) -> subprocess.CompletedProcess:
 
 def test_a_stub_flight_log_and_hostile_names_do_not_stop_the_run(tmp_path):
     proj = _reduced_project(tmp_path)
-    first = _run(proj)
-    assert first.returncode == 0, first.stderr[-4000:]
-    report = proj / "reports" / "validation" / "index.html"
-    before = report.stat().st_mtime_ns
-    rows = {r["path"]: r for r in read_inventory(proj / "results" / "qc" / "inventory.tsv")}
-    assert len([r for r in rows.values() if r["kind"] == "discharge"]) == 6
-    assert all(r["status"] == "rejected" for r in rows.values())
-    assert "text in a numeric column" in rows["raw_data/discharge/rtl\u202eexe.csv"]["reason"] or \
-        "not a number" in rows["raw_data/discharge/rtl\u202eexe.csv"]["reason"]
-    assert "depth limit" in rows["raw_data/discharge/deep.csv"]["reason"]
-
-    time.sleep(1.1)
     src = REPO / "raw_data" / "flight" / "rr2_example_f1.tlog"
     (proj / "raw_data" / "flight" / "stub.tlog").write_bytes(src.read_bytes()[:3000])
     shutil.copy(src.with_suffix(".yaml"), proj / "raw_data" / "flight" / "stub.yaml")
-    second = _run(proj)
-    assert second.returncode == 0, second.stderr[-4000:]
-    assert report.stat().st_mtime_ns > before           # the report was rebuilt
+    report = proj / "reports" / "validation" / "index.html"
+    report.parent.mkdir(parents=True)
+    report.write_text("a stale report of an earlier run")
+    os.utime(report, (1.0e9, 1.0e9))
+    res = _run(proj)
+    assert res.returncode == 0, res.stderr[-4000:]
+    assert report.stat().st_mtime > 1.0e9 + 1          # the report was rebuilt
     html = report.read_text()
-    assert "stub_tlog" in html and "\u202e" not in html
-    stub = next(r for r in read_inventory(proj / "results" / "qc" / "inventory.tsv")
-                if r["run_id"] == "stub_tlog")
-    assert stub["status"] == "rejected" and "too short" in stub["reason"]
+    assert "stub_tlog" in html and "\u202e" not in html and "stale" not in html
+    rows = {r["path"]: r for r in read_inventory(proj / "results" / "qc" / "inventory.tsv")}
+    assert len([r for r in rows.values() if r["kind"] == "discharge"]) == 6
+    assert all(r["status"] == "rejected" for r in rows.values())
+    assert "not a number" in rows["raw_data/discharge/rtl\u202eexe.csv"]["reason"]
+    assert "depth limit" in rows["raw_data/discharge/deep.csv"]["reason"]
+    stub = rows["raw_data/flight/stub.tlog"]
+    assert stub["run_id"] == "stub_tlog" and stub["status"] == "rejected" and "too short" in stub["reason"]
     assert (proj / "results" / "flight" / "stub_tlog.json").is_file()
 
 
