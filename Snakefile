@@ -4,6 +4,16 @@ from snakemake.utils import min_version
 
 min_version("8.0")
 
+# Numerical libraries single-threaded in every job unless the caller chose otherwise: a BLAS/LAPACK
+# reduction split over another number of threads can change the last bits of a fit, and results
+# must not depend on the machine's core count (docs/architecture.md, determinism). Jobs, local or
+# submitted through a cluster executor, inherit these from the environment.
+import os as _os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
+             "VECLIB_MAXIMUM_THREADS"):
+    _os.environ.setdefault(_var, "1")
+
 
 configfile: "config/config.yaml"
 configfile: "config/vehicle.yaml"

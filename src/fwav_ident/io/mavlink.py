@@ -211,10 +211,19 @@ def _framing_problems(path: Path, framing: dict, bad: int, bad_reason: str | Non
 
 
 def _open(mavutil, path: Path):
-    """Open with the indexed mmap reader; fall back to the sequential reader if indexing fails."""
+    """Open with the indexed mmap reader; fall back to the sequential reader if indexing fails.
+
+    A failed indexer leaves pymavlink's half-built reader holding the open file and its mmap;
+    they are closed here, not left to the garbage collector.
+    """
+    log = mavutil.mavmmaplog.__new__(mavutil.mavmmaplog)
     try:
-        return mavutil.mavmmaplog(str(path)), "mavmmaplog"
+        log.__init__(str(path))
+        return log, "mavmmaplog"
     except Exception:  # noqa: BLE001 - pymavlink's indexer can trip over corrupt first packets
+        for handle in (getattr(log, "data_map", None), getattr(log, "f", None)):
+            if handle is not None:
+                handle.close()
         return mavutil.mavlogfile(str(path), robust_parsing=True), "mavlogfile"
 
 
