@@ -37,8 +37,9 @@ mission:
     flap_frequency_Hz: {lo: 4.0, hi: 5.0, coarse: 2, refine: 0}
 """
 REDUCED_FILE = "reduced.yaml"
-#: Targets of the reduced run: every fit, the trade space and the report with its tables.
-TARGETS = ["all"]
+#: Targets of the reduced run: everything (fits, trade space, report with its tables);
+#: ``FWAV_REDUCED_TARGETS`` (space-separated) narrows them for a quicker local check.
+TARGETS = os.environ.get("FWAV_REDUCED_TARGETS", "all").split()
 #: Numerical libraries run single-threaded in the tests, as in the profile (results independent
 #: of the machine's core count).
 THREADS_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
