@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzz_harness import DISCHARGE_SIDECAR, FLIGHT_SIDECAR, _write, check, prepare_environment
+from fuzz_harness import DISCHARGE_SIDECAR, _write, check, prepare_environment
 
 prepare_environment()
 
@@ -159,32 +159,17 @@ def test_non_physical_voltages_are_rejected_or_listed(tmp_path):
 
 
 # ------------------------------------------------------------------------------------ flight
-def _stub_tlog(path: Path, n: int) -> Path:
-    from fwav_ident.io.tlog_writer import write_tlog
+@pytest.mark.xfail(strict=True, reason="a stub of a good .tlog is accepted today (the 3 kB one with no "
+                   "problem at all, then flight analysis crashes on it); a log too short to analyse must "
+                   "be rejected, or carry a QC problem at ingest (minimum samples and duration per "
+                   "kind); fixed on branch reliability")
+@pytest.mark.parametrize("size", [2, 3000])
+def test_a_stub_tlog_is_rejected_at_ingest(tmp_path, size):
+    """``size`` < 100: that many packets; else that many bytes, cut at a packet boundary."""
+    import malformed_corpus as mc
 
-    recs = [(1.7e9 + 0.02 * k, "ATTITUDE", dict(time_boot_ms=5000 + 20 * k, roll=0.0, pitch=0.1,
-                                                  yaw=0.0, rollspeed=0.0, pitchspeed=0.0, yawspeed=0.0))
-            for k in range(n)]
-    write_tlog(path, recs)
-    return path
-
-
-@pytest.mark.xfail(strict=True, reason="a one-sample .tlog (about 40 bytes) is accepted today; a log "
-                   "too short to analyse must be rejected or carry a QC problem at ingest (minimum "
-                   "samples and duration per kind); fixed on branch reliability")
-@pytest.mark.parametrize("n", [1, 7])
-def test_a_stub_tlog_is_rejected_or_flagged_at_ingest(tmp_path, n):
-    from fwav_ident.exceptions import LogRejected
-    from fwav_ident.io.mavlink import read_tlog
-
-    (tmp_path / "flight").mkdir()
-    log = _stub_tlog(tmp_path / "flight" / "stub.tlog", n)
-    (tmp_path / "flight" / "stub.yaml").write_text(FLIGHT_SIDECAR)
-    try:
-        res = read_tlog(log)
-    except LogRejected:
-        return
-    assert any(p.severity in ("error", "warning") for p in res.problems), res.problems
+    data = mc._tlog_head((mc.SHIPPED / "flight" / "rr2_example_f1.tlog").read_bytes(), size)
+    assert check("tlog", data, tmp_path) == "rejected"
 
 
 @pytest.mark.parametrize("cut", [0, 1, 7, 8, 9, 20, 63, 100, 1000, 3000])
