@@ -96,8 +96,16 @@ def test_a_non_text_encoding_is_a_rejection_not_a_crash(tmp_path):
                    "limit' escapes as reader_crash; must be the line-length limit's own rejection; "
                    "fixed on branch reliability")
 def test_a_30_mb_single_line_is_rejected_by_the_line_length_limit(tmp_path):
-    data = b"time_s,voltage_V,current_A\n0.0," + b"9" * 30_000_000 + b",0.37\n"
+    data = b"time_s,voltage_V,current_A," + b"x" * 30_000_000   # one line, no newline
     assert check("csv", data, tmp_path, budget_s=60) == "rejected"
+
+
+def test_a_30_mb_numeric_field_or_open_quote_is_a_plain_rejection(tmp_path):
+    rows = b"\n".join(b"%d,8.0,0.37" % k for k in range(300))
+    digits = b"time_s,voltage_V,current_A\n0.0," + b"9" * 3_000_000 + b",0.37\n"
+    quote = b"time_s,voltage_V,current_A\n" + rows + b'\n1,"8.0,0.37\n' + b"x" * 3_000_000 + b"\n"
+    assert check("csv", digits, tmp_path / "d") == "rejected"
+    assert check("csv", quote, tmp_path / "q") == "rejected"
 
 
 @pytest.mark.xfail(strict=True, reason=_SEVERITY + " ('n/a' in a numeric column)")

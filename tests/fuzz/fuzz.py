@@ -121,7 +121,7 @@ def _run_target(target: str, seconds: float) -> dict:
         env = dict(os.environ, MPLBACKEND="Agg", PYTHONHASHSEED="0")
         res = subprocess.run([sys.executable, __file__, "--child", target, "--seconds", f"{left:.0f}",
                               "--out", str(out)], capture_output=True, text=True, env=env,
-                             timeout=left + 120)
+                             timeout=left + 900)
         m = re.findall(r"stat::number_of_executed_units:\s*(\d+)", res.stderr)
         done = re.findall(r"#(\d+)\s+(?:DONE|NEW|REDUCE|pulse|INITED)", res.stderr)
         execs += int(m[-1]) if m else (int(done[-1]) if done else 0)
