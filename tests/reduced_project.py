@@ -186,3 +186,28 @@ def digests(proj: Path, folders=("results", "reports")) -> dict[str, str]:
 def raw_digests(proj: Path) -> dict[str, str]:
     return {p.relative_to(proj).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
             for p in sorted((proj / "raw_data").rglob("*")) if p.is_file()}
+
+
+def run_once(tmp_path_factory, name: str, build) -> tuple[Path, dict]:
+    """Run ``build(folder) -> dict`` once per test session, even across pytest-xdist workers.
+
+    Under xdist every worker would otherwise build a module fixture again (a whole workflow run):
+    the first one to take the lock builds into a folder shared by the session's workers, the
+    others wait and read its JSON result.
+    """
+    import fcntl
+
+    run_uid = os.environ.get("PYTEST_XDIST_TESTRUNUID")
+    base = tmp_path_factory.getbasetemp()
+    shared = (base.parent / f"shared-{run_uid}" if run_uid else base / "shared") / name
+    shared.mkdir(parents=True, exist_ok=True)
+    done = shared / "done.json"
+    with open(shared.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            if not done.exists():
+                result = build(shared)
+                done.write_text(json.dumps(result))
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+    return shared, json.loads(done.read_text())

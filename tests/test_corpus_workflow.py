@@ -61,9 +61,7 @@ def _digests(folder: Path) -> dict[str, str]:
     return out
 
 
-@pytest.fixture(scope="module")
-def corpus_run(tmp_path_factory):
-    base = tmp_path_factory.mktemp("corpus")
+def _build_and_run(base: Path) -> dict:
     proj = _project(base)
     cases = mc.build(proj / "raw_data", base / "outside")
     before = _digests(proj / "raw_data")
@@ -83,12 +81,22 @@ def corpus_run(tmp_path_factory):
     res = subprocess.run([SNAKEMAKE, "--cores", "2", "--keep-going", "--rerun-incomplete",
                           "results/qc/inventory.tsv", "results/qc/summary.json", *fits],
                          cwd=proj, capture_output=True, text=True, timeout=3600)
+    return {"returncode": res.returncode, "output": (res.stdout + res.stderr)[-4000:], "before": before,
+            "entries": {e.path: [e.kind, e.run_id] for e in entries}}
+
+
+@pytest.fixture(scope="module")
+def corpus_run(tmp_path_factory):
+    import reduced_project as rp
+
+    base, out = rp.run_once(tmp_path_factory, "corpus", _build_and_run)
+    proj = base / "proj"
     inv = None
     if (proj / "results/qc/inventory.tsv").exists():
         inv = pd.read_csv(proj / "results/qc/inventory.tsv", sep="\t", dtype=str, keep_default_na=False,
                           quoting=3)
-    return {"proj": proj, "res": res, "inv": inv, "before": before, "by_path": by_path,
-            "fits": fits, "cases": {c.path: c for c in cases}}
+    return {"proj": proj, "out": out, "inv": inv, "before": out["before"],
+            "by_path": {p: tuple(v) for p, v in out["entries"].items()}}
 
 
 def test_the_corpus_is_large_and_varied():
@@ -99,8 +107,8 @@ def test_the_corpus_is_large_and_varied():
 
 
 def test_the_workflow_completes_and_raw_data_is_untouched(corpus_run):
-    res = corpus_run["res"]
-    assert res.returncode == 0, (res.stdout + res.stderr)[-4000:]
+    out = corpus_run["out"]
+    assert out["returncode"] == 0, out["output"]
     assert corpus_run["inv"] is not None
     assert _digests(corpus_run["proj"] / "raw_data") == corpus_run["before"]
 
@@ -112,7 +120,7 @@ def _row(corpus_run, case: mc.Case):
     wanted = f"raw_data/{case.path}"
     rows = inv[inv["path"].map(lambda p: p == wanted or p.replace("\\t", "\t").replace("\\n", "\n") == wanted)]
     if rows.empty and entry is not None:
-        rows = inv[(inv["run_id"] == entry.run_id) & (inv["kind"] == entry.kind)]
+        rows = inv[(inv["run_id"] == entry[1]) & (inv["kind"] == entry[0])]
     return rows, entry
 
 

@@ -25,10 +25,14 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
-    proj = rp.make(tmp_path_factory.mktemp("ref"))
-    res = rp.run(proj)
-    assert res.returncode == 0, res.stderr[-4000:]
-    return proj
+    def build(folder):
+        proj = rp.make(folder)
+        res = rp.run(proj)
+        return {"returncode": res.returncode, "stderr": res.stderr[-4000:]}
+
+    folder, res = rp.run_once(tmp_path_factory, "reference", build)
+    assert res["returncode"] == 0, res["stderr"]
+    return folder / "proj"
 
 
 def _compare(a, b) -> list[str]:
