@@ -109,13 +109,14 @@ def main(argv: list[str] | None = None) -> int:
     say("rules submitted: " + ", ".join(f"{r} {rules.count(r)}" for r in sorted(set(rules))))
     say("first submissions as logged by snakemake:")
     for line in [ln for ln in out_slurm.splitlines() if "SLURM jobid" in ln][:3]:
-        say("    " + line.strip())
+        say("    " + re.sub(r"\(log: .*/(\.snakemake/slurm_logs/.*)\)", r"(log: \1)", line.strip()))
 
     d_local = {k: v for k, v in rp.digests(local, ("results/sim",)).items()}
     d_slurm = {k: v for k, v in rp.digests(slurm, ("results/sim",)).items()}
     differ = sorted(k for k in d_local.keys() | d_slurm.keys() if d_local.get(k) != d_slurm.get(k))
     say(f"results/sim files compared (timestamps dropped): {len(d_local)} local, {len(d_slurm)} slurm; "
         f"{'all identical' if not differ else f'{len(differ)} differ: ' + ', '.join(differ[:10])}")
+    say(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[1]:.1f} (5 min) at the end")
     say(f"slurm {os.popen('sinfo -V').read().strip()}; "
         f"plugin {_version('snakemake-executor-plugin-slurm')}, snakemake {_version('snakemake')}")
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -107,6 +107,7 @@ def _child(target: str, seconds: float, out: Path) -> None:
     atheris.Setup([sys.argv[0], str(corpus), f"-max_total_time={max(int(seconds), 1)}",
                    f"-timeout={int(TIME_BUDGET_S)}", f"-rss_limit_mb={rss_limit}",
                    f"-max_len={MAX_LEN}", "-print_final_stats=1", "-close_fd_mask=1",
+                   f"-seed={int(os.environ.get('FUZZ_SEED', '0'))}",   # 0: libFuzzer picks one
                    f"-artifact_prefix={crash_dir}/"], one_input)
     crash_dir.mkdir(parents=True, exist_ok=True)
     atheris.Fuzz()
