@@ -45,10 +45,12 @@ TARGETS = os.environ.get("FWAV_REDUCED_TARGETS", "all").split()
 THREADS_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                                 "NUMEXPR_NUM_THREADS", "VECLIB_MAXIMUM_THREADS")}
 
-# Fields that hold a wall-clock time, a duration or a machine path, dropped before comparing.
-_VOLATILE_KEYS = re.compile(r"(^|_)(time|timestamp|created|generated|started|finished|date|"
-                            r"elapsed|duration_wall|wall|runtime|host|hostname|python|platform|"
-                            r"versions?|cwd|command_line|seconds_wall)($|_)", re.I)
+# Keys whose value is a wall-clock time, a measured duration of the computation or the machine,
+# dropped before comparing. Exact names only: data fields such as time_s, duration_s or
+# time_to_cutoff_model_s must still compare.
+_VOLATILE_KEYS = frozenset({"created", "timestamp", "generated", "generated_at", "started", "finished",
+                            "date", "wall_time_s", "elapsed_s", "runtime_s", "cpu_time_s", "host",
+                            "hostname"})
 _ISO_TIME = re.compile(r"\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}:\d{2}(\.\d+)?(Z|[+-]\d{2}:?\d{2})?")
 
 
@@ -116,7 +118,7 @@ def kill_when(proc: subprocess.Popen, proj: Path, ready, timeout: float = 1200) 
 
 def _normalise_json(value):
     if isinstance(value, dict):
-        return {k: ("<dropped>" if _VOLATILE_KEYS.search(k) else _normalise_json(v))
+        return {k: ("<dropped>" if k in _VOLATILE_KEYS else _normalise_json(v))
                 for k, v in sorted(value.items())}
     if isinstance(value, list):
         return [_normalise_json(v) for v in value]
@@ -128,8 +130,7 @@ def _normalise_json(value):
 def normalised(path: Path, root: Path | None = None) -> bytes:
     """A results file's bytes after dropping timestamps and figure metadata.
 
-    JSON: keys naming a time, a duration or the machine are dropped, ISO timestamps in strings
-    replaced. CSV/TSV/HTML/text: ISO timestamps replaced. PNG: the pixel data only (text chunks,
+    JSON: the keys of :data:`_VOLATILE_KEYS` are dropped, ISO timestamps in strings replaced. CSV/TSV/HTML/text: ISO timestamps replaced. PNG: the pixel data only (text chunks,
     which hold matplotlib's Software/CreationDate, dropped). Parquet: the table's values. The
     project folder ``root``, where a file names it, becomes ``<proj>``.
     """
