@@ -58,9 +58,9 @@ def test_two_clean_runs_give_identical_results(reference, tmp_path):
             if f"/{k}/" in f"/{path}":
                 kinds[k] += 1
     # the comparison covers every stage's outputs, not an empty folder
-    assert kinds["params"] >= 12 and kinds["sim"] >= 6 and kinds["qc"] >= 9, kinds
+    assert kinds["params"] >= 9 and kinds["sim"] >= 6 and kinds["qc"] >= 9, kinds
     if rp.TARGETS == ["all"]:
-        assert kinds["reports"] >= 2, kinds
+        assert kinds["params"] >= 20 and kinds["reports"] >= 2 and kinds["figures"] >= 3, kinds
     assert _compare(reference, again) == []
 
 
