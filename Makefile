@@ -1,27 +1,44 @@
 # Two commands on a fresh machine with Python 3.11:
 #   make run    create .venv, install everything, run the whole workflow on raw_data/
 #   make test   the same install, the system browser for the report test, then every test suite
+# Also: make test-fast, lint, docs, unlock, examples, bench, clean (README, "Set-up").
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: run test test-fast lint browser examples bench clean
+.PHONY: run test test-fast lint docs unlock browser examples bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# Progress and the verdict only (the profile sets `quiet: rules`); each job's detail is in its log
+# under logs/. The last lines (fwav-ident status --brief) say what was produced, where the report
+# is and how many logs were rejected or warned, also when there was nothing to do.
 run: $(STAMP)
-	$(BIN)/snakemake --profile profiles/default
+	@$(BIN)/snakemake --profile profiles/default; rc=$$?; $(BIN)/fwav-ident status --brief; exit $$rc
+
+# After a killed run ("Directory cannot be locked"): remove Snakemake's stale lock.
+unlock: $(STAMP)
+	$(BIN)/snakemake --profile profiles/default --unlock
+
+# The documentation site (Sphinx, offline) in docs/_build/html; warnings are errors.
+docs: $(STAMP)
+	$(BIN)/python -m fwav_ident.docs_gen --check
+	$(BIN)/sphinx-build -W --keep-going -q -b html docs docs/_build/html
+	@echo "docs: docs/_build/html/index.html"
 
 # Headless Chromium for the report test (Debian package; Playwright drives it, no browser download).
+# Installs only chromium and what it depends on: no recommended packages, no upgrade of packages
+# that are already installed.
+BROWSER_INSTALL := apt-get install -y -qq --no-install-recommends --no-upgrade chromium
 browser:
 	@command -v chromium >/dev/null 2>&1 || { \
-	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; \
-	  else echo "install Chromium first: sudo apt-get install -y chromium"; exit 1; fi; }
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(BROWSER_INSTALL); \
+	  else echo "install Chromium first: sudo $(BROWSER_INSTALL)"; exit 1; fi; }
 
 test: $(STAMP) browser
 	$(BIN)/python -m pytest -m "slow or not slow" -n 2
@@ -46,4 +63,4 @@ bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 clean:
-	rm -rf results reports/validation .snakemake logs benchmarks/results
+	rm -rf results reports/validation .snakemake logs benchmarks/results docs/_build

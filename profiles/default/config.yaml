@@ -3,6 +3,6 @@
 cores: 2
 keep-going: true          # a failing job never stops the independent ones (failure policy)
 rerun-incomplete: true
-printshellcmds: true
+quiet: [rules]            # progress and the verdict on the terminal; each job's detail is in its log
 show-failed-logs: true
 latency-wait: 5

@@ -41,7 +41,8 @@ BLOCK = re.compile(r"(?P<begin><!-- BEGIN GENERATED: (?P<spec>[^>]*?) -->)\n(?P<
 # sidecar keys
 # ---------------------------------------------------------------------------------------------
 
-def _schema(name: str) -> dict[str, Any] | None:
+def load_schema(name: str) -> dict[str, Any] | None:
+    """A JSON schema of the package by file name (None when it does not exist)."""
     try:
         text = resources.files("fwav_ident.schemas").joinpath(name).read_text(encoding="utf-8")
     except (FileNotFoundError, OSError):
@@ -49,20 +50,22 @@ def _schema(name: str) -> dict[str, Any] | None:
     return json.loads(text)
 
 
-def _resolve(node: dict[str, Any], common: dict[str, Any]) -> dict[str, Any]:
+def resolve_ref(node: dict[str, Any], common: dict[str, Any]) -> dict[str, Any]:
+    """A schema node with its ``$ref`` (into ``sidecar_common.json``) merged in."""
     ref = node.get("$ref")
     if not ref:
         return node
     doc, _, pointer = ref.partition("#")
-    base = common if doc == "sidecar_common.json" or not doc else (_schema(doc) or {})
+    base = common if doc == "sidecar_common.json" or not doc else (load_schema(doc) or {})
     target: Any = base
     for part in [p for p in pointer.split("/") if p]:
         target = target.get(part, {}) if isinstance(target, dict) else {}
-    merged = {**_resolve(target, common), **{k: v for k, v in node.items() if k != "$ref"}}
+    merged = {**resolve_ref(target, common), **{k: v for k, v in node.items() if k != "$ref"}}
     return merged
 
 
-def _type_of(node: dict[str, Any]) -> str:
+def type_of(node: dict[str, Any]) -> str:
+    """The JSON type of a schema node, in words."""
     if "const" in node:
         return f"`{node['const']}`"
     t = node.get("type", "")
@@ -73,7 +76,8 @@ def _type_of(node: dict[str, Any]) -> str:
     return t or "any"
 
 
-def _allowed(node: dict[str, Any]) -> str:
+def allowed(node: dict[str, Any]) -> str:
+    """The allowed values or range of a schema node, in words."""
     parts = []
     if "enum" in node:
         parts.append(", ".join(f"`{v}`" for v in node["enum"]))
@@ -99,7 +103,7 @@ def _rows(node: dict[str, Any], common: dict[str, Any], prefix: str,
     required = set(node.get("required", []))
     conditional = _conditional(node)
     for key, child in props.items():
-        child = _resolve(child, common)
+        child = resolve_ref(child, common)
         dotted = f"{prefix}{key}"
         if key in required and required_parent:
             req = "yes"
@@ -110,10 +114,9 @@ def _rows(node: dict[str, Any], common: dict[str, Any], prefix: str,
         else:
             req = ""
         sub = child.get("properties")
-        if sub and all(_resolve(v, common).get("$ref") is None for v in sub.values()) \
-                and len({json.dumps(_resolve(v, common), sort_keys=True)
-                         for v in sub.values()}) == 1 and len(sub) > 3:
-            # a mapping of many keys of one shape (columns:, signals:): one row, keys listed
+        refs = {v.get("$ref") for v in (sub or {}).values()}
+        if sub and len(refs) == 1 and None not in refs:
+            # a mapping of keys of one shared shape (columns:, signals:): one row, keys listed
             names = ", ".join(f"`{k}`" for k in sub)
             yield (dotted, "mapping", req, f"keys {names}", child.get("description", ""))
             continue
@@ -121,16 +124,16 @@ def _rows(node: dict[str, Any], common: dict[str, Any], prefix: str,
             yield (dotted, "mapping", req, "", child.get("description", ""))
             yield from _rows(child, common, dotted + ".", req == "yes")
         else:
-            yield (dotted, _type_of(child), req, _allowed(child), child.get("description", ""))
+            yield (dotted, type_of(child), req, allowed(child), child.get("description", ""))
 
 
 def sidecar_keys(kind: str) -> str:
     """Markdown table of every key a ``kind`` sidecar accepts, from its JSON schema."""
     name = f"sidecar_{kind}.json"
-    schema = _schema(name)
+    schema = load_schema(name)
     if schema is None:
         return f"_No schema `{name}` in this version of the package._"
-    common = _schema("sidecar_common.json") or {}
+    common = load_schema("sidecar_common.json") or {}
     lines = [f"From `src/fwav_ident/schemas/{name}`. Unknown keys at any depth are an error.", "",
              "| key | type | required | allowed | description |", "|---|---|---|---|---|"]
     for row in _rows(schema, common, "", True):

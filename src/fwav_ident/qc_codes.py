@@ -1,4 +1,4 @@
-"""The registry of QC problem codes: one entry per code a reader, the sidecar loader or ingest records.
+"""The registry of QC problem codes: one entry per code the readers, sidecar loader and ingest record.
 
 A ``Problem(severity, code, message, where)`` (`fwav_ident.exceptions`) names its code by a plain
 string; this module is the one list of those strings, with the severity each can have, the stage
