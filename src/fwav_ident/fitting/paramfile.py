@@ -100,7 +100,7 @@ def information_criteria(residual: np.ndarray, n_varys: int) -> dict[str, float 
 
 
 def generic_flags(parameters: dict[str, dict], correlation: dict[str, float]) -> list[dict]:
-    """Flags for a parameter at a bound, stderr above 50 % of its value, |correlation| > 0.95."""
+    """Flags for a parameter at a bound, stderr above 50 % of its value, ``|correlation| > 0.95``."""
     flags: list[dict] = []
     for name, p in parameters.items():
         if not p.get("vary") or p.get("derived"):

@@ -2,7 +2,7 @@
 
 The Futaba S9352HV-class servo of Roberts et al. is described by a torque–speed *bandwidth*: at
 supply voltage ``V`` the servo delivers at most ``tau_s(V)`` at stall and turns at most
-``omega_0(V)`` at free run, with a straight line between (models.md section 1, equations.md 1.1–1.2):
+``omega_0(V)`` at free run, with a straight line between (models.md section 1, equations.md 1.1–1.2)::
 
     tau_s(V)   = a0 + a1*V                                   [N m]
     omega_0(V) = b0 + b1*V                                   [rad/s]

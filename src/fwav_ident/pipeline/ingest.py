@@ -184,7 +184,7 @@ def _clean(text: Any) -> str:
 
 
 def reason_of(record: dict[str, Any]) -> str:
-    """Inventory reason: the problems' messages joined by ``; `` (empty when there are none)."""
+    """Inventory reason: the problems' messages joined by ``"; "`` (empty when there are none)."""
     shown = [p for p in record.get("problems", []) if p.get("severity") in ("error", "warning")]
     if record.get("status") == "excluded":
         shown = [p for p in record.get("problems", []) if p.get("code") == "excluded"] + shown

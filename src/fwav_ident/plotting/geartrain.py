@@ -74,7 +74,7 @@ def sweep_figure(runs, param) -> Figure:
 
 
 def power_figure(runs, param) -> Figure:
-    """Electrical power above idle against |acceleration|, with the fitted quadratic (cf. Fig. 5).
+    """Electrical power above idle against ``|acceleration|``, with the fitted quadratic (cf. Fig. 5).
 
     Shows samples of the moving part (a thinned scatter), their means in 25 bins, and the fit.
     """

@@ -146,7 +146,7 @@ def power_efficiency_figure(param) -> Figure:
 
 
 def current_figure(runs, param) -> Figure:
-    """Supply current against |torque| with the fitted current model."""
+    """Supply current against ``|torque|`` with the fitted current model."""
     p = _values(param)
     fig = Figure(figsize=(6.5, 4.5))
     ax = fig.add_subplot()

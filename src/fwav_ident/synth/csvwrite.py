@@ -86,7 +86,7 @@ def write_log(
         Sidecar content; numpy values are converted, top-level keys ordered by
         :data:`SIDECAR_KEY_ORDER`.
     comments : iterable of str
-        Comment lines written before the header, each prefixed by ``# `` (no newlines inside).
+        Comment lines written before the header, each prefixed by ``"# "`` (no newlines inside).
     float_format : str or None, optional
         ``printf``-style format of floats (``None``: full precision).
 
