@@ -294,7 +294,7 @@ def read_inventory(path: str | Path) -> list[dict[str, str]]:
 
 
 def reason_of(record: dict[str, Any]) -> str:
-    """Inventory reason: the problems' messages joined by ``; `` (empty when there are none)."""
+    """Inventory reason: the problems' messages joined by ``"; "`` (empty when there are none)."""
     shown = [p for p in record.get("problems", []) if p.get("severity") in ("error", "warning")]
     if record.get("status") == "excluded":
         shown = [p for p in record.get("problems", []) if p.get("code") == "excluded"] + shown
