@@ -17,7 +17,8 @@ INVENTORY_ROWS = [
     ("s9352_a", "dynamometer", "raw_data/dynamometer/s9352_a.csv", "a" * 64, "accepted", ""),
     ("bad_pack", "discharge", "raw_data/discharge/bad_pack.csv", "b" * 64, "rejected",
      "raw_data/discharge/bad_pack.csv line 12, column current: text 'n/a' in a numeric column; expected a number"),
-    ("pack_a", "discharge", "raw_data/discharge/pack_a.csv", "c" * 64, "accepted", ""),
+    ("pack_a", "discharge", "raw_data/discharge/pack_a.csv", "c" * 64, "accepted",
+     "pack_a.csv: voltage_V: 12 non-finite samples dropped (longest run 0.11 s)"),
     ("old_pack", "discharge", "raw_data/discharge/old_pack.csv", "d" * 64, "excluded", "damaged cell"),
     ("LICENSE.pybamm", "discharge", "raw_data/discharge/LICENSE.pybamm", "e" * 64, "ignored", "not a log"),
 ]
@@ -302,3 +303,22 @@ def test_only_the_selected_form_is_marked_used_downstream(built):
     assert servo.count("used downstream") == 1
     marked = servo.index("used downstream")
     assert servo.rfind("form linear-bandwidth<", 0, marked) > servo.rfind("form linear-bandwidth-i0v", 0, marked)
+
+
+def test_summary_lists_warned_logs_and_flagged_fits(built):
+    inputs, _, html = built
+    summary = section(html, "summary")
+    tables = {t["attrs"].get("id"): t for t in tables_of(summary)}
+    warned = [r for r in INVENTORY_ROWS if r[4] == "accepted" and r[5]]
+    assert [tuple(r) for r in tables["warned-table"]["rows"][1:]] == \
+        [(w[0], w[1], w[2], w[5]) for w in warned]
+    flagged = tables["flagged-table"]["rows"][1:]
+    expected = []
+    for p in sorted(inputs.params):
+        d = json.loads(Path(p).read_text(encoding="utf-8"))
+        if d["flags"] or not d["statistics"]["success"]:
+            expected.append((d["model"], d["group"], d["form"],
+                             "yes" if d["statistics"]["success"] else "no"))
+    assert sorted(tuple(r[:4]) for r in flagged) == sorted(expected)
+    assert all("at_bound" in r[4] for r in flagged)
+    assert html.index('id="flagged-table"') < html.index('<section id="servo">')

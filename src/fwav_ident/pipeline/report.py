@@ -230,6 +230,7 @@ def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = No
     return {
         "info": info if info is not None else run_info(),
         "inventory": inventory,
+        "flagged_fits": flagged_fits(submodels),
         "submodels": submodels,
         "realdata": _realdata(inputs, qc, submodels, store),
         "vehicle": _tables_and_figures(inputs.vehicle_tables, inputs.vehicle_figures, "vehicle", store,
@@ -248,6 +249,20 @@ def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = No
                    "flight_validation": sum(Path(p).is_file() for p in inputs.flight_validation)},
         "wing_colours": {w: ctx.wing_colour(w) for w in "ABCD"},
     }
+
+
+def flagged_fits(submodels: list[dict]) -> list[dict]:
+    """Group fits that did not converge or carry identifiability flags, for the report's summary."""
+    out = []
+    for s in submodels:
+        for g in s["groups"]:
+            if g["success"] and not g["flags"]:
+                continue
+            why = "; ".join(f"{f.get('parameter', '')}: {f.get('code', '')} ({f.get('message', '')})"
+                            for f in g["flags"])
+            out.append({"model": s["id"], "group": g["group"], "form": g["form"],
+                        "success": g["success"], "why": why or "no flags"})
+    return out
 
 
 def render(context: dict) -> str:

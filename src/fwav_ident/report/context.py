@@ -94,6 +94,7 @@ def load_inventory(path: str | Path | None) -> dict | None:
         "counts": counts,
         "rejected": [r for r in rows if r.get("status") == "rejected"],
         "excluded": [r for r in rows if r.get("status") == "excluded"],
+        "warned": [r for r in rows if r.get("status") == "accepted" and r.get("reason")],
         "colours": STATUS_COLOURS,
     }
 
