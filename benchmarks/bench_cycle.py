@@ -1,6 +1,6 @@
-"""Wall time of one converged flapping cycle (issue 4), per structural model.
+"""Wall time of one converged flapping cycle of the vehicle model, per structural model.
 
-Prints, for wing C of config/vehicle.yaml at the seed's flight-test point (4 Hz, 0.35 rad,
+Prints, for wing C of config/vehicle.yaml at the paper's flight-test point ([Roberts2019, sec. Validation]) (4 Hz, 0.35 rad,
 5 m/s, commanded half-amplitude 0.4 rad, 7.8 V) the wall time of
 :func:`fwav_ident.models.cycle.solve_cycle` with the rigid, finite-element ("fd") and
 per-harmonic BVP ("bvp") structure, and at a torque-saturated point (weaker servo) with the rigid

@@ -2,7 +2,7 @@
 # src/fwav_ident/schemas/config_driveline.json. Every analysis reads only the fitted group files
 # results/params/driveline/<load>.json. SI units unless a key names another.
 driveline:
-  # Load of the torque breakdown and the sensitivity studies (seed 001 uses wing 4). When no group
+  # Load of the torque breakdown and the sensitivity studies ([ISMA2018] uses wing 4). When no group
   # of this name exists, the first wing_1dof group is used (workflow/rules/driveline.smk).
   reference_load: example-wing4
   # Load of the gear-ratio and spring analyses: the wing-4 gear-swap series (N = 10, 13, 16), whose
@@ -20,8 +20,8 @@ driveline:
   # Off-resonance cases of the torque breakdown, as multiples of f0. [-]
   off_resonance_factors: [0.85, 1.15]
   # Feasibility: motor current amplitude limit (an assumption for the 2.6 g, 7 mm motor; the rig's
-  # sensor spans +-3 A), mechanical stroke limit (seed 001 2.1.1) and the useful flapping band
-  # (seed 001 item 25) that an adapted natural frequency must stay in.
+  # sensor spans +-3 A), mechanical stroke limit ([ISMA2018, sec. 2.1.1]) and the useful flapping band
+  # (docs/equations.md section 11 item 25) that an adapted natural frequency must stay in.
   current_limit_A: 1.0
   stroke_limit_deg: 90.0
   # Supply voltage that bounds the first-harmonic motor voltage R*i + K_t*N*phi_dot, used when the
@@ -43,9 +43,9 @@ driveline:
   # the motor side, scaling with (N/N_ref)^2 when the gear ratio changes. 0 keeps B_l constant, as
   # [ISMA2018]'s model does.
   friction_motor_fraction: 0.0
-  # Rotor inertia. Seed 001 prints 0.5 g cm^2 (5e-8 kg m^2), but with N = 13 that alone would put
+  # Rotor inertia. [ISMA2018] prints 0.5 g cm^2 (5e-8 kg m^2), but with N = 13 that alone would put
   # N^2 J_m = 8.5e-6 kg m^2 on the load and f0 near 5 Hz, while Tables 1-2 need a whole drive-line
-  # inertia J0 = 2.69e-7 kg m^2 (equations.md 4.5: that reading holds only N <= 2.3). We read it as
+  # inertia J0 = 2.69e-7 kg m^2 (docs/equations.md section 4.5: that reading holds only N <= 2.3). We read it as
   # 0.5 g mm^2 (5e-10 kg m^2): N = 13 then gives N^2 J_m = 8.5e-8 and a gear inertia of 1.8e-7 kg m^2,
   # consistent with the tables and with the paper's N of about 13. The conclusions table also
   # reports the gear-ratio optimum under the printed reading.

@@ -1,11 +1,11 @@
-# Flight-recorder analysis and validation (issue 6). Validated by src/fwav_ident/schemas/config_flight.json.
+# Flight-recorder analysis and validation. Validated by src/fwav_ident/schemas/config_flight.json.
 # All values SI (rad, m/s, s, Hz).
 
 flight:
   segments:                       # a steady-cruise stretch keeps every available state inside its band
     max_abs_roll_rad: 0.15        # |bank| <= 8.6 deg
     pitch_min_rad: -0.3
-    pitch_max_rad: 0.7            # the seed's flights trim near 0.35 rad
+    pitch_max_rad: 0.7            # [Roberts2019]'s flights trim near 0.35 rad
     max_abs_heading_rate_rad_s: 0.15   # a turn exceeds it
     max_abs_climb_m_s: 0.6
     min_duration_s: 5.0           # >= 20 cycles at 4 Hz

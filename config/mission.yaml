@@ -1,4 +1,4 @@
-# Robo Raven II mission, trim and trade space (issue 4). Validated by
+# Robo Raven II mission, trim and trade space. Validated by
 # src/fwav_ident/schemas/config_mission.json. SI units (rad, m/s, Hz, V, s, kg); capacities in mAh.
 # The wings, body weight, tail and cycle-solver options live in config/vehicle.yaml (vehicle:).
 # Reasoning and sources: docs/mission.md.
@@ -6,10 +6,10 @@
 mission:
   # ---- battery ----
   cells_series: 2               # used when results/params/battery.json has no n_s constant
-  cutoff_V_per_cell: 3.0        # "threshold of usefulness", S0:L114, L117, L138
+  cutoff_V_per_cell: 3.0        # "threshold of usefulness", [Roberts2019, secs. Discussion, Validation, Fig. 15]
   initial_soc: 1.0
-  # Pack mass m_b = m_0 + k_m * Q_mAh (models/battery_mass.py; equations.md 3.5, MEMORY range
-  # 0.05-0.06 g/mAh for commercial 2S LiPo packs): middle of the range, not tuned to S0.
+  # Pack mass m_b = m_0 + k_m * Q_mAh (models/battery_mass.py; docs/equations.md section 3.5, MEMORY range
+  # 0.05-0.06 g/mAh for commercial 2S LiPo packs): middle of the range, not tuned to [Roberts2019].
   battery_mass:
     m_0_kg: 0.002
     k_m_kg_per_mAh: 5.5e-5
@@ -61,18 +61,18 @@ mission:
     max_iter: 60                # saturated cycles need 20-40 iterations; 40 left some unconverged
     anderson_depth: 10          # fewer unconverged saturated cycles than the default 5
 
-  # ---- trade space (S0:L90; one Snakemake job per case) ----
+  # ---- trade space ([Roberts2019, sec. Results]; one Snakemake job per case) ----
   tradespace:
     wings: [A, B, C, D]
     capacities_mAh: [400, 500, 600, 700, 800, 900, 1000, 1100, 1200, 1300, 1400, 1500, 1600, 1700, 1800]
     objectives: [max_lift, endurance]
 
-  # ---- bench mode (models.md 5): stationary flapping, dry-ice test of S0:L138 ----
+  # ---- bench mode (docs/model-forms.md section 5): stationary flapping, dry-ice test of [Roberts2019, sec. Validation] ----
   bench:
     wing: C
     capacities_mAh: [800, 850, 900]
-    flap_frequency_Hz: 4.0      # the flight-test frequency, S0:L131 (bench command not printed)
-    amplitude_rad: 0.436        # 50 deg stroke, S0:L108
+    flap_frequency_Hz: 4.0      # the flight-test frequency, [Roberts2019, sec. Validation] (bench command not printed)
+    amplitude_rad: 0.436        # 50 deg stroke, [Roberts2019, sec. Results]
     mean_angle_rad: 0.0
     structure: rigid            # fd converges but feathers ~80 deg at the tip (docs/vehicle-model.md)
 
@@ -82,7 +82,7 @@ mission:
     capacity_mAh: 850
     targets: {lo: 0.30, hi: 0.40, n: 41}   # continuous sweep: the trim is solved at each target
 
-  # ---- Fig. 14: spar bending over span and cycle for two stiffnesses (S0:L110-115) ----
+  # ---- Fig. 14: spar bending over span and cycle for two stiffnesses [Roberts2019, sec. Discussion] ----
   bending:
     wing: C
     capacity_mAh: 850

@@ -1,4 +1,4 @@
-"""Strip aerodynamics against closed-form limits (issue 4, tests of models/aero.py)."""
+"""Strip aerodynamics against closed-form limits (tests of models/aero.py)."""
 
 from __future__ import annotations
 

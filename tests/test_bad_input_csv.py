@@ -1,4 +1,4 @@
-"""Bad-input corpus for CSV logs and sidecars (data-contract.md section 5, QC defect table).
+"""Bad-input corpus for CSV logs and sidecars (docs/data-contract.md section 5, QC defect table).
 
 Every case is generated in ``tmp_path`` under ``<kind>/`` and run the way the pipeline runs a CSV
 log (sidecar, then reader). Each asserts the status (rejected = LogRejected, or accepted with

@@ -1,4 +1,4 @@
-"""Discovery of logs under raw_data/: ids, ignored files, collisions, groups (data-contract.md 1)."""
+"""Discovery of logs under raw_data/: ids, ignored files, collisions, groups (docs/data-contract.md section 1)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Drive-line analyses (issue 5): power minimum, energy balance, torque cancellation, sensitivities,
+"""Drive-line analyses: power minimum, energy balance, torque cancellation, sensitivities,
 and the analysis stages end to end."""
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ def _parabola_vertex(x, y):
 
 
 def test_min_input_power_at_f0_without_aero_damping():
-    """Issue 5: B_aero = 0, the minimum along a constant-velocity curve is at f0 within 0.5 %,
+    """B_aero = 0, the minimum along a constant-velocity curve is at f0 within 0.5 %,
     by the harmonic balance and by time-integrated cycles driven with its currents."""
     j, bl = 3.64e-7 + J0, 6e-6
     f0 = float(dl.natural_frequency(K_S, j))
@@ -53,7 +53,7 @@ def test_min_power_is_not_trivially_at_f0_for_constant_amplitude():
 
 @pytest.mark.parametrize("f_Hz", [16.0, 19.8, 24.0])
 def test_hb_input_power_matches_integrated_cycle_and_energy_balance(f_Hz):
-    """Issue 5: with damping, HB <V_m i> matches a steady integrated cycle within 1 %, and in that
+    """With damping, HB <V_m i> matches a steady integrated cycle within 1 %, and in that
     cycle <V_m i> = copper loss + mechanical dissipation within 0.5 %."""
     op = sim.operating_point(2 * np.pi * f_Hz, 4.0, R_AC, WING4["J_s"], WING4["B_l"], WING4["B_aero"],
                              K_S, N, K_T, R)

@@ -1,4 +1,4 @@
-"""Drive-line identification: sine fits, dwell segmentation, round trip, seed 001 Table 1."""
+"""Drive-line identification: sine fits, dwell segmentation, round trip, [ISMA2018, Table 1]."""
 
 from __future__ import annotations
 
@@ -153,7 +153,7 @@ def test_missing_sidecar_constant_is_a_fit_error(sweeps):
         fit_driveline([run], {})
 
 
-# ------------------------------------------------------------ seed 001 Table 1 (shipped logs)
+# ------------------------------------------------------------ [ISMA2018, Table 1] (shipped logs)
 def _ingested(stem, tmp_path):
     from fwav_ident.pipeline.ingest import ingest_log
 
@@ -168,7 +168,7 @@ def _ingested(stem, tmp_path):
 @pytest.mark.parametrize("stem, f0", [("beam1_sweep", 21.24), ("beam2_sweep", 22.16),
                                       ("beam3_sweep", 22.95)])
 def test_seed001_table1_beams_natural_frequency(stem, f0, tmp_path):
-    """Issue 3: sweeps from K_s = 9.815e-3 and J0 = 2.691e-7 give the Table 1 f0 within 0.05 Hz
+    """Sweeps from K_s = 9.815e-3 and J0 = 2.691e-7 give the Table 1 f0 within 0.05 Hz
     (beam3 is the vendor-format log: ms, mA, deg, no frequency column)."""
     out = fit_driveline([_ingested(stem, tmp_path)], {})[FORM]
     assert out["parameters"]["f0_Hz"]["value"] == pytest.approx(f0, abs=0.05)

@@ -102,7 +102,7 @@ def test_lift_model_follows_the_climb_acceleration(rng):
 
 
 def test_strouhal_number_of_the_seed_flight():
-    # equations.md 8.2: f = 4 Hz, U = 5 m/s, A = 0.40-0.50 m gives St = 0.32-0.40
+    # docs/equations.md section 8.2: f = 4 Hz, U = 5 m/s, A = 0.40-0.50 m gives St = 0.32-0.40
     assert strouhal_number(4.0, SPAN, np.arcsin(0.2 / SPAN), 0.0, 5.0) == pytest.approx(0.32)
 
 

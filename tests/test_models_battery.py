@@ -1,4 +1,4 @@
-"""Known answers for the battery models (models.md section 3; equations.md 3.1, 3.4)."""
+"""Known answers for the battery models (docs/model-forms.md section 3; docs/equations.md sections 3.1, 3.4)."""
 
 from __future__ import annotations
 
@@ -112,7 +112,7 @@ def test_step_agrees_with_simulate_discharge_for_constant_current():
 
 
 def test_step_with_cycle_mean_rate_term_tracks_rippled_simulation():
-    """The mission fast path: steps of whole flap cycles with <i> and <g(i)> (models.md 5)."""
+    """The mission fast path: steps of whole flap cycles with <i> and <g(i)> (docs/model-forms.md section 5)."""
     fs, f, mean_A = 400.0, 4.0, 3.0
     t = np.arange(0, 120.0, 1 / fs)
     i = mean_A * (1 + 0.35 * np.sin(2 * np.pi * f * t) + 0.45 * np.sin(4 * np.pi * f * t))

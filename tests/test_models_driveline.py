@@ -1,4 +1,4 @@
-"""Known-answer tests of the drive-line model (models/driveline.py, seed 001, equations.md 4)."""
+"""Known-answer tests of the drive-line model (models/driveline.py, [ISMA2018], docs/equations.md section 4)."""
 
 from __future__ import annotations
 
@@ -7,16 +7,16 @@ import pytest
 
 from fwav_ident.models import driveline as dl
 
-K_S = 9.815e-3        # equations.md 4.5
+K_S = 9.815e-3        # docs/equations.md section 4.5
 J0 = 2.691e-7
 N, K_T, R = 13.0, 8.1e-4, 1.4
-#: seed 001 Tables 1-2: (load inertia, published f0)
+#: [ISMA2018, Tables 1-2]: (load inertia, published f0)
 TABLES = {"beam1": (2.82e-7, 21.24), "beam2": (2.37e-7, 22.16), "beam3": (2.03e-7, 22.95),
           "wing1": (2.33e-7, 22.25), "wing2": (2.95e-7, 21.00), "wing3": (2.87e-7, 21.14),
           "wing4": (3.64e-7, 19.81), "wing5": (3.40e-7, 20.21)}
 F_SWEEP = np.arange(16.0, 26.01, 0.5)
 
-#: One parameter set per load type (B_aero from the seed's geometry, C_D of a 90 deg plate).
+#: One parameter set per load type (B_aero from [ISMA2018]'s geometry, C_D of a 90 deg plate).
 LOAD_TYPES = {
     "inertia_beam": dict(J_s=2.82e-7 + J0, B_l=5e-6, B_aero=0.0, current=0.05),
     "wing_2dof": dict(J_s=2.95e-7 + J0, B_l=6e-6,
@@ -27,13 +27,13 @@ LOAD_TYPES = {
 
 
 def test_tables_1_2_natural_frequencies_from_one_spring_and_drive_line_inertia():
-    """D1: K_s and J0 of equations.md 4.5 reproduce all eight f0 of seed 001 to <= 0.01 Hz."""
+    """D1: K_s and J0 of docs/equations.md section 4.5 reproduce all eight f0 of [ISMA2018] to <= 0.01 Hz."""
     for name, (j_l, f0) in TABLES.items():
         assert dl.natural_frequency(K_s=K_S, J_s=j_l + J0) == pytest.approx(f0, abs=0.01), name
 
 
 def test_aero_damping_order_of_magnitude_and_units():
-    """equations.md 4.2: R = 73.5 mm, c = 25 mm, r3 = 0.55, C_D = 3.4 gives ~2.5e-7 kg m^2 per wing."""
+    """docs/equations.md section 4.2: R = 73.5 mm, c = 25 mm, r3 = 0.55, C_D = 3.4 gives ~2.5e-7 kg m^2 per wing."""
     b = dl.aero_damping(rho=1.225, R_w=0.0735, c_mean=0.025, r3_hat=0.55, C_D=3.4, n_wings=1)
     assert b == pytest.approx(2.5e-7, rel=0.05)
     assert dl.aero_damping(1.225, 0.0735, 0.025, 0.55, 3.4, 2) == pytest.approx(2 * b)
@@ -74,7 +74,7 @@ def test_harmonic_balance_limits():
 
 @pytest.mark.parametrize("load_type", list(LOAD_TYPES))
 def test_harmonic_balance_matches_time_integration_across_the_sweep(load_type):
-    """Issue 3: HB and solve_ivp agree within 1 % in amplitude over 16-26 Hz for each load type."""
+    """HB and solve_ivp agree within 1 % in amplitude over 16-26 Hz for each load type."""
     p = LOAD_TYPES[load_type]
     w = 2 * np.pi * F_SWEEP
     hb, _ = dl.harmonic_response(w, p["current"], p["J_s"], p["B_l"], p["B_aero"], K_S, N, K_T)

@@ -7,7 +7,7 @@ import pytest
 
 from fwav_ident.models import geartrain, servo
 
-# equations.md 1.2 / D8: omega_0 = 25.8 rad/s at 8.4 V and 13.2 rad/s at 6.0 V
+# docs/equations.md section 1.2 / D8: omega_0 = 25.8 rad/s at 8.4 V and 13.2 rad/s at 6.0 V
 B1 = (25.8 - 13.2) / (8.4 - 6.0)
 B0 = 25.8 - B1 * 8.4
 P = {"a0": -1.02, "a1": 0.42, "b0": B0, "b1": B1}
@@ -70,13 +70,14 @@ def test_optimum_speeds_match_brute_force(voltage):
 
 
 def test_optimum_power_speed_reproduces_paper_drift():
-    """S0:L31: 12.9 -> 6.6 rad/s between 8.4 and 6.0 V (equations.md D8)."""
+    """[Roberts2019, sec. Actuator model]: 12.9 -> 6.6 rad/s between 8.4 and 6.0 V
+    (docs/equations.md section 11, check D8)."""
     w_p, _ = servo.optimum_speeds(np.array([8.4, 6.0]), **P, i0=I0, k_tau=K_TAU)
     np.testing.assert_allclose(w_p, [12.9, 6.6], atol=1e-9)
 
 
 def test_efficiency_optimum_approximation_for_small_i0():
-    """equations.md 1.2: omega_eta/omega_0 ~ 1 - sqrt(i0/I_s) when i0 << I_s."""
+    """docs/equations.md section 1.2: omega_eta/omega_0 ~ 1 - sqrt(i0/I_s) when i0 << I_s."""
     i0 = 0.01
     ts = servo.stall_torque(8.4, P["a0"], P["a1"])
     i_s = i0 + ts / K_TAU

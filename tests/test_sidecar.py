@@ -12,7 +12,7 @@ from fwav_ident.exceptions import LogRejected
 from fwav_ident.io.sidecar import load_sidecar, schema_for, sidecar_path, validator_for
 from fwav_ident.nomenclature import FLIGHT_SIGNAL_KEYS, KINDS
 
-# The complete examples of data-contract.md section 3, verbatim.
+# The complete examples of docs/data-contract.md section 3, verbatim.
 EXAMPLES = {
     "dynamometer": """\
 kind: dynamometer

@@ -1,4 +1,5 @@
-"""Savitzky–Golay derivatives against closed forms and quantised encoder data (equations.md 2.2)."""
+"""Savitzky–Golay derivatives against closed forms and quantised encoder data (docs/equations.md
+section 2.2)."""
 
 from __future__ import annotations
 
@@ -71,14 +72,16 @@ def test_window_seconds_rounds_to_odd_samples():
     [
         pytest.param(1.0, marks=pytest.mark.xfail(
             strict=True,
-            reason="equations.md 2.2 claims 0.2-1 % at 1 Hz with window 101-151; measured 3.4 % "
+            reason="docs/equations.md section 2.2 claims 0.2-1 % at 1 Hz with window 101-151; "
+                   "measured 3.4 % "
                    "(101) and 1.4 % (151) for a 25 deg sine at 1 kHz, 12-bit")),
         2.0,
         4.0,
     ],
 )
 def test_quantised_encoder_best_error_below_one_percent(f_hz):
-    """equations.md 2.2: +-25 deg sine, 1 kHz, 12 bit: best error 0.2-1 % for windows 101-151."""
+    """docs/equations.md section 2.2: +-25 deg sine, 1 kHz, 12 bit: best error 0.2-1 % for windows
+    101-151."""
     fs = 1000.0
     _, phi, acc = _sine(f_hz, fs)
     q = _quantise(phi)

@@ -104,7 +104,7 @@ def test_fits_run_on_accepted_logs_and_a_new_log_reruns_only_its_dependants(tmp_
     assert res.returncode == 0, res.stderr[-4000:]
     assert _digests(proj / "raw_data") == before
     # every parameter file validates against the contract's schema and carries every parameter of
-    # its default form (models.md) with its unit
+    # its default form (docs/model-forms.md) with its unit
     schema = load_schema("paramfile.json")
     files = sorted((proj / "results/params").rglob("*.json"))
     assert len(files) >= 4 + len(loads)

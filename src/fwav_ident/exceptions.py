@@ -1,4 +1,4 @@
-"""Error types and the QC problem record (data-contract.md section 5, "QC record").
+"""Error types and the QC problem record (docs/data-contract.md section 5, "QC record").
 
 Readers never print: they return a list of :class:`Problem` for defects they can live with and
 raise :class:`LogRejected` (carrying every problem found so far) for defects they cannot.

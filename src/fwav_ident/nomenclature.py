@@ -72,7 +72,7 @@ OPTIONAL_SIGNALS: dict[str, tuple[str, ...]] = {
     "wing_bench": ("voltage", "current", "airspeed", "drive_frequency"),
 }
 
-#: Canonical flight signals (data-contract.md section 4), in report order.
+#: Canonical flight signals (docs/data-contract.md section 4), in report order.
 FLIGHT_SIGNALS: tuple[str, ...] = (
     "voltage_V",
     "current_A",

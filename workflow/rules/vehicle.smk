@@ -1,4 +1,4 @@
-# Vehicle stage (issue 4): per-wing cycle tables, one job per trade-space case, collection,
+# Vehicle stage: per-wing cycle tables, one job per trade-space case, collection,
 # bench / Fig. 13 / Fig. 14 runs, published-vs-ours table and figures. Logic: fwav_ident.pipeline.vehicle.
 # Config: config/mission.yaml (mission:) and config/vehicle.yaml (vehicle:), loaded by the Snakefile.
 

@@ -1,4 +1,4 @@
-"""Fit of the drive line, form ``quadratic-damping``, to constant-current sweeps (models.md 4).
+"""Fit of the drive line, form ``quadratic-damping``, to constant-current sweeps (docs/model-forms.md section 4).
 
 Each sweep is reduced to one point per dwell (steady stroke amplitude and phase lag, current
 amplitude; :func:`fwav_ident.signal.sinefit.dwell_sine_fits`). The model is driven with each
@@ -14,7 +14,7 @@ comparison (benchmarks/bench_driveline.py).
 
 References
 ----------
-Seed 001 section 2.2.2 (identification procedure); equations.md 4.4; models.md section 4.
+[ISMA2018, sec. 2.2.2] (identification procedure); docs/equations.md section 4.4; docs/model-forms.md section 4.
 """
 
 from __future__ import annotations
@@ -71,7 +71,7 @@ class SweepPoints:
 
 
 def run_constants(meta: dict[str, Any]) -> dict[str, Any]:
-    """The drive-line constants of one sidecar, by models.md names (SI)."""
+    """The drive-line constants of one sidecar, by docs/model-forms.md names (SI)."""
     load, drive = meta.get("load") or {}, meta.get("drive") or {}
     c = {"K_s": drive.get("spring_Nm_per_rad"), "N": drive.get("gear_ratio"),
          "K_t": drive.get("torque_constant_Nm_per_A"), "R": drive.get("motor_resistance_ohm"),
@@ -106,7 +106,7 @@ def sweep_points(runs: list[RunData], options: dict[str, Any]) -> SweepPoints:
             missing += [k for k in ("R_w", "c_mean", "r3_hat", "n_wings") if c[k] is None]
         if missing:
             raise FitError(f"{run.path or run.run_id}: sidecar lacks {missing} (load/drive keys of "
-                           "data-contract.md section 3)")
+                           "docs/data-contract.md section 3)")
         if first is None:
             first = c
         elif c["load_type"] != first["load_type"]:

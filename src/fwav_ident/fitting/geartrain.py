@@ -1,4 +1,4 @@
-"""Fit of the geartrain acceleration losses to unloaded 1–4 Hz sweeps (models.md section 2).
+"""Fit of the geartrain acceleration losses to unloaded 1–4 Hz sweeps (docs/model-forms.md section 2).
 
 Per run:
 

@@ -1,4 +1,4 @@
-"""Parameter files in and out (data-contract.md section 5, "Parameter file").
+"""Parameter files in and out (docs/data-contract.md section 5, "Parameter file").
 
 A fit hands :func:`from_lmfit` its lmfit result, the units of its parameters and the constants it
 took from the sidecars; it gets back the contract's dict (parameters with value, stderr, unit,
@@ -25,7 +25,7 @@ if TYPE_CHECKING:  # pandas costs ~3 s to import; the workflow imports this modu
 
 SCHEMA_VERSION = 1
 
-#: Thresholds of the generic identifiability flags (issue 3).
+#: Thresholds of the generic identifiability flags (stderr and correlation).
 STDERR_FRACTION_LIMIT = 0.5
 CORRELATION_LIMIT = 0.95
 

@@ -1,4 +1,4 @@
-"""Joint fit of the servo bandwidth and current model to dynamometer logs (models.md section 1).
+"""Joint fit of the servo bandwidth and current model to dynamometer logs (docs/model-forms.md section 1).
 
 Which samples constrain what:
 

@@ -1,4 +1,4 @@
-"""Readers for every log format of data-contract.md, and the writers the synthetic lab needs.
+"""Readers for every log format of docs/data-contract.md, and the writers the synthetic lab needs.
 
 This is the only package that touches pymavlink or mcap, and it imports them lazily.
 """

@@ -1,4 +1,4 @@
-"""Bench CSV logs to canonical wide tables (data-contract.md section 2, QC table of section 5).
+"""Bench CSV logs to canonical wide tables (docs/data-contract.md section 2, QC table of section 5).
 
 :func:`read_csv_log` reads a dynamometer, geartrain-sweep, drive-line-sweep or discharge CSV with the
 dialect its sidecar declares (comma, one header row, ``.`` decimal, UTF-8 by default; never guessed),

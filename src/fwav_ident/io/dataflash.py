@@ -4,7 +4,7 @@ Read through pymavlink's ``DFReader_binary`` directly. The log describes itself:
 each message's layout, FMTU/UNIT/MULT records (ArduPilot 4.x) each field's unit, multiplier and
 instance field. Values come out of DFReader already scaled by the format character (``c`` =
 int16 * 0.01, ...); the remaining unit (``deg``, ``cm/s``, ``degheading``) is converted to SI here.
-Older logs without FMTU fall back to the units of data-contract.md section 4.
+Older logs without FMTU fall back to the units of docs/data-contract.md section 4.
 
 Time is ``TimeUS`` (microseconds since boot): the vehicle clock.
 """
@@ -55,7 +55,7 @@ class Source:
         return f"{self.msg}.{self.field}" + (f" instance {self.instance}" if self.instance else "")
 
 
-#: Default sources per canonical signal, in order of preference (data-contract.md section 4).
+#: Default sources per canonical signal, in order of preference (docs/data-contract.md section 4).
 DEFAULT_SOURCES: dict[str, tuple[Source, ...]] = {
     "voltage_V": (Source("BAT", "Volt", "V"),),
     "current_A": (Source("BAT", "Curr", "A"),),

@@ -1,4 +1,4 @@
-"""Shared machinery of the flight-recorder readers (data-contract.md section 4).
+"""Shared machinery of the flight-recorder readers (docs/data-contract.md section 4).
 
 The three readers (:mod:`.mavlink`, :mod:`.dataflash`, :mod:`.mcap_reader`) each turn their format
 into a set of per-signal series ``{canonical_signal: (time_s, value)}`` and hand them to

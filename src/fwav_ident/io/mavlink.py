@@ -6,7 +6,7 @@ with pymavlink's reader classes directly (``mavutil.mavmmaplog``, falling back t
 contains ``/bin/`` and opens sockets for names with ``:``. Only the message types the signal
 sources need are decoded (pymavlink's ``type=`` filter skips the rest through its offset index).
 
-Clocks (data-contract.md section 4): the reference is the vehicle's ``time_boot_ms``. Messages
+Clocks (docs/data-contract.md section 4): the reference is the vehicle's ``time_boot_ms``. Messages
 without it (SYS_STATUS, BATTERY_STATUS, VFR_HUD) are moved from the host clock onto it by the
 median of ``host - time_boot_ms`` over the messages that carry both. See docs/flight-readers.md.
 """
@@ -51,7 +51,7 @@ class Source:
         return f"{self.msg}.{self.field}{extra}"
 
 
-#: Default sources per canonical signal, in order of preference (data-contract.md section 4).
+#: Default sources per canonical signal, in order of preference (docs/data-contract.md section 4).
 DEFAULT_SOURCES: dict[str, tuple[Source, ...]] = {
     "voltage_V": (Source("BATTERY_STATUS", "voltages", instance=0), Source("SYS_STATUS", "voltage_battery")),
     "current_A": (Source("BATTERY_STATUS", "current_battery", instance=0), Source("SYS_STATUS", "current_battery")),

@@ -46,7 +46,7 @@ class Source:
         return f"{self.topic} {self.field}" + (" (ROS 2 BatteryState)" if self.encoding == "ros2" else "")
 
 
-#: Default sources per canonical signal (data-contract.md section 4).
+#: Default sources per canonical signal (docs/data-contract.md section 4).
 DEFAULT_SOURCES: dict[str, tuple[Source, ...]] = {
     "voltage_V": (Source("/battery", "voltage"), Source("/battery", "voltage", encoding="ros2")),
     "current_A": (Source("/battery", "current"), Source("/battery", "current", encoding="ros2", sign=-1.0)),

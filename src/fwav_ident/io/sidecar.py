@@ -1,4 +1,4 @@
-"""Sidecar metadata: find, parse, merge with config defaults and validate (data-contract.md 1 and 3).
+"""Sidecar metadata: find, parse, merge with config defaults and validate (docs/data-contract.md sections 1 and 3).
 
 A log ``raw_data/<kind>/<name>.<ext>`` carries its metadata in ``<name>.yaml`` beside it (the
 ``.tlog`` and ``.bin`` of one flight share one sidecar). Values from config ``defaults.<kind>`` are

@@ -10,20 +10,21 @@ force ``F_x`` is positive forward (thrust side). Moments are positive nose-up.
 
 Departures from DeLaurier's attached/separated switch, all documented in docs/vehicle-model.md:
 
-- The lift law is Goman–Khrabrov, ``C_L = 2 pi alpha_e ((1 + sqrt x)/2)^2`` (models.md 5), with
+- The lift law is Goman–Khrabrov, ``C_L = 2 pi alpha_e ((1 + sqrt x)/2)^2`` (docs/model-forms.md
+  section 5), with
   the separation point ``x`` from the first-order lag of eq. (13).
 - ``alpha_e`` is the inflow angle ``atan2(U (alpha' + alpha0 + theta_bar), V_x)`` and the
   dynamic pressure uses ``V_e^2`` (``V_e`` the matching speed). Both equal DeLaurier's linear
   ``alpha' + alpha0 + theta_bar`` and ``U V`` to second order in the angles, but stay bounded at
   the large incidences of flapping and at ``U = 0`` (bench mode).
-- Leading-edge suction is scaled by the attached fraction ``x`` (equations.md 5.4).
+- Leading-edge suction is scaled by the attached fraction ``x`` (docs/equations.md section 5.4).
 
 References
 ----------
 DeLaurier, J. D. (1993). An aerodynamic model for flapping-wing flight. Aeronautical J. 97(964),
 125–130. Goman, M. & Khrabrov, A. (1994). State-space representation of aerodynamic
 characteristics of an aircraft at high angles of attack. J. Aircraft 31(5), 1109–1115.
-Seed 000, eqs. (9)–(23); equations.md sections 5.1–5.5; models.md section 5.
+[Roberts2019, eqs. 9–23]; docs/equations.md sections 5.1–5.5; docs/model-forms.md section 5.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ def jones_coefficients(aspect_ratio):
 
     References
     ----------
-    DeLaurier (1993); equations.md 5.2.
+    DeLaurier (1993); docs/equations.md section 5.2.
     """
     return 0.5 * aspect_ratio / (2.32 + aspect_ratio), 0.181 + 0.772 / aspect_ratio
 
@@ -107,7 +108,7 @@ def gk_quasi_steady(alpha, a1, alpha_star):
 
     References
     ----------
-    Goman & Khrabrov (1994); equations.md 5.3 eq. (13).
+    Goman & Khrabrov (1994); docs/equations.md section 5.3 eq. (13).
     """
     return 0.5 * (1.0 - np.tanh(a1 * (np.abs(alpha) - alpha_star)))
 
@@ -224,7 +225,7 @@ def strip_inflow(*, h_dot, h_ddot, theta, theta_dot, theta_ddot, theta_a, chord,
 
     References
     ----------
-    DeLaurier (1993); equations.md 5.2.
+    DeLaurier (1993); docs/equations.md section 5.2.
     """
     c = np.asarray(chord, dtype=float)
     rel = theta - theta_a
@@ -256,7 +257,8 @@ def lift_coefficient(alpha_e, x, lift_slope=2.0 * np.pi):
     x : array_like
         Separation point in [0, 1]. [-]
     lift_slope : float
-        ``C_La``; 2 pi because DeLaurier's alpha' already carries ``AR/(2+AR)`` (models.md 5).
+        ``C_La``; 2 pi because DeLaurier's alpha' already carries ``AR/(2+AR)``
+        (docs/model-forms.md section 5).
         [1/rad]
 
     Returns
@@ -311,7 +313,7 @@ def strip_forces(flow, x, *, h_dot, theta, theta_a, theta_dot, theta_ddot, chord
 
     References
     ----------
-    DeLaurier (1993); seed 000 eqs. (9)–(20); equations.md 5.2–5.5.
+    DeLaurier (1993); [Roberts2019, eqs. 9–20]; docs/equations.md sections 5.2–5.5.
     """
     c = np.asarray(chord, dtype=float)
     V_e = flow["V_e"]
@@ -364,7 +366,7 @@ def tail_forces(*, airspeed, incidence, area, rho, cd_crossflow, cf, model="cros
 
     References
     ----------
-    Seed 000 eq. (17) (S0:L74); equations.md 5.4.
+    [Roberts2019, eq. 17; sec. Aeroelastic model]; docs/equations.md section 5.4.
     """
     s = np.sin(incidence)
     if model == "crossflow":

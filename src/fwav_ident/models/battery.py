@@ -1,4 +1,4 @@
-"""LiPo battery, form ``rate-kernel`` (models.md section 3; S0 eqs. 6-8).
+"""LiPo battery, form ``rate-kernel`` (docs/model-forms.md section 3; [Roberts2019, eqs. 6–8]).
 
 Per cell, with ``n_s`` cells in series, rated capacity ``Q_Ah`` and current ``i`` (positive when
 discharging)::
@@ -17,8 +17,8 @@ References
 ----------
 .. [1] M. Chen and G. A. Rincón-Mora, "Accurate electrical battery model capable of predicting
    runtime and I-V performance", IEEE Trans. Energy Convers. 21(2):504-511, 2006.
-.. [2] Roberts et al., seed S0 (``../seeds/000_*.txt``), eqs. 6-8 and Fig. 7; reconstruction in
-   ``spec/equations.md`` section 3.4, Form A, made per cell and binding by ``spec/models.md``.
+.. [2] [Roberts2019], eqs. 6-8 and Fig. 7; reconstruction in
+   ``docs/equations.md`` section 3.4, Form A, made per cell and binding by ``docs/model-forms.md``.
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import lfilter
 
-#: Chen & Rincón-Mora's OCV coefficients (equations.md 3.1), the starting values of every fit.
+#: Chen & Rincón-Mora's OCV coefficients (docs/equations.md section 3.1), the starting values of
+#: every fit.
 CHEN_OCV: dict[str, float] = {
     "ocv_e0": 1.031,
     "ocv_e1": 35.0,
@@ -36,7 +37,7 @@ CHEN_OCV: dict[str, float] = {
     "ocv_c3": 0.3201,
 }
 
-#: Parameter names of the form, in the order of models.md section 3.
+#: Parameter names of the form, in the order of docs/model-forms.md section 3.
 PARAMETERS: tuple[str, ...] = ("K1", "K2", "tau_b", "r0", *CHEN_OCV)
 
 #: Units of the parameters (parameter files carry them).
@@ -61,7 +62,7 @@ _BLOCK_TAUS = 40.0
 
 def open_circuit_voltage(soc, ocv_e0=1.031, ocv_e1=35.0, ocv_c0=3.685, ocv_c1=0.2156,
                          ocv_c2=-0.1178, ocv_c3=0.3201):
-    """Open-circuit voltage of one cell against state of charge (S0 eq. 6).
+    """Open-circuit voltage of one cell against state of charge ([Roberts2019, eq. 6]).
 
     Parameters
     ----------
@@ -82,7 +83,8 @@ def open_circuit_voltage(soc, ocv_e0=1.031, ocv_e1=35.0, ocv_c0=3.685, ocv_c1=0.
     Notes
     -----
     The defaults are Chen & Rincón-Mora's fit to an 850 mAh polymer Li-ion cell charged to
-    4.10 V: ``V_oc(1) = 4.103 V``, ``V_oc(0) = 2.654 V`` (equations.md D10). For a 4.20 V LiPo the
+    4.10 V: ``V_oc(1) = 4.103 V``, ``V_oc(0) = 2.654 V`` (docs/equations.md section 11, check D10).
+    For a 4.20 V LiPo the
     six coefficients are refitted; the defaults are only the starting values. Outside
     ``0 <= soc <= 1`` the curve is an extrapolation (used only while a fit explores).
 
@@ -95,7 +97,7 @@ def open_circuit_voltage(soc, ocv_e0=1.031, ocv_e1=35.0, ocv_c0=3.685, ocv_c1=0.
 
 
 def rate_term(current, Q_Ah, K1, K2):
-    """Nonlinear discharge-rate term ``g(i) = K1*sign(i)*|i/Q_Ah|**K2`` (S0 eq. 8).
+    """Nonlinear discharge-rate term ``g(i) = K1*sign(i)*|i/Q_Ah|**K2`` ([Roberts2019, eq. 8]).
 
     Parameters
     ----------
@@ -122,8 +124,9 @@ def rate_term(current, Q_Ah, K1, K2):
 
     References
     ----------
-    Seed S0 eq. 8 as reconstructed in ``spec/equations.md`` 3.4 (Form A), made per cell and
-    capacity-normalised by ``spec/models.md`` section 3.
+    [Roberts2019, eq. 8] as reconstructed in ``docs/equations.md`` section 3.4 (Form A), made per
+    cell and
+    capacity-normalised by ``docs/model-forms.md`` section 3.
     """
     c_rate = np.asarray(current, dtype=float) / Q_Ah
     return K1 * np.sign(c_rate) * np.abs(c_rate) ** K2
@@ -147,7 +150,8 @@ def cycle_mean_rate_term(current, Q_Ah, K1, K2):
     Notes
     -----
     For ``K2 > 1`` Jensen's inequality gives ``<g(i)> >= g(<i>)`` for a current that stays
-    positive: ripple costs voltage (models.md section 5). For a ripple of relative variance
+    positive: ripple costs voltage (docs/model-forms.md section 5). For a ripple of relative
+    variance
     ``s2 = var(i)/<i>**2`` the gap is about ``K2*(K2 - 1)/2 * s2``.
     """
     return float(np.mean(rate_term(current, Q_Ah, K1, K2)))
@@ -188,7 +192,7 @@ def step(soc, v_p, dt, i_mean, g_mean, Q_Ah, tau_b):
 
     References
     ----------
-    ``spec/models.md`` sections 3 and 5; ``shared/design.md`` "Two time scales".
+    ``docs/model-forms.md`` sections 3 and 5; ``docs/mission.md`` "Two time scales".
     """
     soc_new = np.asarray(soc, dtype=float) - np.asarray(i_mean, dtype=float) * dt / (3600.0 * Q_Ah)
     a = np.exp(-np.asarray(dt, dtype=float) / tau_b)
@@ -224,7 +228,7 @@ def terminal_voltage(soc, v_p, current, Q_Ah, n_s, r0, **ocv):
     Notes
     -----
     The cells are taken as identical (no balancing, no spread in capacity); temperature and
-    ageing are not modelled (S0 dropped them, S0:L124).
+    ageing are not modelled ([Roberts2019] dropped them, [Roberts2019, sec. Validation]).
     """
     cell = (open_circuit_voltage(soc, **ocv) - (r0 / Q_Ah) * np.asarray(current, dtype=float)
             - np.asarray(v_p, dtype=float))
@@ -284,7 +288,7 @@ def first_order_response(time_s, forcing, tau, x0=0.0):
 
 
 def state_of_charge(time_s, current_A, Q_Ah, soc0=1.0):
-    """Coulomb-counted state of charge with the current held between samples (S0 eq. 7).
+    """Coulomb-counted state of charge with the current held between samples ([Roberts2019, eq. 7]).
 
     Parameters
     ----------

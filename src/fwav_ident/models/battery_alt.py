@@ -2,7 +2,7 @@
 
 ``kibam``
 
-equations.md section 3.4, Form B (Manwell & McGowan 1993; Jongerden & Haverkort 2009). The charge
+docs/equations.md section 3.4, Form B (Manwell & McGowan 1993; Jongerden & Haverkort 2009). The charge
 of each cell sits in two wells, an *available* fraction ``c`` and a *bound* fraction ``1 - c``,
 joined by a valve of rate constant ``k``. In state-of-charge units (charge divided by
 ``3600*Q_Ah``), with heights ``h1`` (available) and ``h2`` (bound)::
@@ -17,7 +17,7 @@ well down faster than the total charge (capacity derating) and a rest lets it re
 is empty when ``h1 = 0``; with the OCV knee the voltage collapses before that.
 
 ``two-rc``
-    Chen & Rincón-Mora's transient network (equations.md 3.3) with SOC-independent elements,
+    Chen & Rincón-Mora's transient network (docs/equations.md section 3.3) with SOC-independent elements,
     scaled by capacity like the rate kernel (``R = r/Q_Ah`` per cell)::
 
         tau_ts*dv_ts/dt + v_ts = (r_ts/Q_Ah)*i,   tau_tl*dv_tl/dt + v_tl = (r_tl/Q_Ah)*i
@@ -32,10 +32,10 @@ References
    systems", Solar Energy 50(5):399-405, 1993.
 .. [2] M. R. Jongerden and B. R. Haverkort, "Which battery model to use?", IET Software
    3(6):445-457, 2009.
-.. [3] ``spec/equations.md`` section 3.4, Form B; GitHub ``Newton1026/BatteryProject``
+.. [3] ``docs/equations.md`` section 3.4, Form B; GitHub ``Newton1026/BatteryProject``
    ``Octave/kibam.m`` for the structure.
 .. [4] M. Chen and G. A. Rincón-Mora, IEEE Trans. Energy Convers. 21(2):504-511, 2006
-   (``spec/equations.md`` section 3.3).
+   (``docs/equations.md`` section 3.3).
 """
 
 from __future__ import annotations
@@ -204,7 +204,7 @@ def simulate_discharge_two_rc(time_s, current_A, Q_Ah, n_s, soc0, r0, r_ts, tau_
     Notes
     -----
     Chen's elements depend on SOC; here they are constants, fitted per battery type. The capacity
-    scaling of the resistances is the reconstruction of equations.md 3.3 (not Chen's).
+    scaling of the resistances is the reconstruction of docs/equations.md section 3.3 (not Chen's).
     """
     i = np.asarray(current_A, dtype=float)
     soc = state_of_charge(time_s, i, Q_Ah, soc0)

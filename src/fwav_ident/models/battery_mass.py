@@ -1,6 +1,6 @@
-"""Battery pack mass versus rated capacity (equations.md section 3.5).
+"""Battery pack mass versus rated capacity (docs/equations.md section 3.5).
 
-Seed 000 does not print the mass of its 400–1800 mAh packs (its Appendix 2 was lost). The
+[Roberts2019] does not print the mass of its 400–1800 mAh packs (its Appendix 2 was lost). The
 trade space only needs a smooth, documented capacity–mass law, so a linear law for two-cell
 lithium-polymer packs is used::
 
@@ -11,17 +11,17 @@ the cells per unit capacity.
 
 References
 ----------
-.. [1] spec/equations.md section 3.5: linear 2S LiPo law with k_m ≈ 0.05–0.06 g/mAh for typical
+.. [1] docs/equations.md section 3.5: linear 2S LiPo law with k_m ≈ 0.05–0.06 g/mAh for typical
    commercial packs (tagged MEMORY there: a recollection of catalogue masses, not a cited table).
-.. [2] Roberts et al., seed ``000_9c4441075d116fc3.txt``: the battery sizing trade-off
-   ("excessive mass will prevent flight", S0:L90) that this law feeds.
+.. [2] [Roberts2019]: the battery sizing trade-off
+   ("excessive mass will prevent flight", [Roberts2019, sec. Results]) that this law feeds.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-#: Default specific mass of 2S LiPo cells: 0.055 g/mAh, the middle of equations.md 3.5's range. [kg/mAh]
+#: Default specific mass of 2S LiPo cells: 0.055 g/mAh, the middle of docs/equations.md section 3.5's range. [kg/mAh]
 K_M_DEFAULT = 0.055e-3
 #: Default capacity-independent mass (leads, connector, wrap). [kg]
 M_0_DEFAULT = 2.0e-3
@@ -57,7 +57,7 @@ def battery_mass(capacity_mAh, m_0=M_0_DEFAULT, k_m=K_M_DEFAULT):
 
     References
     ----------
-    spec/equations.md section 3.5 (law and k_m range, MEMORY).
+    docs/equations.md section 3.5 (law and k_m range, MEMORY).
     """
     q = np.asarray(capacity_mAh, dtype=float)
     if np.any(~np.isfinite(q)) or np.any(q <= 0):

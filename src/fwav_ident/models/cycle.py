@@ -16,7 +16,7 @@ docs/vehicle-model.md.
 
 References
 ----------
-Seed 000, eqs. (9)–(30) and Fig. 1 (S0:L56–84); equations.md sections 5–8; models.md 2, 5.
+[Roberts2019, eqs. 9–30] and Fig. 1 [Roberts2019, sec. Aeroelastic model]; docs/equations.md sections 5–8; docs/model-forms.md sections 2, 5.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from fwav_ident.models.servo import (
 )
 from fwav_ident.models.wing import Wing
 
-#: Aerodynamic constants (equations.md section 10; config/vehicle.yaml ``vehicle.aero``).
+#: Aerodynamic constants (docs/equations.md section 10; config/vehicle.yaml ``vehicle.aero``).
 DEFAULT_AERO: dict[str, float] = {
     "rho_kg_m3": 1.225, "nu_m2_s": 1.5e-5, "alpha0_rad": np.deg2rad(0.5), "eta_s": 0.98,
     "cm_ac": -0.025, "cd_crossflow": 1.98, "lift_slope_per_rad": 2.0 * np.pi,
@@ -353,11 +353,11 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
     wing : Wing
         One wing (both wings are identical and flap symmetrically).
     servo : dict
-        Fitted servo parameters ``a0, a1, b0, b1, i0, k_tau`` (models.md 1). Extra keys are
+        Fitted servo parameters ``a0, a1, b0, b1, i0, k_tau`` (docs/model-forms.md section 1). Extra keys are
         ignored.
     geartrain : dict
         Fitted geartrain parameters ``p0, p1, p2`` (``p_idle`` is not used: ``i0`` carries
-        the idle draw, models.md 2).
+        the idle draw, docs/model-forms.md section 2).
     options : dict, optional
         Solver options, see :data:`DEFAULT_OPTIONS`, plus ``aero``, ``tail``, ``body``
         sub-dicts (:func:`cycle_options_from_config` builds them from config/vehicle.yaml).
@@ -496,7 +496,7 @@ def saturation_voltage(result: CycleResult, servo: dict) -> float:
     result : CycleResult
         A cycle solved with the servo drive at some voltage ``V_ref``.
     servo : dict
-        Bandwidth coefficients ``a0, a1, b0, b1`` (models.md 1).
+        Bandwidth coefficients ``a0, a1, b0, b1`` (docs/model-forms.md section 1).
 
     Returns
     -------

@@ -1,20 +1,20 @@
 """Drive line of a resonant flapping-wing nano air vehicle, form ``quadratic-damping``.
 
 A current-driven DC motor turns the wing (or an inertia beam) through a gear of ratio ``N``
-against a torsion spring ``K_s``. The stroke angle ``phi`` at the load obeys (seed 001 eqs. 1–2,
-models.md section 4, air density restored in the aerodynamic damping, equations.md 4.2)::
+against a torsion spring ``K_s``. The stroke angle ``phi`` at the load obeys ([ISMA2018, eqs. 1–2],
+docs/model-forms.md section 4, air density restored in the aerodynamic damping, docs/equations.md section 4.2)::
 
     J_s*phi_ddot + B_l*phi_dot + B_aero*|phi_dot|*phi_dot + K_s*phi = N*K_t*i
     V_m = R*i + K_t*N*phi_dot
 
 Every function here is pure and vectorised (numpy broadcasting), in SI units, with keyword
-parameters named as in models.md. Frequencies named ``omega`` are angular [rad/s]; functions
+parameters named as in docs/model-forms.md. Frequencies named ``omega`` are angular [rad/s]; functions
 that return a frequency in hertz say so in their name or docstring.
 
 References
 ----------
-Seed 001 (ISMA2018/USD2018 drive-line paper), eqs. (1)–(2), sections 2.2 and 3.2;
-``/work/shared/spec/equations.md`` sections 4.1–4.5; models.md section 4.
+[ISMA2018] (ISMA2018/USD2018 drive-line paper), eqs. (1)–(2), sections 2.2 and 3.2;
+``docs/equations.md`` sections 4.1–4.5; docs/model-forms.md section 4.
 """
 
 from __future__ import annotations
@@ -56,13 +56,13 @@ def aero_damping(rho, R_w, c_mean, r3_hat, C_D, n_wings=1):
     Notes
     -----
     Blade-element, quasi-steady drag ``dD = 0.5*rho*C_D*(r*phi_dot)**2*c(r)*dr`` integrated as a
-    torque: ``B_aero = n_wings*0.5*rho*R_w**4*c_mean*r3_hat**3*C_D``. Seed 001 prints the formula
-    without ``rho``, which is dimensionally wrong (m^5 instead of kg m^2); equations.md 4.2 restores
+    torque: ``B_aero = n_wings*0.5*rho*R_w**4*c_mean*r3_hat**3*C_D``. [ISMA2018] prints the formula
+    without ``rho``, which is dimensionally wrong (m^5 instead of kg m^2); docs/equations.md section 4.2 restores
     it. Valid while the stroke dominates (pitch dynamics negligible) and the flow is quasi-steady.
 
     References
     ----------
-    Seed 001 section 2.2.1; equations.md 4.2; models.md section 4.
+    [ISMA2018, sec. 2.2.1]; docs/equations.md section 4.2; docs/model-forms.md section 4.
     """
     return (np.asarray(n_wings, dtype=float) * 0.5 * np.asarray(rho, dtype=float)
             * np.asarray(R_w, dtype=float) ** 4 * np.asarray(c_mean, dtype=float)
@@ -86,8 +86,8 @@ def natural_frequency(K_s, J_s):
 
     Notes
     -----
-    Seed 001 (S1:L385–386) words it as "the ratio of total inertia over spring stiffness"; the
-    formula above is the meaning (equations.md 4.3).
+    [ISMA2018, sec. 3.2.1] words it as "the ratio of total inertia over spring stiffness"; the
+    formula above is the meaning (docs/equations.md section 4.3).
     """
     return np.sqrt(np.asarray(K_s, dtype=float) / np.asarray(J_s, dtype=float)) / (2.0 * np.pi)
 
@@ -155,7 +155,7 @@ def peak_frequency_linear(K_s, J_s, B_eq):
 
     Notes
     -----
-    The peak lies **below** f0 for any damping (equations.md 4.3), which is what seed 001 section
+    The peak lies **below** f0 for any damping (docs/equations.md section 4.3), which is what [ISMA2018] section
     3.2.1 states; its sections 3.1.2–3.1.3 say "above", which eq. (1) cannot produce.
     """
     zeta = damping_ratio(B_eq, K_s, J_s)
@@ -208,7 +208,7 @@ def harmonic_response(omega, current_amplitude, J_s, B_l, B_aero, K_s, N, K_t):
 
     References
     ----------
-    Equations.md 4.3 (describing-function solution); seed 001 section 2.2.1 (sinusoidal stroke).
+    docs/equations.md section 4.3 (describing-function solution); [ISMA2018, sec. 2.2.1] (sinusoidal stroke).
     """
     w, I_a, J, Bl, Ba, K, n, kt = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (
         omega, current_amplitude, J_s, B_l, B_aero, K_s, N, K_t)))
@@ -259,7 +259,7 @@ def current_for_amplitude(omega, amplitude, J_s, B_l, B_aero, K_s, N, K_t):
     Notes
     -----
     Closed form: the amplitude equation of harmonic balance is explicit in ``I``. Used for curves
-    of constant wing-velocity amplitude (seed 001 Figs. 10–11, 13–14).
+    of constant wing-velocity amplitude ([ISMA2018, Figs. 10–11, 13–14]).
     """
     w = np.asarray(omega, dtype=float)
     phi = np.asarray(amplitude, dtype=float)
@@ -297,8 +297,8 @@ def cycle_powers(omega, amplitude, current_amplitude, B_l, B_aero, R):
     -----
     With ``K_e = K_t`` (SI) the back-EMF power equals the mechanical input power, and spring and
     inertia store energy without dissipating it, so ``<V_m i> = R I**2/2 + P_mech``
-    (equations.md 4.3). ``P_aero = 4/(3 pi) B_aero omega**3 Phi**3`` uses ``<|cos|**3> = 4/(3 pi)``.
-    Efficiency follows seed 001 section 3.2.2 (useful power = aerodynamic torque times wing speed).
+    (docs/equations.md section 4.3). ``P_aero = 4/(3 pi) B_aero omega**3 Phi**3`` uses ``<|cos|**3> = 4/(3 pi)``.
+    Efficiency follows [ISMA2018, sec. 3.2.2] (useful power = aerodynamic torque times wing speed).
     """
     w = np.asarray(omega, dtype=float)
     v = w * np.asarray(amplitude, dtype=float)
@@ -331,7 +331,7 @@ def simulate(t_eval, current, J_s, B_l, B_aero, K_s, N, K_t, R=None, *, phi0=0.0
         Motor current ``i(t)`` [A], as a function of time or as samples ``(t, i)`` (linearly
         interpolated).
     J_s, B_l, B_aero, K_s, N, K_t : float
-        Drive-line parameters (models.md section 4). [SI]
+        Drive-line parameters (docs/model-forms.md section 4). [SI]
     R : float, optional
         Terminal resistance; when given, the terminal voltage is returned too. [ohm]
     phi0, phi_dot0 : float, optional
@@ -347,7 +347,7 @@ def simulate(t_eval, current, J_s, B_l, B_aero, K_s, N, K_t, R=None, *, phi0=0.0
 
     Notes
     -----
-    The equation is current-driven (seed 001 eq. 1): the back-EMF does not act on the motion.
+    The equation is current-driven ([ISMA2018, eq. 1]): the back-EMF does not act on the motion.
     The quadratic damping has a continuous first derivative, so an explicit high-order method
     with tight tolerances is accurate. Discontinuous currents (a stepped sweep) are best
     integrated one dwell at a time, carrying the state over (as :mod:`fwav_ident.synth.driveline`

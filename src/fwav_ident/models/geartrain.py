@@ -1,14 +1,15 @@
 """Geartrain acceleration losses of the servo (form ``quadratic-acceleration``).
 
 An unloaded servo following a 1–4 Hz sinusoid draws electrical power above its idle power that
-grows with the output-shaft angular acceleration (models.md section 2, equations.md 2.1):
+grows with the output-shaft angular acceleration (docs/model-forms.md section 2, docs/equations.md
+section 2.1):
 
     P_acc(phi_ddot) = p0 + p1*|phi_ddot| + p2*phi_ddot**2                 [W]
 
 References
 ----------
 .. [1] L. Roberts, H. A. Bruck, S. K. Gupta et al., doi:10.1177/1756829318822325; seed
-   ``000_9c4441075d116fc3.txt``, eq. (5), Figs. 4-5.
+   [Roberts2019], eq. (5), Figs. 4-5.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 #: Form names of this model (the default first).
 FORMS: tuple[str, ...] = ("quadratic-acceleration",)
 
-#: Parameter name -> unit (models.md section 2).
+#: Parameter name -> unit (docs/model-forms.md section 2).
 PARAMETER_UNITS: dict[str, dict[str, str]] = {
     "quadratic-acceleration": {"p0": "W", "p1": "W s^2/rad", "p2": "W s^4/rad^2", "p_idle": "W"},
 }
@@ -51,11 +52,11 @@ def acceleration_power(acceleration, p0, p1, p2):
     Fitted on instantaneous samples of ``|phi_ddot|`` (not its envelope) from an unloaded
     1–4 Hz sweep; valid within the fitted acceleration range. The vehicle model adds it as
     electrical power only; ``p_idle`` is not added there because the servo's ``i0`` already
-    carries the idle draw (models.md section 2).
+    carries the idle draw (docs/model-forms.md section 2).
 
     References
     ----------
-    Seed 000, eq. (5), S0:L33–35, Fig. 5; equations.md 2.1.
+    [Roberts2019, eq. 5; sec. Actuator model], Fig. 5; docs/equations.md section 2.1.
     """
     a = np.abs(np.asarray(acceleration, dtype=float))
     return p0 + p1 * a + p2 * a * a

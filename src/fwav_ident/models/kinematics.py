@@ -5,7 +5,8 @@ torque accelerates the wing upward.
 
 References
 ----------
-Seed 000, eqs. (25), (28)–(30) (S0:L77–84); equations.md sections 7 and 8.1; models.md section 5.
+[Roberts2019, eq. 25], (28)–(30) [Roberts2019, sec. Aeroelastic model]; docs/equations.md sections
+7 and 8.1; docs/model-forms.md section 5.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ def commanded_angle(t, frequency, amplitude, mean_angle=0.0):
 
     References
     ----------
-    Seed 000, eq. (25); equations.md section 7.
+    [Roberts2019, eq. 25]; docs/equations.md section 7.
     """
     return mean_angle + amplitude * np.sin(2.0 * np.pi * frequency * np.asarray(t, dtype=float))
 
@@ -140,7 +141,8 @@ def servo_track(commanded, commanded_dot, commanded_ddot, load_torque, *, inerti
 
     References
     ----------
-    Seed 000, eqs. (1), (27), (28) (S0:L79–80); equations.md section 7.
+    [Roberts2019, eq. 1], (27), (28) [Roberts2019, sec. Aeroelastic model]; docs/equations.md
+    section 7.
     """
     cmd_arr = np.asarray(commanded, dtype=float)
     # discrete reference rates: the semi-implicit Euler step reproduces the command exactly
@@ -208,7 +210,7 @@ def crank_rocker_track(frequency, amplitude, mean_angle, speed_limit_fn, n_steps
 
     References
     ----------
-    Seed 000, eq. (29) (S0:L81–82); equations.md section 7.
+    [Roberts2019, eq. 29; sec. Aeroelastic model]; docs/equations.md section 7.
     """
     dt = 1.0 / (frequency * n_steps)
     dpsi_nom = 2.0 * np.pi / n_steps
@@ -237,7 +239,7 @@ def strouhal_number(frequency, semispan, amplitude, mean_angle, airspeed):
     semispan : float
         ``R``. [m]
     amplitude : float
-        Half-amplitude ``Phi`` (use the *achieved* one, models.md section 5). [rad]
+        Half-amplitude ``Phi`` (use the *achieved* one, docs/model-forms.md section 5). [rad]
     mean_angle : float
         ``phi_mean``. [rad]
     airspeed : float
@@ -250,7 +252,7 @@ def strouhal_number(frequency, semispan, amplitude, mean_angle, airspeed):
 
     References
     ----------
-    Seed 000, eq. (30); equations.md 8.1; models.md section 5.
+    [Roberts2019, eq. 30]; docs/equations.md section 8.1; docs/model-forms.md section 5.
     """
     excursion = 2.0 * semispan * np.cos(mean_angle) * np.sin(amplitude)
     if airspeed <= 0:

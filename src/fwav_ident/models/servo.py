@@ -2,7 +2,7 @@
 
 The Futaba S9352HV-class servo of Roberts et al. is described by a torque–speed *bandwidth*: at
 supply voltage ``V`` the servo delivers at most ``tau_s(V)`` at stall and turns at most
-``omega_0(V)`` at free run, with a straight line between (models.md section 1, equations.md 1.1–1.2)::
+``omega_0(V)`` at free run, with a straight line between (docs/model-forms.md section 1, docs/equations.md sections 1.1–1.2)::
 
     tau_s(V)   = a0 + a1*V                                   [N m]
     omega_0(V) = b0 + b1*V                                   [rad/s]
@@ -11,7 +11,7 @@ supply voltage ``V`` the servo delivers at most ``tau_s(V)`` at stall and turns 
     P_out = tau*omega,  P_in = V*I,  eta = P_out/P_in
 
 The alternative form ``linear-bandwidth-i0v`` lets the no-load current depend on voltage,
-``i0(V) = i0 + i0_v*(V - v_ref)`` (equations.md 1.2 shows that a constant ``i0`` cannot reproduce
+``i0(V) = i0 + i0_v*(V - v_ref)`` (docs/equations.md section 1.2 shows that a constant ``i0`` cannot reproduce
 both optimum-speed drifts of the paper); see :func:`no_load_current`.
 
 All functions are pure and vectorised (numpy broadcasting); inputs and outputs are SI.
@@ -20,7 +20,7 @@ References
 ----------
 .. [1] L. Roberts, H. A. Bruck, S. K. Gupta et al., "Modeling of flapping wing aerial vehicle
    performance: system-level simulation of Robo Raven II", Int. J. Micro Air Vehicles (2019),
-   doi:10.1177/1756829318822325; seed ``000_9c4441075d116fc3.txt``, eqs. (1)-(4), Figs. 2-3.
+   doi:10.1177/1756829318822325; [Roberts2019, eqs. 1–4], Figs. 2-3.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ import numpy as np
 #: Form names of this model (the default first).
 FORMS: tuple[str, ...] = ("linear-bandwidth", "linear-bandwidth-i0v")
 
-#: Parameter name -> unit, per form (models.md section 1).
+#: Parameter name -> unit, per form (docs/model-forms.md section 1).
 PARAMETER_UNITS: dict[str, dict[str, str]] = {
     "linear-bandwidth": {
         "a0": "N m", "a1": "N m/V", "b0": "rad/s", "b1": "rad/s/V", "i0": "A", "k_tau": "N m/A",
@@ -70,7 +70,7 @@ def stall_torque(voltage, a0, a1):
 
     References
     ----------
-    Seed 000, eq. (1); equations.md 1.1.
+    [Roberts2019, eq. 1]; docs/equations.md section 1.1.
     """
     return a0 + a1 * np.asarray(voltage, dtype=float)
 
@@ -95,12 +95,12 @@ def free_speed(voltage, b0, b1):
     Notes
     -----
     The paper's optimum-power speed falls from 12.9 to 6.6 rad/s over a discharge, i.e.
-    ``omega_0`` from about 25.8 to 13.2 rad/s between 8.4 and 6.0 V (equations.md 1.2, D8): not
+    ``omega_0`` from about 25.8 to 13.2 rad/s between 8.4 and 6.0 V (docs/equations.md section 1.2, check D8): not
     proportional to V, hence the intercept.
 
     References
     ----------
-    Seed 000, eq. (1), S0:L31; equations.md 1.1–1.2.
+    [Roberts2019, eq. 1; sec. Actuator model]; docs/equations.md sections 1.1–1.2.
     """
     return b0 + b1 * np.asarray(voltage, dtype=float)
 
@@ -133,7 +133,7 @@ def available_torque(speed, voltage, a0, a1, b0, b1):
 
     References
     ----------
-    Seed 000, eq. (1) and Fig. 2; models.md section 1.
+    [Roberts2019, eq. 1] and Fig. 2; docs/model-forms.md section 1.
     """
     w = np.abs(np.asarray(speed, dtype=float))
     tau_s = stall_torque(voltage, a0, a1)
@@ -164,12 +164,12 @@ def max_speed(torque, voltage, a0, a1, b0, b1):
 
     Notes
     -----
-    Used by the vehicle model's motor-feasibility correction (equations.md 7). Returns 0 where
+    Used by the vehicle model's motor-feasibility correction (docs/equations.md section 7). Returns 0 where
     ``tau_s <= 0`` or ``omega_0 <= 0``.
 
     References
     ----------
-    Seed 000, eq. (1); models.md section 1.
+    [Roberts2019, eq. 1]; docs/model-forms.md section 1.
     """
     t = np.abs(np.asarray(torque, dtype=float))
     tau_s = stall_torque(voltage, a0, a1)
@@ -204,7 +204,7 @@ def supply_current(torque, i0, k_tau):
 
     References
     ----------
-    Seed 000, S0:L25–33 ("in terms of voltage and current"); equations.md 1.1; models.md section 1.
+    [Roberts2019, sec. Actuator model] ("in terms of voltage and current"); docs/equations.md section 1.1; docs/model-forms.md section 1.
     """
     return np.asarray(i0, dtype=float) + np.abs(np.asarray(torque, dtype=float)) / k_tau
 
@@ -237,7 +237,7 @@ def no_load_current(voltage, i0, i0_v, v_ref=V_REF_DEFAULT):
 
     References
     ----------
-    equations.md 1.2 (a constant ``i0`` cannot reproduce both optimum-speed drifts of S0:L31).
+    docs/equations.md section 1.2 (a constant ``i0`` cannot reproduce both optimum-speed drifts of [Roberts2019, sec. Actuator model]).
     """
     return i0 + i0_v * (np.asarray(voltage, dtype=float) - v_ref)
 
@@ -259,7 +259,7 @@ def output_power(torque, speed):
 
     References
     ----------
-    Seed 000, eq. (2).
+    [Roberts2019, eq. 2].
     """
     return np.asarray(torque, dtype=float) * np.asarray(speed, dtype=float)
 
@@ -292,7 +292,7 @@ def efficiency(torque, speed, voltage, i0, k_tau):
 
     References
     ----------
-    Seed 000, eqs. (3)-(4), Fig. 3.
+    [Roberts2019, eqs. 3–4], Fig. 3.
     """
     p_in = np.asarray(voltage, dtype=float) * supply_current(torque, i0, k_tau)
     p_out = output_power(torque, speed)
@@ -326,14 +326,14 @@ def optimum_speeds(voltage, a0, a1, b0, b1, i0, k_tau):
     -----
     On the line ``tau = tau_s (1 - x)``, ``omega = omega_0 x``: ``P_out ∝ x(1-x)`` peaks at
     ``x = 1/2``; ``eta ∝ x(1-x)/(i0 + (tau_s/k_tau)(1-x))`` peaks where the current equals
-    ``sqrt(i0*I_s)``, i.e. at ``x = sqrt(I_s)/(sqrt(I_s)+sqrt(i0))`` (exact; equations.md 1.2 gives
+    ``sqrt(i0*I_s)``, i.e. at ``x = sqrt(I_s)/(sqrt(I_s)+sqrt(i0))`` (exact; docs/equations.md section 1.2 gives
     the approximation ``1 - sqrt(i0/I_s)`` valid for ``i0 << I_s``). Both speeds are ``nan`` where
     ``omega_0 <= 0`` or ``tau_s <= 0``; ``omega_efficiency`` is ``nan`` where ``i0 < 0``.
 
     References
     ----------
-    Seed 000, S0:L31 (12.9 -> 6.6 rad/s for power, 16.5 -> 12.1 rad/s for efficiency) and Fig. 3;
-    equations.md 1.2, D8–D9.
+    [Roberts2019, sec. Actuator model] (12.9 -> 6.6 rad/s for power, 16.5 -> 12.1 rad/s for efficiency) and Fig. 3;
+    docs/equations.md section 1.2 and section 11, checks D8–D9.
     """
     tau_s = stall_torque(voltage, a0, a1)
     w0 = free_speed(voltage, b0, b1)

@@ -1,6 +1,7 @@
 """Bending and twisting of a flapping wing: spar beam with Kelvin–Voigt damping and tension.
 
-Equation (24) of seed 000, as reconstructed in equations.md section 6, in the flapping (wing)
+Equation (24) of [Roberts2019], as reconstructed in docs/equations.md section 6, in the flapping
+(wing)
 frame, with ``w`` the out-of-plane deflection (positive up, same sense as the flap angle) and
 ``th`` the elastic twist (positive nose-up)::
 
@@ -18,7 +19,8 @@ harmonic responses. Two discretisations of the same continuous problem are provi
 - ``"fd"`` (:class:`FiniteElementSolver`): Galerkin finite elements on the aero strips (cubic
   Hermite bending, quadratic twist), one small complex linear solve per harmonic; fast.
 - ``"bvp"`` (:class:`BVPSolver`): for each harmonic the spatial boundary-value problem is solved
-  with ``scipy.integrate.solve_bvp`` (the collocation solver family S0 uses, Shampine et al.),
+  with ``scipy.integrate.solve_bvp`` (the collocation solver family [Roberts2019] uses, Shampine et
+  al.),
   i.e. the BVP of every time step of the cycle, diagonalised by the discrete Fourier transform.
 
 Aero loads depend on the deformation (``w_t`` enters the strip incidence, ``th`` the pitch), so
@@ -29,7 +31,8 @@ same linearisation of the previous iterate to the right: the converged answer is
 
 References
 ----------
-Seed 000, eq. (24) and S0:L74–76, L108–115; equations.md section 6; scipy.integrate.solve_bvp
+[Roberts2019, eq. 24] and [Roberts2019, secs. Aeroelastic model, Results, Discussion];
+docs/equations.md section 6; scipy.integrate.solve_bvp
 (Kierzenka & Shampine, ACM TOMS 27(3), 2001).
 """
 

@@ -7,8 +7,8 @@ their sources are documented there and in ``docs/vehicle-model.md``.
 
 References
 ----------
-Seed 000 (Roberts et al., Int. J. Micro Air Vehicles, DOI 10.1177/1756829318822325), Table 1
-(not recovered; equations.md section 10) and S0:L86, L104, L110.
+[Roberts2019] (Roberts et al., Int. J. Micro Air Vehicles, DOI 10.1177/1756829318822325), Table 1
+(not recovered; docs/equations.md section 10) and [Roberts2019, secs. Results, Discussion].
 """
 
 from __future__ import annotations
@@ -35,12 +35,13 @@ class Wing:
     mass_kg : float
         Mass of one wing (spar, stiffeners, membrane). [kg]
     EI_root_Nm2 : float
-        Bending stiffness of the front spar at the root (S0's "section modulus" Z times the
+        Bending stiffness of the front spar at the root ([Roberts2019]'s "section modulus" Z times
+        the
         modulus). [N m^2]
     GJ_Nm2 : float
         Torsional stiffness of the wing about the spar (spar plus membrane/stiffeners). [N m^2]
     tension_N : float
-        Membrane/spar tension along the span, S0:L110. [N]
+        Membrane/spar tension along the span, [Roberts2019, sec. Discussion]. [N]
     EI_taper_exponent : float
         ``EI(y) = EI_root (c(y)/c_root)**p``; 0 for a uniform spar. [-]
     elastic_axis_frac : float
@@ -160,7 +161,8 @@ def wing_from_config(name: str, vehicle_cfg: dict) -> Wing:
 def empty_weight_N(wing: Wing, vehicle_cfg: dict) -> float:
     """Vehicle weight without battery when flying ``wing`` (both wings).
 
-    ``W_0 = baseline_weight_N - 2 g m_baseline_wing + 2 g m_wing`` with the baseline of S0:L104
+    ``W_0 = baseline_weight_N - 2 g m_baseline_wing + 2 g m_wing`` with the baseline of
+    [Roberts2019, sec. Results]
     (2.65 N with wing C, all flight systems, no battery; see config/vehicle.yaml ``body``).
 
     Parameters

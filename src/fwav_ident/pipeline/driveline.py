@@ -1,4 +1,4 @@
-"""Drive-line analysis stage (issue 5): fitted loads -> tables and figures of seed 001 section 3.
+"""Drive-line analysis stage: fitted loads -> tables and figures of [ISMA2018, sec. 3].
 
 Each stage function takes explicit paths and the workflow config (its ``driveline`` section, see
 ``config/driveline.yaml`` and ``schemas/config_driveline.json``), reads only parameter files
@@ -114,7 +114,7 @@ def resonance_summary(p: dict, current_amplitude: float, f_grid) -> dict[str, An
 def frequency_response(param_paths: list[str], qc_paths: list[str], table_paths: list[str],
                        out_points: str, out_summary: str, out_figure: str,
                        config: dict[str, Any]) -> None:
-    """Amplitude vs frequency, measured and model, per load type (seed 001 Figs. 7–9).
+    """Amplitude vs frequency, measured and model, per load type ([ISMA2018, Figs. 7–9]).
 
     Writes the dwell table with model amplitudes (``out_points``), one summary row per load
     (``out_summary``: f0, model peak frequency at the sweep's full current, damping ratio at the

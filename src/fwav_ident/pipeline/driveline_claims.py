@@ -54,12 +54,12 @@ def build_claims(ext: pd.DataFrame, summ: pd.DataFrame, torque: dict, sens: dict
                          "f_min_power = f0 for wings 4 and 5",
                          f"largest |f_min_power/f0 - 1| over {ext['load'].nunique()} load(s) x "
                          f"{ext['velocity_amplitude_m_s'].nunique()} velocities: {_pct(dev)}",
-                         "yes" if dev <= tol else "no", "S1 3.2.1, L397 (item 33)"))
+                         "yes" if dev <= tol else "no", "[ISMA2018, sec. 3.2.1] (item 33)"))
         dev_e = ext["max_efficiency_rel_dev"].abs().max()
         rows.append(_row("efficiency best at the natural frequency (same curves)",
                          "same conclusion as for the input power",
                          f"largest |f_max_efficiency/f0 - 1|: {_pct(dev_e)}",
-                         "yes" if dev_e <= tol else "no", "S1 3.2.2"))
+                         "yes" if dev_e <= tol else "no", "[ISMA2018, sec. 3.2.2]"))
     wings = summ[summ["load_type"].isin(["wing_1dof", "wing_2dof"])] if len(summ) else summ
     if len(wings):
         ratio = (wings["f_peak_Hz"] / wings["f0_Hz"])
@@ -70,7 +70,7 @@ def build_claims(ext: pd.DataFrame, summ: pd.DataFrame, torque: dict, sens: dict
                          "f_peak/f0 = " + ", ".join(f"{a}: {r:.4f} (f0*sqrt(1-2 zeta^2): {q:.4f})"
                                                     for a, r, q in zip(wings["load"], ratio, pred, strict=True)),
                          "partly" if below else "no",
-                         "S1 3.1.2, 3.1.3, 3.2.1 (equations.md 4.5 flags)"))
+                         "[ISMA2018, secs. 3.1.2, 3.1.3, 3.2.1] (docs/equations.md section 4.5 flags)"))
     cases = {c["case"]: c for c in torque.get("cases", [])}
     if "at f0" in cases:
         at = cases["at f0"]
@@ -79,7 +79,7 @@ def build_claims(ext: pd.DataFrame, summ: pd.DataFrame, torque: dict, sens: dict
                          "cancellation at f0 (Fig. 12)",
                          f"first-harmonic |spring + inertial| / inertial: {at['spring_inertia_residual']:.2e} "
                          f"at f0; " + ", ".join(f"{c['spring_inertia_residual']:.3f} at {c['case']}" for c in off),
-                         "yes" if at["spring_inertia_residual"] < 0.01 else "no", "S1 3.2.3"))
+                         "yes" if at["spring_inertia_residual"] < 0.01 else "no", "[ISMA2018, sec. 3.2.3]"))
         rows.append(_row("inertial torque substantially higher than damping torque",
                          "inertial >> damping (wing 4 at f0)",
                          f"inertial / (friction + aero) first-harmonic amplitude at f0: "
@@ -98,14 +98,14 @@ def build_claims(ext: pd.DataFrame, summ: pd.DataFrame, torque: dict, sens: dict
                      "N about 13 (the motor can supply the torque)",
                      f"reading {chosen}: best feasible N = {_g(n_best)} (efficiency {_g(r['best_gear_efficiency'], '.3f')}); "
                      f"efficiency at N = 13: {e13:.3f}; feasible N: {_span(r['feasible_gear_ratios'])}",
-                     "yes" if near else "no", "S1 3.2.4, L455-468 (item 32)"))
+                     "yes" if near else "no", "[ISMA2018, sec. 3.2.4] (item 32)"))
     e10, e15 = r["efficiency_at"].get("10"), r["efficiency_at"].get("15")
     rows.append(_row("gear ratio 10-15 acceptable without detrimental effect on efficiency",
                      "efficiency at 10 and 15 close to that at 13",
                      f"efficiency at N = 10 / 13 / 15: {e10:.3f} / {e13:.3f} / {e15:.3f} "
                      f"({_pct(e10 / e13 - 1)} / {_pct(e15 / e13 - 1)} vs 13)",
                      "yes" if max(abs(e10 / e13 - 1), abs(e15 / e13 - 1)) < 0.05 else "no",
-                     "S1 3.2.4"))
+                     "[ISMA2018, sec. 3.2.4]"))
     for o in other:
         ro = sens["readings"][o]
         rows.append(_row(f"gear-ratio optimum under the other rotor-inertia reading ({o})",
@@ -116,7 +116,7 @@ def build_claims(ext: pd.DataFrame, summ: pd.DataFrame, torque: dict, sens: dict
                          f"{ro['J_s_identified_kg_m2']:.3g} kg m^2 "
                          f"({'consistent' if ro['consistent_with_reference_N'] else 'inconsistent'})",
                          "yes" if _ok(ro["best_gear_ratio"]) and 12 <= ro["best_gear_ratio"] <= 14 else "no",
-                         "S1 L247-250 vs equations.md 4.5"))
+                         "[ISMA2018, sec. 2.2.1] vs docs/equations.md section 4.5"))
     mf = sens.get("motor_side_friction") or {}
     if mf:
         frac = mf.get("fraction_for_target")

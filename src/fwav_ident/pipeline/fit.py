@@ -1,4 +1,4 @@
-"""Fit stage: accepted logs -> parameter files (data-contract.md section 5).
+"""Fit stage: accepted logs -> parameter files (docs/data-contract.md section 5).
 
 A group fit receives the QC records and tables of every log the sidecars put in the group, keeps
 the accepted ones, calls ``fitting.<model>.fit_<model>`` once (joint fit), and writes the default
@@ -30,7 +30,7 @@ from fwav_ident.fitting.paramfile import (
 from fwav_ident.nomenclature import MODELS
 from fwav_ident.pipeline.qc import STAGE_FAILED
 
-#: Units of every parameter of each default form (models.md); used for failed-fit files.
+#: Units of every parameter of each default form (docs/model-forms.md); used for failed-fit files.
 FORM_UNITS: dict[str, dict[str, str]] = {
     "servo": {"a0": "N m", "a1": "N m/V", "b0": "rad/s", "b1": "rad/s/V", "i0": "A", "k_tau": "N m/A"},
     "geartrain": {"p0": "W", "p1": "W s^2/rad", "p2": "W s^4/rad^2", "p_idle": "W"},

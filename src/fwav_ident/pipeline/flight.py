@@ -3,13 +3,13 @@
 Two functions with explicit paths, called by ``workflow/scripts/flight_*.py``:
 
 - :func:`analyse_flight_log`: ingest parquet + QC record -> ``results/flight/<run_id>.json``
-  (data-contract.md section 5, "Flight segments file"), with the measured one-cycle plunge waveform
+  (docs/data-contract.md section 5, "Flight segments file"), with the measured one-cycle plunge waveform
   of each segment under ``cycles``.
 - :func:`validate_flight_log`: that file + fitted servo/geartrain parameter files -> the coupled
   model (``models.cycle.solve_cycle``) at each segment's measured battery voltage, flap
   frequency, airspeed and pitch -> ``results/validation/flight/<run_id>.json``: measured vs
-  simulated plunge over one cycle (seed 000 Fig. 19) and measured vs predicted lift per segment
-  (seed 000 Table 3).
+  simulated plunge over one cycle ([Roberts2019, Fig. 19]) and measured vs predicted lift per segment
+  ([Roberts2019, Table 3]).
 
 Every declared output is written, also for a rejected log or a log without plunge or airspeed: the
 file then says what is missing and why the comparison was skipped.
@@ -200,7 +200,7 @@ def run_vehicle_model(conditions: dict, *, wing: str, servo: dict, geartrain: di
     the flight-path angle, ``theta_a = pitch - atan2(climb, U)``. The servo is commanded at the
     measured frequency and (unless configured) the measured amplitude, so a model whose servo
     cannot deliver that amplitude at the measured voltage shows it as a smaller simulated
-    amplitude (seed 000 Fig. 19: "flapping bandwidth").
+    amplitude ([Roberts2019, Fig. 19]: "flapping bandwidth").
     """
     from fwav_ident.fitting.paramfile import values
     from fwav_ident.models.cycle import CycleInput, cycle_options_from_config, solve_cycle
@@ -230,7 +230,7 @@ def _resample_cycle(phase: np.ndarray, values: np.ndarray, n: int) -> np.ndarray
 
 
 def compare_cycle(measured: dict, simulated: dict) -> dict:
-    """Measured vs simulated plunge over one cycle, phase-aligned, with metrics (seed 000 Fig. 19)."""
+    """Measured vs simulated plunge over one cycle, phase-aligned, with metrics ([Roberts2019, Fig. 19])."""
     m = np.asarray(measured["plunge_rad"], dtype=float)
     n = m.size
     s = _resample_cycle(np.asarray(simulated["phase"]), np.asarray(simulated["plunge_rad"]), n)

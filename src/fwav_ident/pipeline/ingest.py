@@ -1,6 +1,6 @@
 """Ingest stage: one log -> its canonical table and QC record; all logs -> the inventory.
 
-Failure policy (design.md): a bad log never stops the others. Whatever goes wrong inside a reader,
+Failure policy (README, "A bad log never stops the others"): a bad log never stops the others. Whatever goes wrong inside a reader,
 the job writes its QC record with status ``rejected`` and the reason, and an empty table with the
 canonical columns, and exits normally. Outputs are written under a temporary name and renamed.
 """

@@ -41,7 +41,7 @@ LOOK_AT = {
 }
 
 
-#: Keys of a flight segment the report shows (data-contract.md section 5).
+#: Keys of a flight segment the report shows (docs/data-contract.md section 5).
 SEGMENT_KEYS = ("t_start_s", "t_end_s", "flap_frequency_Hz", "plunge_amplitude_rad", "plunge_amplitude_left_rad",
                 "plunge_amplitude_right_rad", "airspeed_m_s", "strouhal", "lift_N", "power_W", "voltage_V",
                 "current_A", "pitch_rad")
@@ -49,10 +49,10 @@ SEGMENT_KEYS = ("t_start_s", "t_end_s", "flap_frequency_Hz", "plunge_amplitude_r
 
 #: Captions of the flight figures (by file stem).
 FLIGHT_CAPTIONS = {
-    "plunge_cycle": "Plunge angle over one flapping cycle of flight {run} (seed 000 Fig. 19 analogue): measured "
+    "plunge_cycle": "Plunge angle over one flapping cycle of flight {run} ([Roberts2019, Fig. 19] analogue): measured "
                     "(harmonic fit of the first steady segment) against the coupled model at the same voltage, "
                     "frequency, airspeed and pitch. Look at the peak-to-peak amplitude and the downstroke rate.",
-    "lift": "Cycle-mean lift per steady segment of flight {run} (seed 000 Table 3 analogue): estimated from mass "
+    "lift": "Cycle-mean lift per steady segment of flight {run} ([Roberts2019, Table 3] analogue): estimated from mass "
             "and climb rate (circles) against the coupled model (squares); dotted: the weight. Look at the gap "
             "between circles and squares.",
 }

@@ -117,7 +117,7 @@ def collect(case_paths, tradespace_csv, table2_csv) -> None:
 
 
 def bench(servo_path, geartrain_path, battery_path, config, out_path) -> None:
-    """Dry-ice bench endurance runs (models.md 5) for the configured capacities."""
+    """Dry-ice bench endurance runs (docs/model-forms.md section 5) for the configured capacities."""
     ctx = load_context(servo_path, geartrain_path, battery_path, config)
     b = ctx.mission.get("bench", {})
     runs = [tradespace.bench_mission(ctx, b.get("wing", "C"), q)

@@ -1,4 +1,4 @@
-"""Diagnostic figures of a battery fit (seed 000, Fig. 7): voltage over each discharge, capacity vs rate.
+"""Diagnostic figures of a battery fit ([Roberts2019, Fig. 7]): voltage over each discharge, capacity vs rate.
 
 Figures are built on :class:`matplotlib.figure.Figure` objects directly (no pyplot state); the
 caller saves and closes them. The model is simulated on each log's raw current samples with the

@@ -1,4 +1,4 @@
-"""Figures of the drive line: frequency response (seed 001 Figs. 7–9) and analyses (Figs. 10–14).
+"""Figures of the drive line: frequency response ([ISMA2018, Figs. 7–9]) and analyses (Figs. 10–14).
 
 Builders return matplotlib Figures and never write files. Every load keeps the colour
 :func:`fwav_ident.plotting.report_style.load_colour` gives it (the report's single palette);
@@ -16,7 +16,7 @@ from fwav_ident.plotting.report_style import load_colour as _report_load_colour
 from fwav_ident.signal.sinefit import dwell_sine_fits
 from fwav_ident.simulation.driveline import drive_parameters
 
-#: Panel order and titles of the frequency-response figure (seed 001 section 2.1.3).
+#: Panel order and titles of the frequency-response figure ([ISMA2018, sec. 2.1.3]).
 LOAD_TYPES: dict[str, str] = {
     "inertia_beam": "Load 1: inertia beams (Fig. 7)",
     "wing_2dof": "Load 2: wings, 2 DOF (Fig. 8)",

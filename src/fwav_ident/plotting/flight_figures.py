@@ -1,4 +1,4 @@
-"""Figures of the flight validation (seed 000 Fig. 19 and Table 3 analogues), from results files.
+"""Figures of the flight validation ([Roberts2019, Fig. 19] and Table 3 analogues), from results files.
 
 Builders take the dicts of ``results/flight/<run_id>.json`` and
 ``results/validation/flight/<run_id>.json`` and return matplotlib Figures; angles are shown in
@@ -16,7 +16,7 @@ def plunge_cycle_figure(flight: dict, validation: dict | None):
     """Measured (and simulated, when compared) plunge angle over one flapping cycle.
 
     The measured curve is the harmonic fit of the first analysed segment; look at the amplitude
-    (peak-to-peak) and at the shape of the downstroke, as in seed 000 Fig. 19.
+    (peak-to-peak) and at the shape of the downstroke, as in [Roberts2019, Fig. 19].
     """
     from matplotlib.figure import Figure
 

@@ -1,4 +1,4 @@
-"""Diagnostic figures of a geartrain fit (seed 000, Figs. 4 and 5).
+"""Diagnostic figures of a geartrain fit ([Roberts2019, Figs. 4 and 5]).
 
 The acceleration is recomputed with the window, polyorder and mode the fit recorded in the
 parameter file's ``signal_processing`` (so the figure shows what was fitted). Figures are built on

@@ -25,7 +25,7 @@ OKABE_ITO: tuple[str, ...] = (
     "#000000",  # black
 )
 
-#: One colour per wing of the vehicle trade space (seed 000, wings A–D).
+#: One colour per wing of the vehicle trade space ([Roberts2019], wings A–D).
 WING_COLOURS: dict[str, str] = {
     "A": "#0072B2",
     "B": "#009E73",
@@ -33,7 +33,7 @@ WING_COLOURS: dict[str, str] = {
     "D": "#CC79A7",
 }
 
-#: Drive-line loads of seed 001 (inertia beams 1-3, wings 1-5, S1:L138-163) and their colours.
+#: Drive-line loads of [ISMA2018] (inertia beams 1-3, wings 1-5, [ISMA2018, sec. 2.1.3]) and their colours.
 #: Keys are normalised names (see :func:`load_colour`): ``example-beam1``, ``Beam 1`` and
 #: ``beam1`` share one colour.
 LOAD_COLOURS: dict[str, str] = {

@@ -1,4 +1,4 @@
-"""Diagnostic figures of a servo fit (seed 000, Figs. 2 and 3).
+"""Diagnostic figures of a servo fit ([Roberts2019, Figs. 2 and 3]).
 
 Figures are built on :class:`matplotlib.figure.Figure` objects directly (no pyplot state); the
 caller saves and closes them.
@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 
 from fwav_ident.models import servo
 
-#: Paper's optimum speeds at the start (8.4 V) and end (6.0 V) of a discharge, S0:L31. [rad/s]
+#: Paper's optimum speeds at the start (8.4 V) and end (6.0 V) of a discharge, [Roberts2019, sec. Actuator model]. [rad/s]
 PAPER_OPTIMA = {"power": (12.9, 6.6), "efficiency": (16.5, 12.1)}
 PAPER_VOLTAGES = (8.4, 6.0)
 DISCHARGE_VOLTAGES = np.round(np.arange(6.0, 8.41, 0.4), 2)
@@ -94,7 +94,7 @@ def power_efficiency_figure(param) -> Figure:
 
     The model's optimum speeds are marked with dots (power) and squares (efficiency); the paper's
     12.9 -> 6.6 rad/s (power, stars) and 16.5 -> 12.1 rad/s (efficiency, crosses) are placed on
-    this model's 8.4 V and 6.0 V curves for comparison (S0:L31).
+    this model's 8.4 V and 6.0 V curves for comparison [Roberts2019, sec. Actuator model].
     """
     p = _values(param)
     bw = {k: p[k] for k in ("a0", "a1", "b0", "b1")}

@@ -1,4 +1,4 @@
-"""Figures of the vehicle trade space (analogues of seed 000 Figs. 9-16). Each returns a Figure."""
+"""Figures of the vehicle trade space (analogues of [Roberts2019, Figs. 9-16]). Each returns a Figure."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def net_lift_figures(records: list[Mapping[str, Any]]) -> dict[str, plt.Figure]:
     """Net lift over the discharge for every capacity, one figure per wing (Figs. 9-12).
 
     Time on x, capacity on y, net lift ``L - W`` as colour; steps where the vehicle does not fly
-    are hatched grey. Only the ``max_lift`` cases are drawn (as in S0).
+    are hatched grey. Only the ``max_lift`` cases are drawn (as in [Roberts2019]).
     """
     figs = {}
     for wing in sorted({r["wing"] for r in records}):
@@ -48,7 +48,7 @@ def net_lift_figures(records: list[Mapping[str, Any]]) -> dict[str, plt.Figure]:
         fig.colorbar(mesh, ax=ax, label="net lift L - W [N]")
         ax.set_xlabel("time [s]")
         ax.set_ylabel("battery capacity [mAh]")
-        ax.set_title(f"Wing {wing}: net lift over the discharge (cf. S0 Fig. {_FIG_NO.get(wing, '')})",
+        ax.set_title(f"Wing {wing}: net lift over the discharge (cf. [Roberts2019, Fig. {_FIG_NO.get(wing, '')}])",
                      color=wing_colour(wing))
         fig.tight_layout()
         figs[f"fig{_FIG_NO.get(wing, 0):02d}_net_lift_wing{wing}"] = fig
@@ -63,11 +63,11 @@ def lift_vs_strouhal(sweep: pd.DataFrame) -> plt.Figure:
             label="max lift, wing C (trim at each target)")
     if len(sweep):
         ax.axhline(float(sweep["weight_N"].iloc[0]), color="k", ls="--", lw=1, label="weight")
-    ax.axhline(3.39, color="grey", ls=":", lw=1, label="S0 experiment 3.39 N")
+    ax.axhline(3.39, color="grey", ls=":", lw=1, label="[Roberts2019] experiment 3.39 N")
     ax.set_xlabel("Strouhal number (achieved amplitude) [-]")
     ax.set_ylabel("lift [N]")
     ax.legend(frameon=False)
-    ax.set_title("Lift vs trim Strouhal number, wing C (cf. S0 Fig. 13)")
+    ax.set_title("Lift vs trim Strouhal number, wing C (cf. [Roberts2019, Fig. 13])")
     fig.tight_layout()
     return fig
 
@@ -93,7 +93,7 @@ def bending_surfaces(runs: list[Mapping[str, Any]]) -> plt.Figure:
     ax.set_xlabel("span y/R [-]")
     ax.set_ylabel("cycle t f [-]")
     ax.set_zlabel("bending w/R [-]")
-    ax.set_title("Wing C spar bending, two stiffnesses (cf. S0 Fig. 14)")
+    ax.set_title("Wing C spar bending, two stiffnesses (cf. [Roberts2019, Fig. 14])")
     fig.text(0.02, 0.02, "\n".join(labels), fontsize=8)
     return fig
 

@@ -1,4 +1,4 @@
-"""Views of parameter files (data-contract.md section 5) for the report's sub-model sections.
+"""Views of parameter files (docs/data-contract.md section 5) for the report's sub-model sections.
 
 Fitted values are shown with ±1σ and units; the true values of synthetic logs (their sidecars'
 ``synthetic.truth``) beside them. A fit with ``success: false`` is marked ``failed`` (red).

@@ -1,8 +1,9 @@
-"""Savitzky–Golay derivatives of uniformly sampled signals (equations.md 2.2).
+"""Savitzky–Golay derivatives of uniformly sampled signals (docs/equations.md section 2.2).
 
 The geartrain fit differentiates the wing-root encoder angle twice; quantisation noise of a
 12-bit encoder makes plain finite differences useless, a local polynomial fit over about a third
-of the shortest drive period removes it (seed 000, S0:L35, ref. 33: Savitzky & Golay,
+of the shortest drive period removes it ([Roberts2019, sec. Actuator model], ref. 33: Savitzky &
+Golay,
 Anal. Chem. 36 (1964) 1627).
 """
 
@@ -12,7 +13,7 @@ import numpy as np
 from scipy.signal import savgol_filter
 
 #: Modes of :func:`scipy.signal.savgol_filter` accepted here. ``wrap`` is left out on purpose:
-#: a sweep is not periodic over the log (equations.md 2.2).
+#: a sweep is not periodic over the log (docs/equations.md section 2.2).
 MODES: tuple[str, ...] = ("interp", "mirror", "nearest", "constant")
 
 
@@ -26,7 +27,8 @@ def default_window(fs, f_max_Hz, fraction=1.0 / 3.0):
     f_max_Hz : float
         Highest signal frequency of interest (the top of the drive sweep). [Hz]
     fraction : float, optional
-        Window duration as a fraction of ``1/f_max_Hz``; equations.md 2.2 recommends 0.3–0.4.
+        Window duration as a fraction of ``1/f_max_Hz``; docs/equations.md section 2.2 recommends
+        0.3–0.4.
         [-]
 
     Returns
@@ -108,7 +110,8 @@ def savgol_derivative(x, fs, deriv, window_s=None, window=None, polyorder=4, mod
 
     Notes
     -----
-    ``delta = 1/fs`` scales the derivative to physical units (equations.md 2.2). Non-uniform
+    ``delta = 1/fs`` scales the derivative to physical units (docs/equations.md section 2.2).
+    Non-uniform
     sampling must be resampled first: the filter assumes a constant step.
 
     References

@@ -1,6 +1,6 @@
 """Steady-cruise segment detection in flight-recorder logs, and harmonic (sine) fits of plunge.
 
-A flight log is a long-format table (``time_s, signal, value``, data-contract.md section 5) in which
+A flight log is a long-format table (``time_s, signal, value``, docs/data-contract.md section 5) in which
 each signal keeps its own clock. Segment detection puts the *state* signals (roll, pitch, heading,
 climb) on a common grid, smooths them over a window longer than a flapping period (a flapping
 vehicle's attitude oscillates at the flap frequency), and keeps the stretches where every available
@@ -9,7 +9,7 @@ climbs, dives and gusts (attitude or climb out of band) split or remove stretche
 
 References
 ----------
-Seed 000 (Roberts et al.), section "Validation of system-level simulation": flight data are
+[Roberts2019] (Roberts et al.), section "Validation of system-level simulation": flight data are
 "post-processed to isolate stable cruising flight data"; "test data containing significant turning,
 weather-induced deflections, or other deviations from stable flight are removed".
 """

@@ -1,6 +1,6 @@
 """Sine fits at a known frequency, and the dwells of a stepped-frequency sweep.
 
-A constant-current drive-line sweep (seed 001 section 2.2.2) holds each drive frequency for a
+A constant-current drive-line sweep ([ISMA2018, sec. 2.2.2]) holds each drive frequency for a
 dwell. Each dwell is reduced to the steady amplitude and phase of the current and of the stroke
 angle by linear least squares on ``[sin, cos, 1]`` over the steady part of the dwell (the start is
 discarded so that the transient from the previous dwell has decayed).
@@ -13,7 +13,7 @@ merged).
 
 References
 ----------
-Seed 001 section 2.2.1 ("these inputs are then fitted with a sine function") and Fig. 6.
+[ISMA2018, sec. 2.2.1] ("these inputs are then fitted with a sine function") and Fig. 6.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import minimize_scalar
 
-#: Mechanical stroke limit of the rig (seed 001 section 2.1.1). [rad]
+#: Mechanical stroke limit of the rig ([ISMA2018, sec. 2.1.1]). [rad]
 STROKE_LIMIT_RAD = np.pi / 2
 
 

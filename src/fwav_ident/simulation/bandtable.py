@@ -25,7 +25,7 @@ there).
 
 References
 ----------
-design.md "Two time scales"; models.md section 5; seed 000 eqs. (1), (27), (28).
+docs/mission.md ("Two time scales"); docs/model-forms.md section 5; [Roberts2019, eqs. 1, 27, 28].
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Cycle averages and the two ways of getting them during a mission (design.md, "Two time scales").
+"""Cycle averages and the two ways of getting them during a mission (docs/mission.md, "Two time scales").
 
 The battery discharges over minutes while the wing flaps at a few hertz. A mission step needs only
 the averages of one converged flapping cycle (lift, thrust, drag, power, current moments, achieved
@@ -13,7 +13,7 @@ share one call signature ``evaluator(key, point, voltage_V) -> CycleAverages``:
   cycles on voltage nodes.
 
 Battery moments. The polarisation of the rate-kernel battery is driven by ``<g(i)>``, the cycle
-mean of the nonlinear rate term, not ``g(<i>)`` (models.md section 5). Because
+mean of the nonlinear rate term, not ``g(<i>)`` (docs/model-forms.md section 5). Because
 ``g(i) = K1*sign(i)*|i/Q_Ah|**K2 = K1*Q_Ah**(-K2) * sign(i)*|i|**K2``, the capacity-independent
 moment ``<sign(i)*|i|**K2>`` is stored for the fitted ``K2``; :meth:`CycleAverages.rate_term_mean`
 scales it by ``K1*Q_Ah**(-K2)``. ``<i>`` and ``<i**2>`` are stored too.
@@ -53,7 +53,7 @@ class CycleAverages:
     mean_power_W : float
         Cycle-mean electrical power. [W]
     strouhal : float
-        Strouhal number on the achieved amplitude (models.md section 5). [-]
+        Strouhal number on the achieved amplitude (docs/model-forms.md section 5). [-]
     achieved_amplitude_rad : float
         Achieved half-amplitude of the flapping angle. [rad]
     torque_peak_Nm : float

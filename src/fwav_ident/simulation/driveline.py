@@ -1,7 +1,7 @@
-"""Drive-line analyses of seed 001 section 3.2: input power, efficiency, torques, sensitivities.
+"""Drive-line analyses of [ISMA2018, sec. 3.2]: input power, efficiency, torques, sensitivities.
 
-Pure, vectorised functions of the fitted drive-line parameters (models.md section 4). Every
-analysis runs at a constant **wing-velocity amplitude** ``v = omega*Phi*r_ac`` (seed 001
+Pure, vectorised functions of the fitted drive-line parameters (docs/model-forms.md section 4). Every
+analysis runs at a constant **wing-velocity amplitude** ``v = omega*Phi*r_ac`` ([ISMA2018]
 section 3.2.1: the aerodynamic force depends on the velocity of the aerodynamic centre), with the
 current amplitude that holds it solved in closed form from the harmonic balance
 (:func:`fwav_ident.models.driveline.current_for_amplitude`).
@@ -10,12 +10,12 @@ Gear ratio and inertia. ``J_s = J_L + J_G + N**2*J_m``; the fit identifies ``J_s
 sidecar's gear ratio ``N_ref``, the sidecar gives ``J_L``, and the rotor inertia ``J_m`` is a
 *reading* of the motor data (config ``driveline.motor_inertia``): the gear inertia is then
 ``J_G = J_s - J_L - N_ref**2*J_m`` (clipped at 0 when that reading cannot hold ``N_ref``;
-equations.md 4.5). Changing ``N`` or ``K_s`` moves the natural frequency; the efficiency is
-compared at the adapted natural frequency (seed 001 section 3.2.4).
+docs/equations.md section 4.5). Changing ``N`` or ``K_s`` moves the natural frequency; the efficiency is
+compared at the adapted natural frequency ([ISMA2018, sec. 3.2.4]).
 
 References
 ----------
-Seed 001 sections 3.2.1–3.2.4 and Figs. 10–14; equations.md 4.3–4.5; models.md section 4.
+[ISMA2018] sections 3.2.1–3.2.4 and Figs. 10–14; docs/equations.md sections 4.3–4.5; docs/model-forms.md section 4.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from fwav_ident.models.driveline import (
     steady_cycle,
 )
 
-#: Mechanical stroke limit (seed 001 section 2.1.1). [rad]
+#: Mechanical stroke limit ([ISMA2018, sec. 2.1.1]). [rad]
 STROKE_LIMIT_RAD = np.pi / 2
 
 
@@ -49,7 +49,7 @@ def operating_point(omega, velocity_amplitude, r_ac, J_s, B_l, B_aero, K_s, N, K
     r_ac : array_like
         Radius of the aerodynamic centre. [m]
     J_s, B_l, B_aero, K_s, N, K_t, R : array_like
-        Drive-line parameters and constants (models.md section 4). [SI]
+        Drive-line parameters and constants (docs/model-forms.md section 4). [SI]
     current_limit_A : float, optional
         Largest current amplitude the motor may draw. [A]
     stroke_limit_rad : float, optional
@@ -148,7 +148,7 @@ def extremum_frequency(velocity_amplitudes, r_ac, J_s, B_l, B_aero, K_s, N, K_t,
     -----
     Along a constant-velocity curve ``B_eq`` and the mechanical power are constant, and
     ``I**2 ∝ (K_s/omega - J_s omega)**2 + B_eq**2``, so the harmonic balance puts the minimum of
-    ``P_el`` at the natural frequency for any damping (seed 001 item 33).
+    ``P_el`` at the natural frequency for any damping (docs/equations.md section 11 item 33).
     """
     v = np.atleast_1d(np.asarray(velocity_amplitudes, dtype=float))
     sign = 1.0 if quantity == "P_el" else -1.0
@@ -200,13 +200,13 @@ def gear_inertia(J_s_ref, J_L, J_m, N_ref):
     """Gear inertia implied by an identified total inertia and a rotor-inertia reading. [kg m^2]
 
     ``J_G = J_s_ref - J_L - N_ref**2 J_m``, clipped at 0 (a reading that makes it negative cannot
-    hold the reference gear ratio; equations.md 4.5).
+    hold the reference gear ratio; docs/equations.md section 4.5).
     """
     return np.maximum(np.asarray(J_s_ref, dtype=float) - J_L - np.asarray(N_ref, dtype=float) ** 2 * J_m, 0.0)
 
 
 def total_inertia(N, J_L, J_G, J_m):
-    """``J_s = J_L + J_G + N**2 J_m`` (seed 001 eq. 1). [kg m^2]"""
+    """``J_s = J_L + J_G + N**2 J_m`` ([ISMA2018, eq. 1]). [kg m^2]"""
     return J_L + J_G + np.asarray(N, dtype=float) ** 2 * J_m
 
 
@@ -236,7 +236,7 @@ def resonant_efficiency(N, K_s, velocity_amplitude, r_ac, J_L, J_G, J_m, B_l, B_
         Gear ratio of the identification (needed when ``friction_motor_fraction > 0``).
     friction_motor_fraction : float, optional
         Share of ``B_l`` that sits on the motor side and scales with ``(N/N_ref)**2``; 0 (the
-        default) keeps ``B_l`` constant, as seed 001's model does. [-]
+        default) keeps ``B_l`` constant, as [ISMA2018]'s model does. [-]
     current_limit_A, stroke_limit_rad : float, optional
         Motor current limit [A] and stroke limit [rad].
     f_band_Hz : (float, float), optional

@@ -1,4 +1,4 @@
-"""Mission time stepping: the battery discharge marched with trimmed flapping cycles (equations.md 9).
+"""Mission time stepping: the battery discharge marched with trimmed flapping cycles (docs/equations.md section 9).
 
 Each mission step of length ``dt``:
 
@@ -13,7 +13,7 @@ Each mission step of length ``dt``:
 4. SOC and polarisation advance with ``<i>`` and ``<g(i)>`` of the trimmed cycle
    (:func:`fwav_ident.models.battery.step`).
 
-In bench mode (models.md section 5) there is no forward speed, no trim and no Strouhal bound: the
+In bench mode (docs/model-forms.md section 5) there is no forward speed, no trim and no Strouhal bound: the
 servos flap at the commanded frequency and amplitude and only the voltage cutoff ends the run.
 
 Whether the cycle averages come from a direct solve at every call
@@ -26,8 +26,8 @@ the relative differences in lift and current.
 
 References
 ----------
-Roberts et al., seed ``000_9c4441075d116fc3.txt``, Fig. 1 workflow (S0:L21), S0:L114-120 (time to
-discharge versus endurance), S0:L138 (bench test); spec/equations.md sections 3.5, 9 and 11.
+[Roberts2019, Fig. 1] workflow [Roberts2019, sec. Methodology; sec. Discussion] (time to
+discharge versus endurance), [Roberts2019, sec. Validation] (bench test); docs/equations.md sections 3.5, 9 and 11.
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ HISTORY_FIELDS = ("t_s", "soc", "v_p_V", "voltage_V", "mean_current_A", "rate_te
 
 @dataclass(frozen=True)
 class BatterySpec:
-    """A pack of the rate-kernel battery (models.md section 3).
+    """A pack of the rate-kernel battery (docs/model-forms.md section 3).
 
     Attributes
     ----------
@@ -144,7 +144,7 @@ class MissionResult:
     initial_trim: dict[str, Any] | None
 
     def summary(self, weight_N: float) -> dict[str, Any]:
-        """Scalars of the trade-space table (data-contract.md section 5)."""
+        """Scalars of the trade-space table (docs/data-contract.md section 5)."""
         h = self.history
         ok = np.asarray(h["strouhal"], dtype=float)
         net = np.asarray(h["net_lift_N"], dtype=float)

@@ -1,4 +1,4 @@
-"""Published-vs-ours table for the check numbers of seed 000 (equations.md section 11).
+"""Published-vs-ours table for the check numbers of [Roberts2019] (docs/equations.md section 11).
 
 Every number of section 11 that the vehicle model predicts is put beside ours, with the ratio
 ``ours / paper`` and the assumption that most plausibly drives a difference. Nothing here is tuned:
@@ -7,7 +7,7 @@ as they came out.
 
 References
 ----------
-Roberts et al., seed ``000_9c4441075d116fc3.txt``; spec/equations.md section 11 (items 8-24, D2,
+[Roberts2019]; docs/equations.md section 11 (items 8-24, D2,
 D7).
 """
 
@@ -21,7 +21,7 @@ import pandas as pd
 
 COLUMNS = ("item", "quantity", "unit", "paper", "ours", "ratio", "assumption")
 
-_GEOMETRY = ("wings A-D are our documented choice (S0 Table 1 not recovered, config/vehicle.yaml), "
+_GEOMETRY = ("wings A-D are our documented choice ([Roberts2019, Table 1] not recovered, config/vehicle.yaml), "
              "so absolute lift and the capacity optimum move with span and chord")
 _TWIST = ("torsional stiffness GJ = 0.05 N m^2 (3 mm rod + 40 %) is not identified: the wing washes "
           "out about 0.26 rad at the tip, and flight-point lift is 2.2/3.0/3.5 N at GJ 0.05/0.1/0.2 "
@@ -124,7 +124,7 @@ def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str,
     b850 = by_q.get(850, {})
     rows.append(_row(23, "bench endurance, 850 mAh to 3.0 V/cell", "s", 884.0,
                      b850.get("discharge_time_s", np.nan),
-                     "bench command 4 Hz x 50 deg stroke assumed (S0 does not print it); no motor heating"))
+                     "bench command 4 Hz x 50 deg stroke assumed ([Roberts2019] does not print it); no motor heating"))
     rows.append(_row("D2", "bench mean pack current, 850 mAh", "A", 3.46,
                      b850.get("mean_current_A", np.nan), "servo current model i0 + |tau|/k_tau + P_acc/V"))
     for q, paper in ((800, 858.0), (900, 933.0)):

@@ -1,4 +1,4 @@
-"""The wing x battery trade space of seed 000 (S0:L86-120): cases, cycle tables and the summary.
+"""The wing x battery trade space of [Roberts2019, secs. Results, Discussion]: cases, cycle tables and the summary.
 
 A *case* is one wing, one rated capacity and one objective (``max_lift`` or ``endurance``). Its
 mission (:mod:`fwav_ident.simulation.mission`) trims continuously on the fast path's surrogate
@@ -14,8 +14,8 @@ Everything here is pure computation on already-loaded parameters and configurati
 
 References
 ----------
-Roberts et al., seed ``000_9c4441075d116fc3.txt`` (S0:L86-120, Figs. 9-16, Table 2);
-spec/equations.md sections 8-11; spec/models.md section 5; design.md "Two time scales".
+[Roberts2019, secs. Results, Discussion, Figs. 9-16, Table 2];
+docs/equations.md sections 8-11; docs/model-forms.md section 5; docs/mission.md ("Two time scales").
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_miss
 from fwav_ident.simulation.surrogate import Grid, Surrogate
 from fwav_ident.simulation.trim import TrimBounds, TrimConstraints, trim
 
-#: Columns of results/sim/tradespace.csv (data-contract.md section 5), in order.
+#: Columns of results/sim/tradespace.csv (docs/data-contract.md section 5), in order.
 TRADESPACE_COLUMNS = ("wing", "capacity_mAh", "objective", "max_net_lift_N", "discharge_time_s",
                       "endurance_s", "strouhal_min", "strouhal_max")
 
@@ -244,10 +244,10 @@ def collect(records: list[Mapping[str, Any]]) -> pd.DataFrame:
 
 
 def table2(records: list[Mapping[str, Any]]) -> pd.DataFrame:
-    """Recommended initial conditions for maximum lift (analogue of S0 Table 2), one row per wing.
+    """Recommended initial conditions for maximum lift (analogue of [Roberts2019, Table 2]), one row per wing.
 
     For each wing the ``max_lift`` case with the largest net lift over its discharge is chosen and
-    its trim at the start of the mission reported (S0:L118: "targets for flight at the start").
+    its trim at the start of the mission reported ([Roberts2019, sec. Discussion]: "targets for flight at the start").
     """
     out = []
     for wing in sorted({r["wing"] for r in records}):
@@ -297,7 +297,7 @@ def strouhal_sweep(ctx: Context, evaluator, wing_name: str, capacity_mAh: float,
 
 
 def bench_mission(ctx: Context, wing_name: str, capacity_mAh: float) -> dict[str, Any]:
-    """Stationary flapping at the bench command until the voltage cutoff (models.md section 5)."""
+    """Stationary flapping at the bench command until the voltage cutoff (docs/model-forms.md section 5)."""
     b = ctx.mission.get("bench", {})
     point = {"airspeed_m_s": 0.0, "body_angle_rad": 0.0, "tail_angle_rad": 0.0,
              "flap_frequency_Hz": float(b.get("flap_frequency_Hz", 4.0)),
@@ -318,7 +318,7 @@ def bench_mission(ctx: Context, wing_name: str, capacity_mAh: float) -> dict[str
 
 def bending_cases(ctx: Context, evaluator, wing_name: str, capacity_mAh: float, strouhal: float,
                   factors) -> list[dict[str, Any]]:
-    """Spar bending over span and cycle for several stiffness factors (analogue of S0 Fig. 14).
+    """Spar bending over span and cycle for several stiffness factors (analogue of [Roberts2019, Fig. 14]).
 
     The trim point is the maximum-lift trim at full charge at the Strouhal target ``strouhal``
     for the material stiffness (the whole band if the target is infeasible); each factor then

@@ -1,7 +1,7 @@
 """Write synthetic lab logs as instruments do: a CSV with ``#`` comment lines and a YAML sidecar.
 
 Shared by the synthetic-lab generators of every CSV kind (dynamometer, geartrain sweep, discharge,
-drive-line sweep). The CSV dialect is the default one of data-contract.md section 2 (comma,
+drive-line sweep). The CSV dialect is the default one of docs/data-contract.md section 2 (comma,
 ``.`` decimal point, one header row, UTF-8); the sidecar is ``<stem>.yaml`` beside the CSV.
 """
 

@@ -1,8 +1,8 @@
-"""Synthetic discharge tests of a 2-cell 370 mAh LiPo (S0's identification pack, Fig. 7).
+"""Synthetic discharge tests of a 2-cell 370 mAh LiPo ([Roberts2019]'s identification pack, Fig. 7).
 
 Three stationary flapping loads (mean current 2.0, 3.2 and 4.5 A with the 4 Hz flap ripple and its
 8 Hz harmonic, as two servos draw it) and one pulse-and-rest test, each from full charge to
-3.0 V/cell under load. The battery is the ``rate-kernel`` model (models.md section 3) with a
+3.0 V/cell under load. The battery is the ``rate-kernel`` model (docs/model-forms.md section 3) with a
 4.20 V LiPo OCV curve; the truth goes into each sidecar's ``synthetic.truth.battery``.
 
 The "physical" response is simulated on a 200 Hz grid of the continuous current and sampled at a

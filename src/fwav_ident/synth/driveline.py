@@ -1,15 +1,15 @@
-"""Synthetic drive-line sweeps: constant-current stepped-frequency sweeps on the seed-001 rig.
+"""Synthetic drive-line sweeps: constant-current stepped-frequency sweeps on the [ISMA2018] rig.
 
-Each log is a stepped sweep over 16–26 Hz (seed 001 items 25 and 30): the motor current is held at
+Each log is a stepped sweep over 16–26 Hz (docs/equations.md section 11 items 25 and 30): the motor current is held at
 a constant amplitude for a dwell at each frequency (lowered near the resonance of the lightly damped
 inertia beams, as the source did to protect the rig), the equation of motion of
 :mod:`fwav_ident.models.driveline` is integrated dwell by dwell with ``solve_ivp`` carrying the
-state over, and the signals are sampled as the rig's sensors do (seed 001 section 2.1.4): a
+state over, and the signals are sampled as the rig's sensors do ([ISMA2018, sec. 2.1.4]): a
 12-bit AS5600 angle plus noise, a ±3 A Hall sensor on a 14-bit ADC plus noise, the terminal
 voltage, a 1 kHz clock with jitter and dropped samples.
 
-The rig constants follow equations.md 4.5: one spring ``K_s = 9.815e-3 N m/rad`` and one
-drive-line inertia ``J0 = 2.691e-7 kg m^2`` reproduce all eight natural frequencies of seed 001
+The rig constants follow docs/equations.md section 4.5: one spring ``K_s = 9.815e-3 N m/rad`` and one
+drive-line inertia ``J0 = 2.691e-7 kg m^2`` reproduce all eight natural frequencies of [ISMA2018]
 Tables 1–2 with the tabulated ``J`` read as the load inertia; the motor is the source's
 (R = 1.4 ohm, K_t = 8.1e-4 N m/A) with gear ratio 13.
 """
@@ -26,7 +26,7 @@ from scipy.integrate import solve_ivp
 
 from fwav_ident.models.driveline import aero_damping, natural_frequency
 
-#: Rig constants (equations.md 4.5 and seed 001 section 2.2.2).
+#: Rig constants (docs/equations.md section 4.5 and [ISMA2018, sec. 2.2.2]).
 SPRING_NM_PER_RAD = 9.815e-3
 DRIVELINE_INERTIA_KG_M2 = 2.691e-7
 GEAR_RATIO = 13.0
@@ -34,7 +34,7 @@ MOTOR_RESISTANCE_OHM = 1.4
 TORQUE_CONSTANT_NM_PER_A = 8.1e-4
 AIR_DENSITY_KG_M3 = 1.225
 
-#: Sensor model (seed 001 items 31; equations.md 4.5 on the ADC resolution).
+#: Sensor model (docs/equations.md section 11 items 31; docs/equations.md section 4.5 on the ADC resolution).
 SAMPLE_RATE_HZ = 1000.0
 ANGLE_LSB_RAD = 2 * np.pi / 4096          # AS5600, 12 bit per revolution
 ANGLE_NOISE_RAD = 0.002
@@ -71,7 +71,7 @@ def _wing(name, inertia, length, chord):
             "mean_chord_m": chord, "r3_hat": 0.57, "n_wings": 2}
 
 
-#: The shipped examples: seed 001 Table 1 beams 1–3 and Table 2 wings 4–5 (1-DOF, 90 deg).
+#: The shipped examples: [ISMA2018, Table 1] beams 1–3 and Table 2 wings 4–5 (1-DOF, 90 deg).
 EXAMPLES: tuple[SweepSpec, ...] = (
     SweepSpec("beam1_sweep", _beam("example-beam1", 2.82e-7, 0.080), 5.0e-6, 0.0, 0.20, 0.05),
     SweepSpec("beam2_sweep", _beam("example-beam2", 2.37e-7, 0.075), 5.0e-6, 0.0, 0.20, 0.05),
@@ -209,12 +209,12 @@ def _quantise(x, lsb):
 
 
 def sidecar(spec: SweepSpec, seed: int) -> dict:
-    """The sweep's sidecar (data-contract.md section 3, driveline example)."""
+    """The sweep's sidecar (docs/data-contract.md section 3, driveline example)."""
     sc = {"kind": "driveline_sweep", "recorded": "2026-05-04T09:00:00Z",
-          "rig": "synthetic drive-line rig after seed 001 (NRF52, PmodHB3, L18P003S05, AS5600)",
+          "rig": "synthetic drive-line rig after [ISMA2018] (NRF52, PmodHB3, L18P003S05, AS5600)",
           "operator": "synthetic lab",
-          "notes": ("Generated constant-current stepped sweep; K_s and J0 from equations.md 4.5, "
-                    "load inertia from seed 001 Tables 1-2."),
+          "notes": ("Generated constant-current stepped sweep; K_s and J0 from docs/equations.md section 4.5, "
+                    "load inertia from [ISMA2018, Tables 1-2]."),
           "load": dict(spec.load),
           "drive": {"gear_ratio": GEAR_RATIO, "spring_Nm_per_rad": SPRING_NM_PER_RAD,
                     "motor_resistance_ohm": MOTOR_RESISTANCE_OHM,

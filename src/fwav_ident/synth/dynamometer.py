@@ -1,4 +1,4 @@
-"""Synthetic dynamometer logs of a Futaba-S9352HV-class servo (models.md section 1).
+"""Synthetic dynamometer logs of a Futaba-S9352HV-class servo (docs/model-forms.md section 1).
 
 At each bench-supply voltage the technician runs one load sweep:
 
@@ -15,8 +15,8 @@ sags with current (the fit uses the logged voltage of every sample). Columns car
 names and units (``Time (ms)``, ``Torque [mN*m]``, ``Speed [rpm]``, ``Supply [mV]``,
 ``Current [mA]``), mapped in the sidecar.
 
-The true parameters give ``omega_0`` = 25.8 rad/s at 8.4 V and 13.2 rad/s at 6.0 V (equations.md
-1.2, D8) and a stall torque of 1.50–2.51 N m over 6.0–8.4 V.
+The true parameters give ``omega_0`` = 25.8 rad/s at 8.4 V and 13.2 rad/s at 6.0 V
+(docs/equations.md section 1.2, check D8) and a stall torque of 1.50–2.51 N m over 6.0–8.4 V.
 """
 
 from __future__ import annotations
@@ -152,7 +152,7 @@ def to_instrument(df):
 
 
 def sidecar(seed, v_set, truth=TRUTH):
-    """Sidecar of one example log (data-contract.md section 3)."""
+    """Sidecar of one example log (docs/data-contract.md section 3)."""
     return {
         "kind": "dynamometer",
         "recorded": "2026-03-14T10:22:00Z",

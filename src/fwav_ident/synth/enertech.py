@@ -46,7 +46,7 @@ discharge at 1 C and 2 C, from full charge to 3.0 V, sampled at 1 Hz.
   first and second samples.
 - Converted by `fwav_ident.synth.enertech.convert_enertech` (time and voltage copied unchanged).
 - Two constant-current rates cannot separate `K1`, `K2`, `r0` and `tau_b` of the rate-kernel model
-  (models.md section 3): expect identifiability flags; the fit is judged by the voltage RMSE and the
+  (docs/model-forms.md section 3): expect identifiability flags; the fit is judged by the voltage RMSE and the
   time to 3.0 V of each curve.
 """
 

@@ -48,7 +48,7 @@ class FlightProfile:
     climb_rate_m_s: float = 1.0
     turn: tuple[float, float] = (32.0, 42.0)   # seconds after t_start
     turn_roll_rad: float = 0.4
-    pitch_rad: float = 0.35   # the seed's flight-test angle of attack (S0:L131), level cruise
+    pitch_rad: float = 0.35   # the paper's flight-test angle of attack [Roberts2019, sec. Validation], level cruise
     v_start_V: float = 8.2
     v_end_V: float = 7.4
     current_mean_A: float = 3.4

@@ -1,4 +1,5 @@
-"""Synthetic geartrain-sweep logs: an unloaded servo following a 1–4 Hz chirp (models.md section 2).
+"""Synthetic geartrain-sweep logs: an unloaded servo following a 1–4 Hz chirp (docs/model-forms.md
+section 2).
 
 The log starts with one stationary second (the idle power), then the commanded sinusoid of
 amplitude 0.6 rad fades in over half a second while its frequency rises linearly from 1 to 4 Hz

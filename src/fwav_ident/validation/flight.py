@@ -6,8 +6,8 @@ battery state. Every function is pure (tables in, dicts out); ``pipeline.flight`
 
 References
 ----------
-Seed 000 (Roberts et al.), "Validation of system-level simulation", Figs. 17–19 and Table 3;
-models.md section 5 (Strouhal from the achieved amplitude, eq. 30); equations.md section 8.1.
+[Roberts2019] (Roberts et al.), "Validation of system-level simulation", Figs. 17–19 and Table 3;
+docs/model-forms.md section 5 (Strouhal from the achieved amplitude, eq. 30); docs/equations.md section 8.1.
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ def lift_from_climb(mass, climb_acceleration, roll, g=G0):
 
     References
     ----------
-    Seed 000, "Validation of system-level simulation" (lift estimated "based on climb rate
+    [Roberts2019], "Validation of system-level simulation" (lift estimated "based on climb rate
     measurements and vehicle mass", after Gerdes et al.).
     """
     return np.asarray(mass, dtype=float) * (g + np.asarray(climb_acceleration, dtype=float)) / np.cos(roll)
@@ -163,11 +163,11 @@ def analyse_segment(table: pd.DataFrame | dict, t0: float, t1: float, *, mass_kg
     Returns
     -------
     segment : dict
-        Keys of data-contract.md section 5 (``None`` where a signal is missing), plus
+        Keys of docs/data-contract.md section 5 (``None`` where a signal is missing), plus
         ``plunge_mean_rad``, ``roll_rad``, ``climb_m_s``, ``climb_acceleration_m_s2``, ``n_cycles``.
     cycles : dict
         ``{"left"|"right": {"frequency_Hz", "phase", "plunge_rad", "t0_s"}}``, the fitted one-cycle
-        plunge waveform of each wing (seed 000 Fig. 19, measured side).
+        plunge waveform of each wing ([Roberts2019, Fig. 19], measured side).
     """
     if isinstance(table, pd.DataFrame):
         table = split_signals(table)
@@ -189,7 +189,7 @@ def analyse_segment(table: pd.DataFrame | dict, t0: float, t1: float, *, mass_kg
             accel = float(2.0 * np.polyfit(w[0] - w[0][0], w[1], 2)[0])
     st = None
     if None not in (freq, amp, mean_plunge, airspeed, semi_span_m) and airspeed >= options.min_airspeed_m_s:
-        st = strouhal_number(freq, semi_span_m, amp, mean_plunge, airspeed)  # models.md 5, eq. 30
+        st = strouhal_number(freq, semi_span_m, amp, mean_plunge, airspeed)  # docs/model-forms.md section 5, eq. 30
     lift = None
     if accel is not None:
         lift = float(lift_from_climb(mass_kg, accel, roll if roll is not None else 0.0))
@@ -217,7 +217,7 @@ def analyse_segment(table: pd.DataFrame | dict, t0: float, t1: float, *, mass_kg
 
 def analyse_flight(table: pd.DataFrame, *, run_id: str, mass_kg: float, semi_span_m: float | None,
                    bands: SteadyBands, options: PlungeOptions) -> tuple[dict, dict]:
-    """Steady segments of one flight log and their measurements (data-contract.md section 5).
+    """Steady segments of one flight log and their measurements (docs/data-contract.md section 5).
 
     Parameters
     ----------

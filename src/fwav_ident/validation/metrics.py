@@ -72,7 +72,7 @@ def align_cycle(reference: np.ndarray, other: np.ndarray) -> tuple[np.ndarray, i
 
     Notes
     -----
-    Measured and simulated plunge cycles start at arbitrary phases; the comparison of seed 000
+    Measured and simulated plunge cycles start at arbitrary phases; the comparison of [Roberts2019]
     Fig. 19 is of the shape, so the phase origin is removed before computing errors.
     """
     a = np.asarray(reference, dtype=float) - np.mean(reference)
