@@ -33,7 +33,7 @@ _CAPACITY = ("the max-lift trim (continuous, steady flight T = D) is a function 
              "heavier pack's smaller sag keeps the servo bandwidth")
 _ST = ("St bounds 0.3-0.4 enforced on the achieved amplitude, steady level flight |T - D| <= 1e-3 N "
        "(continuous trim)")
-_MASS = "battery mass law 2 g + 0.055 g/mAh (equations.md 3.5, MEMORY) and empty weight 2.65 N with wing C"
+_MASS = "battery mass law 2 g + 0.055 g/mAh (docs/equations.md section 3.5) and empty weight 2.65 N with wing C"
 
 
 def _row(item, quantity, unit, paper, ours, assumption) -> dict[str, Any]:
