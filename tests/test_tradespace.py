@@ -182,3 +182,21 @@ def test_published_table_has_the_predicted_items():
     again = published.comparison(ts, sweep, bending, bench, weights)
     soft = again[again["quantity"] == "wing C lift, section modulus / 10"].iloc[0]
     assert np.isnan(soft["ours"])
+
+
+def test_identified_wing_parameters_reach_the_cycle(vehicle_ctx):
+    """A wing's fitted GJ, EI and gk_k2 (results/params/wing/<wing>.json) replace its config
+    values in the wing and in the cycle options; other wings keep theirs and are flagged."""
+    import dataclasses
+
+    fitted = {"C": {"GJ_Nm2": 0.123, "gk_k2": 2.5, "EI_Nm2": 0.4}}
+    ctx = dataclasses.replace(vehicle_ctx, wing_params=fitted)
+    c, a = ctx.wing("C"), ctx.wing("A")
+    assert (c.GJ_Nm2, c.EI_root_Nm2) == (0.123, 0.4)
+    assert a.GJ_Nm2 == vehicle_ctx.wing("A").GJ_Nm2
+    assert ctx.wing("C", 0.1).EI_root_Nm2 == pytest.approx(0.04)
+    assert ctx.cycle_options("C")["aero"]["gk_k2"] == 2.5
+    assert ctx.cycle_options("A")["aero"]["gk_k2"] == vehicle_ctx.cycle_options()["aero"]["gk_k2"]
+    assert ctx.wing_identified("C") and not ctx.wing_identified("A")
+    assert "identified from its wing-bench logs" in published._twist(fitted)
+    assert published._twist({}).startswith("wing_not_identified")

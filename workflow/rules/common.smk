@@ -125,8 +125,9 @@ def fit_targets():
             targets += group_outputs(model, group)
             targets.append(f"results/figures/{model}/{group}")
     for model, group in (config.get("models") or {}).items():
-        targets.append(f"results/params/{model}.json")
-    return targets + battery_validation_files()
+        if model in MODELS:
+            targets.append(f"results/params/{model}.json")
+    return targets + wing_targets() + battery_validation_files()
 
 
 def selected_group_file(wildcards):
@@ -277,8 +278,9 @@ def report_inputs(wildcards):
     return {
         "inventory": "results/qc/inventory.tsv",
         "qc": all_qc(),
-        "params": params,
-        "selected_params": [f"results/params/{m}.json" for m in (config.get("models") or {})],
+        "params": params + wing_targets(),
+        "selected_params": [f"results/params/{m}.json" for m in (config.get("models") or {})
+                            if m in MODELS],
         "run_params": runs,
         "fit_figures": figures,
         "battery_validation": other["battery_validation"] + battery_validation_files(),

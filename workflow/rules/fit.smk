@@ -75,3 +75,19 @@ rule validate_battery:
         "logs/validation/battery/{group}.log",
     script:
         "../scripts/validate_battery.py"
+
+
+rule fit_wing:
+    input:
+        unpack(wing_members),
+        configs=["config/vehicle.yaml"],
+    output:
+        "results/params/wing/{group}.json",
+    params:
+        options=(config.get("fit") or {}).get("wing", {}),
+    log:
+        "logs/fit/wing/{group}.log",
+    benchmark:
+        "benchmarks/results/fit/wing/{group}.tsv"
+    script:
+        "../scripts/fit_wing.py"

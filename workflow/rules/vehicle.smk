@@ -92,6 +92,7 @@ rule vehicle_published:
         bending="results/sim/bending.json",
         bench="results/sim/bench.json",
         cases=vehicle_cases(),
+        wings=VEHICLE_PARAMS["wings"],
     output:
         "results/sim/published_comparison.csv",
     log:

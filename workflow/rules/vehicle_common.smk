@@ -5,6 +5,14 @@ VEHICLE_PARAMS = {
     "geartrain": "results/params/geartrain.json",
     "battery": "results/params/battery.json",
 }
+# Identified wings (docs/model-forms.md section 6): config `models: wing:` lists the vehicle wings
+# whose fitted file results/params/wing/<wing>.json the vehicle model reads; a listed wing without
+# wing-bench logs keeps its config values (flagged wing_not_identified). WING_GROUPS comes from
+# common.smk; a stand-alone vehicle workflow (benchmarks/bench_vehicle.py) has none.
+VEHICLE_PARAMS["wings"] = [
+    f"results/params/wing/{w}.json" for w in ((config.get("models") or {}).get("wing") or [])
+    if w in globals().get("WING_GROUPS", ())
+]
 VEHICLE_CONFIGS = ["config/mission.yaml", "config/vehicle.yaml"]
 _TS = config["mission"]["tradespace"]
 _SWEEP_WING = config["mission"].get("strouhal_sweep", {}).get("wing", "C")

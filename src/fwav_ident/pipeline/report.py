@@ -34,6 +34,8 @@ LOOK_AT = {
     "geartrain": "Look at the power above idle against |angular acceleration|: the fitted quadratic should follow the cloud without curvature left in the residuals.",
     "battery": "Look at the terminal voltage against time for each discharge: the model should follow the knee and reach the cutoff at the same time as the log.",
     "driveline": "Look at amplitude and phase against drive frequency: the model curve should pass the measured dwells, and the peak sit at the fitted natural frequency.",
+    "wing": ("Look at the fitted torsional stiffness and stall lag of each wing, their cost profiles "
+             "(a flag marks a flat one), and the still-air dwells, which are predicted, not fitted."),
     "vehicle": "Look at which wing reaches positive net lift and for how long; one colour per wing throughout.",
     "driveline_analyses": "Look at where the minimum-power frequency sits against the natural frequency, and at the gear-ratio optimum.",
     "flight": "Look at the measured against simulated plunge amplitude, and at how close predicted lift sits to the lift estimated from mass and climb rate.",
@@ -142,7 +144,7 @@ def _submodels(inputs: ReportInputs, qc: dict, store: ctx.FigureStore) -> list[d
                 if _figure_key(f) == (model, v["group"]) and v["form"] == _default_form(groups, v["group"]):
                     v["figures"].append(store.add(f, model, f"{model} fit of group {v['group']}: {f.stem}. "
                                                   + LOOK_AT[model]))
-        sections.append({"id": model, "title": model.capitalize() if model != "driveline" else "Drive line",
+        sections.append({"id": model, "title": {"driveline": "Drive line", "wing": "Wing (bench)"}.get(model, model.capitalize()),
                          "groups": groups, "runs": [r for r in runs if r["model"] == model],
                          "look_at": LOOK_AT[model]})
     return sections

@@ -32,8 +32,23 @@ from fwav_ident.simulation.bandtable import BandwidthTable
 log = logging.getLogger(__name__)
 
 
-def load_context(servo_path, geartrain_path, battery_path, config: Mapping[str, Any]) -> tradespace.Context:
-    """Read the three parameter files and build a :class:`~fwav_ident.simulation.tradespace.Context`."""
+def wing_parameters(paths, allow_failed: bool = False) -> dict[str, dict[str, float]]:
+    """``{wing: {parameter: value}}`` from ``results/params/wing/<wing>.json`` files."""
+    out = {}
+    for p in paths:
+        d = load_param_file(p, allow_failed=allow_failed)
+        out[str(d["group"])] = {k: float(v) for k, v in values(d).items()
+                                if k in ("GJ_Nm2", "gk_k2", "EI_Nm2")}
+    return out
+
+
+def load_context(servo_path, geartrain_path, battery_path, config: Mapping[str, Any],
+                 wing_paths=()) -> tradespace.Context:
+    """Read the parameter files and build a :class:`~fwav_ident.simulation.tradespace.Context`.
+
+    ``wing_paths`` are the identified wings' files (config ``models: wing:``); a wing without
+    one keeps its config values.
+    """
     allow = bool(config.get("allow_failed_fits", False))
     servo = load_param_file(servo_path, allow_failed=allow)
     gear = load_param_file(geartrain_path, allow_failed=allow)
@@ -42,7 +57,8 @@ def load_context(servo_path, geartrain_path, battery_path, config: Mapping[str, 
     n_s = constants(batt).get("n_s", mission.get("cells_series", 2))
     vehicle = config["vehicle"]
     return tradespace.Context(servo=values(servo), geartrain=values(gear), battery=values(batt),
-                              n_s=int(n_s), vehicle=vehicle, mission=mission)
+                              n_s=int(n_s), vehicle=vehicle, mission=mission,
+                              wing_params=wing_parameters(wing_paths, allow))
 
 
 def _write_json(path, obj) -> None:
@@ -75,9 +91,10 @@ def load_table(path, ctx: tradespace.Context, wing: str) -> BandwidthTable:
     return BandwidthTable.from_arrays(arrays, tradespace.make_result_solver(ctx, ctx.wing(wing)))
 
 
-def cycle_table(wing: str, servo_path, geartrain_path, battery_path, config, out_path) -> None:
+def cycle_table(wing: str, servo_path, geartrain_path, battery_path, config, out_path,
+                wing_paths=()) -> None:
     """Build and save the per-wing cycle table of the fast path."""
-    ctx = load_context(servo_path, geartrain_path, battery_path, config)
+    ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     table = tradespace.build_table(ctx, wing)
     log.info("wing %s: %d cycles solved (%d reference cycles, %d saturated voltage nodes)", wing,
              table.n_solves, table.n_points, len(table) - table.n_points)
@@ -85,9 +102,9 @@ def cycle_table(wing: str, servo_path, geartrain_path, battery_path, config, out
 
 
 def case(wing: str, capacity_mAh: int, objective: str, table_path, servo_path, geartrain_path,
-         battery_path, config, out_path) -> None:
+         battery_path, config, out_path, wing_paths=()) -> None:
     """Run one trade-space case and write its record (summary, initial trim, history)."""
-    ctx = load_context(servo_path, geartrain_path, battery_path, config)
+    ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     path = ctx.mission.get("path", "fast")
     evaluator = (tradespace.surrogate(ctx, load_table(table_path, ctx, wing)) if path == "fast"
                  else None)
@@ -116,18 +133,19 @@ def collect(case_paths, tradespace_csv, table2_csv) -> None:
     _write_csv(table2_csv, tradespace.table2(records))
 
 
-def bench(servo_path, geartrain_path, battery_path, config, out_path) -> None:
+def bench(servo_path, geartrain_path, battery_path, config, out_path, wing_paths=()) -> None:
     """Dry-ice bench endurance runs (docs/model-forms.md section 5) for the configured capacities."""
-    ctx = load_context(servo_path, geartrain_path, battery_path, config)
+    ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     b = ctx.mission.get("bench", {})
     runs = [tradespace.bench_mission(ctx, b.get("wing", "C"), q)
             for q in b.get("capacities_mAh", [800, 850, 900])]
     _write_json(out_path, {"runs": runs})
 
 
-def strouhal_sweep(table_path, servo_path, geartrain_path, battery_path, config, out_csv) -> None:
+def strouhal_sweep(table_path, servo_path, geartrain_path, battery_path, config, out_csv,
+                   wing_paths=()) -> None:
     """Fig. 13 data: maximum lift trimmed at each Strouhal target, full charge."""
-    ctx = load_context(servo_path, geartrain_path, battery_path, config)
+    ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     s = ctx.mission.get("strouhal_sweep", {})
     wing = s.get("wing", "C")
     t = s.get("targets", {})
@@ -137,9 +155,10 @@ def strouhal_sweep(table_path, servo_path, geartrain_path, battery_path, config,
     _write_csv(out_csv, df)
 
 
-def bending(table_path, servo_path, geartrain_path, battery_path, config, out_path) -> None:
+def bending(table_path, servo_path, geartrain_path, battery_path, config, out_path,
+            wing_paths=()) -> None:
     """Fig. 14 data: spar bending over span and cycle for the configured stiffness factors."""
-    ctx = load_context(servo_path, geartrain_path, battery_path, config)
+    ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     b = ctx.mission.get("bending", {})
     wing = b.get("wing", "C")
     runs = tradespace.bending_cases(ctx, tradespace.surrogate(ctx, load_table(table_path, ctx, wing)),
@@ -150,14 +169,15 @@ def bending(table_path, servo_path, geartrain_path, battery_path, config, out_pa
 
 
 def published_table(tradespace_csv, sweep_csv, bending_json, bench_json, case_paths, config,
-                    out_csv) -> None:
+                    out_csv, wing_paths=()) -> None:
     """results/sim/published_comparison.csv."""
     ts = pd.read_csv(tradespace_csv)
     sweep = pd.read_csv(sweep_csv)
     bend = json.loads(Path(bending_json).read_text(encoding="utf-8"))["runs"]
     bench_runs = json.loads(Path(bench_json).read_text(encoding="utf-8"))["runs"]
     weights = {(r["wing"], r["capacity_mAh"]): r["weight_N"] for r in _read_records(case_paths)}
-    _write_csv(out_csv, published.comparison(ts, sweep, bend, bench_runs, weights))
+    wings = wing_parameters(wing_paths, bool(config.get("allow_failed_fits", False)))
+    _write_csv(out_csv, published.comparison(ts, sweep, bend, bench_runs, weights, wings))
 
 
 def figures(case_paths, tradespace_csv, sweep_csv, bending_json, out_dir) -> None:

@@ -17,7 +17,7 @@ from typing import Any
 
 from fwav_ident.plotting.report_style import STATUS_COLOURS, load_colour, wing_colour
 
-MODEL_ORDER = ("servo", "geartrain", "battery", "driveline")
+MODEL_ORDER = ("servo", "geartrain", "battery", "driveline", "wing")
 FIGURE_EXTENSIONS = (".png", ".svg", ".jpg", ".jpeg")
 
 

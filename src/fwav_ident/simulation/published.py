@@ -19,13 +19,22 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-COLUMNS = ("item", "quantity", "unit", "paper", "ours", "ratio", "assumption")
+COLUMNS = ("item", "quantity", "unit", "paper", "ours", "ratio", "basis", "assumption")
 
 _GEOMETRY = ("wings A-D are our documented choice ([Roberts2019, Table 1] not recovered, config/vehicle.yaml), "
              "so absolute lift and the capacity optimum move with span and chord")
-_TWIST = ("torsional stiffness GJ = 0.05 N m^2 (3 mm rod + 40 %) is not identified: the wing washes "
-          "out about 0.26 rad at the tip, and flight-point lift is 2.2/3.0/3.5 N at GJ 0.05/0.1/0.2 "
+_TWIST = ("wing_not_identified: torsional stiffness GJ and stall lag gk_k2 are config values "
+          "(config/vehicle.yaml), not fitted; flight-point lift is 2.2/3.0/3.5 N at GJ 0.05/0.1/0.2 "
           "(docs/vehicle-model.md)")
+
+
+def _twist(wing_params: Mapping[str, Mapping[str, float]] | None, wing: str = "C") -> str:
+    """How the wing's aeroelastic parameters were obtained (identified or config values)."""
+    p = (wing_params or {}).get(wing)
+    if not p:
+        return _TWIST
+    return (f"wing {wing} identified from its wing-bench logs (GJ = {p['GJ_Nm2']:.4g} N m^2, "
+            f"gk_k2 = {p['gk_k2']:.3g}; results/params/wing/{wing}.json)")
 _FITS = "servo/geartrain/battery from the fitted parameter files, not the paper's Appendix 2"
 _CAPACITY = ("the max-lift trim (continuous, steady flight T = D) is a function of the pack voltage "
              "only and every pack starts near the same full-charge voltage, where the best lift is "
@@ -39,8 +48,10 @@ _MASS = "battery mass law 2 g + 0.055 g/mAh (docs/equations.md section 3.5) and 
 def _row(item, quantity, unit, paper, ours, assumption) -> dict[str, Any]:
     ours = float(ours) if ours is not None and np.isfinite(ours) else np.nan
     ratio = ours / paper if paper not in (0, None) and np.isfinite(ours) else np.nan
+    # No published number is used to fit anything: every row is a prediction of the model from
+    # the fitted sub-model parameters (design: calibration is not validation).
     return {"item": item, "quantity": quantity, "unit": unit, "paper": paper, "ours": ours,
-            "ratio": ratio, "assumption": assumption}
+            "ratio": ratio, "basis": "prediction", "assumption": assumption}
 
 
 def _best(ts: pd.DataFrame, wing: str, objective: str, column: str):
@@ -57,7 +68,8 @@ def _at(ts, wing, objective, capacity, column):
 
 
 def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str, Any]],
-               bench: list[Mapping[str, Any]], weights: Mapping[tuple[str, int], float]) -> pd.DataFrame:
+               bench: list[Mapping[str, Any]], weights: Mapping[tuple[str, int], float],
+               wing_params: Mapping[str, Mapping[str, float]] | None = None) -> pd.DataFrame:
     """Build the published-vs-ours table.
 
     Parameters
@@ -107,7 +119,7 @@ def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str,
     rows.append(_row(13, "wing C Strouhal of maximum lift (full charge)", "-", 0.320, st_opt,
                      f"{_ST}; continuous sweep of the Strouhal target, trim solved at each"))
     rows.append(_row(13, "wing C maximum lift vs experimental 3.39 N", "N", 3.39, lift_opt,
-                     f"{_TWIST}; {_GEOMETRY}"))
+                     f"{_twist(wing_params)}; {_GEOMETRY}"))
     # an unconverged cycle (a diverged structural iteration) has no lift to compare
     by_f = {round(float(r["stiffness_factor"]), 6): float(r["lift_N"]) if r.get("converged", True)
             else np.nan for r in bending}

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -44,7 +44,7 @@ from fwav_ident.simulation.trim import TrimBounds, TrimConstraints, trim
 
 #: Columns of results/sim/tradespace.csv (docs/data-contract.md section 5), in order.
 TRADESPACE_COLUMNS = ("wing", "capacity_mAh", "objective", "max_net_lift_N", "discharge_time_s",
-                      "endurance_s", "strouhal_min", "strouhal_max")
+                      "endurance_s", "strouhal_min", "strouhal_max", "wing_basis")
 
 
 @dataclass(frozen=True)
@@ -61,6 +61,10 @@ class Context:
         The ``vehicle`` mapping of config/vehicle.yaml.
     mission : dict
         The ``mission`` mapping of config/mission.yaml.
+    wing_params : dict
+        ``{wing: {"GJ_Nm2": ..., "gk_k2": ..., "EI_Nm2": ...}}``: the identified wing parameters
+        (``results/params/wing/<wing>.json``, docs/model-forms.md section 6). A wing absent here
+        keeps its config values (``wing_not_identified``).
     """
 
     servo: Mapping[str, float]
@@ -69,6 +73,7 @@ class Context:
     n_s: int
     vehicle: Mapping[str, Any]
     mission: Mapping[str, Any]
+    wing_params: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
 
     @property
     def bounds(self) -> TrimBounds:
@@ -82,15 +87,27 @@ class Context:
     def K2(self) -> float:
         return float(self.battery["K2"])
 
+    def wing_identified(self, name: str) -> bool:
+        """Whether wing ``name`` carries identified parameters (else its config values)."""
+        return name in self.wing_params
+
     def wing(self, name: str, stiffness_factor: float = 1.0) -> Wing:
         w = wing_from_config(name, dict(self.vehicle))
+        p = self.wing_params.get(name, {})
+        w = dataclasses.replace(w, GJ_Nm2=float(p.get("GJ_Nm2", w.GJ_Nm2)),
+                                EI_root_Nm2=float(p.get("EI_Nm2", w.EI_root_Nm2)))
         if stiffness_factor != 1.0:
             w = dataclasses.replace(w, EI_root_Nm2=w.EI_root_Nm2 * stiffness_factor)
         return w
 
-    def cycle_options(self, **overrides) -> dict:
+    def cycle_options(self, wing: str | None = None, **overrides) -> dict:
+        """Cycle-solver options; with ``wing``, its identified stall lag ``gk_k2``."""
         ov = {**dict(self.mission.get("cycle_overrides", {})), **overrides}
-        return cycle_options_from_config(dict(self.vehicle), **ov)
+        opt = cycle_options_from_config(dict(self.vehicle), **ov)
+        k2 = self.wing_params.get(wing, {}).get("gk_k2") if wing is not None else None
+        if k2 is not None:
+            opt["aero"] = {**opt["aero"], "gk_k2": float(k2)}
+        return opt
 
     def weight_N(self, wing_name: str, capacity_mAh: float) -> float:
         """Vehicle weight with the wing and the modelled battery. [N]"""
@@ -129,7 +146,7 @@ class Context:
 
 def make_result_solver(ctx: Context, wing: Wing, **option_overrides):
     """``solve(point, voltage_V) -> CycleResult`` with the fitted servo and geartrain."""
-    opt = ctx.cycle_options(**option_overrides)
+    opt = ctx.cycle_options(wing.name, **option_overrides)
 
     def solve(point: Mapping[str, float], voltage_V: float):
         # a diverging cycle overflows inside the strip model; it comes back non-finite or
@@ -228,8 +245,9 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
            if checked.any() else float("nan"),
            "verify_max_current_rel": float(np.max(np.abs(np.asarray(
                h["verify_current_rel"])[checked]))) if checked.any() else float("nan")}
+    basis = "identified" if ctx.wing_identified(wing_name) else "wing_not_identified"
     return {"wing": wing_name, "capacity_mAh": int(capacity_mAh), "objective": objective,
-            **res.summary(weight), "first_grounded_s": res.first_grounded_s,
+            "wing_basis": basis, **res.summary(weight), "first_grounded_s": res.first_grounded_s,
             "end_reason": res.end_reason, "n_steps": res.n_steps,
             "n_evaluations": res.n_evaluations, "cycle_solves": getattr(evaluator, "n_solves", None),
             "wall_time_s": res.wall_time_s, "initial_trim": res.initial_trim, **ver,
@@ -337,7 +355,7 @@ def bending_cases(ctx: Context, evaluator, wing_name: str, capacity_mAh: float, 
     for f in factors:
         with np.errstate(all="ignore"):
             r = solve_cycle(CycleInput(voltage_V=v, **point), ctx.wing(wing_name, f), dict(ctx.servo),
-                            dict(ctx.geartrain), ctx.cycle_options(structure="fd"))
+                            dict(ctx.geartrain), ctx.cycle_options(wing_name, structure="fd"))
         out.append({"stiffness_factor": float(f), "point": point, "voltage_V": v,
                     "lift_N": r.lift_N, "strouhal": r.strouhal, "feasible": r.feasible,
                     "converged": r.converged,
