@@ -35,14 +35,19 @@ KINDS = ("dynamometer", "geartrain_sweep", "driveline_sweep", "discharge", "flig
 def _sources() -> dict[str, list[tuple[Path, Path | None]]]:
     out: dict[str, list[tuple[Path, Path | None]]] = {}
     for kind in KINDS:
-        logs = sorted(p for p in (REPO / "raw_data" / kind).iterdir()
-                      if p.suffix in (".csv", ".tlog", ".bin", ".BIN", ".mcap"))
-        out[kind] = [(p, p.with_suffix(".yaml") if p.with_suffix(".yaml").is_file() else None) for p in logs]
+        logs = sorted(
+            p
+            for p in (REPO / "raw_data" / kind).iterdir()
+            if p.suffix in (".csv", ".tlog", ".bin", ".BIN", ".mcap")
+        )
+        out[kind] = [
+            (p, p.with_suffix(".yaml") if p.with_suffix(".yaml").is_file() else None) for p in logs
+        ]
     return out
 
 
 def make_project(root: Path, n_logs: int, defective: float = 0.05) -> Path:
-    """A project under ``root`` with ``n_logs`` logs (copies of the shipped ones), some defective."""
+    """A project under ``root`` with ``n_logs`` logs (copies of the shipped ones), some bad."""
     proj = root / f"lab{n_logs}"
     proj.mkdir(parents=True)
     shutil.copy(REPO / "Snakefile", proj / "Snakefile")
@@ -81,10 +86,12 @@ CPU = {"last": 0.0}
 
 
 def _snakemake(proj: Path, *args: str) -> tuple[float, subprocess.CompletedProcess]:
-    """Run snakemake; returns its wall time [s] (its CPU time, user + system, in ``CPU["last"]``)."""
+    """Run snakemake; return its wall time [s] (CPU time, user + system, in ``CPU["last"]``)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    res = subprocess.run([SNAKEMAKE, "--cores", "2", *args], cwd=proj, capture_output=True, text=True)
+    res = subprocess.run(
+        [SNAKEMAKE, "--cores", "2", *args], cwd=proj, capture_output=True, text=True
+    )
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     CPU["last"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -97,7 +104,7 @@ def mark_done(proj: Path) -> None:
     _, res = _snakemake(proj, "--summary")
     lines = res.stdout.splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("output_file"))
-    for line in lines[start + 1:]:
+    for line in lines[start + 1 :]:
         fields = line.split("\t")
         if len(fields) < 5 or fields[4] != "missing":
             continue
@@ -116,7 +123,9 @@ def _jobs(res: subprocess.CompletedProcess) -> int:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--sizes", type=int, nargs="+", default=[20, 320, 500])
     ap.add_argument("--noop", action="store_true", help="also time a dry run with nothing to do")
     ap.add_argument("--run", action="store_true", help="also run the workflow end to end (long)")
@@ -124,9 +133,15 @@ def main() -> None:
     args = ap.parse_args()
     root = Path(tempfile.mkdtemp(prefix="fwav-scale-"))
     try:
-        print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs (wall time grows with it; "
-              "CPU time is the cost of the run itself)")
-        print(f"{'logs':>6} {'wall s':>8} {'CPU s':>7} {'jobs':>6}  (snakemake -n: parse + DAG + job list)")
+        print(
+            f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs "
+            "(wall time grows with it; "
+            "CPU time is the cost of the run itself)"
+        )
+        print(
+            f"{'logs':>6} {'wall s':>8} {'CPU s':>7} {'jobs':>6}"
+            "  (snakemake -n: parse + DAG + job list)"
+        )
         for n in args.sizes:
             proj = make_project(root, n)
             dt, res = _snakemake(proj, "-n", "--quiet", "rules")
@@ -139,8 +154,10 @@ def main() -> None:
             if args.noop:
                 mark_done(proj)
                 dt2, res2 = _snakemake(proj, "-n", "--quiet", "rules")
-                print(f"{n:>6} {dt2:>8.2f} {CPU['last']:>7.2f} {'-':>6}  (nothing to do; "
-                      f"exit {res2.returncode})")
+                print(
+                    f"{n:>6} {dt2:>8.2f} {CPU['last']:>7.2f} {'-':>6}  (nothing to do; "
+                    f"exit {res2.returncode})"
+                )
             if args.run:
                 for p in (proj / "results", proj / "reports"):
                     shutil.rmtree(p, ignore_errors=True)
@@ -148,8 +165,10 @@ def main() -> None:
                 dt3, res3 = _snakemake(proj, "--keep-going")
                 peak = max(before, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024
                 done = len(re.findall(r"^Finished job", res3.stdout + res3.stderr, re.M))
-                print(f"{n:>6} full run: {dt3:.1f} s wall, exit {res3.returncode}, {done} jobs, "
-                      f"{done / dt3:.2f} jobs/s, peak RSS of one process {peak:.0f} MiB")
+                print(
+                    f"{n:>6} full run: {dt3:.1f} s wall, exit {res3.returncode}, {done} jobs, "
+                    f"{done / dt3:.2f} jobs/s, peak RSS of one process {peak:.0f} MiB"
+                )
     finally:
         if args.keep:
             print(f"projects kept in {root}")

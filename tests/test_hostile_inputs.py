@@ -44,8 +44,9 @@ def _discharge(folder: Path, name: str = "log", rng=None, sidecar: str | None = 
 
 def _ingest(tmp_path: Path, log: Path, kind: str = "discharge", limits=None) -> dict:
     out = tmp_path / "out"
-    return ing.ingest_log(str(log), kind, "x", {}, str(out / "t.parquet"), str(out / "q.json"),
-                          limits=limits)
+    return ing.ingest_log(
+        str(log), kind, "x", {}, str(out / "t.parquet"), str(out / "q.json"), limits=limits
+    )
 
 
 def _codes(record: dict) -> list[str]:
@@ -53,14 +54,21 @@ def _codes(record: dict) -> list[str]:
 
 
 # ------------------------------------------------------------------------------------- run ids
-@pytest.mark.parametrize("name", [
-    "电池放电试验数据二〇二六年十二月十七日第一回目.csv",   # sanitises to 24 underscores
-    "a" * 240 + ".csv",                                  # one repeated letter
-    "x" * 120 + "y.csv",                                 # too long
-    "fz_wildcard_{run_id}.csv",                          # braces
-    "-leading dash.csv", "it's \"quoted\".csv", "tab\there.csv", "new\nline.csv",
-    "rtl\u202eexe.csv", "ab.csv",
-])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "电池放电试验数据二〇二六年十二月十七日第一回目.csv",  # sanitises to 24 underscores
+        "a" * 240 + ".csv",  # one repeated letter
+        "x" * 120 + "y.csv",  # too long
+        "fz_wildcard_{run_id}.csv",  # braces
+        "-leading dash.csv",
+        'it\'s "quoted".csv',
+        "tab\there.csv",
+        "new\nline.csv",
+        "rtl\u202eexe.csv",
+        "ab.csv",
+    ],
+)
 def test_every_name_gets_a_safe_unique_run_id(tmp_path, name):
     raw = tmp_path / "raw_data"
     folder = raw / "discharge"
@@ -74,11 +82,11 @@ def test_every_name_gets_a_safe_unique_run_id(tmp_path, name):
 
 
 def test_run_id_rule_of_the_contract():
-    assert sanitize_id("pack a (4 Hz)") == "pack_a__4_Hz_"           # unchanged when readable
+    assert sanitize_id("pack a (4 Hz)") == "pack_a__4_Hz_"  # unchanged when readable
     long = sanitize_id("电" * 24, "电" * 24 + ".csv")
     assert long.startswith("_" * 24 + "_") and re.fullmatch(r"_{25}[0-9a-f]{8}", long)
     assert sanitize_id("a" * 240) == "a" * 40 + "_" + sanitize_id("a" * 240)[-8:]
-    assert sanitize_id("ab") != sanitize_id("ab_")                     # the hash of the full name
+    assert sanitize_id("ab") != sanitize_id("ab_")  # the hash of the full name
     assert sanitize_id("x" * 81).startswith("x" * 40 + "_") and len(sanitize_id("x" * 81)) == 49
 
 
@@ -92,7 +100,7 @@ def _bad_sidecars() -> dict[str, str]:
         "deep_map": "kind: discharge\nnotes: " + "{a: " * 5000 + "1" + "}" * 5000 + "\n",
         "billion_laughs": "kind: discharge\n" + laughs,
         "recursive_alias": "kind: discharge\nnotes: &x {a: *x}\n",
-        "huge_notes": "kind: discharge\nnotes: \"" + "x" * (20 << 20) + "\"\n",
+        "huge_notes": 'kind: discharge\nnotes: "' + "x" * (20 << 20) + '"\n',
         "python_tag": "kind: !!python/object/apply:os.system [echo hi]\n",
         "not_utf8": "kind: discharge\nnotes: caf\xe9\n",
     }
@@ -115,14 +123,22 @@ def test_discovery_survives_any_sidecar_and_ingest_rejects_it(tmp_path, case):
     with pytest.raises(LogRejected) as exc:
         load_sidecar(log, "discharge", {})
     code = exc.value.problems[0].code
-    expected = {"deep_list": "yaml_too_deep", "deep_map": "yaml_too_deep",
-                "billion_laughs": "yaml_alias_limit", "recursive_alias": "yaml_alias_limit",
-                "huge_notes": "sidecar_too_large", "python_tag": "yaml_syntax",
-                "not_utf8": "sidecar_unreadable"}[case]
+    expected = {
+        "deep_list": "yaml_too_deep",
+        "deep_map": "yaml_too_deep",
+        "billion_laughs": "yaml_alias_limit",
+        "recursive_alias": "yaml_alias_limit",
+        "huge_notes": "sidecar_too_large",
+        "python_tag": "yaml_syntax",
+        "not_utf8": "sidecar_unreadable",
+    }[case]
     assert code == expected, exc.value.problems
     message = exc.value.problems[0].message
-    limit = {"yaml_too_deep": str(MAX_YAML_DEPTH), "yaml_alias_limit": str(MAX_YAML_NODES),
-             "sidecar_too_large": str(MAX_SIDECAR_BYTES // 1024)}.get(code)
+    limit = {
+        "yaml_too_deep": str(MAX_YAML_DEPTH),
+        "yaml_alias_limit": str(MAX_YAML_NODES),
+        "sidecar_too_large": str(MAX_SIDECAR_BYTES // 1024),
+    }.get(code)
     if limit:
         assert limit in message and "limit" in message
     assert "lol" not in message and "xxxx" not in message
@@ -145,9 +161,22 @@ def _rows(n=300, bad: dict[int, str] | None = None, extra: str = "") -> str:
     return "\n".join(lines) + "\n"
 
 
-@pytest.mark.parametrize("token,ok", [("nan", True), ("NaN", True), ("inf", True), ("-inf", True),
-                                      ("", True), ("n/a", False), ("NA", False), ("-", False),
-                                      ("ERR", False), ("null", False), ("#N/A", False)])
+@pytest.mark.parametrize(
+    "token,ok",
+    [
+        ("nan", True),
+        ("NaN", True),
+        ("inf", True),
+        ("-inf", True),
+        ("", True),
+        ("n/a", False),
+        ("NA", False),
+        ("-", False),
+        ("ERR", False),
+        ("null", False),
+        ("#N/A", False),
+    ],
+)
 def test_only_the_contract_tokens_are_non_finite(tmp_path, token, ok):
     log = _csv_case(tmp_path, _rows(bad={100: f"10.0,{token},0.5"}))
     if ok:
@@ -157,13 +186,17 @@ def test_only_the_contract_tokens_are_non_finite(tmp_path, token, ok):
     with pytest.raises(LogRejected) as exc:
         ingest(log, "discharge")
     p = exc.value.problems[-1]
-    assert p.code == "text_in_numeric" and p.where["line"] == 102 and p.where["column"] == "voltage_V"
+    assert (
+        p.code == "text_in_numeric" and p.where["line"] == 102 and p.where["column"] == "voltage_V"
+    )
     assert "line 102" in p.message and "voltage_V" in p.message
     if token:
         assert repr(token) not in p.message  # the cell is described, not quoted
 
 
-@pytest.mark.parametrize("header", ["time_s,voltage_V,voltage_V,current_A", "time_s,voltage_V,current_A,x,x"])
+@pytest.mark.parametrize(
+    "header", ["time_s,voltage_V,voltage_V,current_A", "time_s,voltage_V,current_A,x,x"]
+)
 def test_duplicated_column_header_is_rejected(tmp_path, header):
     n = header.count(",") + 1
     body = header + "\n" + "\n".join(",".join(["1"] * n) for _ in range(50)) + "\n"
@@ -195,7 +228,9 @@ def test_a_30_MB_single_line_is_line_too_long(tmp_path):
         fh.write("time_s," + "9" * (30 << 20))
     with pytest.raises(LogRejected) as exc:
         ingest(log, "discharge")
-    assert exc.value.problems[-1].code == "line_too_long" and exc.value.problems[-1].where["line"] == 1
+    assert (
+        exc.value.problems[-1].code == "line_too_long" and exc.value.problems[-1].where["line"] == 1
+    )
 
 
 def test_a_long_line_after_the_header_is_line_too_long(tmp_path):
@@ -228,7 +263,7 @@ def test_integers_must_be_integers(tmp_path, value):
 
 def test_non_physical_magnitudes_are_rejected_by_the_configured_ranges(tmp_path, rng):
     cols = discharge_columns(rng, 2000, 100.0)
-    cols["voltage_V"][::50] = 1e308              # 2 % of the column
+    cols["voltage_V"][::50] = 1e308  # 2 % of the column
     log = write_csv(tmp_path / "raw_data" / "discharge" / "log.csv", cols)
     write_yaml(log.with_suffix(".yaml"), DISCHARGE_META)
     rec = _ingest(tmp_path, log, limits=_qc_config())
@@ -257,7 +292,10 @@ def test_a_log_too_short_for_its_kind_is_rejected_at_ingest(tmp_path):
     (folder / "short.yaml").write_text(SIDE)
     rec = _ingest(tmp_path, log, limits=_qc_config())
     assert _codes(rec) == ["too_short"]
-    assert "5 samples" in rec["problems"][-1]["message"] and "4 s of data" in rec["problems"][-1]["message"]
+    assert (
+        "5 samples" in rec["problems"][-1]["message"]
+        and "4 s of data" in rec["problems"][-1]["message"]
+    )
 
 
 def test_a_one_sample_flight_table_is_too_short():
@@ -300,7 +338,9 @@ def test_links_out_of_raw_data_are_rejected_without_reading(tmp_path):
     entries = {e.run_id: e for e in discover(raw)}
     for rid in ("linked", "system"):
         assert entries[rid].status == "rejected" and "outside raw_data/" in entries[rid].reason
-    assert entries["side_secret"].status == "rejected" and "sidecar" in entries["side_secret"].reason
+    assert (
+        entries["side_secret"].status == "rejected" and "sidecar" in entries["side_secret"].reason
+    )
     assert entries["inside_link"].status == "log" and entries["inside"].status == "log"
     inv = tmp_path / "inventory.tsv"
     ing.write_inventory(entries.values(), [], tmp_path, str(inv))
@@ -327,8 +367,15 @@ def test_every_entry_of_a_kind_folder_gets_an_inventory_row(tmp_path):
     (folder / "null.csv").symlink_to("/dev/null")
     (folder / ".hidden.csv").write_text("skipped silently")
     entries = {e.path.rsplit("/", 1)[-1]: e for e in discover(raw)}
-    assert set(entries) == {"good.csv", "pipe.csv", "x.csv", "dangling.csv", "loop1.csv", "loop2.csv",
-                            "null.csv"}
+    assert set(entries) == {
+        "good.csv",
+        "pipe.csv",
+        "x.csv",
+        "dangling.csv",
+        "loop1.csv",
+        "loop2.csv",
+        "null.csv",
+    }
     assert entries["good.csv"].status == "log"
     assert "FIFO" in entries["pipe.csv"].reason and entries["pipe.csv"].status == "ignored"
     assert "folder" in entries["x.csv"].reason and entries["x.csv"].status == "ignored"
@@ -336,7 +383,7 @@ def test_every_entry_of_a_kind_folder_gets_an_inventory_row(tmp_path):
     assert "loop" in entries["loop1.csv"].reason and "loop" in entries["loop2.csv"].reason
     assert entries["null.csv"].status == "rejected"  # /dev/null is outside raw_data/
     inv = tmp_path / "inventory.tsv"
-    ing.write_inventory(entries.values(), [], tmp_path, str(inv))   # must not open the FIFO
+    ing.write_inventory(entries.values(), [], tmp_path, str(inv))  # must not open the FIFO
     assert len(ing.read_inventory(inv)) == 7
 
 
@@ -394,7 +441,7 @@ def test_reasons_name_the_file_as_typed_escaped(tmp_path):
 def test_moving_mean_keeps_the_length_of_a_signal_shorter_than_its_window():
     y = np.array([1.0, 2.0, 3.0, 4.0])
     out = moving_mean(y, 20)
-    assert out.shape == y.shape and np.all(np.isnan(out))     # the window never holds half its span
+    assert out.shape == y.shape and np.all(np.isnan(out))  # the window never holds half its span
     np.testing.assert_allclose(moving_mean(np.arange(50.0), 5)[2:-2], np.arange(2.0, 48.0))
 
 
@@ -407,14 +454,23 @@ def test_steady_segments_of_a_0_14_s_stub_do_not_crash():
 
 
 # ------------------------------------------------------------- downstream failures are confined
-def test_a_failing_flight_analysis_writes_a_failed_result_that_the_report_lists(tmp_path, monkeypatch):
+def test_a_failing_flight_analysis_writes_a_failed_result_that_the_report_lists(
+    tmp_path, monkeypatch
+):
     from fwav_ident.pipeline import flight as fl
     from fwav_ident.report.context import downstream_failures
 
     table = pd.DataFrame({"time_s": np.arange(0.0, 10.0, 0.1), "signal": "voltage_V", "value": 7.4})
     table.to_parquet(tmp_path / "t.parquet")
-    (tmp_path / "q.json").write_text(json.dumps({"run_id": "f1_tlog", "status": "accepted",
-                                                  "metadata": {"vehicle": {"wing": "C", "mass_kg": 0.4}}}))
+    (tmp_path / "q.json").write_text(
+        json.dumps(
+            {
+                "run_id": "f1_tlog",
+                "status": "accepted",
+                "metadata": {"vehicle": {"wing": "C", "mass_kg": 0.4}},
+            }
+        )
+    )
 
     def broken(*args, **kwargs):
         raise ValueError("operands could not be broadcast together with shapes (4,) (20,) (4,)")
@@ -439,8 +495,9 @@ def test_a_crashing_fit_writes_a_failed_parameter_file_that_the_report_lists(tmp
     folder = tmp_path / "raw_data" / "discharge"
     folder.mkdir(parents=True)
     log = _discharge(folder)
-    rec = ing.ingest_log(str(log), "discharge", "log", {}, str(tmp_path / "t.parquet"),
-                         str(tmp_path / "q.json"))
+    rec = ing.ingest_log(
+        str(log), "discharge", "log", {}, str(tmp_path / "t.parquet"), str(tmp_path / "q.json")
+    )
     assert rec["status"] == "accepted"
 
     def broken(runs, options):
@@ -448,11 +505,16 @@ def test_a_crashing_fit_writes_a_failed_parameter_file_that_the_report_lists(tmp
 
     monkeypatch.setattr(fit_mod, "fitter", lambda model: broken)
     out = tmp_path / "runs" / "log.json"
-    d = fit_mod.fit_run("battery", str(tmp_path / "q.json"), str(tmp_path / "t.parquet"),
-                        {"fit": {}}, str(out))
+    d = fit_mod.fit_run(
+        "battery", str(tmp_path / "q.json"), str(tmp_path / "t.parquet"), {"fit": {}}, str(out)
+    )
     assert d["statistics"]["success"] is False and d["flags"][0]["code"] == "stage_failed"
     listed = downstream_failures([], [out])
-    assert listed and listed[0]["stage"] == "fit battery" and "ZeroDivisionError" in listed[0]["reason"]
+    assert (
+        listed
+        and listed[0]["stage"] == "fit battery"
+        and "ZeroDivisionError" in listed[0]["reason"]
+    )
 
 
 @pytest.mark.slow
@@ -462,9 +524,15 @@ def test_every_shipped_log_passes_the_configured_limits(tmp_path):
     entries = [e for e in discover(REPO / "raw_data", root=REPO) if e.is_log]
     assert len(entries) >= 20
     for e in entries:
-        rec = ing.ingest_log(str(REPO / e.path), e.kind, e.run_id, (cfg["defaults"] or {}).get(e.kind),
-                             str(tmp_path / f"{e.run_id}.parquet"), str(tmp_path / f"{e.run_id}.json"),
-                             limits=cfg["qc"])
+        rec = ing.ingest_log(
+            str(REPO / e.path),
+            e.kind,
+            e.run_id,
+            (cfg["defaults"] or {}).get(e.kind),
+            str(tmp_path / f"{e.run_id}.parquet"),
+            str(tmp_path / f"{e.run_id}.json"),
+            limits=cfg["qc"],
+        )
         assert rec["status"] == "accepted", (e.path, rec["problems"])
 
 
@@ -476,7 +544,11 @@ def test_a_file_name_that_is_not_utf8_is_rejected_and_shown_escaped(tmp_path):
     _discharge(folder, "good")
     entries = {e.run_id: e for e in discover(tmp_path / "raw_data")}
     bad = next(e for e in entries.values() if e.run_id != "good")
-    assert bad.status == "rejected" and "not UTF-8" in bad.reason and bad.path.endswith("bad\\xffname.csv")
+    assert (
+        bad.status == "rejected"
+        and "not UTF-8" in bad.reason
+        and bad.path.endswith("bad\\xffname.csv")
+    )
     inv = tmp_path / "inventory.tsv"
     ing.write_inventory(entries.values(), [], tmp_path, str(inv))
     assert len(ing.read_inventory(inv)) == 2

@@ -1,4 +1,4 @@
-"""The ``wing_bench`` log kind end to end: sidecar example, discovery, grouping, ingest, inventory."""
+"""The ``wing_bench`` log kind end to end: sidecar, discovery, grouping, ingest, inventory."""
 
 from __future__ import annotations
 
@@ -36,8 +36,17 @@ def test_contract_example_validates(tmp_path):
 
 
 def test_canonical_columns_of_the_kind():
-    assert columns_for_kind("wing_bench") == ["time_s", "lift_N", "thrust_N", "angle_rad", "encoder_count",
-                                              "voltage_V", "current_A", "airspeed_m_s", "drive_frequency_Hz"]
+    assert columns_for_kind("wing_bench") == [
+        "time_s",
+        "lift_N",
+        "thrust_N",
+        "angle_rad",
+        "encoder_count",
+        "voltage_V",
+        "current_A",
+        "airspeed_m_s",
+        "drive_frequency_Hz",
+    ]
     assert CANONICAL_UNITS["lift_N"] == CANONICAL_UNITS["thrust_N"] == "N"
     assert CANONICAL_UNITS["airspeed_m_s"] == "m/s"
     assert group_key_of("wing") == ("wing_bench", "wing.name")
@@ -80,13 +89,19 @@ def test_ingest_writes_table_record_and_inventory_row(tmp_path, rng):
             assert rec["status"] == "accepted", rec["problems"]
             qcs.append(str(qc))
     rec = json.loads((tmp_path / "results/qc/wing_bench/wingC_5ms.json").read_text())
-    assert rec["kind"] == "wing_bench" and [round(d["frequency_Hz"]) for d in rec["dwells"]] == [4, 3]
+    assert rec["kind"] == "wing_bench" and [round(d["frequency_Hz"]) for d in rec["dwells"]] == [
+        4,
+        3,
+    ]
     assert rec["metadata"]["stand"]["mount_angle_rad"] == 0.35
     table = pd.read_parquet(tmp_path / "results/ingest/wing_bench/wingC_5ms.parquet")
     assert list(table.columns) == ["time_s", "lift_N", "thrust_N", "angle_rad"]
     inv = ing.write_inventory(entries, qcs, tmp_path, str(tmp_path / "inventory.tsv"))
     rows = inv.set_index("run_id")
-    assert rows.loc["wingC_5ms", "kind"] == "wing_bench" and rows.loc["wingC_5ms", "status"] == "accepted"
+    assert (
+        rows.loc["wingC_5ms", "kind"] == "wing_bench"
+        and rows.loc["wingC_5ms", "status"] == "accepted"
+    )
     assert rows.loc["wingC_5ms", "reason"] == ""
     assert rows.loc["README.txt", "status"] == "ignored"
 
@@ -94,12 +109,14 @@ def test_ingest_writes_table_record_and_inventory_row(tmp_path, rng):
 def test_a_rejected_wing_bench_log_keeps_its_columns_and_says_why_in_the_inventory(tmp_path, rng):
     raw = tmp_path / "raw_data" / "wing_bench"
     cols, _ = wing_bench_columns(rng)
-    cols["angle_rad"] = cols["angle_rad"] * 0.0          # the wing never moved
+    cols["angle_rad"] = cols["angle_rad"] * 0.0  # the wing never moved
     write_yaml(raw / "stuck.yaml", META)
     write_csv(raw / "stuck.csv", cols)
     entries = discover(tmp_path / "raw_data", root=tmp_path)
     qc = tmp_path / "qc.json"
-    rec = ing.ingest_log(str(raw / "stuck.csv"), "wing_bench", "stuck", {}, str(tmp_path / "t.parquet"), str(qc))
+    rec = ing.ingest_log(
+        str(raw / "stuck.csv"), "wing_bench", "stuck", {}, str(tmp_path / "t.parquet"), str(qc)
+    )
     assert rec["status"] == "rejected" and rec["dwells"] == []
     assert list(pd.read_parquet(tmp_path / "t.parquet").columns) == columns_for_kind("wing_bench")
     inv = ing.write_inventory(entries, [str(qc)], tmp_path, str(tmp_path / "inventory.tsv"))
@@ -109,27 +126,47 @@ def test_a_rejected_wing_bench_log_keeps_its_columns_and_says_why_in_the_invento
 
 @pytest.mark.parametrize("kind", ["dynamometer", "discharge"])
 def test_other_kinds_do_not_accept_wing_columns(tmp_path, kind):
-    write_yaml(tmp_path / "x.yaml", {"kind": kind, "servo": {"model": "s"},
-                                     "battery": {"type": "t", "cells_series": 2, "capacity_mAh": 1},
-                                     "columns": {"lift": {"name": "Fz"}}})
+    write_yaml(
+        tmp_path / "x.yaml",
+        {
+            "kind": kind,
+            "servo": {"model": "s"},
+            "battery": {"type": "t", "cells_series": 2, "capacity_mAh": 1},
+            "columns": {"lift": {"name": "Fz"}},
+        },
+    )
     from fwav_ident.exceptions import LogRejected
 
     with pytest.raises(LogRejected) as exc:
         load_sidecar(tmp_path / "x.csv", kind, {})
-    assert any(p.code == "unknown_key" and p.where["key"] == "columns.lift" for p in exc.value.problems)
+    assert any(
+        p.code == "unknown_key" and p.where["key"] == "columns.lift" for p in exc.value.problems
+    )
 
 
-@pytest.mark.parametrize(("unit", "factor"), [("mN", 1e-3), ("gf", 9.80665e-3), ("lbf", 4.4482216152605),
-                                              ("kgf", 9.80665)])
+@pytest.mark.parametrize(
+    ("unit", "factor"),
+    [("mN", 1e-3), ("gf", 9.80665e-3), ("lbf", 4.4482216152605), ("kgf", 9.80665)],
+)
 def test_force_units_convert_to_newton(tmp_path, rng, unit, factor):
     from fwav_ident.io.csvlog import read_csv_log
 
     cols, _ = wing_bench_columns(rng)
-    raw = {**cols, "Fz": cols["lift_N"] / factor, "Fx": cols["thrust_N"] / factor,
-           "U": cols["time_s"] * 0 + 18.0}
+    raw = {
+        **cols,
+        "Fz": cols["lift_N"] / factor,
+        "Fx": cols["thrust_N"] / factor,
+        "U": cols["time_s"] * 0 + 18.0,
+    }
     del raw["lift_N"], raw["thrust_N"]
-    meta = {**META, "columns": {"lift": {"name": "Fz", "unit": unit}, "thrust": {"name": "Fx", "unit": unit},
-                                "airspeed": {"name": "U", "unit": "km/h"}}}
+    meta = {
+        **META,
+        "columns": {
+            "lift": {"name": "Fz", "unit": unit},
+            "thrust": {"name": "Fx", "unit": unit},
+            "airspeed": {"name": "U", "unit": "km/h"},
+        },
+    }
     write_yaml(tmp_path / "x.yaml", meta)
     write_csv(tmp_path / "x.csv", raw)
     meta, _, _ = load_sidecar(tmp_path / "x.csv", "wing_bench", {})

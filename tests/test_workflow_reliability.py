@@ -70,18 +70,32 @@ def _reduced_project(tmp_path: Path) -> Path:
     (raw / "flight").mkdir(parents=True)
     side = "kind: discharge\nbattery: {type: hostile-pack, cells_series: 2, capacity_mAh: 370}\n"
     # hostile names and sidecars that used to stop the DAG build (each rejected on its own)
-    for name in ("fz_wildcard_{run_id}", "电池放电试验数据二〇二六年十二月十七日第一回目", "q" * 240,
-                 "rtl\u202eexe", "tab\tname"):
-        (raw / "discharge" / f"{name}.csv").write_text("time_s,voltage_V,current_A\n0,8,n/a\n1,8,1\n")
+    for name in (
+        "fz_wildcard_{run_id}",
+        "电池放电试验数据二〇二六年十二月十七日第一回目",
+        "q" * 240,
+        "rtl\u202eexe",
+        "tab\tname",
+    ):
+        (raw / "discharge" / f"{name}.csv").write_text(
+            "time_s,voltage_V,current_A\n0,8,n/a\n1,8,1\n"
+        )
         (raw / "discharge" / f"{name}.yaml").write_text(side)
     (raw / "discharge" / "deep.csv").write_text("time_s,voltage_V,current_A\n0,8,1\n1,8,1\n")
-    (raw / "discharge" / "deep.yaml").write_text("kind: discharge\nnotes: " + "[" * 20000 + "]" * 20000)
+    (raw / "discharge" / "deep.yaml").write_text(
+        "kind: discharge\nnotes: " + "[" * 20000 + "]" * 20000
+    )
     return proj
 
 
 def _run(proj: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([SNAKEMAKE, "--cores", "2", "--keep-going", *args], cwd=proj,
-                          capture_output=True, text=True, timeout=1500)
+    return subprocess.run(
+        [SNAKEMAKE, "--cores", "2", "--keep-going", *args],
+        cwd=proj,
+        capture_output=True,
+        text=True,
+        timeout=1500,
+    )
 
 
 def test_a_stub_flight_log_and_hostile_names_do_not_stop_the_run(tmp_path):
@@ -95,7 +109,7 @@ def test_a_stub_flight_log_and_hostile_names_do_not_stop_the_run(tmp_path):
     os.utime(report, (1.0e9, 1.0e9))
     res = _run(proj)
     assert res.returncode == 0, res.stderr[-4000:]
-    assert report.stat().st_mtime > 1.0e9 + 1          # the report was rebuilt
+    assert report.stat().st_mtime > 1.0e9 + 1  # the report was rebuilt
     html = report.read_text()
     assert "stub_tlog" in html and "\u202e" not in html and "stale" not in html
     rows = {r["path"]: r for r in read_inventory(proj / "results" / "qc" / "inventory.tsv")}
@@ -104,7 +118,11 @@ def test_a_stub_flight_log_and_hostile_names_do_not_stop_the_run(tmp_path):
     assert "not a number" in rows["raw_data/discharge/rtl\u202eexe.csv"]["reason"]
     assert "depth limit" in rows["raw_data/discharge/deep.csv"]["reason"]
     stub = rows["raw_data/flight/stub.tlog"]
-    assert stub["run_id"] == "stub_tlog" and stub["status"] == "rejected" and "too short" in stub["reason"]
+    assert (
+        stub["run_id"] == "stub_tlog"
+        and stub["status"] == "rejected"
+        and "too short" in stub["reason"]
+    )
     assert (proj / "results" / "flight" / "stub_tlog.json").is_file()
 
 
@@ -128,12 +146,12 @@ def _mark_done(proj: Path) -> None:
     assert res.returncode == 0, res.stderr[-3000:]
     lines = res.stdout.splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("output_file"))
-    for line in lines[start + 1:]:
+    for line in lines[start + 1 :]:
         fields = line.split("\t")
         if len(fields) < 5 or fields[4] != "missing":
             continue
         out = proj / fields[0]
-        if fields[2] == "fit_figures":            # a directory() output
+        if fields[2] == "fit_figures":  # a directory() output
             out.mkdir(parents=True, exist_ok=True)
         else:
             out.parent.mkdir(parents=True, exist_ok=True)

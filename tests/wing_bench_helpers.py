@@ -25,14 +25,28 @@ class DwellSpec:
 
 DWELLS = (DwellSpec(4.0, 0.40, 6.0), DwellSpec(3.0, 0.30, 6.0))
 
-META = {"kind": "wing_bench", "wing": {"name": "C"}, "servo": {"model": "futaba-s9352hv"},
-        "stand": {"airspeed_m_s": 5.0, "mount_angle_rad": 0.35, "load_cell": "ATI Nano17", "tare": "rests"},
-        "excitation": {"dwell_s": 6}}
+META = {
+    "kind": "wing_bench",
+    "wing": {"name": "C"},
+    "servo": {"model": "futaba-s9352hv"},
+    "stand": {
+        "airspeed_m_s": 5.0,
+        "mount_angle_rad": 0.35,
+        "load_cell": "ATI Nano17",
+        "tare": "rests",
+    },
+    "excitation": {"dwell_s": 6},
+}
 
 
-def wing_bench_columns(rng: np.random.Generator, dwells=DWELLS, rest_s: float = REST_S,
-                       rate_hz: float = RATE_HZ, angle_noise_rad: float = 1e-3,
-                       force_noise_N: float = 5e-3) -> tuple[dict[str, np.ndarray], list[tuple[float, float]]]:
+def wing_bench_columns(
+    rng: np.random.Generator,
+    dwells=DWELLS,
+    rest_s: float = REST_S,
+    rate_hz: float = RATE_HZ,
+    angle_noise_rad: float = 1e-3,
+    force_noise_N: float = 5e-3,
+) -> tuple[dict[str, np.ndarray], list[tuple[float, float]]]:
     """Canonical columns ``time_s, lift_N, thrust_N, angle_rad`` and the flapping spans [s].
 
     Each dwell is ``angle = A sin(2 pi f (t - t0))`` for whole cycles, with ``rest_s`` of the wing
@@ -53,7 +67,7 @@ def wing_bench_columns(rng: np.random.Generator, dwells=DWELLS, rest_s: float = 
         flapping[m] = 1.0
         spans.append((t0, t0 + d.duration_s))
         t0 += d.duration_s + rest_s
-    zero = 0.05 + 0.002 * t                                   # load-cell offset and drift [N]
+    zero = 0.05 + 0.002 * t  # load-cell offset and drift [N]
     lift = zero + flapping * 0.30 + 0.20 * ripple + rng.normal(0.0, force_noise_N, t.size)
     thrust = -0.5 * zero + flapping * 0.04 + 0.05 * ripple + rng.normal(0.0, force_noise_N, t.size)
     angle = angle + rng.normal(0.0, angle_noise_rad, t.size)

@@ -1,4 +1,6 @@
-"""Ingest QC of wing-bench logs: airspeed source, dwells and rests (docs/data-contract.md section 6).
+"""Ingest QC of wing-bench logs: airspeed source, dwells and rests.
+
+See docs/data-contract.md section 6.
 
 A ``wing_bench`` log is read like every CSV kind (:func:`fwav_ident.io.csvlog.read_csv_log`); this
 module adds what only this kind needs, on the canonical (windowed) table:
@@ -49,11 +51,16 @@ def _airspeed_problem(table: pd.DataFrame, metadata: dict, log_path: str) -> Pro
     stand = metadata.get("stand") or {}
     if stand.get("airspeed_m_s") is not None or "airspeed_m_s" in table.columns:
         return None
-    return _problem("error", "missing_field", _sidecar_of(log_path),
-                    f"stand.airspeed_m_s is missing and {Path(log_path).name} has no airspeed column "
-                    f"(columns {', '.join(table.columns)}); expected the tunnel speed in the sidecar "
-                    "(stand: {airspeed_m_s: 5.0}, 0 for still air) or an airspeed column "
-                    "(airspeed_m_s, or mapped under columns: airspeed)", key="stand.airspeed_m_s")
+    return _problem(
+        "error",
+        "missing_field",
+        _sidecar_of(log_path),
+        f"stand.airspeed_m_s is missing and {Path(log_path).name} has no airspeed column "
+        f"(columns {', '.join(table.columns)}); expected the tunnel speed in the sidecar "
+        "(stand: {airspeed_m_s: 5.0}, 0 for still air) or an airspeed column "
+        "(airspeed_m_s, or mapped under columns: airspeed)",
+        key="stand.airspeed_m_s",
+    )
 
 
 def _median_in(table: pd.DataFrame, column: str, t0: float, t1: float) -> float | None:
@@ -66,9 +73,14 @@ def _median_in(table: pd.DataFrame, column: str, t0: float, t1: float) -> float 
 
 
 def _dwell_record(k: int, d, table: pd.DataFrame, stand: dict) -> dict[str, Any]:
-    rec: dict[str, Any] = {"index": k, "t_start_s": float(d.t_start_s), "t_end_s": float(d.t_end_s),
-                           "frequency_Hz": float(d.frequency_Hz), "amplitude_rad": float(d.amplitude_rad),
-                           "n_cycles": int(d.n_cycles)}
+    rec: dict[str, Any] = {
+        "index": k,
+        "t_start_s": float(d.t_start_s),
+        "t_end_s": float(d.t_end_s),
+        "frequency_Hz": float(d.frequency_Hz),
+        "amplitude_rad": float(d.amplitude_rad),
+        "n_cycles": int(d.n_cycles),
+    }
     speed = _median_in(table, "airspeed_m_s", d.t_start_s, d.t_end_s)
     rec["airspeed_m_s"] = speed if speed is not None else stand.get("airspeed_m_s")
     command = _median_in(table, "drive_frequency_Hz", d.t_start_s, d.t_end_s)
@@ -84,25 +96,41 @@ def _no_dwell_problem(t: np.ndarray, a: np.ndarray, log_path: str, why: str = ""
     elif span < 0.04:
         what = f"the plunge angle spans only {span:.3g} rad peak-to-peak: the wing never flaps"
     else:
-        what = (f"the plunge angle moves ({span:.3g} rad peak-to-peak) but no run of cycles holds one "
-                "frequency and amplitude")
+        what = (
+            f"the plunge angle moves ({span:.3g} rad peak-to-peak) but no run of cycles holds one "
+            "frequency and amplitude"
+        )
     t0, t1 = (float(t[0]), float(t[-1])) if t.size else (0.0, 0.0)
-    return _problem("error", "no_dwell", log_path,
-                    f"no dwell found in angle_rad over t = {t0:.3f}..{t1:.3f} s: {what}; expected at "
-                    "least one dwell: cycles (cut at the upward zero crossings) at one frequency and "
-                    "amplitude within 2 %, after dropping its first two cycles as transient",
-                    column="angle_rad", time_s=t0)
+    return _problem(
+        "error",
+        "no_dwell",
+        log_path,
+        f"no dwell found in angle_rad over t = {t0:.3f}..{t1:.3f} s: {what}; expected at "
+        "least one dwell: cycles (cut at the upward zero crossings) at one frequency and "
+        "amplitude within 2 %, after dropping its first two cycles as transient",
+        column="angle_rad",
+        time_s=t0,
+    )
 
 
-def _rest_problems(dwells: list, rests: list[tuple[float, float]], t: np.ndarray,
-                   log_path: str) -> list[Problem]:
+def _rest_problems(
+    dwells: list, rests: list[tuple[float, float]], t: np.ndarray, log_path: str
+) -> list[Problem]:
     """``no_rest`` (error) or ``dwell_without_rest`` (warning) for ``stand.tare: rests``."""
     if not rests:
-        return [_problem("error", "no_rest", log_path,
-                         f"stand.tare is 'rests' but the log has no rest with the wing stopped over "
-                         f"t = {t[0]:.3f}..{t[-1]:.3f} s; expected a rest of at least "
-                         f"{CONTRACT_REST_S:g} s before and after each dwell (or stand.tare: none for "
-                         "a load cell that is already tared)", column="angle_rad", time_s=float(t[0]))]
+        return [
+            _problem(
+                "error",
+                "no_rest",
+                log_path,
+                f"stand.tare is 'rests' but the log has no rest with the wing stopped over "
+                f"t = {t[0]:.3f}..{t[-1]:.3f} s; expected a rest of at least "
+                f"{CONTRACT_REST_S:g} s before and after each dwell (or stand.tare: none for "
+                "a load cell that is already tared)",
+                column="angle_rad",
+                time_s=float(t[0]),
+            )
+        ]
     out = []
     for k, d in enumerate(dwells):
         lo = dwells[k - 1].t_end_s if k else -np.inf
@@ -111,12 +139,19 @@ def _rest_problems(dwells: list, rests: list[tuple[float, float]], t: np.ndarray
         after = any(d.t_end_s <= r0 <= hi for r0, _r1 in rests)
         sides = [s for s, ok in (("before", before), ("after", after)) if not ok]
         if sides:
-            out.append(_problem("warning", "dwell_without_rest", log_path,
-                                f"dwell {k} (t = {d.t_start_s:.3f}..{d.t_end_s:.3f} s, "
-                                f"{d.frequency_Hz:.3g} Hz) has no rest with the wing stopped "
-                                f"{' or '.join(sides)} it; the rest tare extrapolates the zero there "
-                                f"(expected a rest of at least {CONTRACT_REST_S:g} s on each side)",
-                                column="angle_rad", time_s=float(d.t_start_s)))
+            out.append(
+                _problem(
+                    "warning",
+                    "dwell_without_rest",
+                    log_path,
+                    f"dwell {k} (t = {d.t_start_s:.3f}..{d.t_end_s:.3f} s, "
+                    f"{d.frequency_Hz:.3g} Hz) has no rest with the wing stopped "
+                    f"{' or '.join(sides)} it; the rest tare extrapolates the zero there "
+                    f"(expected a rest of at least {CONTRACT_REST_S:g} s on each side)",
+                    column="angle_rad",
+                    time_s=float(d.t_start_s),
+                )
+            )
     return out
 
 
@@ -129,17 +164,25 @@ def _command_problems(records: list[dict[str, Any]], log_path: str) -> list[Prob
             continue
         off = rec["frequency_Hz"] / command - 1.0
         if abs(off) > DWELL_REL_TOL:
-            out.append(_problem("warning", "dwell_frequency_mismatch", log_path,
-                                f"dwell {rec['index']} (t = {rec['t_start_s']:.3f}..{rec['t_end_s']:.3f} s) "
-                                f"flaps at {rec['frequency_Hz']:.4g} Hz but drive_frequency_Hz is "
-                                f"{command:.4g} Hz ({100 * off:+.1f} %); expected within "
-                                f"{100 * DWELL_REL_TOL:g} % (the stroke did not follow the command)",
-                                column="drive_frequency_Hz", time_s=rec["t_start_s"]))
+            out.append(
+                _problem(
+                    "warning",
+                    "dwell_frequency_mismatch",
+                    log_path,
+                    f"dwell {rec['index']} (t = {rec['t_start_s']:.3f}..{rec['t_end_s']:.3f} s) "
+                    f"flaps at {rec['frequency_Hz']:.4g} Hz but drive_frequency_Hz is "
+                    f"{command:.4g} Hz ({100 * off:+.1f} %); expected within "
+                    f"{100 * DWELL_REL_TOL:g} % (the stroke did not follow the command)",
+                    column="drive_frequency_Hz",
+                    time_s=rec["t_start_s"],
+                )
+            )
     return out
 
 
-def check_wing_bench(table: pd.DataFrame, metadata: dict, log_path: str | Path
-                     ) -> tuple[list[Problem], dict[str, Any]]:
+def check_wing_bench(
+    table: pd.DataFrame, metadata: dict, log_path: str | Path
+) -> tuple[list[Problem], dict[str, Any]]:
     """QC of one canonical wing-bench table: airspeed source, dwells, rests.
 
     Parameters

@@ -128,7 +128,9 @@ def _as_arrays(time_s, y, name: str) -> tuple[np.ndarray, np.ndarray]:
     t = np.asarray(time_s, dtype=float)
     v = np.asarray(y, dtype=float)
     if t.shape != v.shape or t.ndim != 1:
-        raise ValueError(f"time_s and {name} must be 1-D of equal length, got {t.shape} and {v.shape}")
+        raise ValueError(
+            f"time_s and {name} must be 1-D of equal length, got {t.shape} and {v.shape}"
+        )
     if t.size < 4 or not np.all(np.diff(t) > 0):
         raise ValueError("time_s must be strictly increasing with at least 4 samples")
     return t, v
@@ -151,9 +153,14 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True))
 
 
-def find_rests(time_s, angle_rad, *, min_rest_s: float = MIN_REST_S,
-               window_s: float = REST_WINDOW_S, tol_rad: float = REST_TOL_RAD
-               ) -> list[tuple[float, float]]:
+def find_rests(
+    time_s,
+    angle_rad,
+    *,
+    min_rest_s: float = MIN_REST_S,
+    window_s: float = REST_WINDOW_S,
+    tol_rad: float = REST_TOL_RAD,
+) -> list[tuple[float, float]]:
     """Stretches where the wing is stopped (angle range below ``tol_rad`` for ``min_rest_s``).
 
     Parameters
@@ -182,7 +189,7 @@ def find_rests(time_s, angle_rad, *, min_rest_s: float = MIN_REST_S,
 
 
 def _cycles(t: np.ndarray, a: np.ndarray, centre: float, hyst: float):
-    """Upward crossings of ``centre`` with hysteresis; returns crossing times and cycle amplitudes."""
+    """Upward crossings of ``centre`` with hysteresis; return crossing times and amplitudes."""
     x = a - centre
     crossings = []
     armed = False
@@ -197,13 +204,21 @@ def _cycles(t: np.ndarray, a: np.ndarray, centre: float, hyst: float):
         return np.empty(0), np.empty(0)
     idx = np.array([c[0] for c in crossings])
     tc = np.array([c[1] for c in crossings])
-    amp = np.array([0.5 * (a[i:j].max() - a[i:j].min()) for i, j in zip(idx[:-1], idx[1:], strict=True)])
+    amp = np.array(
+        [0.5 * (a[i:j].max() - a[i:j].min()) for i, j in zip(idx[:-1], idx[1:], strict=True)]
+    )
     return tc, amp
 
 
-def find_dwells(time_s, angle_rad, *, rel_tol: float = DWELL_REL_TOL,
-                drop_cycles: int = DROP_CYCLES, min_cycles: int = 3,
-                min_amplitude_rad: float = 0.02) -> list[Dwell]:
+def find_dwells(
+    time_s,
+    angle_rad,
+    *,
+    rel_tol: float = DWELL_REL_TOL,
+    drop_cycles: int = DROP_CYCLES,
+    min_cycles: int = 3,
+    min_amplitude_rad: float = 0.02,
+) -> list[Dwell]:
     """Dwells of a plunge-angle record (docs/data-contract.md section 6).
 
     Parameters
@@ -252,14 +267,22 @@ def find_dwells(time_s, angle_rad, *, rel_tol: float = DWELL_REL_TOL,
             if len(kept) < min_cycles:
                 continue
             t0, t1 = float(tc[kept[0]]), float(tc[kept[-1] + 1])
-            dwells.append(Dwell(t_start_s=t0, t_end_s=t1, frequency_Hz=len(kept) / (t1 - t0),
-                                amplitude_rad=float(np.median(amp[kept])), n_cycles=len(kept),
-                                centre_rad=centre))
+            dwells.append(
+                Dwell(
+                    t_start_s=t0,
+                    t_end_s=t1,
+                    frequency_Hz=len(kept) / (t1 - t0),
+                    amplitude_rad=float(np.median(amp[kept])),
+                    n_cycles=len(kept),
+                    centre_rad=centre,
+                )
+            )
     return dwells
 
 
-def tare_by_rests(time_s, force_N, angle_rad, *, min_rest_s: float = MIN_REST_S,
-                  edge_fraction: float = 0.2) -> np.ndarray:
+def tare_by_rests(
+    time_s, force_N, angle_rad, *, min_rest_s: float = MIN_REST_S, edge_fraction: float = 0.2
+) -> np.ndarray:
     """Subtract the load-cell zero interpolated between the rests (``stand.tare: rests``).
 
     Parameters
@@ -285,8 +308,10 @@ def tare_by_rests(time_s, force_N, angle_rad, *, min_rest_s: float = MIN_REST_S,
     t, f = _as_arrays(time_s, force_N, "force_N")
     rests = find_rests(t, angle_rad, min_rest_s=min_rest_s)
     if not rests:
-        raise ValueError(f"no rest of at least {min_rest_s:g} s with the wing stopped: "
-                         "stand.tare 'rests' needs a rest before and after each dwell")
+        raise ValueError(
+            f"no rest of at least {min_rest_s:g} s with the wing stopped: "
+            "stand.tare 'rests' needs a rest before and after each dwell"
+        )
     centres, zeros = [], []
     for r0, r1 in rests:
         d = (r1 - r0) * edge_fraction
@@ -307,10 +332,17 @@ def _rest_angle(t: np.ndarray, a: np.ndarray, rests, t0: float, t1: float) -> fl
     return float(np.mean(vals))
 
 
-def dwell_records(table: pd.DataFrame, *, airspeed_m_s: float | None = None,
-                  mount_angle_rad: float = 0.0, n_bins: int = 32, tare: bool = True,
-                  source: str = "", dwells: list[Dwell] | None = None,
-                  sigma_floor_N: float = 1e-4) -> list[DwellRecord]:
+def dwell_records(
+    table: pd.DataFrame,
+    *,
+    airspeed_m_s: float | None = None,
+    mount_angle_rad: float = 0.0,
+    n_bins: int = 32,
+    tare: bool = True,
+    source: str = "",
+    dwells: list[Dwell] | None = None,
+    sigma_floor_N: float = 1e-4,
+) -> list[DwellRecord]:
     """Reduce a canonical wing-bench table to one :class:`DwellRecord` per dwell.
 
     Parameters
@@ -348,8 +380,10 @@ def dwell_records(table: pd.DataFrame, *, airspeed_m_s: float | None = None,
         raise ValueError(f"{source or 'wing-bench table'}: missing column(s) {missing}")
     has_col = "airspeed_m_s" in table and table["airspeed_m_s"].notna().any()
     if airspeed_m_s is None and not has_col:
-        raise ValueError(f"{source or 'wing-bench table'}: no airspeed (neither "
-                         "stand.airspeed_m_s nor an airspeed_m_s column)")
+        raise ValueError(
+            f"{source or 'wing-bench table'}: no airspeed (neither "
+            "stand.airspeed_m_s nor an airspeed_m_s column)"
+        )
     t = table["time_s"].to_numpy(float)
     a = table["angle_rad"].to_numpy(float)
     lift = table["lift_N"].to_numpy(float)
@@ -377,19 +411,40 @@ def dwell_records(table: pd.DataFrame, *, airspeed_m_s: float | None = None,
         with np.errstate(invalid="ignore", divide="ignore"):
             per = tot.reshape(d.n_cycles, n_bins) / cnt  # per-cycle bin means (nan where empty)
         n_ok = np.sum(cnt > 0, axis=0)
-        lp = np.nanmean(np.where(cnt > 0, per, np.nan), axis=0) if n_ok.all() else np.array(
-            [np.nanmean(per[cnt[:, k] > 0, k]) if n_ok[k] else np.nan for k in range(n_bins)])
-        ls = np.array([np.std(per[cnt[:, k] > 0, k], ddof=1) / np.sqrt(n_ok[k])
-                       if n_ok[k] > 1 else np.nan for k in range(n_bins)])
+        lp = (
+            np.nanmean(np.where(cnt > 0, per, np.nan), axis=0)
+            if n_ok.all()
+            else np.array(
+                [np.nanmean(per[cnt[:, k] > 0, k]) if n_ok[k] else np.nan for k in range(n_bins)]
+            )
+        )
+        ls = np.array(
+            [
+                np.std(per[cnt[:, k] > 0, k], ddof=1) / np.sqrt(n_ok[k]) if n_ok[k] > 1 else np.nan
+                for k in range(n_bins)
+            ]
+        )
         v = float(np.mean(table["airspeed_m_s"].to_numpy(float)[m])) if has_col else airspeed_m_s
-        out.append(DwellRecord(
-            airspeed_m_s=float(v), mount_angle_rad=float(mount_angle_rad),
-            frequency_Hz=d.frequency_Hz, amplitude_rad=sf.amplitude, phase_rad=sf.phase_rad,
-            mean_rad=sf.offset, rest_angle_rad=_rest_angle(t, a, rests, d.t_start_s, d.t_end_s),
-            lift_N=float(cl.mean()), thrust_N=float(ct.mean()),
-            lift_sigma_N=max(float(np.std(cl, ddof=1) / sq), sigma_floor_N),
-            thrust_sigma_N=max(float(np.std(ct, ddof=1) / sq), sigma_floor_N),
-            phase_bins_rad=0.5 * (edges[:-1] + edges[1:]), lift_phase_N=lp,
-            lift_phase_sigma_N=np.fmax(np.nan_to_num(ls, nan=sigma_floor_N), sigma_floor_N),
-            n_cycles=d.n_cycles, t_start_s=d.t_start_s, t_end_s=d.t_end_s, source=source))
+        out.append(
+            DwellRecord(
+                airspeed_m_s=float(v),
+                mount_angle_rad=float(mount_angle_rad),
+                frequency_Hz=d.frequency_Hz,
+                amplitude_rad=sf.amplitude,
+                phase_rad=sf.phase_rad,
+                mean_rad=sf.offset,
+                rest_angle_rad=_rest_angle(t, a, rests, d.t_start_s, d.t_end_s),
+                lift_N=float(cl.mean()),
+                thrust_N=float(ct.mean()),
+                lift_sigma_N=max(float(np.std(cl, ddof=1) / sq), sigma_floor_N),
+                thrust_sigma_N=max(float(np.std(ct, ddof=1) / sq), sigma_floor_N),
+                phase_bins_rad=0.5 * (edges[:-1] + edges[1:]),
+                lift_phase_N=lp,
+                lift_phase_sigma_N=np.fmax(np.nan_to_num(ls, nan=sigma_floor_N), sigma_floor_N),
+                n_cycles=d.n_cycles,
+                t_start_s=d.t_start_s,
+                t_end_s=d.t_end_s,
+                source=source,
+            )
+        )
     return out

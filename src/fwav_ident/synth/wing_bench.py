@@ -33,7 +33,8 @@ Sensor effects (stated, realistic for a 6-axis Nano17-class cell on a flapping r
 noise 0.02 N RMS per axis at 200 Hz; zero offset (lift 0.8 N, thrust -0.3 N) plus a slow drift
 (linear 0.05 N over the log plus a 0.01 N sine of 300 s period), removed by the rest tare;
 encoder angle quantised to 0.1 deg with 0.05 deg noise. Columns use instrument names mapped in
-the sidecar: ``t [s]``, ``Fz [N]`` (cell z down: ``scale: -1``), ``Fx [N]`` (forward), ``enc [deg]``.
+the sidecar: ``t [s]``, ``Fz [N]`` (cell z down: ``scale: -1``), ``Fx [N]`` (forward),
+``enc [deg]``.
 """
 
 from __future__ import annotations
@@ -118,8 +119,11 @@ def truth_options(vehicle_cfg: dict, truth: dict[str, float], **solver) -> dict:
 
 def truth_wing(name: str, vehicle_cfg: dict, truth: dict[str, float]) -> Wing:
     """The config wing with the true ``GJ_Nm2`` and ``EI_Nm2``."""
-    return replace(wing_from_config(name, vehicle_cfg), GJ_Nm2=float(truth["GJ_Nm2"]),
-                   EI_root_Nm2=float(truth["EI_Nm2"]))
+    return replace(
+        wing_from_config(name, vehicle_cfg),
+        GJ_Nm2=float(truth["GJ_Nm2"]),
+        EI_root_Nm2=float(truth["EI_Nm2"]),
+    )
 
 
 def _envelope(n_cycles_ramp: int, theta: np.ndarray) -> np.ndarray:
@@ -128,9 +132,15 @@ def _envelope(n_cycles_ramp: int, theta: np.ndarray) -> np.ndarray:
     return 0.5 - 0.5 * np.cos(np.pi * x)
 
 
-def bench_log(wing: Wing, options: dict, airspeed_m_s: float, rng: np.random.Generator,
-              dwells=None, mount_angle_rad: float = MOUNT_ANGLE_RAD,
-              mean_rad: float = MEAN_ANGLE_RAD) -> pd.DataFrame:
+def bench_log(
+    wing: Wing,
+    options: dict,
+    airspeed_m_s: float,
+    rng: np.random.Generator,
+    dwells=None,
+    mount_angle_rad: float = MOUNT_ANGLE_RAD,
+    mean_rad: float = MEAN_ANGLE_RAD,
+) -> pd.DataFrame:
     """Canonical wing-bench table (``time_s, lift_N, thrust_N, angle_rad``) with sensor effects.
 
     Parameters
@@ -155,8 +165,15 @@ def bench_log(wing: Wing, options: dict, airspeed_m_s: float, rng: np.random.Gen
     """
     if dwells is None:
         dwells = [(f, a) for f in FREQUENCIES_HZ for a in AMPLITUDES_RAD]
-    _, rest = solve_prescribed(airspeed_m_s, mount_angle_rad, FREQUENCIES_HZ[0], 0.0, wing,
-                               mean_rad=mean_rad, options=options)
+    _, rest = solve_prescribed(
+        airspeed_m_s,
+        mount_angle_rad,
+        FREQUENCIES_HZ[0],
+        0.0,
+        wing,
+        mean_rad=mean_rad,
+        options=options,
+    )
     rest_l, rest_t = rest.mean_lift_N, rest.mean_thrust_N
     dt = 1.0 / FS_HZ
     parts_t, parts_a, parts_l, parts_x = [], [], [], []
@@ -173,8 +190,9 @@ def bench_log(wing: Wing, options: dict, airspeed_m_s: float, rng: np.random.Gen
 
     add_rest()
     for f, amp in dwells:
-        _, rr = solve_prescribed(airspeed_m_s, mount_angle_rad, f, amp, wing, mean_rad=mean_rad,
-                                 options=options)
+        _, rr = solve_prescribed(
+            airspeed_m_s, mount_angle_rad, f, amp, wing, mean_rad=mean_rad, options=options
+        )
         n_c = RAMP_CYCLES + STEADY_CYCLES
         td = t0 + np.arange(int(round(n_c / f * FS_HZ))) * dt
         theta = 2 * np.pi * f * (td - t0)
@@ -190,12 +208,19 @@ def bench_log(wing: Wing, options: dict, airspeed_m_s: float, rng: np.random.Gen
         t0 = td[-1] + dt
         add_rest()
     t = np.concatenate(parts_t)
-    drift = (DRIFT["linear_N"] * t / t[-1]
-             + DRIFT["sine_N"] * np.sin(2 * np.pi * t / DRIFT["sine_period_s"]))
+    drift = DRIFT["linear_N"] * t / t[-1] + DRIFT["sine_N"] * np.sin(
+        2 * np.pi * t / DRIFT["sine_period_s"]
+    )
     n = t.size
-    lift = np.concatenate(parts_l) + ZERO["lift_N"] + drift + NOISE["force_N"] * rng.standard_normal(n)
-    thrust = (np.concatenate(parts_x) + ZERO["thrust_N"] - 0.5 * drift
-              + NOISE["force_N"] * rng.standard_normal(n))
+    lift = (
+        np.concatenate(parts_l) + ZERO["lift_N"] + drift + NOISE["force_N"] * rng.standard_normal(n)
+    )
+    thrust = (
+        np.concatenate(parts_x)
+        + ZERO["thrust_N"]
+        - 0.5 * drift
+        + NOISE["force_N"] * rng.standard_normal(n)
+    )
     q = np.deg2rad(NOISE["angle_quantum_deg"])
     angle = np.concatenate(parts_a) + np.deg2rad(NOISE["angle_deg"]) * rng.standard_normal(n)
     angle = np.round(angle / q) * q
@@ -203,15 +228,22 @@ def bench_log(wing: Wing, options: dict, airspeed_m_s: float, rng: np.random.Gen
 
 
 def _instrument_table(df: pd.DataFrame) -> pd.DataFrame:
-    return pd.DataFrame({COLUMNS["time"]["name"]: df["time_s"].round(4),
-                         COLUMNS["lift"]["name"]: -df["lift_N"],
-                         COLUMNS["thrust"]["name"]: df["thrust_N"],
-                         COLUMNS["angle"]["name"]: np.rad2deg(df["angle_rad"]).round(2)})
+    return pd.DataFrame(
+        {
+            COLUMNS["time"]["name"]: df["time_s"].round(4),
+            COLUMNS["lift"]["name"]: -df["lift_N"],
+            COLUMNS["thrust"]["name"]: df["thrust_N"],
+            COLUMNS["angle"]["name"]: np.rad2deg(df["angle_rad"]).round(2),
+        }
+    )
 
 
-def write_wing_bench_examples(out_dir: str | os.PathLike, seed: int = 2026,
-                              vehicle_cfg: dict | None = None,
-                              wings: tuple[str, ...] = WINGS) -> list[Path]:
+def write_wing_bench_examples(
+    out_dir: str | os.PathLike,
+    seed: int = 2026,
+    vehicle_cfg: dict | None = None,
+    wings: tuple[str, ...] = WINGS,
+) -> list[Path]:
     """Write the wing-bench example logs of every wing into ``out_dir``.
 
     Parameters
@@ -252,19 +284,30 @@ def _write_examples(out: Path, seed: int, vehicle_cfg: dict | None, wings) -> li
             sidecar = {
                 "kind": "wing_bench",
                 "rig": "synthetic wing bench: wing pair on a 6-axis load cell, servo-driven",
-                "notes": (f"{len(FREQUENCIES_HZ) * len(AMPLITUDES_RAD)} dwells (3/4/5 Hz x "
-                          "0.35/0.5 rad), 2.5 s rests; generated at 32 strips x 256 steps; "
-                          "load-cell noise 0.02 N RMS, zero drift 0.05 N linear + 0.01 N slow "
-                          "sine; encoder 0.1 deg"),
+                "notes": (
+                    f"{len(FREQUENCIES_HZ) * len(AMPLITUDES_RAD)} dwells (3/4/5 Hz x "
+                    "0.35/0.5 rad), 2.5 s rests; generated at 32 strips x 256 steps; "
+                    "load-cell noise 0.02 N RMS, zero drift 0.05 N linear + 0.01 N slow "
+                    "sine; encoder 0.1 deg"
+                ),
                 "servo": {"model": SERVO_MODEL},
                 "wing": {"name": name},
-                "stand": {"airspeed_m_s": float(speed), "mount_angle_rad": MOUNT_ANGLE_RAD,
-                          "load_cell": "ATI Nano17 (synthetic)", "tare": "rests"},
+                "stand": {
+                    "airspeed_m_s": float(speed),
+                    "mount_angle_rad": MOUNT_ANGLE_RAD,
+                    "load_cell": "ATI Nano17 (synthetic)",
+                    "tare": "rests",
+                },
                 "columns": COLUMNS,
                 "synthetic": {"generator": GENERATOR, "seed": s, "truth": {"wing": truth}},
             }
-            written.extend(write_log(out / f"{stem}.csv", _instrument_table(df), sidecar,
-                                     comments=[f"synthetic wing bench, wing {name}, "
-                                               f"airspeed {speed:g} m/s"],
-                                     float_format="%.5g"))
+            written.extend(
+                write_log(
+                    out / f"{stem}.csv",
+                    _instrument_table(df),
+                    sidecar,
+                    comments=[f"synthetic wing bench, wing {name}, airspeed {speed:g} m/s"],
+                    float_format="%.5g",
+                )
+            )
     return written
