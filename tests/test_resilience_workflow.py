@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -87,8 +88,8 @@ def test_killed_runs_recover_to_the_uninterrupted_results(reference, tmp_path):
         assert "cannot be locked" in second.stdout + second.stderr, second.stderr[-2000:]
         assert rp.digests(proj, ("results", "reports", "logs")) == frozen
     finally:
-        os.killpg(proc.pid, signal.SIGKILL)
-        os.killpg(proc.pid, signal.SIGCONT)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)   # SIGKILL ends stopped processes too
         proc.wait()
     cycles += 1
     assert rp.run(proj, "--unlock").returncode == 0
