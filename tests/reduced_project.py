@@ -93,9 +93,9 @@ def run(proj: Path, *args: str, timeout: float = 1800) -> subprocess.CompletedPr
 
 def start(proj: Path, log: Path) -> subprocess.Popen:
     """Start the reduced workflow in the background (own process group), output to ``log``."""
-    fh = log.open("w")
-    return subprocess.Popen(command(), cwd=proj, stdout=fh, stderr=subprocess.STDOUT, env=env(),
-                            start_new_session=True)
+    with log.open("w") as fh:   # the child keeps its own copy of the descriptor
+        return subprocess.Popen(command(), cwd=proj, stdout=fh, stderr=subprocess.STDOUT, env=env(),
+                                start_new_session=True)
 
 
 def kill_when(proc: subprocess.Popen, proj: Path, ready, timeout: float = 1200) -> float:
