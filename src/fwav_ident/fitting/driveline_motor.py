@@ -130,8 +130,10 @@ def fit_motor(points, mask: np.ndarray, default: dict[str, float], options: dict
         params.add("J_load", value=max(g["J_load"], 1.01 * J_L), min=J_L, max=1e3 * J_L)
         params.add("J_m", value=max(g["J_m"], 1e-14), min=0.0, max=10.0 * J_L)
         params.add("B_load", value=g["B_load"], min=0.0, max=1.0)
-        params.add("B_m", value=g["B_m"], min=0.0, max=1.0)
-        params.add("T_c", value=max(g["T_c"], 1e-9), min=0.0, max=1.0)
+        # upper bounds far above any small motor's (1e-4 N m s/rad, 0.1 N m) yet tight enough that
+        # the generic at-bound test (1e-6 of the span) does not flag a value of a few 1e-9
+        params.add("B_m", value=g["B_m"], min=0.0, max=1e-4)
+        params.add("T_c", value=max(g["T_c"], 1e-9), min=0.0, max=0.1)
     else:
         j_m = float(options.get("single_gear_J_m", SINGLE_GEAR_J_M))
         t_c = K_t * float(I_nl) if I_nl is not None else 0.0

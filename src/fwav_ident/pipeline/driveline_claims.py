@@ -141,15 +141,18 @@ def _span(values) -> str:
 
 
 def _limits_text(binding: dict[str, str], feasible: list) -> str:
-    """Runs of consecutive gear ratios with the same binding limit: "1-3 current, 4-28 band"."""
-    runs, prev = [], None
+    """Infeasible gear ratios grouped by their binding limit ("N 1: current; N 30-40: band")."""
+    ok = {f"{n:g}" for n in feasible}
+    runs: list[list[str]] = []
+    prev = None
     for n, lim in binding.items():
-        if lim != prev:
-            runs.append([n, n, lim])
-            prev = lim
-        else:
+        key = None if n in ok else lim
+        if key is not None and key == prev:
             runs[-1][1] = n
-    return ", ".join(f"N {a}{'' if a == b else '-' + b}: {lim}" for a, b, lim in runs)
+        elif key is not None:
+            runs.append([n, n, lim])
+        prev = key
+    return "; ".join(f"N {a}{'' if a == b else '-' + b}: {lim}" for a, b, lim in runs) or "none"
 
 
 def motor_rows(sens: dict) -> list[dict]:
@@ -185,9 +188,10 @@ def motor_rows(sens: dict) -> list[dict]:
         "verified for N about 13",
         f"limits: current {lim['current_limit_A']:g} A, stroke {math.degrees(lim['stroke_limit_rad']):.0f} deg, "
         f"supply {lim['supply_voltage_V']:g} V ({lim['supply_voltage_source']}), band "
-        f"{lim['f_band_Hz'][0]:g}-{lim['f_band_Hz'][1]:g} Hz; binding limit (rig spring): "
+        f"{lim['f_band_Hz'][0]:g}-{lim['f_band_Hz'][1]:g} Hz; infeasible gear ratios by binding limit (rig spring): "
         + _limits_text(fixed["binding_limit"], fixed["feasible_gear_ratios"])
-        + f"; N = 13 {'feasible' if fixed['feasible_at'].get('13') else 'infeasible'}",
+        + f"; N = 13 {'feasible' if fixed['feasible_at'].get('13') else 'infeasible'} (closest limit "
+        + f"{fixed['binding_limit'].get('13', 'n/a')})",
         "yes" if fixed["feasible_at"].get("13") else "no", "[ISMA2018, section 3.2.4]", basis))
     rs, rs_fix = sens.get("spring_efficiency_range"), sens.get("spring_efficiency_range_fixed_frequency")
     rg = fixed.get("gear_efficiency_range")
