@@ -115,7 +115,7 @@ def bench_analyses(paths, res: Path, config) -> None:
                   p["B_aero"], p["K_t"], p["R"], repeat=20)
     print(f"50 x 50 gear x spring grid alone      {1e3 * t:6.2f} ms")
     with pd.option_context("display.max_colwidth", 140, "display.width", 220):
-        print("\n== results/sim/driveline_conclusions.csv ==")
+        print("\n== results/validation/driveline_conclusions.csv (default form) ==")
         print(df[["claim", "ours", "agrees"]].to_string(index=False))
 
 
