@@ -44,6 +44,8 @@ def _timed(fn, *args, repeat=1, **kw):
 def ingest_all(res: Path) -> dict[str, list[RunData]]:
     groups: dict[str, list[RunData]] = {}
     for csv in sorted(RAW.glob("*.csv")):
+        if "_gears_" in csv.stem:      # the gear-swap sweeps: benchmarks/bench_driveline_motor.py
+            continue
         qc, table = res / "qc" / KIND / f"{csv.stem}.json", res / "ingest" / KIND / f"{csv.stem}.parquet"
         rec = ingest_log(str(csv), KIND, csv.stem, {"air": {"density_kg_m3": 1.225}}, str(table), str(qc))
         run = RunData(csv.stem, pd.read_parquet(table), rec["metadata"], rec["path"], rec["sha256"])
