@@ -44,6 +44,8 @@ def _timed(fn, *args, repeat=1, **kw):
 def ingest_all(res: Path) -> dict[str, list[RunData]]:
     groups: dict[str, list[RunData]] = {}
     for csv in sorted(RAW.glob("*.csv")):
+        if "_gears_" in csv.stem:      # the gear-swap sweeps: benchmarks/bench_driveline_motor.py
+            continue
         qc, table = res / "qc" / KIND / f"{csv.stem}.json", res / "ingest" / KIND / f"{csv.stem}.parquet"
         rec = ingest_log(str(csv), KIND, csv.stem, {"air": {"density_kg_m3": 1.225}}, str(table), str(qc))
         run = RunData(csv.stem, pd.read_parquet(table), rec["metadata"], rec["path"], rec["sha256"])
@@ -115,7 +117,7 @@ def bench_analyses(paths, res: Path, config) -> None:
                   p["B_aero"], p["K_t"], p["R"], repeat=20)
     print(f"50 x 50 gear x spring grid alone      {1e3 * t:6.2f} ms")
     with pd.option_context("display.max_colwidth", 140, "display.width", 220):
-        print("\n== results/sim/driveline_conclusions.csv ==")
+        print("\n== results/validation/driveline_conclusions.csv (default form) ==")
         print(df[["claim", "ours", "agrees"]].to_string(index=False))
 
 
