@@ -29,24 +29,51 @@ def _paramfile(**over):
     """A converged quadratic-damping-motor file at the synthetic truths of wing 4."""
     p = {k: T[k] for k in ("J_load", "J_m", "B_load", "B_m", "T_c", "C_D")}
     p.update(over)
-    consts = {"K_s": 9.815e-3, "N": 10.0, "K_t": 8.1e-4, "R": 1.4, "J_L": GEOM["inertia_kg_m2"],
-              "rho": 1.225, "R_w": GEOM["length_m"], "c_mean": GEOM["mean_chord_m"],
-              "r3_hat": GEOM["r3_hat"], "n_wings": GEOM["n_wings"], "load_type": "wing_1dof",
-              "w_eps": 0.4, "V_supply": 3.7}
-    return {"form": "quadratic-damping-motor", "group": "example-wing4-gears",
-            "parameters": {k: _entry(v) for k, v in p.items()},
-            "constants": {k: {"value": v, "unit": "-"} for k, v in consts.items()},
-            "statistics": {"success": True, "aic": -100.0, "bic": -90.0, "n_gear_ratios": 3},
-            "correlation": {"B_load,B_m": -0.9},
-            "comparison": [{"form": "quadratic-damping", "aic": -50.0, "bic": -45.0, "path": ""}],
-            "basis": {k: "identified" for k in p}}
+    consts = {
+        "K_s": 9.815e-3,
+        "N": 10.0,
+        "K_t": 8.1e-4,
+        "R": 1.4,
+        "J_L": GEOM["inertia_kg_m2"],
+        "rho": 1.225,
+        "R_w": GEOM["length_m"],
+        "c_mean": GEOM["mean_chord_m"],
+        "r3_hat": GEOM["r3_hat"],
+        "n_wings": GEOM["n_wings"],
+        "load_type": "wing_1dof",
+        "w_eps": 0.4,
+        "V_supply": 3.7,
+    }
+    return {
+        "form": "quadratic-damping-motor",
+        "group": "example-wing4-gears",
+        "parameters": {k: _entry(v) for k, v in p.items()},
+        "constants": {k: {"value": v, "unit": "-"} for k, v in consts.items()},
+        "statistics": {"success": True, "aic": -100.0, "bic": -90.0, "n_gear_ratios": 3},
+        "correlation": {"B_load,B_m": -0.9},
+        "comparison": [{"form": "quadratic-damping", "aic": -50.0, "bic": -45.0, "path": ""}],
+        "basis": {k: "identified" for k in p},
+    }
 
 
 def test_at_resonance_the_loss_components_add_up_to_the_input_power():
     p = sm.motor_parameters(_paramfile())
     N = np.array([4.0, 10.0, 13.0, 20.0, 35.0])
-    op = sm.at_resonance(N, p["K_s"], 3.0, p["r_ac"], p["J_load"], p["J_m"], p["B_load"], p["B_m"],
-                         p["T_c"], p["w_eps"], p["B_aero"], p["K_t"], p["R"])
+    op = sm.at_resonance(
+        N,
+        p["K_s"],
+        3.0,
+        p["r_ac"],
+        p["J_load"],
+        p["J_m"],
+        p["B_load"],
+        p["B_m"],
+        p["T_c"],
+        p["w_eps"],
+        p["B_aero"],
+        p["K_t"],
+        p["R"],
+    )
     total = op["P_copper"] + op["P_motor_mech"] + op["P_load"] + op["P_aero"]
     np.testing.assert_allclose(total, op["P_el"], rtol=1e-12)
     np.testing.assert_allclose(op["f_Hz"], op["f0_Hz"], rtol=1e-12)
@@ -57,32 +84,75 @@ def test_at_resonance_the_loss_components_add_up_to_the_input_power():
 def test_motor_losses_give_an_interior_gear_ratio_optimum_and_none_without_them():
     p = sm.motor_parameters(_paramfile())
     args = (3.0, p["r_ac"], p["K_s"], p["J_load"], p["J_m"], p["B_load"])
-    n_opt, _ = sm.unconstrained_optimum(1.0, 80.0, *args, p["B_m"], p["T_c"], p["w_eps"], p["B_aero"],
-                                        p["K_t"], p["R"])
+    n_opt, _ = sm.unconstrained_optimum(
+        1.0, 80.0, *args, p["B_m"], p["T_c"], p["w_eps"], p["B_aero"], p["K_t"], p["R"]
+    )
     assert 1.0 < n_opt < 80.0
-    n_none, _ = sm.unconstrained_optimum(1.0, 80.0, *args, 0.0, 0.0, p["w_eps"], p["B_aero"], p["K_t"], p["R"])
-    assert np.isnan(n_none)   # load-side losses only: the efficiency rises up to the end of the range
+    n_none, _ = sm.unconstrained_optimum(
+        1.0, 80.0, *args, 0.0, 0.0, p["w_eps"], p["B_aero"], p["K_t"], p["R"]
+    )
+    assert np.isnan(
+        n_none
+    )  # load-side losses only: the efficiency rises up to the end of the range
 
 
 def test_at_resonance_and_fixed_velocity_the_efficiency_does_not_depend_on_the_spring():
     p = sm.motor_parameters(_paramfile())
     ks = p["K_s"] * np.linspace(0.5, 2.0, 7)
-    op = sm.at_resonance(13.0, ks, 3.0, p["r_ac"], p["J_load"], p["J_m"], p["B_load"], p["B_m"], p["T_c"],
-                         p["w_eps"], p["B_aero"], p["K_t"], p["R"])
+    op = sm.at_resonance(
+        13.0,
+        ks,
+        3.0,
+        p["r_ac"],
+        p["J_load"],
+        p["J_m"],
+        p["B_load"],
+        p["B_m"],
+        p["T_c"],
+        p["w_eps"],
+        p["B_aero"],
+        p["K_t"],
+        p["R"],
+    )
     np.testing.assert_allclose(op["efficiency"], op["efficiency"][0], rtol=1e-12)
-    assert np.ptp(op["amplitude_rad"]) > 0.1     # the spring moves the stroke (feasibility)
+    assert np.ptp(op["amplitude_rad"]) > 0.1  # the spring moves the stroke (feasibility)
 
 
 def test_supply_voltage_binds_when_low_and_each_limit_is_named():
     p = sm.motor_parameters(_paramfile())
     N = np.array([2.0, 13.0, 40.0])
-    common = (N, p["K_s"], 3.0, p["r_ac"], p["J_load"], p["J_m"], p["B_load"], p["B_m"], p["T_c"], p["w_eps"],
-              p["B_aero"], p["K_t"], p["R"])
-    op = sm.at_resonance(*common, current_limit_A=1.0, stroke_limit_rad=np.pi / 2, supply_voltage_V=1.0,
-                         f_band_Hz=(0.0, np.inf))
+    common = (
+        N,
+        p["K_s"],
+        3.0,
+        p["r_ac"],
+        p["J_load"],
+        p["J_m"],
+        p["B_load"],
+        p["B_m"],
+        p["T_c"],
+        p["w_eps"],
+        p["B_aero"],
+        p["K_t"],
+        p["R"],
+    )
+    op = sm.at_resonance(
+        *common,
+        current_limit_A=1.0,
+        stroke_limit_rad=np.pi / 2,
+        supply_voltage_V=1.0,
+        f_band_Hz=(0.0, np.inf),
+    )
     assert op["binding_limit"][-1] == "voltage" and not op["feasible"][-1]
-    v = dm.voltage_amplitude(2 * np.pi * op["f_Hz"], op["amplitude_rad"], np.pi / 2,
-                             op["current_amplitude_A"], N, p["K_t"], p["R"])
+    v = dm.voltage_amplitude(
+        2 * np.pi * op["f_Hz"],
+        op["amplitude_rad"],
+        np.pi / 2,
+        op["current_amplitude_A"],
+        N,
+        p["K_t"],
+        p["R"],
+    )
     np.testing.assert_allclose(op["voltage_amplitude_V"], v, rtol=1e-9)
     op = sm.at_resonance(*common, current_limit_A=0.05, supply_voltage_V=100.0)
     assert op["binding_limit"][0] == "current" and not op["feasible"][0]

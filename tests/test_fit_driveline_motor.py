@@ -27,9 +27,13 @@ def _ingest(stems, tmp_path) -> list[RunData]:
     for stem in stems:
         csv = RAW / f"{stem}.csv"
         qc, table = tmp_path / f"{stem}.json", tmp_path / f"{stem}.parquet"
-        rec = ingest_log(str(csv), KIND, stem, {"air": {"density_kg_m3": 1.225}}, str(table), str(qc))
+        rec = ingest_log(
+            str(csv), KIND, stem, {"air": {"density_kg_m3": 1.225}}, str(table), str(qc)
+        )
         assert rec["status"] == "accepted", rec["problems"]
-        runs.append(RunData(stem, pd.read_parquet(table), rec["metadata"], rec["path"], rec["sha256"]))
+        runs.append(
+            RunData(stem, pd.read_parquet(table), rec["metadata"], rec["path"], rec["sha256"])
+        )
     return runs
 
 
@@ -52,9 +56,11 @@ def test_known_answer_over_three_gear_ratios(gear_swap):
     assert abs(d["correlation"]["B_load,B_m"]) < 0.95
     assert all(v == "identified" for v in d["basis"].values())
     assert d["constants"]["gear_ratios"]["value"] == [10.0, 13.0, 16.0]
-    for n in (10, 13, 16):     # J_s and f0 of every gear ratio are derived
+    for n in (10, 13, 16):  # J_s and f0 of every gear ratio are derived
         js = d["parameters"][f"J_s_N{n}"]
-        assert js["derived"] and js["value"] == pytest.approx(truth["J_load"] + n**2 * truth["J_m"], rel=0.01)
+        assert js["derived"] and js["value"] == pytest.approx(
+            truth["J_load"] + n**2 * truth["J_m"], rel=0.01
+        )
         assert d["parameters"][f"f0_Hz_N{n}"]["stderr"] is not None
 
 

@@ -10,7 +10,7 @@ from fwav_ident.models import driveline as dl
 from fwav_ident.models import driveline_motor as dm
 
 K_S, K_T, R = 9.815e-3, 8.1e-4, 1.4
-J_LOAD, J_M = 3.64e-7 + 1.846e-7, 5e-10          # wing 4 + gear, rotor (synth truths)
+J_LOAD, J_M = 3.64e-7 + 1.846e-7, 5e-10  # wing 4 + gear, rotor (synth truths)
 B_LOAD, B_M = 1e-6, 5e-9
 B_AERO = float(dl.aero_damping(1.225, 0.0633, 0.020, 0.57, 3.4, 2))
 N = 13.0
@@ -19,17 +19,28 @@ J_S = J_LOAD + N**2 * J_M
 
 @pytest.mark.parametrize("a", [1e-3, 0.3, 1.0, 4.0, 30.0, 1e3])
 def test_coulomb_describing_function_matches_adaptive_quadrature(a):
-    ref = 4 / np.pi * quad(lambda s: np.tanh(a * np.sin(s)) * np.sin(s), 0, np.pi / 2, limit=400,
-                           epsabs=1e-15, epsrel=1e-13)[0]
+    ref = (
+        4
+        / np.pi
+        * quad(
+            lambda s: np.tanh(a * np.sin(s)) * np.sin(s),
+            0,
+            np.pi / 2,
+            limit=400,
+            epsabs=1e-15,
+            epsrel=1e-13,
+        )[0]
+    )
     assert dm.coulomb_harmonic(a * 0.7, 0.7) == pytest.approx(ref, rel=1e-9)
     c, dc = dm.coulomb_harmonic(a, 1.0, derivative=True)
     h = 1e-6 * a
-    assert dc == pytest.approx((dm.coulomb_harmonic(a + h, 1.0) - dm.coulomb_harmonic(a - h, 1.0)) / (2 * h),
-                               rel=1e-5)
+    assert dc == pytest.approx(
+        (dm.coulomb_harmonic(a + h, 1.0) - dm.coulomb_harmonic(a - h, 1.0)) / (2 * h), rel=1e-5
+    )
 
 
 def test_coulomb_describing_function_limits():
-    assert dm.coulomb_harmonic(1e4, 1e-2) == pytest.approx(4 / np.pi, rel=1e-9)   # sharp sign
+    assert dm.coulomb_harmonic(1e4, 1e-2) == pytest.approx(4 / np.pi, rel=1e-9)  # sharp sign
     assert dm.coulomb_harmonic(0.0, 1.0) == 0.0
 
 
@@ -59,8 +70,11 @@ def test_harmonic_balance_solves_the_amplitude_equation_and_inverts():
 def _agreement(freqs, coulomb_fraction, current=0.3, multi=False):
     w = 2 * np.pi * np.asarray(freqs)
     t_c = coulomb_fraction * K_T * current
-    eps = 0.02 * float(np.min(w * dm.harmonic_response(w, current, J_S, B_LOAD, B_M, t_c, 1.0, B_AERO,
-                                                       K_S, N, K_T)[0]))
+    eps = 0.02 * float(
+        np.min(
+            w * dm.harmonic_response(w, current, J_S, B_LOAD, B_M, t_c, 1.0, B_AERO, K_S, N, K_T)[0]
+        )
+    )
     args = (w, current, J_S, B_LOAD, B_M, t_c, eps, B_AERO, K_S, N, K_T)
     hb = dm.harmonic_response_multi(*args) if multi else dm.harmonic_response(*args)
     ti = dm.steady_response_integrated(*args)
@@ -78,8 +92,18 @@ def test_harmonic_balance_matches_time_integration_with_coulomb_across_resonance
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("frac", "multi"), [(0.04, False), (0.08, False), (0.15, False), (0.25, False),
-                                             (0.1, True), (0.3, True), (0.49, True)])
+@pytest.mark.parametrize(
+    ("frac", "multi"),
+    [
+        (0.04, False),
+        (0.08, False),
+        (0.15, False),
+        (0.25, False),
+        (0.1, True),
+        (0.3, True),
+        (0.49, True),
+    ],
+)
 def test_harmonic_balance_matches_time_integration_over_the_whole_sweep(frac, multi):
     da, dp = _agreement(np.arange(16.0, 26.01, 0.5), frac, multi=multi)
     assert da.max() < 0.01 and dp.max() < 2.0, (da, dp)
@@ -106,8 +130,9 @@ def test_energy_balance_over_an_integrated_cycle(f_Hz):
     """<V_m i> = copper + motor mechanical + load-side + aerodynamic losses, within 0.5 %."""
     w = 2 * np.pi * f_Hz
     t_c = 2e-5
-    p = dm.integrated_cycle_powers(w, 0.25, J_S, B_LOAD, B_M, t_c, 0.5, B_AERO, K_S, N, K_T, R,
-                                   n_points=4096)
+    p = dm.integrated_cycle_powers(
+        w, 0.25, J_S, B_LOAD, B_M, t_c, 0.5, B_AERO, K_S, N, K_T, R, n_points=4096
+    )
     losses = p["P_copper"] + p["P_motor_viscous"] + p["P_motor_coulomb"] + p["P_load"] + p["P_aero"]
     assert p["P_el"][0] == pytest.approx(losses[0], rel=0.005)
     assert min(p["P_motor_coulomb"][0], p["P_motor_viscous"][0], p["P_load"][0]) > 0

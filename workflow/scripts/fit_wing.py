@@ -2,5 +2,11 @@ from fwav_ident.pipeline.joblog import job_log
 from fwav_ident.pipeline.wing import fit_wing_group
 
 with job_log(snakemake.log[0]):
-    fit_wing_group(list(snakemake.input.tables), list(snakemake.input.qc), snakemake.config["vehicle"],
-                   snakemake.output[0], options=snakemake.params.options, config=snakemake.config)
+    fit_wing_group(
+        list(snakemake.input.tables),
+        list(snakemake.input.qc),
+        snakemake.config["vehicle"],
+        snakemake.output[0],
+        options=snakemake.params.options,
+        config=snakemake.config,
+    )

@@ -1,6 +1,7 @@
 """Fit of the drive line with motor-side losses, form ``quadratic-damping-motor``.
 
-Fitted on the same dwell points as the default form (:func:`fwav_ident.fitting.driveline.sweep_points`,
+Fitted on the same dwell points as the default form
+(:func:`fwav_ident.fitting.driveline.sweep_points`,
 same mask, same residual: the complex first harmonic of the stroke normalised by the measured
 amplitude), so the AIC/BIC of the two forms compare like with like.
 
@@ -34,8 +35,16 @@ from fwav_ident.fitting.paramfile import constant_entry, from_lmfit
 from fwav_ident.models import driveline_motor as dm
 
 FORM = "quadratic-damping-motor"
-UNITS = {"J_load": "kg m^2", "J_m": "kg m^2", "B_load": "N m s/rad", "B_m": "N m s/rad",
-         "T_c": "N m", "C_D": "-", "J_s": "kg m^2", "f0_Hz": "Hz"}
+UNITS = {
+    "J_load": "kg m^2",
+    "J_m": "kg m^2",
+    "B_load": "N m s/rad",
+    "B_m": "N m s/rad",
+    "T_c": "N m",
+    "C_D": "-",
+    "J_s": "kg m^2",
+    "f0_Hz": "Hz",
+}
 #: Rotor inertia used when the sweeps have one gear ratio: [ISMA2018, section 2.2.2] under the
 #: 0.5 g mm^2 reading (config ``driveline.motor_inertia``). [kg m^2]
 SINGLE_GEAR_J_M = 5.0e-10
@@ -52,8 +61,19 @@ def model_response(points, mask, p: dict[str, float], w_eps: float, *, method="h
     omega = 2 * np.pi * t["frequency_Hz"].to_numpy()[mask]
     N = points.N[mask]
     J_s = dm.total_inertia(N, p["J_load"], p["J_m"])
-    args = (omega, t["current_amplitude_A"].to_numpy()[mask], J_s, p["B_load"], p["B_m"], p["T_c"],
-            w_eps, points.aero_per_CD[mask] * p["C_D"], points.K_s[mask], N, points.K_t[mask])
+    args = (
+        omega,
+        t["current_amplitude_A"].to_numpy()[mask],
+        J_s,
+        p["B_load"],
+        p["B_m"],
+        p["T_c"],
+        w_eps,
+        points.aero_per_CD[mask] * p["C_D"],
+        points.K_s[mask],
+        N,
+        points.K_t[mask],
+    )
     if method == "time-integration":
         return dm.steady_response_integrated(*args)
     if method == "multi-harmonic":
@@ -72,7 +92,7 @@ def _residual(params, points, mask, w_eps, method, use_phase):
 
 
 def smoothing_speed(points, mask) -> float:
-    """``w_eps = 0.02 x`` the smallest measured stroke-speed amplitude of the dwells used. [rad/s]"""
+    """``w_eps = 0.02 x`` the smallest measured stroke-speed amplitude of the dwells. [rad/s]"""
     t = points.table[mask]
     v = 2 * np.pi * t["frequency_Hz"].to_numpy() * t["amplitude_rad"].to_numpy()
     return float(dm.W_EPS_FRACTION * np.min(v))
@@ -95,8 +115,14 @@ def _start(points, mask, default: dict[str, float], gears: np.ndarray) -> dict[s
     v_mean = float(np.mean(2 * np.pi * t["frequency_Hz"] * t["amplitude_rad"]))
     n2 = float(np.mean(points.N[mask] ** 2))
     b = max(default["B_l"], 1e-9)
-    return {"J_load": j_load, "J_m": j_m, "B_load": 0.5 * b, "B_m": 0.5 * b / n2,
-            "T_c": 0.1 * b * v_mean / float(np.mean(points.N[mask])), "C_D": default["C_D"]}
+    return {
+        "J_load": j_load,
+        "J_m": j_m,
+        "B_load": 0.5 * b,
+        "B_m": 0.5 * b / n2,
+        "T_c": 0.1 * b * v_mean / float(np.mean(points.N[mask])),
+        "C_D": default["C_D"],
+    }
 
 
 def fit_motor(points, mask: np.ndarray, default: dict[str, float], options: dict[str, Any]) -> dict:
@@ -137,51 +163,87 @@ def fit_motor(points, mask: np.ndarray, default: dict[str, float], options: dict
     else:
         j_m = float(options.get("single_gear_J_m", SINGLE_GEAR_J_M))
         t_c = K_t * float(I_nl) if I_nl is not None else 0.0
-        params.add("J_load", value=max(default["J_s"] - N_ref**2 * j_m, 1.01 * J_L), min=J_L,
-                   max=1e3 * J_L)
+        params.add(
+            "J_load", value=max(default["J_s"] - N_ref**2 * j_m, 1.01 * J_L), min=J_L, max=1e3 * J_L
+        )
         params.add("J_m", value=j_m, vary=False)
         params.add("B_load", value=max(default["B_l"], 1e-9), min=0.0, max=1.0)
         params.add("B_m", value=0.0, vary=False)
         params.add("T_c", value=t_c, vary=False)
-        basis.update({"J_m": "datasheet", "B_m": "assumed",
-                      "T_c": "datasheet" if I_nl is not None else "assumed"})
+        basis.update(
+            {
+                "J_m": "datasheet",
+                "B_m": "assumed",
+                "T_c": "datasheet" if I_nl is not None else "assumed",
+            }
+        )
         one = f"one gear ratio (N = {gears[0]:g}) in the group"
         flags += [
-            {"parameter": "T_c", "code": "not_identified",
-             "message": (f"{one}: T_c = K_t*I_nl = {t_c:.4g} N m from the datasheet no-load current "
-                         f"{I_nl:g} A (fixed; it also holds the motor's viscous loss at no-load speed)"
-                         if I_nl is not None else
-                         f"{one} and no drive.no_load_current_A in the sidecar: T_c = 0 assumed (fixed)")},
-            {"parameter": "B_m", "code": "not_identified",
-             "message": f"{one}: B_m = 0 assumed (fixed); the viscous loss is all in B_load"},
-            {"parameter": "J_m", "code": "not_identified",
-             "message": f"{one}: J_m = {j_m:.3g} kg m^2 from the datasheet reading (fixed)"}]
+            {
+                "parameter": "T_c",
+                "code": "not_identified",
+                "message": (
+                    f"{one}: T_c = K_t*I_nl = {t_c:.4g} N m from the datasheet no-load current "
+                    f"{I_nl:g} A (fixed; it also holds the motor's viscous loss at no-load speed)"
+                    if I_nl is not None
+                    else f"{one} and no drive.no_load_current_A in the sidecar: "
+                    "T_c = 0 assumed (fixed)"
+                ),
+            },
+            {
+                "parameter": "B_m",
+                "code": "not_identified",
+                "message": f"{one}: B_m = 0 assumed (fixed); the viscous loss is all in B_load",
+            },
+            {
+                "parameter": "J_m",
+                "code": "not_identified",
+                "message": f"{one}: J_m = {j_m:.3g} kg m^2 from the datasheet reading (fixed)",
+            },
+        ]
     cd0 = default["C_D"] if wing and np.isfinite(default["C_D"]) and default["C_D"] > 0 else 1.0
-    params.add("C_D", value=min(cd0, 0.9 * options["C_D_max"]) if wing else 0.0, min=0.0,
-               max=options["C_D_max"], vary=bool(wing))
+    params.add(
+        "C_D",
+        value=min(cd0, 0.9 * options["C_D_max"]) if wing else 0.0,
+        min=0.0,
+        max=options["C_D_max"],
+        vary=bool(wing),
+    )
     if not wing:
         basis["C_D"] = "assumed"
     units = dict(UNITS)
     params.add("J_s", expr=f"J_load + {N_ref**2!r}*J_m")
     params.add("f0_Hz", expr=f"sqrt({K_s!r}/J_s)/(2*pi)")
     for n in gears:
-        params.add(f"J_s_{_tag(n)}", expr=f"J_load + {float(n)**2!r}*J_m")
+        params.add(f"J_s_{_tag(n)}", expr=f"J_load + {float(n) ** 2!r}*J_m")
         params.add(f"f0_Hz_{_tag(n)}", expr=f"sqrt({K_s!r}/J_s_{_tag(n)})/(2*pi)")
         units[f"J_s_{_tag(n)}"], units[f"f0_Hz_{_tag(n)}"] = "kg m^2", "Hz"
     method = options.get("motor_model_amplitude", "harmonic-balance")
-    result = lmfit.minimize(_residual, params, args=(points, mask, w_eps, method, options["use_phase"]),
-                            method=options["method"])
+    result = lmfit.minimize(
+        _residual,
+        params,
+        args=(points, mask, w_eps, method, options["use_phase"]),
+        method=options["method"],
+    )
     p = result.params.valuesdict()
     coulomb = float(np.max(p["T_c"] / (K_t * points.table["current_amplitude_A"].to_numpy()[mask])))
     if coulomb > dm.HB_COULOMB_VALIDITY and method == "harmonic-balance":
         method = "multi-harmonic"
-        flags.append({"parameter": "T_c", "code": "coulomb_dominant",
-                      "message": f"the Coulomb torque reaches {coulomb:.0%} of the drive torque, beyond "
-                                 f"the {dm.HB_COULOMB_VALIDITY:.0%} up to which the first-harmonic balance is "
-                                 "within 1 % of time integration: refitted with eight harmonics"})
-        result = lmfit.minimize(_residual, result.params, args=(points, mask, w_eps, method,
-                                                                options["use_phase"]),
-                                method=options["method"])
+        flags.append(
+            {
+                "parameter": "T_c",
+                "code": "coulomb_dominant",
+                "message": f"the Coulomb torque reaches {coulomb:.0%} of the drive torque, beyond "
+                f"the {dm.HB_COULOMB_VALIDITY:.0%} up to which the first-harmonic balance is "
+                "within 1 % of time integration: refitted with eight harmonics",
+            }
+        )
+        result = lmfit.minimize(
+            _residual,
+            result.params,
+            args=(points, mask, w_eps, method, options["use_phase"]),
+            method=options["method"],
+        )
         p = result.params.valuesdict()
     amp, lag = model_response(points, mask, p, w_eps, method=method)
     a_m = points.table["amplitude_rad"].to_numpy()[mask]
@@ -193,16 +255,39 @@ def fit_motor(points, mask: np.ndarray, default: dict[str, float], options: dict
     constants["gear_ratios"] = constant_entry([float(n) for n in gears], "-")
     coulomb = float(np.max(p["T_c"] / (K_t * points.table["current_amplitude_A"].to_numpy()[mask])))
     if coulomb >= 0.5:
-        flags.append({"parameter": "T_c", "code": "coulomb_beyond_checked_range",
-                      "message": f"the Coulomb torque reaches {coulomb:.0%} of the drive torque: the "
-                                 "harmonic balance is checked against time integration only below 50 %"})
-    flags += [f for f in points.flags if not (f["code"] == "constants_differ" and gears.size >= 2
-                                              and "constants ['N'] differ" in f["message"])]
-    d = from_lmfit("driveline", FORM, result, units, residual=res, constants=constants, r2=r2,
-                   extra_flags=flags,
-                   extra_statistics={"n_dwells": int(mask.sum()),
-                                     "rmse_phase_rad": float(np.sqrt(np.mean(lag_res**2))),
-                                     "model_amplitude": method, "n_gear_ratios": int(gears.size),
-                                     "coulomb_over_drive_max": coulomb},
-                   extra={"basis": basis})
+        flags.append(
+            {
+                "parameter": "T_c",
+                "code": "coulomb_beyond_checked_range",
+                "message": f"the Coulomb torque reaches {coulomb:.0%} of the drive torque: the "
+                "harmonic balance is checked against time integration only below 50 %",
+            }
+        )
+    flags += [
+        f
+        for f in points.flags
+        if not (
+            f["code"] == "constants_differ"
+            and gears.size >= 2
+            and "constants ['N'] differ" in f["message"]
+        )
+    ]
+    d = from_lmfit(
+        "driveline",
+        FORM,
+        result,
+        units,
+        residual=res,
+        constants=constants,
+        r2=r2,
+        extra_flags=flags,
+        extra_statistics={
+            "n_dwells": int(mask.sum()),
+            "rmse_phase_rad": float(np.sqrt(np.mean(lag_res**2))),
+            "model_amplitude": method,
+            "n_gear_ratios": int(gears.size),
+            "coulomb_over_drive_max": coulomb,
+        },
+        extra={"basis": basis},
+    )
     return d

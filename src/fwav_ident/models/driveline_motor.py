@@ -62,7 +62,9 @@ def total_inertia(N, J_load, J_m):
     numpy.ndarray
         ``J_s``. [kg m^2]
     """
-    return np.asarray(J_load, dtype=float) + np.asarray(N, dtype=float) ** 2 * np.asarray(J_m, dtype=float)
+    return np.asarray(J_load, dtype=float) + np.asarray(N, dtype=float) ** 2 * np.asarray(
+        J_m, dtype=float
+    )
 
 
 def viscous_damping(N, B_load, B_m):
@@ -82,7 +84,9 @@ def viscous_damping(N, B_load, B_m):
     numpy.ndarray
         Viscous damping at the load. [N m s/rad]
     """
-    return np.asarray(B_load, dtype=float) + np.asarray(N, dtype=float) ** 2 * np.asarray(B_m, dtype=float)
+    return np.asarray(B_load, dtype=float) + np.asarray(N, dtype=float) ** 2 * np.asarray(
+        B_m, dtype=float
+    )
 
 
 def coulomb_harmonic(speed_amplitude, w_eps, *, derivative=False):
@@ -127,8 +131,9 @@ def coulomb_harmonic(speed_amplitude, w_eps, *, derivative=False):
     c1 = 4.0 / np.pi * np.sum(w * np.tanh(x) * np.sin(s), axis=-1)
     if not derivative:
         return c1
-    dc1 = 4.0 / np.pi * np.sum(w * np.sin(s) ** 2 / np.cosh(np.minimum(x, 350.0)) ** 2,
-                               axis=-1) / eps
+    dc1 = (
+        4.0 / np.pi * np.sum(w * np.sin(s) ** 2 / np.cosh(np.minimum(x, 350.0)) ** 2, axis=-1) / eps
+    )
     return c1, dc1
 
 
@@ -152,9 +157,11 @@ def damping_force_amplitude(omega, amplitude, N, B_load, B_m, T_c, w_eps, B_aero
         it is in phase with the stroke speed. [N m]
     """
     V = np.asarray(omega, dtype=float) * np.asarray(amplitude, dtype=float)
-    return (viscous_damping(N, B_load, B_m) * V
-            + np.asarray(N, dtype=float) * np.asarray(T_c, dtype=float) * coulomb_harmonic(V, w_eps)
-            + HB_QUADRATIC_GAIN * np.asarray(B_aero, dtype=float) * V**2)
+    return (
+        viscous_damping(N, B_load, B_m) * V
+        + np.asarray(N, dtype=float) * np.asarray(T_c, dtype=float) * coulomb_harmonic(V, w_eps)
+        + HB_QUADRATIC_GAIN * np.asarray(B_aero, dtype=float) * V**2
+    )
 
 
 def equivalent_damping(omega, amplitude, N, B_load, B_m, T_c, w_eps, B_aero):
@@ -172,13 +179,19 @@ def equivalent_damping(omega, amplitude, N, B_load, B_m, T_c, w_eps, B_aero):
     """
     V = np.asarray(omega, dtype=float) * np.asarray(amplitude, dtype=float)
     Vs = np.where(V > 0, V, 1.0)
-    c_over_v = np.where(V > 0, coulomb_harmonic(Vs, w_eps) / Vs, 1.0 / np.asarray(w_eps, dtype=float))
-    return (viscous_damping(N, B_load, B_m) + np.asarray(N, dtype=float) * np.asarray(T_c, dtype=float)
-            * c_over_v + HB_QUADRATIC_GAIN * np.asarray(B_aero, dtype=float) * V)
+    c_over_v = np.where(
+        V > 0, coulomb_harmonic(Vs, w_eps) / Vs, 1.0 / np.asarray(w_eps, dtype=float)
+    )
+    return (
+        viscous_damping(N, B_load, B_m)
+        + np.asarray(N, dtype=float) * np.asarray(T_c, dtype=float) * c_over_v
+        + HB_QUADRATIC_GAIN * np.asarray(B_aero, dtype=float) * V
+    )
 
 
-def harmonic_response(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N, K_t,
-                      *, max_iter=100):
+def harmonic_response(
+    omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N, K_t, *, max_iter=100
+):
     """Steady stroke amplitude and phase lag under ``i = I sin(omega t)``, by harmonic balance.
 
     Parameters
@@ -224,13 +237,19 @@ def harmonic_response(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_
     a ratio of about 0.28 (:data:`HB_COULOMB_VALIDITY`); up to 0.5 the balance of several
     harmonics, :func:`harmonic_response_multi`, does.
     """
-    w, I_a, J, Bl, Bm, Tc, eps, Ba, K, n, kt = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (
-        omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N, K_t)))
+    w, I_a, J, Bl, Bm, Tc, eps, Ba, K, n, kt = np.broadcast_arrays(
+        *(
+            np.asarray(x, dtype=float)
+            for x in (omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N, K_t)
+        )
+    )
     F = np.abs(n * kt * I_a)
     D = K - J * w**2
     Bv = Bl + n**2 * Bm
     with np.errstate(divide="ignore", invalid="ignore"):
-        cands = np.stack([F / np.abs(D), F / (w * Bv), np.sqrt(F / (HB_QUADRATIC_GAIN * Ba * w**2))])
+        cands = np.stack(
+            [F / np.abs(D), F / (w * Bv), np.sqrt(F / (HB_QUADRATIC_GAIN * Ba * w**2))]
+        )
     cands = np.where(np.isfinite(cands) & (cands >= 0), cands, np.inf)
     hi = np.min(cands, axis=0)
     finite = np.isfinite(hi) & (F > 0)
@@ -330,10 +349,18 @@ def cycle_powers(omega, amplitude, current_amplitude, N, B_load, B_m, T_c, w_eps
     p_el = p_cu + p_load + p_mv + p_mc + p_aero
     with np.errstate(divide="ignore", invalid="ignore"):
         eff = np.where(p_el > 0, p_aero / np.where(p_el > 0, p_el, 1.0), 0.0)
-    return {"P_aero": p_aero, "P_load": p_load, "P_motor_viscous": p_mv, "P_motor_coulomb": p_mc,
-            "P_motor_mech": p_mv + p_mc, "P_friction": p_load + p_mv + p_mc,
-            "P_mech": p_load + p_mv + p_mc + p_aero, "P_copper": p_cu, "P_el": p_el,
-            "efficiency": eff}
+    return {
+        "P_aero": p_aero,
+        "P_load": p_load,
+        "P_motor_viscous": p_mv,
+        "P_motor_coulomb": p_mc,
+        "P_motor_mech": p_mv + p_mc,
+        "P_friction": p_load + p_mv + p_mc,
+        "P_mech": p_load + p_mv + p_mc + p_aero,
+        "P_copper": p_cu,
+        "P_el": p_el,
+        "efficiency": eff,
+    }
 
 
 def damping_torque(speed, N, B_load, B_m, T_c, w_eps, B_aero):
@@ -352,12 +379,33 @@ def damping_torque(speed, N, B_load, B_m, T_c, w_eps, B_aero):
         ``(B_load + N**2 B_m) phi_dot + N T_c tanh(phi_dot/w_eps) + B_aero |phi_dot| phi_dot``.
     """
     v = np.asarray(speed, dtype=float)
-    return (viscous_damping(N, B_load, B_m) * v + np.asarray(N, dtype=float) * np.asarray(T_c, dtype=float)
-            * np.tanh(v / np.asarray(w_eps, dtype=float)) + np.asarray(B_aero, dtype=float) * np.abs(v) * v)
+    return (
+        viscous_damping(N, B_load, B_m) * v
+        + np.asarray(N, dtype=float)
+        * np.asarray(T_c, dtype=float)
+        * np.tanh(v / np.asarray(w_eps, dtype=float))
+        + np.asarray(B_aero, dtype=float) * np.abs(v) * v
+    )
 
 
-def steady_cycle(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N, K_t, *,
-                 n_settle=None, n_points=256, rtol=1e-9, atol=1e-12):
+def steady_cycle(
+    omega,
+    current_amplitude,
+    J_s,
+    B_load,
+    B_m,
+    T_c,
+    w_eps,
+    B_aero,
+    K_s,
+    N,
+    K_t,
+    *,
+    n_settle=None,
+    n_points=256,
+    rtol=1e-9,
+    atol=1e-12,
+):
     """One steady, time-integrated cycle for many drive frequencies at once.
 
     Parameters
@@ -386,9 +434,27 @@ def steady_cycle(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero,
     the harmonic-balance solution. The smoothed sign makes the equation smooth, so an explicit
     high-order method is accurate; it takes small steps where the speed crosses zero.
     """
-    w, I_a, J, Bl, Bm, Tc, eps, Ba, K, n, kt = (np.atleast_1d(a).astype(float) for a in np.broadcast_arrays(
-        *(np.asarray(x, dtype=float) for x in (omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps,
-                                               B_aero, K_s, N, K_t))))
+    w, I_a, J, Bl, Bm, Tc, eps, Ba, K, n, kt = (
+        np.atleast_1d(a).astype(float)
+        for a in np.broadcast_arrays(
+            *(
+                np.asarray(x, dtype=float)
+                for x in (
+                    omega,
+                    current_amplitude,
+                    J_s,
+                    B_load,
+                    B_m,
+                    T_c,
+                    w_eps,
+                    B_aero,
+                    K_s,
+                    N,
+                    K_t,
+                )
+            )
+        )
+    )
     amp, psi = harmonic_response(w, I_a, J, Bl, Bm, Tc, eps, Ba, K, n, kt)
     amp = np.where(np.isfinite(amp), amp, 0.0)
     F = n * kt * I_a
@@ -406,21 +472,32 @@ def steady_cycle(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero,
     y0 = np.concatenate([-amp * np.sin(psi), amp * np.cos(psi)])
     tau0 = 2.0 * np.pi * n_settle
     tau_out = tau0 + 2.0 * np.pi * np.arange(n_points) / n_points
-    sol = solve_ivp(rhs, (0.0, tau0 + 2.0 * np.pi), y0, t_eval=tau_out, method="DOP853",
-                    rtol=rtol, atol=atol)
+    sol = solve_ivp(
+        rhs, (0.0, tau0 + 2.0 * np.pi), y0, t_eval=tau_out, method="DOP853", rtol=rtol, atol=atol
+    )
     if not sol.success:
         raise RuntimeError(f"steady-cycle integration failed: {sol.message}")
     phi, speed = sol.y[:m], w[:, None] * sol.y[m:]
     i = I_a[:, None] * np.sin(tau_out)[None, :]
-    acc = (n[:, None] * kt[:, None] * i - K[:, None] * phi
-           - damping_torque(speed, n[:, None], Bl[:, None], Bm[:, None], Tc[:, None], eps[:, None],
-                            Ba[:, None])) / J[:, None]
-    return {"time_s": (tau_out[None, :] - tau0) / w[:, None], "angle_rad": phi, "speed_rad_s": speed,
-            "acceleration_rad_s2": acc, "current_A": i}
+    acc = (
+        n[:, None] * kt[:, None] * i
+        - K[:, None] * phi
+        - damping_torque(
+            speed, n[:, None], Bl[:, None], Bm[:, None], Tc[:, None], eps[:, None], Ba[:, None]
+        )
+    ) / J[:, None]
+    return {
+        "time_s": (tau_out[None, :] - tau0) / w[:, None],
+        "angle_rad": phi,
+        "speed_rad_s": speed,
+        "acceleration_rad_s2": acc,
+        "current_A": i,
+    }
 
 
-def steady_response_integrated(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s,
-                               N, K_t, **kw):
+def steady_response_integrated(
+    omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N, K_t, **kw
+):
     """First-harmonic amplitude and phase lag of the time-integrated steady cycle.
 
     Parameters
@@ -435,13 +512,40 @@ def steady_response_integrated(omega, current_amplitude, J_s, B_load, B_m, T_c, 
     amplitude_rad, phase_rad : numpy.ndarray
         The reference of :func:`harmonic_response` (the agreement test, the benchmark). [rad]
     """
-    cyc = steady_cycle(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N, K_t,
-                       **{"n_points": 128, "rtol": 1e-8, **kw})
+    cyc = steady_cycle(
+        omega,
+        current_amplitude,
+        J_s,
+        B_load,
+        B_m,
+        T_c,
+        w_eps,
+        B_aero,
+        K_s,
+        N,
+        K_t,
+        **{"n_points": 128, "rtol": 1e-8, **kw},
+    )
     return first_harmonic(cyc["angle_rad"])
 
 
-def integrated_cycle_powers(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N,
-                            K_t, R, *, n_points=1024, **kw):
+def integrated_cycle_powers(
+    omega,
+    current_amplitude,
+    J_s,
+    B_load,
+    B_m,
+    T_c,
+    w_eps,
+    B_aero,
+    K_s,
+    N,
+    K_t,
+    R,
+    *,
+    n_points=1024,
+    **kw,
+):
     """Cycle means of a steady time-integrated cycle, by loss component (the energy balance).
 
     Parameters
@@ -460,17 +564,33 @@ def integrated_cycle_powers(omega, current_amplitude, J_s, B_load, B_m, T_c, w_e
         ``P_motor_viscous``, ``P_motor_coulomb``, ``P_aero`` [W], each from the simulated signals,
         and ``amplitude_rad`` (first harmonic).
     """
-    cyc = steady_cycle(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N, K_t,
-                       n_points=n_points, **kw)
+    cyc = steady_cycle(
+        omega,
+        current_amplitude,
+        J_s,
+        B_load,
+        B_m,
+        T_c,
+        w_eps,
+        B_aero,
+        K_s,
+        N,
+        K_t,
+        n_points=n_points,
+        **kw,
+    )
     i, v = cyc["current_A"], cyc["speed_rad_s"]
     n = np.atleast_1d(np.broadcast_to(np.asarray(N, dtype=float), np.shape(omega)))[:, None]
     volt = R * i + np.asarray(K_t, dtype=float) * n * v
-    return {"P_el": np.mean(volt * i, axis=-1), "P_copper": R * np.mean(i**2, axis=-1),
-            "P_load": np.mean(B_load * v**2, axis=-1),
-            "P_motor_viscous": np.mean(n**2 * B_m * v**2, axis=-1),
-            "P_motor_coulomb": np.mean(n * T_c * np.tanh(v / w_eps) * v, axis=-1),
-            "P_aero": np.mean(B_aero * np.abs(v) ** 3, axis=-1),
-            "amplitude_rad": first_harmonic(cyc["angle_rad"])[0]}
+    return {
+        "P_el": np.mean(volt * i, axis=-1),
+        "P_copper": R * np.mean(i**2, axis=-1),
+        "P_load": np.mean(B_load * v**2, axis=-1),
+        "P_motor_viscous": np.mean(n**2 * B_m * v**2, axis=-1),
+        "P_motor_coulomb": np.mean(n * T_c * np.tanh(v / w_eps) * v, axis=-1),
+        "P_aero": np.mean(B_aero * np.abs(v) ** 3, axis=-1),
+        "amplitude_rad": first_harmonic(cyc["angle_rad"])[0],
+    }
 
 
 def voltage_amplitude(omega, amplitude, phase, current_amplitude, N, K_t, R):
@@ -492,15 +612,36 @@ def voltage_amplitude(omega, amplitude, phase, current_amplitude, N, K_t, R):
     numpy.ndarray
         ``|R I + K_t N omega Phi exp(j(pi/2 - psi))|``: the speed leads the stroke by 90 deg. [V]
     """
-    emf = (np.asarray(K_t, dtype=float) * np.asarray(N, dtype=float) * np.asarray(omega, dtype=float)
-           * np.asarray(amplitude, dtype=float))
-    return np.abs(np.asarray(R, dtype=float) * np.asarray(current_amplitude, dtype=float)
-                  + emf * np.exp(1j * (np.pi / 2 - np.asarray(phase, dtype=float))))
+    emf = (
+        np.asarray(K_t, dtype=float)
+        * np.asarray(N, dtype=float)
+        * np.asarray(omega, dtype=float)
+        * np.asarray(amplitude, dtype=float)
+    )
+    return np.abs(
+        np.asarray(R, dtype=float) * np.asarray(current_amplitude, dtype=float)
+        + emf * np.exp(1j * (np.pi / 2 - np.asarray(phase, dtype=float)))
+    )
 
 
-def harmonic_response_multi(omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, N,
-                            K_t, *, harmonics=(1, 3, 5, 7, 9, 11, 13, 15), n_samples=512, max_iter=30,
-                            tol=1e-10):
+def harmonic_response_multi(
+    omega,
+    current_amplitude,
+    J_s,
+    B_load,
+    B_m,
+    T_c,
+    w_eps,
+    B_aero,
+    K_s,
+    N,
+    K_t,
+    *,
+    harmonics=(1, 3, 5, 7, 9, 11, 13, 15),
+    n_samples=512,
+    max_iter=30,
+    tol=1e-10,
+):
     """Steady first-harmonic amplitude and lag by a balance of several odd harmonics.
 
     Parameters
@@ -534,36 +675,57 @@ def harmonic_response_multi(omega, current_amplitude, J_s, B_load, B_m, T_c, w_e
     about 50 times faster than the integration and about 50 times slower than the first-harmonic
     balance (benchmarks/bench_driveline_motor.py; tests/test_models_driveline_motor.py).
     """
-    w, I_a, J, Bl, Bm, Tc, eps, Ba, K, n, kt = (np.atleast_1d(a).astype(float) for a in np.broadcast_arrays(
-        *(np.asarray(x, dtype=float) for x in (omega, current_amplitude, J_s, B_load, B_m, T_c, w_eps,
-                                               B_aero, K_s, N, K_t))))
+    w, I_a, J, Bl, Bm, Tc, eps, Ba, K, n, kt = (
+        np.atleast_1d(a).astype(float)
+        for a in np.broadcast_arrays(
+            *(
+                np.asarray(x, dtype=float)
+                for x in (
+                    omega,
+                    current_amplitude,
+                    J_s,
+                    B_load,
+                    B_m,
+                    T_c,
+                    w_eps,
+                    B_aero,
+                    K_s,
+                    N,
+                    K_t,
+                )
+            )
+        )
+    )
     amp1, lag1 = harmonic_response(w, I_a, J, Bl, Bm, Tc, eps, Ba, K, n, kt)
     finite = np.isfinite(amp1) & (amp1 > 0)
     amp1 = np.where(finite, amp1, 0.0)
     h = np.asarray(harmonics, dtype=float)
     H = h.size
     tau = 2 * np.pi * np.arange(n_samples) / n_samples
-    S, C = np.sin(np.outer(h, tau)), np.cos(np.outer(h, tau))            # (H, M)
+    S, C = np.sin(np.outer(h, tau)), np.cos(np.outer(h, tau))  # (H, M)
     F = n * kt * I_a
-    stiff = K[:, None] - J[:, None] * (h[None, :] * w[:, None]) ** 2      # (P, H)
+    stiff = K[:, None] - J[:, None] * (h[None, :] * w[:, None]) ** 2  # (P, H)
     scale = np.maximum(amp1, 1e-12)
 
     hC, hS = h[:, None] * C, h[:, None] * S
     Bv = (Bl + n**2 * Bm)[:, None]
 
-    def residual_and_jacobian(z):                      # z: (P, 2H) = [a_1..a_H, b_1..b_H]
+    def residual_and_jacobian(z):  # z: (P, 2H) = [a_1..a_H, b_1..b_H]
         a, b = z[:, :H], z[:, H:]
-        v = w[:, None] * (a @ hC - b @ hS)                                # speed samples (P, M)
+        v = w[:, None] * (a @ hC - b @ hS)  # speed samples (P, M)
         x = v / eps[:, None]
         tq = Bv * v + (n * Tc)[:, None] * np.tanh(x) + Ba[:, None] * np.abs(v) * v
-        g = (Bv + (n * Tc / eps)[:, None] / np.cosh(np.minimum(np.abs(x), 350.0)) ** 2
-             + 2.0 * Ba[:, None] * np.abs(v)) * w[:, None]               # d tq / d(v/omega)
+        g = (
+            Bv
+            + (n * Tc / eps)[:, None] / np.cosh(np.minimum(np.abs(x), 350.0)) ** 2
+            + 2.0 * Ba[:, None] * np.abs(v)
+        ) * w[:, None]  # d tq / d(v/omega)
         s_h, c_h = 2.0 / n_samples * tq @ S.T, 2.0 / n_samples * tq @ C.T
         r_a = stiff * a + s_h
         r_a[:, 0] -= F
         r = np.concatenate([r_a, stiff * b + c_h], axis=1)
-        proj = np.concatenate([S, C])                                     # (2H, M)
-        dv = np.concatenate([hC, -hS])                                    # (2H, M): dv/dz / omega
+        proj = np.concatenate([S, C])  # (2H, M)
+        dv = np.concatenate([hC, -hS])  # (2H, M): dv/dz / omega
         jac = 2.0 / n_samples * np.einsum("pm,im,km->pik", g, proj, dv)
         jac[:, np.arange(2 * H), np.arange(2 * H)] += np.concatenate([stiff, stiff], axis=1)
         return r, jac

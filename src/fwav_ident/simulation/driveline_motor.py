@@ -33,9 +33,27 @@ from fwav_ident.models.driveline import aero_damping, natural_frequency
 LIMITS = ("current", "stroke", "voltage", "band")
 
 
-def operating_point(omega, velocity_amplitude, r_ac, N, K_s, J_load, J_m, B_load, B_m, T_c, w_eps,
-                    B_aero, K_t, R, *, current_limit_A=np.inf, stroke_limit_rad=np.pi / 2,
-                    supply_voltage_V=np.inf, f_band_Hz=(0.0, np.inf)):
+def operating_point(
+    omega,
+    velocity_amplitude,
+    r_ac,
+    N,
+    K_s,
+    J_load,
+    J_m,
+    B_load,
+    B_m,
+    T_c,
+    w_eps,
+    B_aero,
+    K_t,
+    R,
+    *,
+    current_limit_A=np.inf,
+    stroke_limit_rad=np.pi / 2,
+    supply_voltage_V=np.inf,
+    f_band_Hz=(0.0, np.inf),
+):
     """Steady operation at a wing-velocity amplitude, by loss component, with the binding limit.
 
     Parameters
@@ -77,22 +95,34 @@ def operating_point(omega, velocity_amplitude, r_ac, N, K_s, J_load, J_m, B_load
     out = dm.cycle_powers(w, phi, cur, n, B_load, B_m, T_c, w_eps, B_aero, R)
     f = w / (2 * np.pi)
     f0 = natural_frequency(K_s, J_s)
-    ratios = {"current": cur / current_limit_A, "stroke": phi / stroke_limit_rad,
-              "voltage": volt / supply_voltage_V,
-              "band": np.maximum(f_band_Hz[0] / f0, f0 / f_band_Hz[1])}
+    ratios = {
+        "current": cur / current_limit_A,
+        "stroke": phi / stroke_limit_rad,
+        "voltage": volt / supply_voltage_V,
+        "band": np.maximum(f_band_Hz[0] / f0, f0 / f_band_Hz[1]),
+    }
     shape = np.broadcast_shapes(*(np.shape(r) for r in ratios.values()), np.shape(out["P_el"]))
     stack = np.stack([np.broadcast_to(ratios[k], shape) for k in LIMITS])
-    out.update({"f_Hz": np.broadcast_to(f, shape), "f0_Hz": np.broadcast_to(f0, shape),
-                "J_s": np.broadcast_to(J_s, shape), "amplitude_rad": np.broadcast_to(phi, shape),
-                "current_amplitude_A": cur, "voltage_amplitude_V": volt, "phase_rad": lag,
-                **{f"ratio_{k}": stack[j] for j, k in enumerate(LIMITS)},
-                "binding_limit": np.asarray(LIMITS)[np.argmax(stack, axis=0)],
-                "feasible": np.all(stack <= 1.0, axis=0)})
+    out.update(
+        {
+            "f_Hz": np.broadcast_to(f, shape),
+            "f0_Hz": np.broadcast_to(f0, shape),
+            "J_s": np.broadcast_to(J_s, shape),
+            "amplitude_rad": np.broadcast_to(phi, shape),
+            "current_amplitude_A": cur,
+            "voltage_amplitude_V": volt,
+            "phase_rad": lag,
+            **{f"ratio_{k}": stack[j] for j, k in enumerate(LIMITS)},
+            "binding_limit": np.asarray(LIMITS)[np.argmax(stack, axis=0)],
+            "feasible": np.all(stack <= 1.0, axis=0),
+        }
+    )
     return out
 
 
-def at_resonance(N, K_s, velocity_amplitude, r_ac, J_load, J_m, B_load, B_m, T_c, w_eps, B_aero,
-                 K_t, R, **limits):
+def at_resonance(
+    N, K_s, velocity_amplitude, r_ac, J_load, J_m, B_load, B_m, T_c, w_eps, B_aero, K_t, R, **limits
+):
     """:func:`operating_point` at the adapted natural frequency ``sqrt(K_s/J_s(N))/(2 pi)``.
 
     Parameters
@@ -109,8 +139,23 @@ def at_resonance(N, K_s, velocity_amplitude, r_ac, J_load, J_m, B_load, B_m, T_c
     """
     J_s = dm.total_inertia(N, J_load, J_m)
     omega = 2 * np.pi * natural_frequency(K_s, J_s)
-    return operating_point(omega, velocity_amplitude, r_ac, N, K_s, J_load, J_m, B_load, B_m, T_c,
-                           w_eps, B_aero, K_t, R, **limits)
+    return operating_point(
+        omega,
+        velocity_amplitude,
+        r_ac,
+        N,
+        K_s,
+        J_load,
+        J_m,
+        B_load,
+        B_m,
+        T_c,
+        w_eps,
+        B_aero,
+        K_t,
+        R,
+        **limits,
+    )
 
 
 def adapted_spring(N, J_load, J_m, frequency_Hz):
@@ -130,7 +175,9 @@ def adapted_spring(N, J_load, J_m, frequency_Hz):
     numpy.ndarray
         ``K_s = J_s(N) (2 pi f)**2``. [N m/rad]
     """
-    return dm.total_inertia(N, J_load, J_m) * (2 * np.pi * np.asarray(frequency_Hz, dtype=float)) ** 2
+    return (
+        dm.total_inertia(N, J_load, J_m) * (2 * np.pi * np.asarray(frequency_Hz, dtype=float)) ** 2
+    )
 
 
 def best_feasible(x, efficiency, feasible):
@@ -142,8 +189,24 @@ def best_feasible(x, efficiency, feasible):
     return float(np.asarray(x)[k]), float(eff[k])
 
 
-def unconstrained_optimum(N_min, N_max, velocity_amplitude, r_ac, K_s, J_load, J_m, B_load, B_m,
-                          T_c, w_eps, B_aero, K_t, R, *, n=4001):
+def unconstrained_optimum(
+    N_min,
+    N_max,
+    velocity_amplitude,
+    r_ac,
+    K_s,
+    J_load,
+    J_m,
+    B_load,
+    B_m,
+    T_c,
+    w_eps,
+    B_aero,
+    K_t,
+    R,
+    *,
+    n=4001,
+):
     """Gear ratio of the highest efficiency at resonance with no limit applied (grid search). [-]
 
     Returns
@@ -152,8 +215,9 @@ def unconstrained_optimum(N_min, N_max, velocity_amplitude, r_ac, K_s, J_load, J
         Optimum ``N`` (NaN if it sits at an end of ``[N_min, N_max]``) and its efficiency.
     """
     Ns = np.linspace(N_min, N_max, n)
-    op = at_resonance(Ns, K_s, velocity_amplitude, r_ac, J_load, J_m, B_load, B_m, T_c, w_eps,
-                      B_aero, K_t, R)
+    op = at_resonance(
+        Ns, K_s, velocity_amplitude, r_ac, J_load, J_m, B_load, B_m, T_c, w_eps, B_aero, K_t, R
+    )
     k = int(np.argmax(op["efficiency"]))
     if k in (0, n - 1):
         return float("nan"), float(op["efficiency"][k])
@@ -167,8 +231,20 @@ def motor_parameters(d: dict) -> dict:
     c = {k: v["value"] for k, v in d.get("constants", {}).items()}
     out = {**c, **p}
     wing = all(c.get(k) is not None for k in ("R_w", "c_mean", "r3_hat", "n_wings"))
-    out["B_aero"] = (float(aero_damping(c.get("rho", 1.225), c["R_w"], c["c_mean"], c["r3_hat"],
-                                        p.get("C_D") or 0.0, c["n_wings"])) if wing else 0.0)
+    out["B_aero"] = (
+        float(
+            aero_damping(
+                c.get("rho", 1.225),
+                c["R_w"],
+                c["c_mean"],
+                c["r3_hat"],
+                p.get("C_D") or 0.0,
+                c["n_wings"],
+            )
+        )
+        if wing
+        else 0.0
+    )
     out["r_ac"] = c["r3_hat"] * c["R_w"] if wing else float("nan")
     out["group"] = d.get("group")
     out["basis"] = dict(d.get("basis") or {})

@@ -78,35 +78,65 @@ class MotorSweepSpec:
     dwell_s: float = 2.5
 
 
-def _specs(stem: str, name: str, inertia: float, length: float, chord: float) -> list[MotorSweepSpec]:
-    load = {"type": "wing_1dof", "name": name, "inertia_kg_m2": inertia, "length_m": length,
-            "mean_chord_m": chord, "r3_hat": 0.57, "n_wings": 2}
-    return [MotorSweepSpec(f"{stem}_N{int(n)}_{lvl}", load, n, cur)
-            for n in GEAR_RATIOS for lvl, cur in CURRENTS_A.items()]
+def _specs(
+    stem: str, name: str, inertia: float, length: float, chord: float
+) -> list[MotorSweepSpec]:
+    load = {
+        "type": "wing_1dof",
+        "name": name,
+        "inertia_kg_m2": inertia,
+        "length_m": length,
+        "mean_chord_m": chord,
+        "r3_hat": 0.57,
+        "n_wings": 2,
+    }
+    return [
+        MotorSweepSpec(f"{stem}_N{int(n)}_{lvl}", load, n, cur)
+        for n in GEAR_RATIOS
+        for lvl, cur in CURRENTS_A.items()
+    ]
 
 
 #: The gear-swap examples of wings 4 and 5 ([ISMA2018, Table 2] inertia and geometry).
 EXAMPLES: tuple[MotorSweepSpec, ...] = tuple(
     _specs("wing4_gears", "example-wing4-gears", 3.64e-7, 0.0633, 0.020)
-    + _specs("wing5_gears", "example-wing5-gears", 3.40e-7, 0.0600, 0.019))
+    + _specs("wing5_gears", "example-wing5-gears", 3.40e-7, 0.0600, 0.019)
+)
 
 
 def truth(spec: MotorSweepSpec) -> dict[str, float]:
     """True parameters of a sweep (``J_load = J_L + J_G``; ``J_s`` at its gear ratio)."""
     j_load = float(f"{spec.load['inertia_kg_m2'] + GEAR_INERTIA_KG_M2:.6g}")
-    return {"J_load": j_load, "J_m": spec.J_m, "B_load": spec.B_load, "B_m": spec.B_m,
-            "T_c": spec.T_c, "C_D": spec.C_D, "w_eps": spec.w_eps,
-            "J_s": float(f"{float(dm.total_inertia(spec.gear_ratio, j_load, spec.J_m)):.6g}")}
+    return {
+        "J_load": j_load,
+        "J_m": spec.J_m,
+        "B_load": spec.B_load,
+        "B_m": spec.B_m,
+        "T_c": spec.T_c,
+        "C_D": spec.C_D,
+        "w_eps": spec.w_eps,
+        "J_s": float(f"{float(dm.total_inertia(spec.gear_ratio, j_load, spec.J_m)):.6g}"),
+    }
 
 
 def b_aero(spec: MotorSweepSpec) -> float:
     """Aerodynamic damping of the wing pair. [kg m^2]"""
     ld = spec.load
-    return float(aero_damping(base.AIR_DENSITY_KG_M3, ld["length_m"], ld["mean_chord_m"],
-                              ld["r3_hat"], spec.C_D, ld["n_wings"]))
+    return float(
+        aero_damping(
+            base.AIR_DENSITY_KG_M3,
+            ld["length_m"],
+            ld["mean_chord_m"],
+            ld["r3_hat"],
+            spec.C_D,
+            ld["n_wings"],
+        )
+    )
 
 
-def simulate_sweep(spec: MotorSweepSpec, rng: np.random.Generator, *, substeps: int = 10) -> pd.DataFrame:
+def simulate_sweep(
+    spec: MotorSweepSpec, rng: np.random.Generator, *, substeps: int = 10
+) -> pd.DataFrame:
     """Integrate one sweep and sample it with the rig's sensors (see :func:`simulate_sweeps`)."""
     return simulate_sweeps([spec], [rng], substeps=substeps)[0]
 
@@ -183,39 +213,64 @@ def simulate_sweeps(specs, rngs, *, substeps: int = 10) -> list[pd.DataFrame]:
             ang = h00 * P[j, m] + h10 * dt * Vs[j, m] + h01 * P[j + 1, m] + h11 * dt * Vs[j + 1, m]
             spd = (1 - u) * Vs[j, m] + u * Vs[j + 1, m]
             i = spec.current_A * np.sin(w * (tk - t0))
-            parts[m].append(pd.DataFrame({
-                "time_s": tk, "current_A": i, "angle_rad": ang,
-                "voltage_V": base.MOTOR_RESISTANCE_OHM * i + base.TORQUE_CONSTANT_NM_PER_A * spec.gear_ratio * spd,
-                "drive_frequency_Hz": f}))
-    return [base.apply_sensors(pd.concat(p, ignore_index=True), r) for p, r in zip(parts, rngs, strict=True)]
+            parts[m].append(
+                pd.DataFrame(
+                    {
+                        "time_s": tk,
+                        "current_A": i,
+                        "angle_rad": ang,
+                        "voltage_V": base.MOTOR_RESISTANCE_OHM * i
+                        + base.TORQUE_CONSTANT_NM_PER_A * spec.gear_ratio * spd,
+                        "drive_frequency_Hz": f,
+                    }
+                )
+            )
+    return [
+        base.apply_sensors(pd.concat(p, ignore_index=True), r)
+        for p, r in zip(parts, rngs, strict=True)
+    ]
 
 
 def sidecar(spec: MotorSweepSpec, seed: int) -> dict:
-    """The sweep's sidecar, with the optional ``drive.no_load_current_A`` and ``supply_voltage_V``."""
-    return {"kind": "driveline_sweep", "recorded": "2026-05-06T09:00:00Z",
-            "rig": "synthetic drive-line rig after ISMA2018 (NRF52, PmodHB3, L18P003S05, AS5600), "
-                   f"gear pair N = {spec.gear_ratio:g}",
-            "operator": "synthetic lab",
-            "notes": ("Generated constant-current stepped sweep of a gear-swap series (same wing, "
-                      "spring and motor; form quadratic-damping-motor); magnitudes and sources in "
-                      "fwav_ident.synth.driveline_motor."),
-            "load": dict(spec.load),
-            "drive": {"gear_ratio": spec.gear_ratio, "spring_Nm_per_rad": base.SPRING_NM_PER_RAD,
-                      "motor_resistance_ohm": base.MOTOR_RESISTANCE_OHM,
-                      "torque_constant_Nm_per_A": base.TORQUE_CONSTANT_NM_PER_A,
-                      "no_load_current_A": NO_LOAD_CURRENT_A, "supply_voltage_V": SUPPLY_VOLTAGE_V},
-            "excitation": {"current_amplitude_A": spec.current_A, "dwell_s": spec.dwell_s},
-            "air": {"density_kg_m3": base.AIR_DENSITY_KG_M3},
-            "synthetic": {"generator": "fwav_ident.synth.driveline_motor", "seed": int(seed),
-                          "truth": {"driveline": truth(spec)}}}
+    """The sweep's sidecar, with the optional ``drive.no_load_current_A``, ``supply_voltage_V``."""
+    return {
+        "kind": "driveline_sweep",
+        "recorded": "2026-05-06T09:00:00Z",
+        "rig": "synthetic drive-line rig after ISMA2018 (NRF52, PmodHB3, L18P003S05, AS5600), "
+        f"gear pair N = {spec.gear_ratio:g}",
+        "operator": "synthetic lab",
+        "notes": (
+            "Generated constant-current stepped sweep of a gear-swap series (same wing, "
+            "spring and motor; form quadratic-damping-motor); magnitudes and sources in "
+            "fwav_ident.synth.driveline_motor."
+        ),
+        "load": dict(spec.load),
+        "drive": {
+            "gear_ratio": spec.gear_ratio,
+            "spring_Nm_per_rad": base.SPRING_NM_PER_RAD,
+            "motor_resistance_ohm": base.MOTOR_RESISTANCE_OHM,
+            "torque_constant_Nm_per_A": base.TORQUE_CONSTANT_NM_PER_A,
+            "no_load_current_A": NO_LOAD_CURRENT_A,
+            "supply_voltage_V": SUPPLY_VOLTAGE_V,
+        },
+        "excitation": {"current_amplitude_A": spec.current_A, "dwell_s": spec.dwell_s},
+        "air": {"density_kg_m3": base.AIR_DENSITY_KG_M3},
+        "synthetic": {
+            "generator": "fwav_ident.synth.driveline_motor",
+            "seed": int(seed),
+            "truth": {"driveline": truth(spec)},
+        },
+    }
 
 
 def _comments(spec: MotorSweepSpec) -> list[str]:
-    return [f"drive-line gear-swap sweep {spec.stem}: load {spec.load['name']} "
-            f"({spec.load['type']}), gear ratio {spec.gear_ratio:g}",
-            f"constant current amplitude {spec.current_A:g} A",
-            f"{len(spec.frequencies_Hz)} dwells of {spec.dwell_s:g} s, "
-            f"{spec.frequencies_Hz[0]:g}-{spec.frequencies_Hz[-1]:g} Hz, logged at 1 kHz"]
+    return [
+        f"drive-line gear-swap sweep {spec.stem}: load {spec.load['name']} "
+        f"({spec.load['type']}), gear ratio {spec.gear_ratio:g}",
+        f"constant current amplitude {spec.current_A:g} A",
+        f"{len(spec.frequencies_Hz)} dwells of {spec.dwell_s:g} s, "
+        f"{spec.frequencies_Hz[0]:g}-{spec.frequencies_Hz[-1]:g} Hz, logged at 1 kHz",
+    ]
 
 
 def write_sweeps(out_dir, specs, seed: int, first_index: int) -> list:
@@ -233,7 +288,12 @@ def write_sweeps(out_dir, specs, seed: int, first_index: int) -> list:
     rngs = [np.random.default_rng([int(seed), int(first_index + k)]) for k in range(len(specs))]
     out = []
     for spec, df in zip(specs, simulate_sweeps(specs, rngs), strict=True):
-        csv, _ = write_log(Path(out_dir) / f"{spec.stem}.csv", df, sidecar(spec, seed),
-                           _comments(spec), float_format="%.8g")
+        csv, _ = write_log(
+            Path(out_dir) / f"{spec.stem}.csv",
+            df,
+            sidecar(spec, seed),
+            _comments(spec),
+            float_format="%.8g",
+        )
         out.append(csv)
     return out
