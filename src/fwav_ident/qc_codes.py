@@ -92,6 +92,8 @@ _code("duplicate_time", "warning", "csv",
 _code("duplicate_time_excess", "error", "csv", "duplicated timestamps in more than 1 % of samples")
 _code("too_few_samples", "error", "csv", "fewer than two usable samples remain")
 _code("bad_flag", "error", "csv", "`saturated` holds a value other than 0 or 1")
+_code("duplicate_column", "error", "csv", "two columns of the file have the same header")
+_code("line_too_long", "error", "csv", "a line longer than the reader's line-length limit (64 KiB)")
 
 # ---- flight readers (io.mavlink, io.dataflash, io.mcap_reader, io.flight_common) ----
 _code("empty_file", "error", "flight", "a flight log of zero bytes")
@@ -127,6 +129,10 @@ _code("bad_use_window", "error", "ingest", "`use.end_s` is not after `use.start_
 _code("empty_use_window", "error", "ingest", "the `use` window keeps no samples")
 _code("use_window", "info", "ingest", "the `use` window kept part of the log")
 _code("excluded", "info", "ingest", "the sidecar's `exclude` leaves the log out")
+_code("outside_raw_data", "error", "ingest",
+      "the log or its sidecar is a link that resolves outside raw_data/ (not read)")
+_code("read_timeout", "error", "ingest",
+      "reading the log took longer than the per-file budget (config `qc.read_budget_s`)")
 _code("reader_crash", "error", "ingest",
       "the reader failed unexpectedly (a bug: the exception is quoted)")
 
