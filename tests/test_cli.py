@@ -126,17 +126,17 @@ def test_check_folder_mixes_verdicts_and_exit_status(tmp_path, rng, capsys):
 
 def test_ingest_without_out_writes_nothing(tmp_path, rng, capsys, monkeypatch):
     folder = tmp_path / "raw_data" / "discharge"
-    write_csv(folder / "p.csv", discharge_columns(rng, 200))
-    write_yaml(folder / "p.yaml", {**corpus.DISCHARGE_META, "exclude": {"reason": "bad cell"}})
+    write_csv(folder / "pack1.csv", discharge_columns(rng, 200))
+    write_yaml(folder / "pack1.yaml", {**corpus.DISCHARGE_META, "exclude": {"reason": "bad cell"}})
     monkeypatch.chdir(tmp_path)
     before = sorted(p for p in tmp_path.rglob("*"))
-    assert cli.main(["ingest", "raw_data/discharge/p.csv"]) == 0
+    assert cli.main(["ingest", "raw_data/discharge/pack1.csv"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert json.loads(out[0])["status"] == "excluded"
     assert out[1:] == ["  info: excluded: bad cell"]
     assert sorted(p for p in tmp_path.rglob("*")) == before
-    assert cli.main(["ingest", "raw_data/discharge/p.csv", "--out", "mine"]) == 0
-    assert (tmp_path / "mine" / "qc" / "discharge" / "p.json").is_file()
+    assert cli.main(["ingest", "raw_data/discharge/pack1.csv", "--out", "mine"]) == 0
+    assert (tmp_path / "mine" / "qc" / "discharge" / "pack1.json").is_file()
     assert not (tmp_path / "results").exists()
 
 
