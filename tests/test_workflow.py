@@ -123,8 +123,9 @@ def test_fits_run_on_accepted_logs_and_a_new_log_reruns_only_its_dependants(tmp_
     src = next((proj / "raw_data/dynamometer").glob("*.csv"))
     shutil.copy(src, src.with_name("new_sweep.csv"))
     shutil.copy(src.with_suffix(".yaml"), src.with_name("new_sweep.yaml"))
+    # `--quiet host` replaces the profile's `quiet: [rules]`, so the dry run lists every job
     dry = _run(proj, "-n", "results/params/battery/example-turnigy-2s-370.json",
-               "results/params/servo.json")
+               "results/params/servo.json", "--quiet", "host")
     assert dry.returncode == 0, dry.stderr[-3000:]
     out = dry.stdout + dry.stderr
     assert "new_sweep" in out
