@@ -13,12 +13,13 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from fwav_ident.atomic import FILE_MODE, write_json, write_text
 
 if TYPE_CHECKING:  # pandas costs ~3 s to import; the workflow imports this module at parse time
     import pandas as pd
@@ -232,29 +233,13 @@ def constants(d: dict[str, Any]) -> dict[str, Any]:
     return {k: v["value"] for k, v in d.get("constants", {}).items()}
 
 
-def _umask_mode() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
-#: Mode of the files the pipeline writes (mkstemp would leave them 0600).
-_FILE_MODE = _umask_mode()
+#: Mode of the files the pipeline writes (kept for callers of the old name).
+_FILE_MODE = FILE_MODE
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` to a temporary file beside ``path`` and rename it into place."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.chmod(tmp, _FILE_MODE)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write ``text`` atomically: :func:`fwav_ident.atomic.write_text` under its older name."""
+    write_text(path, text)
 
 
 def json_safe(obj: Any) -> Any:
@@ -276,7 +261,7 @@ def json_safe(obj: Any) -> Any:
 
 def write_param_file(d: dict[str, Any], path: str | os.PathLike) -> None:
     """Write a parameter file atomically (the contract's key order is kept)."""
-    atomic_write_text(path, json.dumps(json_safe(d), indent=2, allow_nan=False) + "\n")
+    write_json(path, d)
 
 
 def load_param_file(path: str | os.PathLike, *, allow_failed: bool = False) -> dict[str, Any]:

@@ -8,9 +8,7 @@ tables of the runs a file lists), and writes atomically.
 
 from __future__ import annotations
 
-import io
 import json
-import os
 import time
 from pathlib import Path
 from typing import Any
@@ -18,7 +16,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from fwav_ident.fitting.paramfile import atomic_write_text, json_safe, load_param_file
+from fwav_ident.atomic import save_figure, write_csv, write_json
+from fwav_ident.fitting.paramfile import load_param_file
 from fwav_ident.models.driveline import (
     damping_ratio,
     equivalent_damping,
@@ -39,25 +38,6 @@ def _cfg(config: dict[str, Any]) -> dict[str, Any]:
 
 def _load(path, config) -> dict:
     return load_param_file(path, allow_failed=bool(config.get("allow_failed_fits", False)))
-
-
-def write_csv(df: pd.DataFrame, path) -> None:
-    """Write a table atomically (no index, full float precision)."""
-    atomic_write_text(path, df.to_csv(index=False, lineterminator="\n"))
-
-
-def write_json(obj: Any, path) -> None:
-    atomic_write_text(path, json.dumps(json_safe(obj), indent=2, allow_nan=False) + "\n")
-
-
-def save_figure(fig, path) -> None:
-    """Save a matplotlib Figure atomically (format from the suffix)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=110, bbox_inches="tight")
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(path).with_name(f".{Path(path).name}.tmp")
-    tmp.write_bytes(buf.getvalue())
-    os.replace(tmp, path)
 
 
 def _frequencies(cfg) -> np.ndarray:
@@ -145,9 +125,9 @@ def frequency_response(param_paths: list[str], qc_paths: list[str], table_paths:
         loads.append({"name": p["group"], "load_type": p.get("load_type"), "points": pts,
                       "curve_f_Hz": f, "curve_amplitude_rad": curve, "f0_Hz": p["f0_Hz"],
                       "f_peak_Hz": summ["f_peak_Hz"]})
-    write_csv(pd.concat(pts_all, ignore_index=True) if pts_all else pd.DataFrame(), out_points)
-    write_csv(pd.DataFrame(rows), out_summary)
-    save_figure(frequency_response_figure(loads), out_figure)
+    write_csv(out_points, pd.concat(pts_all, ignore_index=True) if pts_all else pd.DataFrame())
+    write_csv(out_summary, pd.DataFrame(rows))
+    save_figure(out_figure, frequency_response_figure(loads))
 
 
 # -------------------------------------------------------------- power and efficiency (10–11)
@@ -198,14 +178,14 @@ def power_efficiency(param_paths: list[str], out_curves: str, out_extrema: str, 
         columns=["load", "velocity_amplitude_m_s", "frequency_Hz", "P_el_W", "efficiency",
                  "feasible", "f0_Hz"])
     t_compute = time.perf_counter() - t0
-    write_csv(cdf, out_curves)
-    write_csv(pd.DataFrame(ext), out_extrema)
-    save_figure(constant_velocity_figure(cdf, "P_el_W", "electrical input power <V_m i> [W]",
-                                         "Input power at constant wing-velocity amplitude (Fig. 10)"),
-                fig_power)
-    save_figure(constant_velocity_figure(cdf, "efficiency", "efficiency P_aero/P_el [-]",
-                                         "Efficiency at constant wing-velocity amplitude (Fig. 11)"),
-                fig_efficiency)
+    write_csv(out_curves, cdf)
+    write_csv(out_extrema, pd.DataFrame(ext))
+    save_figure(fig_power,
+                constant_velocity_figure(cdf, "P_el_W", "electrical input power <V_m i> [W]",
+                                         "Input power at constant wing-velocity amplitude (Fig. 10)"))
+    save_figure(fig_efficiency,
+                constant_velocity_figure(cdf, "efficiency", "efficiency P_aero/P_el [-]",
+                                         "Efficiency at constant wing-velocity amplitude (Fig. 11)"))
     return {"compute_s": t_compute, "total_s": time.perf_counter() - t0}
 
 
@@ -243,9 +223,9 @@ def torque_contributions(param_path: str, out_csv: str, out_json: str, out_figur
                                  "inertial_over_damping": tb["harmonic"]["inertial"][k]
                                  / (tb["harmonic"]["friction"][k] + tb["harmonic"]["aero"][k])})
     df = pd.concat(frames, ignore_index=True)
-    write_csv(df, out_csv)
-    write_json(summary, out_json)
-    save_figure(torque_figure(df), out_figure)
+    write_csv(out_csv, df)
+    write_json(out_json, summary)
+    save_figure(out_figure, torque_figure(df))
     return summary
 
 
@@ -277,8 +257,8 @@ def sensitivity(param_path: str, out_gear: str, out_spring: str, out_grid: str, 
                                           fig_gear, fig_spring, fig_grid, fig_losses, config)
     cfg = _cfg(config)
     if fig_losses is not None:
-        save_figure(_note_figure("no converged quadratic-damping-motor fit of this load: the loss "
-                                 "components are not split"), fig_losses)
+        save_figure(fig_losses, _note_figure("no converged quadratic-damping-motor fit of this load: the loss "
+                                 "components are not split"))
     p = sim.drive_parameters(_load(param_path, config))
     chosen = cfg["motor_inertia"]["reading"]
     common = {"velocity_amplitude": cfg["sensitivity_velocity_m_s"], "r_ac": p["r_ac"],
@@ -332,20 +312,20 @@ def sensitivity(param_path: str, out_gear: str, out_spring: str, out_grid: str, 
                         "spring_Nm_per_rad": np.tile(k_grid, n_grid.size),
                         **{k: v.ravel() for k, v in _op_columns(grid).items()}})
     gear_df, spring_df = pd.concat(gear_rows, ignore_index=True), pd.concat(spring_rows, ignore_index=True)
-    write_csv(gear_df, out_gear)
-    write_csv(spring_df, out_spring)
-    write_csv(gdf, out_grid)
-    write_json(summary, out_json)
-    save_figure(sensitivity_figure(gear_df, "gear_ratio", "gear ratio N [-]",
+    write_csv(out_gear, gear_df)
+    write_csv(out_spring, spring_df)
+    write_csv(out_grid, gdf)
+    write_json(out_json, summary)
+    save_figure(fig_gear,
+                sensitivity_figure(gear_df, "gear_ratio", "gear ratio N [-]",
                                    f"{p['group']}: efficiency vs gear ratio at the adapted f0 (Fig. 13)",
-                                   cfg["useful_band_Hz"]),
-                fig_gear)
-    save_figure(sensitivity_figure(spring_df.assign(spring_mNm=spring_df["spring_Nm_per_rad"] * 1e3),
+                                   cfg["useful_band_Hz"]))
+    save_figure(fig_spring,
+                sensitivity_figure(spring_df.assign(spring_mNm=spring_df["spring_Nm_per_rad"] * 1e3),
                                    "spring_mNm", "spring stiffness [mN m/rad]",
                                    f"{p['group']}: efficiency vs spring stiffness at the adapted f0 (Fig. 14)",
-                                   cfg["useful_band_Hz"]),
-                fig_spring)
-    save_figure(grid_figure(n_grid, k_grid, grid["efficiency"], grid["feasible"]), fig_grid)
+                                   cfg["useful_band_Hz"]))
+    save_figure(fig_grid, grid_figure(n_grid, k_grid, grid["efficiency"], grid["feasible"]))
     return summary
 
 
@@ -370,21 +350,21 @@ def sensitivity_with_motor(d: dict, out_gear: str, out_spring: str, out_grid: st
     summary, gear, spring, grid, arr = sensitivity_motor(d, cfg)
     for line in summary["binding"]:
         print(line)
-    write_csv(gear, out_gear)
-    write_csv(spring, out_spring)
-    write_csv(grid, out_grid)
-    write_json(summary, out_json)
+    write_csv(out_gear, gear)
+    write_csv(out_spring, spring)
+    write_csv(out_grid, grid)
+    write_json(out_json, summary)
     load = summary["load"]
     v = summary["velocity_amplitude_m_s"]
-    save_figure(gear_figure(gear, f"{load}: efficiency and input power vs gear ratio at the adapted "
-                                  f"resonance, {v:g} m/s (Fig. 13; identified motor-side losses)"), fig_gear)
-    save_figure(spring_figure(spring, f"{load}: efficiency vs spring stiffness at N = "
-                                      f"{summary['spring_gear_ratio']:g}, {v:g} m/s (Fig. 14)"), fig_spring)
-    save_figure(grid_figure(arr["N"], arr["K_s"], arr["efficiency"], arr["feasible"]), fig_grid)
+    save_figure(fig_gear, gear_figure(gear, f"{load}: efficiency and input power vs gear ratio at the adapted "
+                                  f"resonance, {v:g} m/s (Fig. 13; identified motor-side losses)"))
+    save_figure(fig_spring, spring_figure(spring, f"{load}: efficiency vs spring stiffness at N = "
+                                      f"{summary['spring_gear_ratio']:g}, {v:g} m/s (Fig. 14)"))
+    save_figure(fig_grid, grid_figure(arr["N"], arr["K_s"], arr["efficiency"], arr["feasible"]))
     if fig_losses is not None:
-        save_figure(loss_stack_figure(gear[gear["spring_case"] == "fixed"],
+        save_figure(fig_losses, loss_stack_figure(gear[gear["spring_case"] == "fixed"],
                                       f"{load}: where the input power goes at the adapted resonance "
-                                      f"(rig spring), {v:g} m/s"), fig_losses)
+                                      f"(rig spring), {v:g} m/s"))
     return summary
 
 
@@ -435,5 +415,5 @@ def conclusions(extrema_csv: str, summary_csv: str, torque_json: str, sensitivit
     torque = json.loads(Path(torque_json).read_text(encoding="utf-8"))
     sens = json.loads(Path(sensitivity_json).read_text(encoding="utf-8"))
     df = build_claims(ext, summ, torque, sens, cfg)
-    write_csv(df, out_csv)
+    write_csv(out_csv, df)
     return df

@@ -19,14 +19,9 @@ from typing import Any
 import pandas as pd
 
 from fwav_ident import __version__
+from fwav_ident.atomic import save_figure, write_csv, write_json, write_text
 from fwav_ident.exceptions import FitError
-from fwav_ident.fitting.paramfile import (
-    RunData,
-    atomic_write_text,
-    failed,
-    json_safe,
-    write_param_file,
-)
+from fwav_ident.fitting.paramfile import RunData, failed, json_safe, write_param_file
 from fwav_ident.nomenclature import MODELS
 from fwav_ident.pipeline.qc import STAGE_FAILED
 
@@ -137,7 +132,7 @@ def select_group(model: str, src: str, out: str) -> None:
     """Copy the configured group's file to ``results/params/<model>.json`` (atomically)."""
     text = Path(src).read_text(encoding="utf-8")
     json.loads(text)  # refuse to publish a broken file
-    atomic_write_text(out, text)
+    write_text(out, text)
 
 
 def figures(model: str, param_path: str, qc_paths: list[str], table_paths: list[str],
@@ -146,7 +141,6 @@ def figures(model: str, param_path: str, qc_paths: list[str], table_paths: list[
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     from fwav_ident.fitting.paramfile import load_param_file
 
@@ -162,11 +156,10 @@ def figures(model: str, param_path: str, qc_paths: list[str], table_paths: list[
         figs = getattr(module, f"{model}_figures")(runs, d)
         for name, fig in figs.items():
             path = out / f"{name}.png"
-            fig.savefig(path, dpi=110, bbox_inches="tight")
-            plt.close(fig)
+            save_figure(path, fig)
             written.append(str(path))
-    (out / "index.json").write_text(json.dumps({"model": model, "group": d.get("group"),
-                                                "figures": [Path(w).name for w in written]}, indent=2))
+    write_json(out / "index.json", {"model": model, "group": d.get("group"),
+                                    "figures": [Path(w).name for w in written]})
     return written
 
 
@@ -187,5 +180,5 @@ def battery_validation(param_paths: list[str], out_csv: str) -> pd.DataFrame:
         table["success"] = bool(d["statistics"].get("success"))
         frames.append(table)
     df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
-    atomic_write_text(out_csv, df.to_csv(index=False, lineterminator="\n"))
+    write_csv(out_csv, df)
     return df

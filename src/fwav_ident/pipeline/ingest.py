@@ -12,7 +12,6 @@ import json
 import os
 import re
 import signal
-import tempfile
 import threading
 import traceback
 from collections.abc import Iterable
@@ -23,8 +22,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from fwav_ident.atomic import write_json, write_parquet, write_text
 from fwav_ident.exceptions import LogRejected, Problem, printable
-from fwav_ident.fitting.paramfile import _FILE_MODE, atomic_write_text, json_safe
 from fwav_ident.nomenclature import FLIGHT_TABLE_COLUMNS
 from fwav_ident.pipeline.discover import Entry
 
@@ -49,21 +48,6 @@ def empty_table(kind: str) -> pd.DataFrame:
     from fwav_ident.io.csvlog import empty_table as empty_csv_table
 
     return empty_csv_table(kind)
-
-
-def atomic_write_parquet(df: pd.DataFrame, path: str | os.PathLike) -> None:
-    """Write a parquet table to a temporary name beside ``path`` and rename it into place."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        df.to_parquet(tmp, index=False)
-        os.chmod(tmp, _FILE_MODE)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def read_log(path: str, kind: str, metadata: dict[str, Any]):
@@ -263,8 +247,8 @@ def ingest_log(log_path: str, kind: str, run_id: str, defaults: dict | None,
         table = empty_table(kind)
         record.update(n_samples=0, duration_s=0.0, sample_rate_Hz={})
     record["problems"] = [p.to_dict() for p in problems]
-    atomic_write_parquet(table, out_table)
-    atomic_write_text(out_qc, json.dumps(json_safe(record), indent=2, default=str) + "\n")
+    write_parquet(out_table, table)
+    write_json(out_qc, record, default=str)
     return record
 
 
@@ -328,7 +312,7 @@ def write_inventory(entries: Iterable[Entry], qc_paths: Iterable[str], root: str
             rows.append((e.run_id, e.kind, e.path, digest, e.status, printable(e.reason)))
     df = pd.DataFrame([[str(v) for v in r] for r in rows], columns=list(INVENTORY_COLUMNS))
     text = "\n".join("\t".join(escape_tsv(v) for v in r) for r in [INVENTORY_COLUMNS, *df.itertuples(index=False)])
-    atomic_write_text(out_tsv, text + "\n")
+    write_text(out_tsv, text + "\n")
     return df
 
 

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from fwav_ident.atomic import write_json
 from fwav_ident.exceptions import DataFormatError, Problem
-from fwav_ident.fitting.paramfile import atomic_write_text
 
 
 def write_summary(inventory_tsv: str, out_json: str, *, strict: bool = False) -> dict:
@@ -31,7 +30,7 @@ def write_summary(inventory_tsv: str, out_json: str, *, strict: bool = False) ->
     if strict and len(rejected):
         lines = "; ".join(f"{r.path}: {r.reason}" for r in rejected.itertuples())
         raise DataFormatError(f"strict mode: {len(rejected)} log(s) rejected: {lines}")
-    atomic_write_text(out_json, json.dumps(summary, indent=2) + "\n")
+    write_json(out_json, summary)
     Path(out_json).touch()
     return summary
 

@@ -12,7 +12,6 @@ real-log ingest checks); 4 vehicle model; 5 drive line; 6 flight validation; 7 p
 from __future__ import annotations
 
 import hashlib
-import json
 import shutil
 import subprocess
 from dataclasses import dataclass, field
@@ -21,7 +20,7 @@ from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Any
 
-from fwav_ident.fitting.paramfile import atomic_write_text
+from fwav_ident.atomic import write_json, write_text
 from fwav_ident.report import context as ctx
 from fwav_ident.report.params import param_view, run_fit_row
 
@@ -322,17 +321,17 @@ def build_report(inputs: ReportInputs, out_dir: str | Path, *, info: dict | None
         shutil.rmtree(out / "figures")
     html = render(build_context(inputs, out, info=info, command=command))
     target = out / "index.html"
-    atomic_write_text(target, html)
-    target.chmod(0o644)  # mkstemp creates 0600; the report is meant to be read by others
+    write_text(target, html)
+    target.chmod(0o644)  # the report is meant to be read by others, whatever the umask
     if standalone is not None:
-        atomic_write_text(standalone, standalone_html(html, out))
+        write_text(standalone, standalone_html(html, out))
         Path(standalone).chmod(0o644)
     return target
 
 
 def write_inputs_manifest(inputs: ReportInputs, path: str | Path) -> None:
     """The report's inputs as JSON (kept beside the report for debugging)."""
-    atomic_write_text(path, json.dumps(inputs.__dict__, indent=2) + "\n")
+    write_json(path, inputs.__dict__)
 
 
 #: Tables shown first in their section, in this order (by file-name prefix).

@@ -16,6 +16,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from fwav_ident.atomic import write_text
+
 #: Top-level sidecar keys in the order a technician reads them; unknown keys follow in insertion
 #: order (the sidecar schema, not this writer, decides which keys are allowed).
 SIDECAR_KEY_ORDER: tuple[str, ...] = (
@@ -57,12 +59,6 @@ def sidecar_path(csv_path: str | os.PathLike) -> Path:
     """The sidecar belonging to a log: ``<stem>.yaml`` in the same folder."""
     p = Path(csv_path)
     return p.with_suffix(".yaml")
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8", newline="")
-    os.replace(tmp, path)
 
 
 def write_log(
@@ -110,9 +106,9 @@ def write_log(
         lines.append(f"# {c}".rstrip() + "\n")
     csv_path.parent.mkdir(parents=True, exist_ok=True)
     body = df.to_csv(index=False, float_format=float_format, lineterminator="\n")
-    _atomic_write_text(csv_path, "".join(lines) + body)
+    write_text(csv_path, "".join(lines) + body)
     yaml_path = sidecar_path(csv_path)
     text = yaml.safe_dump(ordered_sidecar(sidecar), sort_keys=False, default_flow_style=None,
                           allow_unicode=True, width=100)
-    _atomic_write_text(yaml_path, text)
+    write_text(yaml_path, text)
     return csv_path, yaml_path
