@@ -29,6 +29,7 @@ include: "workflow/rules/fit.smk"
 include: "workflow/rules/vehicle.smk"
 include: "workflow/rules/driveline.smk"
 include: "workflow/rules/flight.smk"
+include: "workflow/rules/validation.smk"
 include: "workflow/rules/report.smk"
 
 

@@ -27,7 +27,7 @@ import numpy as np
 import yaml
 
 from fwav_ident.models.cycle import CycleInput, cycle_options_from_config, solve_cycle
-from fwav_ident.models.wing import wing_from_config
+from fwav_ident.vehicle_config import wing_from_config
 
 REPO = Path(__file__).resolve().parents[1]
 SERVO = {"a0": -1.02, "a1": 0.42, "b0": -18.3, "b1": 5.25, "i0": 0.35, "k_tau": 0.45}

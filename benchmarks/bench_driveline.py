@@ -25,6 +25,7 @@ from fwav_ident.fitting.driveline import DEFAULT_OPTIONS, fit_driveline, fit_poi
 from fwav_ident.fitting.paramfile import RunData, write_param_file
 from fwav_ident.pipeline import driveline as pdl
 from fwav_ident.pipeline.ingest import ingest_log
+from fwav_ident.pipeline.validate import driveline_conclusions
 from fwav_ident.simulation import driveline as sim
 
 REPO = Path(__file__).resolve().parents[1]
@@ -106,7 +107,7 @@ def bench_analyses(paths, res: Path, config) -> None:
                   str(fig / "s.png"), str(fig / "grid.png"), config)
     print(f"sensitivity (Figs. 13-14 + grid)      {t:6.2f} s  [gear+spring {s['timing_s']['gear_and_spring']:.4f} s, "
           f"{s['grid_points']}-point grid {s['timing_s']['grid']:.4f} s]")
-    t, df = _timed(pdl.conclusions, str(sim_dir / "ext.csv"), str(sim_dir / "sum.csv"),
+    t, df = _timed(driveline_conclusions, str(sim_dir / "ext.csv"), str(sim_dir / "sum.csv"),
                    str(sim_dir / "tq.json"), str(sim_dir / "sens.json"), str(sim_dir / "concl.csv"), config)
     print(f"conclusions table                     {t:6.2f} s")
     p = sim.drive_parameters(__import__("json").loads(Path(ref).read_text()))

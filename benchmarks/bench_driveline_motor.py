@@ -33,8 +33,8 @@ from fwav_ident.fitting.driveline_motor import fit_motor, model_response
 from fwav_ident.fitting.paramfile import RunData
 from fwav_ident.models import driveline as dl
 from fwav_ident.models import driveline_motor as dm
-from fwav_ident.pipeline.driveline_motor import sensitivity_motor
 from fwav_ident.pipeline.ingest import ingest_log
+from fwav_ident.simulation.driveline_motor_sensitivity import sensitivity_motor
 
 REPO = Path(__file__).resolve().parents[1]
 RAW = REPO / "raw_data" / "driveline_sweep"

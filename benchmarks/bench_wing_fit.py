@@ -23,8 +23,8 @@ import yaml
 
 from fwav_ident.fitting.wing import fit_wing
 from fwav_ident.models.cycle import cycle_options_from_config
-from fwav_ident.models.wing import wing_from_config
 from fwav_ident.signal.dwells import dwell_records
+from fwav_ident.vehicle_config import wing_from_config
 
 REPO = Path(__file__).resolve().parents[1]
 RAW = REPO / "raw_data" / "wing_bench"

@@ -12,6 +12,7 @@ from fwav_ident.fitting import battery as fb
 from fwav_ident.fitting.paramfile import constants, values
 from fwav_ident.models import battery as rk
 from fwav_ident.synth import enertech as en
+from fwav_ident.validation.battery import per_run_table
 
 SRC = REALDATA / "battery"
 RAW = REPO / "raw_data" / "discharge"
@@ -137,7 +138,7 @@ def test_alternative_form_compared_on_same_points(fitted):
 
 def test_per_run_validation_table(fitted):
     runs, forms = fitted
-    tab = fb.per_run_table(forms["rate-kernel"])
+    tab = per_run_table(forms["rate-kernel"])
     assert list(tab["run_id"]) == [r.run_id for r in runs]
     assert (tab["rmse_mV"] <= 15.0).all()
     assert (tab["time_to_cutoff_error_pct"].abs() <= 1.0).all()

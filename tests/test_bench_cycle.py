@@ -9,7 +9,7 @@ import yaml
 
 from fwav_ident.models.bench import inertial_root_force, solve_prescribed
 from fwav_ident.models.cycle import cycle_options_from_config
-from fwav_ident.models.wing import wing_from_config
+from fwav_ident.vehicle_config import wing_from_config
 
 CFG = yaml.safe_load((Path(__file__).resolve().parents[1] / "config" / "vehicle.yaml").read_text())
 

@@ -21,7 +21,7 @@ from fwav_ident.models.cycle import (
 )
 from fwav_ident.models.geartrain import acceleration_power
 from fwav_ident.models.servo import stall_torque
-from fwav_ident.models.wing import empty_weight_N, wing_from_config
+from fwav_ident.vehicle_config import empty_weight_N, wing_from_config
 
 VEHICLE = yaml.safe_load((REPO / "config" / "vehicle.yaml").read_text())
 SCHEMA = json.loads((REPO / "src" / "fwav_ident" / "schemas" / "config_vehicle.json").read_text())

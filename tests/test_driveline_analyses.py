@@ -13,6 +13,7 @@ import yaml
 from conftest import REPO
 from fwav_ident.fitting.paramfile import constant_entry, parameter_entry, write_param_file
 from fwav_ident.models import driveline as dl
+from fwav_ident.pipeline.validate import driveline_conclusions
 from fwav_ident.simulation import driveline as sim
 
 K_S, J0, N, K_T, R = 9.815e-3, 2.691e-7, 13.0, 8.1e-4, 1.4
@@ -151,8 +152,8 @@ def test_analysis_stages_write_tables_figures_and_conclusions(tmp_path, config):
     assert not summary["readings"]["g_cm2"]["consistent_with_reference_N"]
     pd.DataFrame([{"load": "example-wing4", "load_type": "wing_1dof", "f0_Hz": 19.81, "f_peak_Hz": 18.6,
                    "f_peak_predicted_Hz": 19.2}]).to_csv(out["summary.csv"], index=False)
-    concl = pdl.conclusions(out["ext.csv"], out["summary.csv"], out["tq.json"], out["sens.json"],
-                            out["concl.csv"], config)
+    concl = driveline_conclusions(out["ext.csv"], out["summary.csv"], out["tq.json"], out["sens.json"],
+                                  out["concl.csv"], config)
     assert list(concl.columns[:4]) == ["claim", "paper", "ours", "agrees"]
     assert set(concl["agrees"]) <= {"yes", "no", "partly", "n/a"}
     first = concl.set_index("claim")["agrees"]

@@ -1,5 +1,5 @@
 """Gear-ratio and spring analyses with the motor-side losses (simulation/driveline_motor.py,
-pipeline/driveline_motor.py, the conclusions rows)."""
+simulation/driveline_motor_sensitivity.py, the conclusions rows)."""
 
 from __future__ import annotations
 
@@ -11,10 +11,10 @@ import yaml
 
 from conftest import REPO
 from fwav_ident.models import driveline_motor as dm
-from fwav_ident.pipeline.driveline_claims import build_claims
-from fwav_ident.pipeline.driveline_motor import sensitivity_motor
 from fwav_ident.simulation import driveline_motor as sm
+from fwav_ident.simulation.driveline_motor_sensitivity import sensitivity_motor
 from fwav_ident.synth import driveline_motor as synth
+from fwav_ident.validation.driveline import build_claims
 
 CFG = yaml.safe_load((REPO / "config" / "driveline.yaml").read_text())["driveline"]
 T = synth.truth(synth.EXAMPLES[0])

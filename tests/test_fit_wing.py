@@ -9,9 +9,9 @@ import yaml
 
 from fwav_ident.fitting.wing import fit_wing
 from fwav_ident.models.cycle import cycle_options_from_config
-from fwav_ident.models.wing import wing_from_config
 from fwav_ident.signal.dwells import dwell_records
 from fwav_ident.synth import wing_bench as wb
+from fwav_ident.vehicle_config import wing_from_config
 
 ROOT = Path(__file__).resolve().parents[1]
 CFG = yaml.safe_load((ROOT / "config" / "vehicle.yaml").read_text())

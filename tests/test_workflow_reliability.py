@@ -39,6 +39,7 @@ include: "workflow/rules/vehicle_common.smk"
 include: "workflow/rules/ingest.smk"
 include: "workflow/rules/fit.smk"
 include: "workflow/rules/flight.smk"
+include: "workflow/rules/validation.smk"
 include: "workflow/rules/report.smk"
 
 

@@ -1,5 +1,5 @@
-# Drive-line analyses: fitted loads -> results/sim/driveline/*, figures, and the conclusions table
-# results/validation/driveline_conclusions.csv. Logic lives in fwav_ident.pipeline.driveline;
+# Drive-line analyses: fitted loads -> results/sim/driveline/* and figures (the conclusions table
+# is validation.smk's validate_driveline). Logic lives in fwav_ident.pipeline.driveline;
 # these rules only connect files. Needs from common.smk: GROUPS["driveline"] (group ids =
 # load.name), qc_of, tables_of. Config: the `driveline` section of config/driveline.yaml.
 
@@ -71,17 +71,3 @@ rule driveline_sensitivity:
         "benchmarks/results/driveline/sensitivity.tsv"
     script:
         "../scripts/driveline_sensitivity.py"
-
-
-rule driveline_conclusions:
-    input:
-        extrema=f"{DL_SIM}/power_extrema.csv",
-        summary=f"{DL_SIM}/resonance_summary.csv",
-        torques=f"{DL_SIM}/torques.json",
-        sensitivity=f"{DL_SIM}/sensitivity.json",
-    output:
-        "results/validation/driveline_conclusions.csv",
-    log:
-        "logs/driveline/conclusions.log",
-    script:
-        "../scripts/driveline_conclusions.py"

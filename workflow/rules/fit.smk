@@ -66,17 +66,6 @@ rule select_group:
         "../scripts/select_group.py"
 
 
-rule validate_battery:
-    input:
-        battery_group_files,
-    output:
-        "results/validation/battery/{group}.csv",
-    log:
-        "logs/validation/battery/{group}.log",
-    script:
-        "../scripts/validate_battery.py"
-
-
 rule fit_wing:
     input:
         unpack(wing_members),

@@ -1,5 +1,5 @@
-from fwav_ident.pipeline.fit import battery_validation
 from fwav_ident.pipeline.joblog import job_log
+from fwav_ident.pipeline.validate import battery
 
 with job_log(snakemake.log[0]):
-    battery_validation(list(snakemake.input), snakemake.output[0])
+    battery(list(snakemake.input), snakemake.output[0])

@@ -438,35 +438,3 @@ def fit_battery(runs: list[paramfile.RunData], options: dict | None = None) -> d
     full = [prepare_run(r, full_opts) for r in runs]
     metadata = [r.metadata for r in runs]
     return {f: fit_form(f, prepared, full, metadata, opts) for f in forms}
-
-
-def per_run_table(param: dict[str, Any]):
-    """Per-log validation table of a battery parameter file (for ``results/validation/battery``).
-
-    Parameters
-    ----------
-    param : dict
-        A parameter file written by :func:`fit_battery` (any form).
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per log: ``run_id, form, n_points, rmse_mV, rmse_mV_per_cell,
-        time_to_cutoff_measured_s, time_to_cutoff_model_s, time_to_cutoff_error_pct``.
-    """
-    import pandas as pd
-
-    rows = []
-    for run_id, st in (param.get("statistics", {}).get("per_run") or {}).items():
-        def num(key, scale=1.0, st=st):
-            v = st.get(key)
-            return float("nan") if v is None else scale * float(v)
-        rows.append({"run_id": run_id, "form": param.get("form"), "n_points": st.get("n_points"),
-                     "rmse_mV": num("rmse_V", 1000.0),
-                     "rmse_mV_per_cell": num("rmse_V_per_cell", 1000.0),
-                     "time_to_cutoff_measured_s": num("time_to_cutoff_measured_s"),
-                     "time_to_cutoff_model_s": num("time_to_cutoff_model_s"),
-                     "time_to_cutoff_error_pct": num("time_to_cutoff_error", 100.0)})
-    return pd.DataFrame(rows, columns=["run_id", "form", "n_points", "rmse_mV", "rmse_mV_per_cell",
-                                       "time_to_cutoff_measured_s", "time_to_cutoff_model_s",
-                                       "time_to_cutoff_error_pct"])

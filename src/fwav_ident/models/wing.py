@@ -2,8 +2,9 @@
 
 A :class:`Wing` is one wing (one semispan) with a linearly tapered planform, a front carbon spar
 that carries bending and twisting, and a membrane whose mass follows the chord. It is built from
-``config/vehicle.yaml`` (``vehicle.wings.<name>``) by :func:`wing_from_config`; the numbers and
-their sources are documented there and in ``docs/vehicle-model.md``.
+``config/vehicle.yaml`` (``vehicle.wings.<name>``) by
+:func:`fwav_ident.vehicle_config.wing_from_config`; the numbers and their sources are
+documented there and in ``docs/vehicle-model.md``.
 
 References
 ----------
@@ -13,7 +14,7 @@ References
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -124,61 +125,39 @@ class Wing:
         return self.mass_kg / self.area_m2 * integral + self.hub_inertia_kgm2
 
 
-def wing_from_config(name: str, vehicle_cfg: dict) -> Wing:
-    """Build wing ``name`` from the ``vehicle`` mapping of ``config/vehicle.yaml``.
+def empty_weight(wing_mass_kg, baseline_weight_N, baseline_wing_mass_kg, gravity_m_s2=9.80665):
+    """Vehicle weight without battery when flying a wing of mass ``wing_mass_kg`` (both wings).
+
+    ``W_0 = W_baseline - 2 g m_baseline_wing + 2 g m_wing``, the baseline being the vehicle of
+    [Roberts2019, sec. Results] with its own wing (2.65 N with wing C, all flight systems, no
+    battery).
 
     Parameters
     ----------
-    name : str
-        Key under ``vehicle.wings``.
-    vehicle_cfg : dict
-        The mapping under the top-level ``vehicle:`` key (or the whole file; ``vehicle`` is
-        unwrapped if present).
+    wing_mass_kg : float or array_like
+        Mass of one wing flown. [kg]
+    baseline_weight_N : float
+        Weight without battery of the baseline vehicle. [N]
+    baseline_wing_mass_kg : float
+        Mass of one wing of the baseline vehicle. [kg]
+    gravity_m_s2 : float, optional
+        Gravitational acceleration. [m/s^2]
 
     Returns
     -------
-    Wing
-
-    Raises
-    ------
-    ConfigError
-        Unknown wing name or an entry that is not a valid :class:`Wing` field.
-    """
-    cfg = vehicle_cfg.get("vehicle", vehicle_cfg)
-    wings = cfg.get("wings", {})
-    if name not in wings:
-        raise ConfigError(f"config/vehicle.yaml: vehicle.wings has no wing {name!r}; "
-                          f"found {sorted(wings)}")
-    entry = {k: v for k, v in wings[name].items() if k != "source"}
-    allowed = {f.name for f in fields(Wing)} - {"name"}
-    unknown = sorted(set(entry) - allowed)
-    if unknown:
-        raise ConfigError(f"config/vehicle.yaml: vehicle.wings.{name} has unknown keys {unknown}; "
-                          f"expected a subset of {sorted(allowed)}")
-    return Wing(name=name, **{k: float(v) for k, v in entry.items()})
-
-
-def empty_weight_N(wing: Wing, vehicle_cfg: dict) -> float:
-    """Vehicle weight without battery when flying ``wing`` (both wings).
-
-    ``W_0 = baseline_weight_N - 2 g m_baseline_wing + 2 g m_wing`` with the baseline of
-    [Roberts2019, sec. Results]
-    (2.65 N with wing C, all flight systems, no battery; see config/vehicle.yaml ``body``).
-
-    Parameters
-    ----------
-    wing : Wing
-        The wing flown.
-    vehicle_cfg : dict
-        The ``vehicle`` mapping of config/vehicle.yaml.
-
-    Returns
-    -------
-    float
+    float or numpy.ndarray
         Weight without battery. [N]
     """
-    cfg = vehicle_cfg.get("vehicle", vehicle_cfg)
-    body = cfg["body"]
-    g = float(body.get("gravity_m_s2", 9.80665))
-    base = wing_from_config(body["baseline_wing"], cfg)
-    return float(body["baseline_weight_N"]) - 2.0 * g * base.mass_kg + 2.0 * g * wing.mass_kg
+    g = gravity_m_s2
+    return baseline_weight_N - 2.0 * g * baseline_wing_mass_kg + 2.0 * g * np.asarray(wing_mass_kg)
+
+
+def __getattr__(name: str):
+    # The config readers moved to fwav_ident.vehicle_config; still importable from here until the
+    # modules being rewritten now (pipeline.wing, pipeline.flight, synth.wing_bench,
+    # simulation.tradespace) import them from their new home.
+    if name in ("wing_from_config", "empty_weight_N"):
+        from fwav_ident import vehicle_config
+
+        return getattr(vehicle_config, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

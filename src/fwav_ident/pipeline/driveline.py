@@ -27,6 +27,7 @@ from fwav_ident.models.driveline import (
 )
 from fwav_ident.signal.sinefit import dwell_sine_fits
 from fwav_ident.simulation import driveline as sim
+from fwav_ident.simulation.driveline_sensitivity import limits, sensitivity_default
 
 KIND = "driveline_sweep"
 
@@ -45,9 +46,6 @@ def _frequencies(cfg) -> np.ndarray:
     return np.linspace(f["min"], f["max"], int(f["n"]))
 
 
-def _limits(cfg) -> dict[str, float]:
-    return {"current_limit_A": float(cfg["current_limit_A"]),
-            "stroke_limit_rad": float(np.radians(cfg["stroke_limit_deg"]))}
 
 
 # ----------------------------------------------------------------------- frequency response
@@ -159,7 +157,7 @@ def power_efficiency(param_paths: list[str], out_curves: str, out_extrema: str, 
     curves, ext = [], []
     for p in analysis_loads(param_paths, config):
         args = (p["r_ac"], p["J_s"], p["B_l"], p["B_aero"], p["K_s"], p["N"], p["K_t"], p["R"])
-        c = sim.constant_velocity_curves(f, vs, *args, **_limits(cfg))
+        c = sim.constant_velocity_curves(f, vs, *args, **limits(cfg))
         curves.append(pd.DataFrame({
             "load": p["group"], "velocity_amplitude_m_s": c["velocity_amplitude_m_s"].ravel(),
             "frequency_Hz": c["frequency_Hz"].ravel(), "amplitude_rad": c["amplitude_rad"].ravel(),
@@ -230,14 +228,6 @@ def torque_contributions(param_path: str, out_csv: str, out_json: str, out_figur
 
 
 # ----------------------------------------------------------------- sensitivity (Figs. 13–14)
-def _readings(cfg) -> dict[str, float]:
-    return {k: float(v) for k, v in cfg["motor_inertia"]["readings"].items()}
-
-
-def _axis(spec) -> np.ndarray:
-    return np.linspace(spec["min"], spec["max"], int(spec["n"]))
-
-
 def sensitivity(param_path: str, out_gear: str, out_spring: str, out_grid: str, out_json: str,
                 fig_gear: str, fig_spring: str, fig_grid: str, config: dict[str, Any], *,
                 motor_path: str | None = None, fig_losses: str | None = None) -> dict[str, Any]:
@@ -257,61 +247,11 @@ def sensitivity(param_path: str, out_gear: str, out_spring: str, out_grid: str, 
                                           fig_gear, fig_spring, fig_grid, fig_losses, config)
     cfg = _cfg(config)
     if fig_losses is not None:
-        save_figure(fig_losses, _note_figure("no converged quadratic-damping-motor fit of this load: the loss "
-                                 "components are not split"))
+        save_figure(fig_losses, _note_figure("no converged quadratic-damping-motor fit of this "
+                                             "load: the loss components are not split"))
     p = sim.drive_parameters(_load(param_path, config))
-    chosen = cfg["motor_inertia"]["reading"]
-    common = {"velocity_amplitude": cfg["sensitivity_velocity_m_s"], "r_ac": p["r_ac"],
-              "J_L": p["J_L"], "B_l": p["B_l"], "B_aero": p["B_aero"], "K_t": p["K_t"], "R": p["R"],
-              "N_ref": p["N"], "friction_motor_fraction": cfg["friction_motor_fraction"],
-              "f_band_Hz": tuple(cfg["useful_band_Hz"]), **_limits(cfg)}
-    gears = np.asarray(cfg["gear_ratios"], dtype=float)
-    springs = p["K_s"] * _axis(cfg["spring_factor"])
-    gear_rows, spring_rows, summary = [], [], {"load": p["group"], "chosen_reading": chosen,
-                                               "readings": {}, "timing_s": {}}
-    t0 = time.perf_counter()
-    for reading, J_m in _readings(cfg).items():
-        J_G = float(sim.gear_inertia(p["J_s"], p["J_L"], J_m, p["N"]))
-        g = sim.resonant_efficiency(gears, p["K_s"], J_G=J_G, J_m=J_m, **common)
-        s = sim.resonant_efficiency(p["N"], springs, J_G=J_G, J_m=J_m, **common)
-        gear_rows.append(pd.DataFrame({"reading": reading, "chosen": reading == chosen,
-                                       "gear_ratio": gears, **_op_columns(g)}))
-        spring_rows.append(pd.DataFrame({"reading": reading, "chosen": reading == chosen,
-                                         "spring_Nm_per_rad": springs, **_op_columns(s)}))
-        n_best, e_best = sim.best_feasible(gears, g["efficiency"], g["feasible"])
-        k_best, ek_best = sim.best_feasible(springs, s["efficiency"], s["feasible"])
-        at = sim.resonant_efficiency(np.array([10.0, 13.0, 15.0]), p["K_s"], J_G=J_G, J_m=J_m, **common)
-        eff_at = {f"{n:g}": float(e) for n, e in zip((10, 13, 15), at["efficiency"], strict=True)}
-        feas_at = {f"{n:g}": bool(e) for n, e in zip((10, 13, 15), at["feasible"], strict=True)}
-        feas_g, feas_s = g["feasible"].astype(bool), s["feasible"].astype(bool)
-        summary["readings"][reading] = {
-            "J_m_kg_m2": J_m, "J_G_kg_m2": J_G,
-            "J_s_at_reference_N_kg_m2": float(sim.total_inertia(p["N"], p["J_L"], J_G, J_m)),
-            "J_s_identified_kg_m2": p["J_s"],
-            "consistent_with_reference_N": bool(p["J_s"] - p["J_L"] - p["N"] ** 2 * J_m >= 0),
-            "best_gear_ratio": n_best, "best_gear_efficiency": e_best, "efficiency_at": eff_at, "feasible_at": feas_at,
-            "gear_efficiency_range": _range(g["efficiency"], feas_g),
-            "feasible_gear_ratios": gears[feas_g].tolist(),
-            "best_spring_Nm_per_rad": k_best, "best_spring_efficiency": ek_best,
-            "spring_efficiency_range": _range(s["efficiency"], feas_s)}
-    summary["timing_s"]["gear_and_spring"] = time.perf_counter() - t0
-    summary["motor_side_friction"] = _friction_for_optimum(p, cfg, 13.0)
-    t1 = time.perf_counter()
-    J_m = _readings(cfg)[chosen]
-    J_G = float(sim.gear_inertia(p["J_s"], p["J_L"], J_m, p["N"]))
-    n_grid = _axis(cfg["grid"]["gear_ratio"])
-    k_grid = p["K_s"] * _axis(cfg["grid"]["spring_factor"])
-    grid = sim.resonant_efficiency(n_grid[:, None], k_grid[None, :], J_G=J_G, J_m=J_m, **common)
-    summary["timing_s"]["grid"] = time.perf_counter() - t1
-    summary["grid_points"] = int(grid["efficiency"].size)
-    ij = np.unravel_index(np.argmax(np.where(grid["feasible"], grid["efficiency"], -np.inf)),
-                          grid["efficiency"].shape)
-    summary["grid_best"] = {"gear_ratio": float(n_grid[ij[0]]), "spring_Nm_per_rad": float(k_grid[ij[1]]),
-                            "efficiency": float(grid["efficiency"][ij])}
-    gdf = pd.DataFrame({"gear_ratio": np.repeat(n_grid, k_grid.size),
-                        "spring_Nm_per_rad": np.tile(k_grid, n_grid.size),
-                        **{k: v.ravel() for k, v in _op_columns(grid).items()}})
-    gear_df, spring_df = pd.concat(gear_rows, ignore_index=True), pd.concat(spring_rows, ignore_index=True)
+    summary, gear_df, spring_df, gdf, arr = sensitivity_default(p, cfg)
+    n_grid, k_grid = arr["N"], arr["K_s"]
     write_csv(out_gear, gear_df)
     write_csv(out_spring, spring_df)
     write_csv(out_grid, gdf)
@@ -325,7 +265,7 @@ def sensitivity(param_path: str, out_gear: str, out_spring: str, out_grid: str, 
                                    "spring_mNm", "spring stiffness [mN m/rad]",
                                    f"{p['group']}: efficiency vs spring stiffness at the adapted f0 (Fig. 14)",
                                    cfg["useful_band_Hz"]))
-    save_figure(fig_grid, grid_figure(n_grid, k_grid, grid["efficiency"], grid["feasible"]))
+    save_figure(fig_grid, grid_figure(n_grid, k_grid, arr["efficiency"], arr["feasible"]))
     return summary
 
 
@@ -342,9 +282,9 @@ def sensitivity_with_motor(d: dict, out_gear: str, out_spring: str, out_grid: st
                            config: dict[str, Any]) -> dict[str, Any]:
     """The gear-ratio and spring analyses with the identified motor-side losses: writes the tables,
     the summary (with the binding limit at each gear ratio, also printed) and the figures."""
-    from fwav_ident.pipeline.driveline_motor import sensitivity_motor
     from fwav_ident.plotting.driveline import grid_figure
     from fwav_ident.plotting.driveline_motor import gear_figure, loss_stack_figure, spring_figure
+    from fwav_ident.simulation.driveline_motor_sensitivity import sensitivity_motor
 
     cfg = _cfg(config)
     summary, gear, spring, grid, arr = sensitivity_motor(d, cfg)
@@ -366,54 +306,3 @@ def sensitivity_with_motor(d: dict, out_gear: str, out_spring: str, out_grid: st
                                       f"{load}: where the input power goes at the adapted resonance "
                                       f"(rig spring), {v:g} m/s"))
     return summary
-
-
-def _friction_for_optimum(p: dict, cfg: dict, target_N: float) -> dict[str, Any]:
-    """Share of ``B_l`` that would have to scale with ``N**2`` (motor-side friction) for the
-    unconstrained efficiency optimum to sit at ``target_N`` (with constant ``B_l`` the efficiency
-    at resonance rises monotonically with ``N``: copper loss falls as ``1/N**2``)."""
-    fractions = np.linspace(0.0, 1.0, 201)[:, None]
-    N = np.linspace(1.0, 80.0, 791)[None, :]
-    J_m = _readings(cfg)[cfg["motor_inertia"]["reading"]]
-    J_G = float(sim.gear_inertia(p["J_s"], p["J_L"], J_m, p["N"]))
-    b_l = p["B_l"] * ((1 - fractions) + fractions * (N / p["N"]) ** 2)
-    op = sim.resonant_efficiency(N, p["K_s"], cfg["sensitivity_velocity_m_s"], p["r_ac"], p["J_L"],
-                                 J_G, J_m, b_l, p["B_aero"], p["K_t"], p["R"])
-    n_opt = N[0, np.argmax(op["efficiency"], axis=1)]
-    inside = (n_opt > N[0, 0]) & (n_opt < N[0, -1])
-    f = fractions[:, 0]
-    ok = inside & np.isfinite(n_opt)
-    frac = (float(np.interp(target_N, n_opt[ok][::-1], f[ok][::-1]))
-            if ok.any() and n_opt[ok].min() <= target_N <= n_opt[ok].max() else None)
-    return {"target_gear_ratio": target_N, "fraction_for_target": frac,
-            "fractions": f[::20].tolist(), "optimum_gear_ratio": n_opt[::20].tolist()}
-
-
-def _op_columns(op: dict) -> dict[str, np.ndarray]:
-    keys = {"f0_Hz": "f0_Hz", "amplitude_rad": "amplitude_rad", "current_amplitude_A": "current_amplitude_A",
-            "voltage_amplitude_V": "voltage_amplitude_V", "P_el": "P_el_W", "P_aero": "P_aero_W",
-            "P_copper": "P_copper_W", "efficiency": "efficiency", "feasible": "feasible"}
-    shape = np.broadcast_shapes(*(np.shape(op[k]) for k in keys))
-    return {v: np.broadcast_to(op[k], shape) for k, v in keys.items()}
-
-
-def _range(eff, feasible) -> float | None:
-    e = np.asarray(eff)[np.asarray(feasible, dtype=bool)]
-    return float(e.max() - e.min()) if e.size else None
-
-
-# ----------------------------------------------------------------------------- conclusions
-def conclusions(extrema_csv: str, summary_csv: str, torque_json: str, sensitivity_json: str,
-                out_csv: str, config: dict[str, Any]) -> pd.DataFrame:
-    """The paper's claims beside our numbers (``results/validation/driveline_conclusions.csv``,
-    docs/data-contract.md section 5), each with the ``basis`` of the loss terms it rests on."""
-    from fwav_ident.pipeline.driveline_claims import build_claims
-
-    cfg = _cfg(config)
-    ext = pd.read_csv(extrema_csv)
-    summ = pd.read_csv(summary_csv)
-    torque = json.loads(Path(torque_json).read_text(encoding="utf-8"))
-    sens = json.loads(Path(sensitivity_json).read_text(encoding="utf-8"))
-    df = build_claims(ext, summ, torque, sens, cfg)
-    write_csv(out_csv, df)
-    return df

@@ -19,7 +19,7 @@ from typing import Any
 import pandas as pd
 
 from fwav_ident import __version__
-from fwav_ident.atomic import save_figure, write_csv, write_json, write_text
+from fwav_ident.atomic import save_figure, write_json, write_text
 from fwav_ident.exceptions import FitError
 from fwav_ident.fitting.paramfile import RunData, failed, json_safe, write_param_file
 from fwav_ident.nomenclature import MODELS
@@ -161,24 +161,3 @@ def figures(model: str, param_path: str, qc_paths: list[str], table_paths: list[
     write_json(out / "index.json", {"model": model, "group": d.get("group"),
                                     "figures": [Path(w).name for w in written]})
     return written
-
-
-def battery_validation(param_paths: list[str], out_csv: str) -> pd.DataFrame:
-    """Measured vs model per discharge log, for every form of one battery group.
-
-    Writes ``results/validation/battery/<group>.csv``: RMSE above cutoff and time to cutoff
-    (measured, model, error in %) per log and form, from the fits' own per-run statistics.
-    """
-    from fwav_ident.fitting.battery import per_run_table
-    from fwav_ident.fitting.paramfile import load_param_file
-
-    frames = []
-    for path in param_paths:
-        d = load_param_file(path, allow_failed=True)
-        table = per_run_table(d)
-        table.insert(0, "group", d.get("group"))
-        table["success"] = bool(d["statistics"].get("success"))
-        frames.append(table)
-    df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
-    write_csv(out_csv, df)
-    return df

@@ -1,10 +1,10 @@
-"""Gear-ratio and spring analyses with the identified motor-side losses (stage functions).
+"""Gear-ratio and spring analyses with the identified motor-side losses (no files written).
 
-Reads the ``quadratic-damping-motor`` group file of the sensitivity load
-(``results/params/driveline/<load>.quadratic-damping-motor.json``) and writes the gear-ratio
-table (fixed and adapted spring), the spring table at a fixed gear ratio, the gear x spring grid,
-the summary (best feasible gear ratio, binding limit at each N, the basis of each loss term) and
-the figures, among them the stacked loss components vs gear ratio.
+From the ``quadratic-damping-motor`` group file of the sensitivity load
+(``results/params/driveline/<load>.quadratic-damping-motor.json``, as a dict) it builds the
+gear-ratio table (fixed and adapted spring), the spring table at a fixed gear ratio, the gear x
+spring grid and the summary (best feasible gear ratio, binding limit at each N, the basis of each
+loss term); ``pipeline.driveline.sensitivity_with_motor`` writes them and the figures.
 """
 
 from __future__ import annotations
