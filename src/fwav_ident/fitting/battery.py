@@ -23,6 +23,7 @@ from fwav_ident.exceptions import FitError
 from fwav_ident.fitting import paramfile
 from fwav_ident.models import battery as rk
 from fwav_ident.models import battery_alt as alt
+from fwav_ident.progress import progress
 
 DEFAULT_FORM = "rate-kernel"
 ALTERNATIVE_FORMS: tuple[str, ...] = ("kibam", "two-rc")
@@ -437,4 +438,6 @@ def fit_battery(runs: list[paramfile.RunData], options: dict | None = None) -> d
     full_opts = dict(opts, cutoff_margin_V=-10.0)      # whole log, for time-to-cutoff
     full = [prepare_run(r, full_opts) for r in runs]
     metadata = [r.metadata for r in runs]
-    return {f: fit_form(f, prepared, full, metadata, opts) for f in forms}
+    label = f"fit battery ({len(runs)} log{'s' if len(runs) != 1 else ''})"
+    return {f: fit_form(f, prepared, full, metadata, opts)
+            for f in progress(forms, label, unit="forms")}

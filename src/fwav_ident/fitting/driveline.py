@@ -34,6 +34,7 @@ from fwav_ident.models.driveline import (
     natural_frequency,
     steady_response_integrated,
 )
+from fwav_ident.progress import Progress
 from fwav_ident.signal.sinefit import dwell_sine_fits
 
 FORM = "quadratic-damping"
@@ -89,8 +90,9 @@ CONSTANT_UNITS = {"K_s": "N m/rad", "N": "-", "K_t": "N m/A", "R": "ohm", "J_L":
                   "load_type": "-", "load_name": "-", "I_nl": "A", "V_supply": "V"}
 
 
-def sweep_points(runs: list[RunData], options: dict[str, Any]) -> SweepPoints:
-    """Per-dwell sine fits of every run, with per-dwell constants.
+def sweep_points(runs: list[RunData], options: dict[str, Any], *,
+                 bar: Progress | None = None) -> SweepPoints:
+    """Per-dwell sine fits of every run, with per-dwell constants (``bar`` counts each run).
 
     Raises
     ------
@@ -125,6 +127,8 @@ def sweep_points(runs: list[RunData], options: dict[str, Any]) -> SweepPoints:
         d = dwell_sine_fits(run.table, dwell_s=dwell_s, settle_fraction=options["settle_fraction"],
                             limit_fraction=options["limit_fraction"])
         hows.append(d.attrs.get("segmentation", ""))
+        if bar is not None:
+            bar.update(note=f"dwell fits of {run.run_id}")
         if d.empty:
             continue
         d.insert(0, "run_id", run.run_id)
@@ -249,8 +253,11 @@ def fit_driveline(runs: list[RunData], options: dict[str, Any] | None = None) ->
         If no usable dwells exist or the sidecars lack a drive-line constant.
     """
     opts = {**DEFAULT_OPTIONS, **(options or {})}
-    points = sweep_points(runs, opts)
+    bar = Progress(len(runs) + 2, f"fit driveline ({len(runs)} sweeps: dwell fits, 2 forms)",
+                   unit="steps")
+    points = sweep_points(runs, opts, bar=bar)
     result, mask = fit_points(points, opts)
+    bar.update(note="quadratic-damping")
     p = result.params.valuesdict()
     amp, lag = model_response(points, p["J_s"], p["B_l"], p["C_D"], method=opts["model_amplitude"],
                               mask=mask)
@@ -274,7 +281,9 @@ def fit_driveline(runs: list[RunData], options: dict[str, Any] | None = None) ->
     from fwav_ident.fitting.driveline_motor import FORM as MOTOR_FORM
     from fwav_ident.fitting.driveline_motor import fit_motor
 
-    return {FORM: d, MOTOR_FORM: fit_motor(points, mask, p, opts)}
+    motor = fit_motor(points, mask, p, opts)
+    bar.update(note="quadratic-damping-motor")
+    return {FORM: d, MOTOR_FORM: motor}
 
 
 def natural_frequency_Hz(d: dict) -> float:

@@ -36,6 +36,7 @@ from fwav_ident.exceptions import FitError
 from fwav_ident.fitting import paramfile
 from fwav_ident.fitting.options import check_options as _check_options
 from fwav_ident.models import servo
+from fwav_ident.progress import progress
 
 DEFAULT_OPTIONS: dict[str, Any] = {
     "boundary_tolerance": 0.05,
@@ -332,7 +333,8 @@ def fit_servo(runs: list[paramfile.RunData], options: dict[str, Any] | None = No
     data = collect(runs, opts)
     sigmas = _weights(data, make_params(data, servo.FORMS[0], opts), opts)
     out = {}
-    for form in servo.FORMS:
+    label = f"fit servo ({len(runs)} log{'s' if len(runs) != 1 else ''})"
+    for form in progress(servo.FORMS, label, unit="forms"):
         result, facts = fit_form(data, form, opts, sigmas)
         values = result.params.valuesdict()
         constants = {"v_ref": paramfile.constant_entry(opts["v_ref_V"], "V")} \
