@@ -82,3 +82,12 @@ qc:
              roll_rad: [-50, 50], pitch_rad: [-50, 50], yaw_rad: [-50, 50], heading_rad: [-50, 50],
              altitude_m: [-1000, 20000], airspeed_m_s: [-200, 200], climb_m_s: [-200, 200],
              plunge_left_rad: [-10, 10], plunge_right_rad: [-10, 10]}
+
+# The validation report (reports/validation/index.html). Its summary compares every prediction
+# with a measurement or a published number and calls it pass or fail against these tolerances
+# (docs/report.md, "Summary checks"); the drive-line claims use driveline.claim_tolerance.
+report:
+  tolerances:
+    battery_time_to_cutoff_pct: 5.0   # |model - measured| time to the cutoff, per discharge log [%]
+    flight_lift_rel: 0.10             # |predicted - estimated| / estimated lift, per segment [-]
+    published_ratio_rel: 0.10         # |ours / paper - 1| of predicted published numbers [-]

@@ -22,6 +22,8 @@ from typing import Any
 
 from fwav_ident.atomic import write_json, write_text
 from fwav_ident.report import context as ctx
+from fwav_ident.report import verdicts
+from fwav_ident.report.captions import figure_caption
 from fwav_ident.report.params import param_view, run_fit_row
 
 PACKAGES = ("fwav-ident", "numpy", "scipy", "pandas", "lmfit", "matplotlib", "snakemake", "pymavlink",
@@ -141,8 +143,8 @@ def _submodels(inputs: ReportInputs, qc: dict, store: ctx.FigureStore) -> list[d
         for v in groups:
             for f in figures:
                 if _figure_key(f) == (model, v["group"]) and v["form"] == _default_form(groups, v["group"]):
-                    v["figures"].append(store.add(f, model, f"{model} fit of group {v['group']}: {f.stem}. "
-                                                  + LOOK_AT[model]))
+                    v["figures"].append(store.add(f, model, figure_caption(
+                        model, f, LOOK_AT[model], prefix=f"{model} fit of group {v['group']}: ")))
         sections.append({"id": model, "title": {"driveline": "Drive line", "wing": "Wing (bench)"}.get(model, model.capitalize()),
                          "groups": groups, "runs": [r for r in runs if r["model"] == model],
                          "look_at": LOOK_AT[model]})
@@ -157,14 +159,34 @@ def _default_form(groups: list[dict], group: str) -> str:
     return next((v["form"] for v in groups if v["group"] == group), "")
 
 
+def zero_endurance_wings(tables: list[str]) -> list[str]:
+    """Wings whose ``endurance_s`` is 0 at every case of ``tradespace.csv`` (for Fig. 16's caption)."""
+    import csv
+
+    by_wing: dict[str, list[float]] = {}
+    for p in tables:
+        if Path(p).name != "tradespace.csv" or not Path(p).is_file():
+            continue
+        with open(p, encoding="utf-8", newline="") as fh:
+            for r in csv.DictReader(fh):
+                try:
+                    by_wing.setdefault(r["wing"], []).append(float(r["endurance_s"]))
+                except (KeyError, TypeError, ValueError):
+                    continue
+    return sorted(w for w, e in by_wing.items() if e and all(x == 0.0 for x in e))
+
+
 def _tables_and_figures(tables: list[str], figures: list[str], section: str, store: ctx.FigureStore,
-                        look_at: str, exclude: list[str] = ()) -> dict:
+                        look_at: str, exclude: list[str] = (), caption_section: str | None = None
+                        ) -> dict:
     tabs = [t for t in (ctx.results_table(p) for p in tables) if t]
     missing = [p for p in tables if not Path(p).is_file()]
     skip = [Path(e).resolve() for e in exclude]
     files = [f for f in ctx.expand_figures(figures)
              if not any(f.resolve().is_relative_to(e) for e in skip)]  # fit figures shown in section 2
-    figs = [store.add(f, section, f"{f.stem.replace('_', ' ')}. {look_at}") for f in files]
+    zero = zero_endurance_wings(tables) if section == "vehicle" else []
+    figs = [store.add(f, section, figure_caption(caption_section or section, f, look_at,
+                                                 zero_endurance_wings=zero)) for f in files]
     return {"tables": tabs, "figures": figs, "missing": missing,
             "produced": bool(tabs or figs)}
 
@@ -221,9 +243,33 @@ def _provenance(inputs: ReportInputs, inventory: dict | None, command: str) -> d
             "command": command}
 
 
+def summary_checks(inputs: ReportInputs, config: dict | None = None) -> dict[str, Any]:
+    """The summary's checks (:mod:`fwav_ident.report.verdicts`) with their counts and tolerances."""
+    tol = verdicts.tolerances(config)
+    claim_tol = ((config or {}).get("driveline") or {}).get("claim_tolerance")
+    validations, sources = {}, {}
+    for p in inputs.flight_validation:
+        d = ctx.read_json(p)
+        if d:
+            rid = d.get("run_id", Path(p).stem)
+            validations[rid], sources[rid] = d, p
+    checks = (verdicts.battery_checks(inputs.battery_validation, tol)
+              + verdicts.flight_checks(validations, tol, sources)
+              + verdicts.table_checks(inputs.driveline_tables + inputs.vehicle_tables, tol,
+                                      None if claim_tol is None else float(claim_tol)))
+    order = {verdicts.FAIL: 0, verdicts.WARN: 1, verdicts.PASS: 2, verdicts.NA: 3}
+    checks.sort(key=lambda c: order[c["verdict"]])
+    return {"rows": checks, "counts": verdicts.summarise(checks), "tolerances": tol}
+
+
 def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = None,
-                  command: str = "snakemake --cores 2 reports/validation/index.html") -> dict:
-    """Everything the template renders (figures are copied into ``out_dir/figures`` on the way)."""
+                  command: str = "snakemake --cores 2 reports/validation/index.html",
+                  config: dict | None = None) -> dict:
+    """Everything the template renders (figures are copied into ``out_dir/figures`` on the way).
+
+    ``config`` is the workflow configuration; its ``report.tolerances`` set the summary checks'
+    tolerances (defaults: :data:`fwav_ident.report.verdicts.DEFAULT_TOLERANCES`).
+    """
     store = ctx.FigureStore(out_dir)
     inventory = ctx.load_inventory(inputs.inventory)
     qc = ctx.load_qc(inputs.qc)
@@ -231,13 +277,15 @@ def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = No
     return {
         "info": info if info is not None else run_info(),
         "inventory": inventory,
+        "checks": summary_checks(inputs, config),
         "flagged_fits": flagged_fits(submodels),
         "submodels": submodels,
         "realdata": _realdata(inputs, qc, submodels, store),
         "vehicle": _tables_and_figures(inputs.vehicle_tables, inputs.vehicle_figures, "vehicle", store,
                                        LOOK_AT["vehicle"]),
         "driveline": _tables_and_figures(inputs.driveline_tables, inputs.driveline_figures, "driveline", store,
-                                         LOOK_AT["driveline_analyses"], exclude=inputs.fit_figures),
+                                         LOOK_AT["driveline_analyses"], exclude=inputs.fit_figures,
+                                         caption_section="driveline_analyses"),
         "flight": _flight(inputs, qc, store),
         "downstream_failures": ctx.downstream_failures(inputs.flight + inputs.flight_validation,
                                                        inputs.run_params + inputs.params),
@@ -294,7 +342,7 @@ def standalone_html(html: str, out_dir: Path) -> str:
 
 def build_report(inputs: ReportInputs, out_dir: str | Path, *, info: dict | None = None,
                  command: str = "snakemake --cores 2 reports/validation/index.html",
-                 standalone: str | Path | None = None) -> Path:
+                 standalone: str | Path | None = None, config: dict | None = None) -> Path:
     """Build ``<out_dir>/index.html`` and ``<out_dir>/figures/`` from results files.
 
     Parameters
@@ -309,6 +357,8 @@ def build_report(inputs: ReportInputs, out_dir: str | Path, *, info: dict | None
         The command that rebuilds the report (shown under provenance).
     standalone : path, optional
         Also write a single-file copy with the figures inlined (for ``snakemake --report``).
+    config : dict, optional
+        The workflow configuration (``report.tolerances`` of the summary checks).
 
     Returns
     -------
@@ -319,7 +369,7 @@ def build_report(inputs: ReportInputs, out_dir: str | Path, *, info: dict | None
     out.mkdir(parents=True, exist_ok=True)
     if (out / "figures").exists():
         shutil.rmtree(out / "figures")
-    html = render(build_context(inputs, out, info=info, command=command))
+    html = render(build_context(inputs, out, info=info, command=command, config=config))
     target = out / "index.html"
     write_text(target, html)
     target.chmod(0o644)  # the report is meant to be read by others, whatever the umask

@@ -55,16 +55,23 @@ def frequency_response_figure(loads: list[dict]) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        One panel per load type present (no empty panel; a figure without any load says so).
         Dashed verticals: natural frequency; dotted: peak frequency of the full-current model.
     """
-    fig = Figure(figsize=(12, 3.8), layout="constrained")
-    axes = fig.subplots(1, len(LOAD_TYPES), sharey=True)
-    for ax, (ltype, title) in zip(axes, LOAD_TYPES.items(), strict=True):
+    present = {ld["load_type"] for ld in loads}
+    types = {k: v for k, v in LOAD_TYPES.items() if k in present}
+    types.update({k: k for k in sorted(present - set(LOAD_TYPES))})
+    if not types:
+        fig = Figure(figsize=(6, 1.5))
+        fig.text(0.5, 0.5, "no fitted drive-line load: no frequency response to draw",
+                 ha="center", va="center", fontsize=9)
+        return fig
+    fig = Figure(figsize=(4 * len(types) + 0.5, 3.8), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(types), sharey=True, squeeze=False)[0])
+    for ax, (ltype, title) in zip(axes, types.items(), strict=True):
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("drive frequency [Hz]")
         group = [ld for ld in loads if ld["load_type"] == ltype]
-        if not group:
-            ax.text(0.5, 0.5, "no load of this type", ha="center", va="center", transform=ax.transAxes)
         for ld in group:
             c = load_colour(ld["name"])
             pts = ld["points"]
@@ -78,15 +85,19 @@ def frequency_response_figure(loads: list[dict]) -> Figure:
             ax.plot(ld["curve_f_Hz"], np.degrees(ld["curve_amplitude_rad"]), "-", color=c, lw=0.7,
                     alpha=0.5)
             _mark_frequencies(ax, ld["f0_Hz"], ld.get("f_peak_Hz"), c)
-            ax.plot([], [], "o-", color=c, label=f"{ld['name']} (f0 {ld['f0_Hz']:.2f} Hz)")
-        if group:
-            ax.legend(loc="upper right")
+            ax.plot([], [], "s", color=c, label=f"{ld['name']} (f0 {ld['f0_Hz']:.2f} Hz)")
+        ax.plot([], [], "o", color="#57606a", ms=3.5, label="measured dwells")
+        ax.plot([], [], "-", color="#57606a", lw=1.2, label="model at each dwell's current")
+        ax.plot([], [], "-", color="#57606a", lw=0.7, alpha=0.5, label="model at full current")
+        if any(ld["points"]["near_limit"].astype(bool).any() for ld in group):
+            ax.plot([], [], "x", color="k", ms=6, label="near the stroke limit")
+        ax.legend(loc="upper right", fontsize=7)
     for ax in axes:
         ax.axhline(90.0, color="#6e7781", lw=0.8)
         ax.set_ylim(0, 100)
     axes[0].set_ylabel("stroke amplitude [deg] (grey: 90 deg limit)")
-    fig.suptitle("Constant-current sweeps: markers measured, lines model at each dwell's current; "
-                 "thin: model at the full current; dashed f0, dotted peak", fontsize=9)
+    fig.suptitle("Constant-current sweeps: dashed f0, dotted peak of the full-current model",
+                 fontsize=9)
     return fig
 
 
@@ -118,9 +129,11 @@ def driveline_figures(runs, d: dict) -> dict[str, Figure]:
         dw = dw.sort_values("frequency_Hz")
         amp, lag = model_curve(p, dw["frequency_Hz"], dw["current_amplitude_A"])
         m = markers[k % len(markers)]
+        ax_a.plot(dw["frequency_Hz"], np.degrees(amp), "-", color=c, lw=1,
+                  alpha=1.0 - 0.5 * k / max(len(runs), 1),
+                  label=f"{run.run_id}: model at each dwell's current")
         ax_a.plot(dw["frequency_Hz"], np.degrees(dw["amplitude_rad"]), m, color=c, ms=4,
-                  mfc="none", label=f"{run.run_id} measured")
-        ax_a.plot(dw["frequency_Hz"], np.degrees(amp), "-", color=c, lw=1)
+                  mfc="none", label=f"{run.run_id}: measured dwells")
         ax_p.plot(dw["frequency_Hz"], np.degrees(dw["phase_lag_rad"]), m, color=c, ms=4, mfc="none")
         ax_p.plot(dw["frequency_Hz"], np.degrees(lag), "-", color=c, lw=1)
     for ax in (ax_a, ax_p):
@@ -128,7 +141,7 @@ def driveline_figures(runs, d: dict) -> dict[str, Figure]:
     ax_a.set_ylabel("stroke amplitude [deg]")
     ax_p.set_ylabel("lag behind current [deg]")
     ax_p.set_xlabel("drive frequency [Hz]")
-    ax_a.legend()
+    ax_a.legend(fontsize=7)
     ax_a.set_title(f"{d.get('group')}: J_s = {p['J_s']:.4g} kg m², B_l = {p['B_l']:.3g} N m s/rad, "
                    f"C_D = {p['C_D']:.3g}, f0 = {p['f0_Hz']:.3f} Hz", fontsize=9)
     return {"amplitude_phase": fig}

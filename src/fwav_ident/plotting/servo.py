@@ -68,22 +68,23 @@ def torque_speed_figure(runs, param) -> Figure:
         idx = _thin(len(tab))
         w = np.abs(tab["speed_rad_s"].to_numpy(float)[idx])
         tau = np.abs(tab["torque_Nm"].to_numpy(float)[idx])
-        if "saturated" in tab.columns:
-            sat = tab["saturated"].to_numpy(float)[idx] > 0.5
-            ax.plot(w[~sat], tau[~sat], ".", color=colour, alpha=0.15, markersize=2)
-            ax.plot(w[sat], tau[sat], ".", color=colour, alpha=0.6, markersize=2)
-        else:
-            ax.plot(w, tau, ".", color=colour, alpha=0.3, markersize=2)
+        # the fitted line first and thin, so the saturated samples it describes stay visible on it
         w0 = float(servo.free_speed(v, bw["b0"], bw["b1"]))
         grid = np.linspace(0.0, max(w0, 0.0), 50)
-        ax.plot(grid, servo.available_torque(grid, v, **bw), "-", color=colour, linewidth=1.8,
-                label=f"{v:.2f} V fit")
+        ax.plot(grid, servo.available_torque(grid, v, **bw), "--", color=colour, linewidth=0.9,
+                zorder=1, label=f"{v:.2f} V fit")
+        if "saturated" in tab.columns:
+            sat = tab["saturated"].to_numpy(float)[idx] > 0.5
+            ax.plot(w[~sat], tau[~sat], ".", color=colour, alpha=0.15, markersize=2, zorder=2)
+            ax.plot(w[sat], tau[sat], ".", color=colour, alpha=0.8, markersize=3, zorder=3)
+        else:
+            ax.plot(w, tau, ".", color=colour, alpha=0.3, markersize=2, zorder=2)
     ax.set_xlabel("output speed |ω| [rad/s]")
     ax.set_ylabel("output torque |τ| [N m]")
     ax.set_xlim(left=0)
     ax.set_ylim(bottom=0)
     ax.set_title(f"Torque–speed bandwidth ({param.get('form', '')}); "
-                 "dark: saturated (full command), light: partial command")
+                 "dark: saturated (full command), light: partial command; dashed: fit")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return fig
