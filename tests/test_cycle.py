@@ -4,6 +4,7 @@ bench mode, crank-rocker drive and the vehicle config."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import jsonschema
 import numpy as np
@@ -88,11 +89,34 @@ def test_strouhal_uses_achieved_amplitude(nominal, wing_c):
     assert nominal.strouhal == pytest.approx(expected, rel=1e-12)
 
 
-def test_net_thrust_and_lift_bookkeeping(nominal):
-    assert nominal.net_thrust_N == pytest.approx(nominal.thrust_N - nominal.drag_N)
-    assert nominal.lift_N == pytest.approx(nominal.lift_wings_N + nominal.lift_tail_N)
-    assert nominal.lift_wings_N == pytest.approx(np.mean(nominal.lift_t_N))
-    assert nominal.drag_N > 0
+def test_energy_balance_electrical_power_covers_the_shaft_power(nominal):
+    # First law at the servo: the pack delivers at least the mechanical power the servos put into
+    # the wings (the rest is copper, idle and geartrain loss), and a thrust-producing wing takes
+    # power from the servo over a cycle. Fails if the torque or current bookkeeping has a sign or
+    # a per-servo/pack factor wrong.
+    assert nominal.thrust_N > 0
+    assert nominal.mean_shaft_power_W > 0
+    assert nominal.mean_power_W > nominal.mean_shaft_power_W
+    # the idle draw alone is n_servos * i0 * V: the difference must at least cover it
+    idle = nominal.info["n_servos"] * SERVO["i0"] * nominal.info["voltage_V"]
+    assert nominal.mean_power_W - nominal.mean_shaft_power_W > idle
+    # independent quadrature of the shaft power: the trapezoid rule over one period of
+    # torque x stroke rate (the model takes the rectangle mean; both converge to the same integral)
+    t = np.append(nominal.t_s, nominal.t_s[-1] + (nominal.t_s[1] - nominal.t_s[0]))
+    p = np.append(nominal.torque_Nm * nominal.phi_dot, nominal.torque_Nm[0] * nominal.phi_dot[0])
+    shaft = nominal.info["n_servos"] * np.trapezoid(p, t) / (t[-1] - t[0])
+    assert shaft == pytest.approx(nominal.mean_shaft_power_W, rel=1e-2)
+
+
+def test_tail_and_body_drag_scale_with_dynamic_pressure(wing_c):
+    # tail drag and body parasite drag are dynamic pressure times a constant area coefficient at
+    # a fixed incidence: doubling the airspeed quadruples them (independent of the flapping)
+    opts = _options(structure="rigid")
+    slow = solve_cycle(FLIGHT_TEST, wing_c, SERVO, GEARTRAIN, opts)
+    fast = solve_cycle(replace(FLIGHT_TEST, airspeed_m_s=2 * FLIGHT_TEST.airspeed_m_s), wing_c,
+                       SERVO, GEARTRAIN, opts)
+    assert slow.drag_N > 0
+    assert fast.drag_N / slow.drag_N == pytest.approx(4.0, rel=1e-9)
 
 
 def test_bench_mode_has_no_forward_speed(wing_c):

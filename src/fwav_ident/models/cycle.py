@@ -447,7 +447,9 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
         change = max(change, change_means, abs(f_new - f_eff) / f_eff,
                      0.1 * float(np.max(np.abs(phi_new - phi))) / scale[3])
         means_prev = means
-        last = (phi, phi_dot, phi_ddot, forces, defo, torque, tau_m, avail)
+        last = _IterationState(phi=phi, phi_dot=phi_dot, phi_ddot=phi_ddot, forces=forces,
+                               deformation=defo, torque=torque, servo_torque=tau_m,
+                               available_torque=avail)
         if diverged:
             break
         if change < opt["tolerance"]:
@@ -471,9 +473,8 @@ def solve_cycle(inp: CycleInput, wing: Wing, servo: dict, geartrain: dict,
             f_eff = f_eff + relax * (f_new - f_eff)
             dt = 1.0 / (f_eff * n)
             t = np.arange(n) * dt
-    phi, phi_dot, phi_ddot, forces, defo, torque, tau_m, avail = last
-    res = _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot,
-                  phi_ddot, forces, defo, torque, tau_m, avail, converged, it)
+    state = replace(last, t=t, f_eff=f_eff, converged=converged, iterations=it)
+    res = _result(inp, wing, servo, geartrain, opt, U, state)
     res.info["diverged"] = diverged
     return res
 
@@ -560,8 +561,35 @@ class _Anderson:
         return z_next
 
 
-def _result(inp, wing, servo, geartrain, opt, geo, U, t, dt, f_eff, phi, phi_dot, phi_ddot,
-            forces, defo, torque, tau_m, avail, converged, iterations):
+@dataclass(frozen=True)
+class _IterationState:
+    """The last iterate of :func:`solve_cycle`'s fixed point, as :func:`_result` reads it.
+
+    Arrays are over one period of ``n_steps`` samples. ``t`` and ``f_eff`` are the time grid and
+    achieved frequency at the end of the loop (they move with a crank-rocker drive).
+    """
+
+    phi: np.ndarray                  # stroke angle [rad]
+    phi_dot: np.ndarray              # [rad/s]
+    phi_ddot: np.ndarray             # [rad/s^2]
+    forces: dict                     # _aero_cycle's strip loads and force histories
+    deformation: dict                # structural fields (w, th, nodes, ...)
+    torque: np.ndarray               # required servo output torque per wing [N m]
+    servo_torque: np.ndarray         # torque the servo delivers [N m]
+    available_torque: np.ndarray     # torque available at the servo's speed [N m]
+    t: np.ndarray | None = None      # time grid [s]
+    f_eff: float = 0.0               # achieved flapping frequency [Hz]
+    converged: bool = False
+    iterations: int = 0
+
+
+def _result(inp, wing, servo, geartrain, opt, U, state: _IterationState) -> CycleResult:
+    """The :class:`CycleResult` of a final iterate (forces, currents, feasibility)."""
+    t, f_eff, phi, phi_dot, phi_ddot = state.t, state.f_eff, state.phi, state.phi_dot, \
+        state.phi_ddot
+    forces, defo, torque = state.forces, state.deformation, state.torque
+    tau_m, avail = state.servo_torque, state.available_torque
+    converged, iterations = state.converged, state.iterations
     aer, tail, body = opt["aero"], opt["tail"], opt["body"]
     if opt["mode"] == "bench":
         lift_tail, drag = 0.0, 0.0
