@@ -66,3 +66,30 @@ def test_every_writer_takes_the_path_first():
                  "save_figure"):
         first = next(iter(inspect.signature(getattr(atomic, name)).parameters))
         assert first == "path", name
+
+
+#: Files that still write without fwav_ident.atomic: the ones being rewritten by other work now
+#: (moved to the atomic writers when that work lands), the docs generator (it rewrites tracked
+#: docs in place, not pipeline outputs) and the synthetic lab's README of the Enertech files.
+NOT_YET_ATOMIC = {"pipeline/vehicle.py", "pipeline/flight.py", "synth/flight.py", "docs_gen.py",
+                  "synth/enertech.py"}
+
+
+def test_no_module_writes_outputs_past_the_atomic_writers():
+    import re
+    from pathlib import Path
+
+    import fwav_ident
+
+    root = Path(fwav_ident.__file__).parent
+    pattern = re.compile(r"\.savefig\(|\.to_parquet\(|os\.replace\(|np\.savez\(|\.write_text\(|"
+                         r"\.write_bytes\(")
+    offenders = []
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root).as_posix()
+        if rel == "atomic.py" or rel in NOT_YET_ATOMIC:
+            continue
+        for i, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            if pattern.search(line) and not line.lstrip().startswith("#"):
+                offenders.append(f"{rel}:{i}: {line.strip()}")
+    assert offenders == []

@@ -90,7 +90,7 @@ def test_ingest_stage_rejects_the_bad_log_and_keeps_the_good_ones(tmp_path):
     (proj / "results/qc/summary.json").unlink()
     res = _run(proj, "results/qc/summary.json", "--config", "strict=true")
     assert res.returncode != 0
-    assert "strict mode" in (proj / "logs/qc/summary.log").read_text()
+    assert "strict mode" in (proj / "logs/ingest/summary.log").read_text()
 
 
 def test_fits_run_on_accepted_logs_and_a_new_log_reruns_only_its_dependants(tmp_path):

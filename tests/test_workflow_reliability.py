@@ -182,7 +182,7 @@ def test_incremental_reruns_plan_only_what_a_new_log_changes(tmp_path):
     assert jobs["ingest"] == 1 and jobs["fit_run"] == 1 and jobs["fit_group_battery"] == 1
     for rule in ("fit_group_servo", "fit_group_geartrain", "fit_group_driveline", "flight_analyse"):
         assert rule not in jobs, jobs
-    assert jobs.get("inventory") == 1 and jobs.get("report") == 1
+    assert jobs.get("ingest_inventory") == 1 and jobs.get("report") == 1
 
     for p in (folder / "added_pack.csv", folder / "added_pack.yaml"):
         p.unlink()

@@ -20,7 +20,7 @@ rule driveline_frequency_response:
     log:
         "logs/driveline/frequency_response.log",
     script:
-        "../scripts/driveline_response.py"
+        "../scripts/driveline_frequency_response.py"
 
 
 rule driveline_power_efficiency:
@@ -36,7 +36,7 @@ rule driveline_power_efficiency:
     benchmark:
         "benchmarks/results/driveline/power_efficiency.tsv"
     script:
-        "../scripts/driveline_power.py"
+        "../scripts/driveline_power_efficiency.py"
 
 
 rule driveline_torques:

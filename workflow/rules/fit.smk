@@ -11,7 +11,7 @@ rule fit_run:
     params:
         options=fit_options,
     log:
-        "logs/fit/{model}/runs/{run_id}.log",
+        "logs/fit/run/{model}/{run_id}.log",
     benchmark:
         "benchmarks/results/fit/{model}/runs/{run_id}.tsv"
     script:
@@ -36,7 +36,7 @@ for _model in MODELS:
             forms=alternative_forms(_model),
             options=(config.get("fit") or {}).get(_model, {}),
         log:
-            f"logs/fit/{_model}/{{group}}.log",
+            f"logs/fit/group/{_model}/{{group}}.log",
         benchmark:
             f"benchmarks/results/fit/{_model}/{{group}}.tsv"
         script:
@@ -50,20 +50,20 @@ rule fit_figures:
     output:
         directory("results/figures/{model}/{group}"),
     log:
-        "logs/fit/{model}/{group}.figures.log",
+        "logs/fit/figures/{model}/{group}.log",
     script:
         "../scripts/fit_figures.py"
 
 
-rule select_group:
+rule fit_select:
     input:
         selected_group_file,
     output:
         "results/params/{model}.json",
     log:
-        "logs/fit/{model}.select.log",
+        "logs/fit/select/{model}.log",
     script:
-        "../scripts/select_group.py"
+        "../scripts/fit_select.py"
 
 
 rule fit_wing:

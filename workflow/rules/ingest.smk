@@ -17,7 +17,7 @@ rule ingest:
         "../scripts/ingest.py"
 
 
-rule inventory:
+rule ingest_inventory:
     input:
         qc=all_qc(),
     output:
@@ -25,12 +25,12 @@ rule inventory:
     params:
         entries=ENTRIES,
     log:
-        "logs/qc/inventory.log",
+        "logs/ingest/inventory.log",
     script:
-        "../scripts/inventory.py"
+        "../scripts/ingest_inventory.py"
 
 
-rule qc_summary:
+rule ingest_summary:
     input:
         "results/qc/inventory.tsv",
     output:
@@ -38,6 +38,6 @@ rule qc_summary:
     params:
         strict=config.get("strict", False),
     log:
-        "logs/qc/summary.log",
+        "logs/ingest/summary.log",
     script:
-        "../scripts/qc_summary.py"
+        "../scripts/ingest_summary.py"

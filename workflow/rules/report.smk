@@ -17,4 +17,4 @@ rule report:
     benchmark:
         "benchmarks/results/report/report.tsv"
     script:
-        "../scripts/report_build.py"
+        "../scripts/report.py"
