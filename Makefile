@@ -30,9 +30,11 @@ run: $(STAMP)
 unlock: $(STAMP)
 	$(BIN)/snakemake --profile profiles/default --unlock
 
-# The documentation site (Sphinx, offline) in docs/_build/html; warnings are errors.
+# The documentation site (Sphinx, offline) in docs/_build/html; warnings are errors. The API stubs
+# (docs/_autosummary, ignored by git) are regenerated every time.
 docs: $(STAMP)
 	$(BIN)/python -m fwav_ident.docs_gen --check
+	rm -rf docs/_autosummary  # generated stubs of modules that were renamed would warn
 	$(BIN)/sphinx-build -W --keep-going -q -b html docs docs/_build/html
 	@echo "docs: docs/_build/html/index.html"
 
