@@ -84,7 +84,7 @@ def build_claims(ext: pd.DataFrame, summ: pd.DataFrame, torque: dict, sens: dict
                          "inertial >> damping (wing 4 at f0)",
                          f"inertial / (friction + aero) first-harmonic amplitude at f0: "
                          f"{at['inertial_over_damping']:.2f}",
-                         "yes" if at["inertial_over_damping"] > 2 else "no", "S1 3.2.3"))
+                         "yes" if at["inertial_over_damping"] > 2 else "no", "[ISMA2018, sec. 3.2.3]"))
     if sens.get("form") == "quadratic-damping-motor":
         rows += motor_rows(sens)
         return pd.DataFrame(rows, columns=COLUMNS)
@@ -132,7 +132,7 @@ def build_claims(ext: pd.DataFrame, summ: pd.DataFrame, torque: dict, sens: dict
         rows.append(_row("gear ratio matters more than spring stiffness",
                          "larger efficiency change over the gear ratios than over the springs",
                          f"efficiency range over feasible gear ratios {rg:.3f}, over feasible springs {rs:.3g}",
-                         "yes" if rg > rs else "no", "S1 3.2.4"))
+                         "yes" if rg > rs else "no", "[ISMA2018, sec. 3.2.4]"))
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
