@@ -115,12 +115,15 @@ def driveline_figures(runs, d: dict) -> dict[str, Figure]:
     -------
     dict
         ``{"amplitude_phase": Figure}``: amplitude and phase lag vs frequency per sweep, measured
-        and model (at each dwell's measured current).
+        and model (at each dwell's measured current), with the dwell current on a right axis (the
+        model line jumps where the current steps).
     """
     p = drive_parameters(d)
     c = load_colour(p.get("load_name") or d.get("group") or "")
     fig = Figure(figsize=(7, 6), layout="constrained")
     ax_a, ax_p = fig.subplots(2, 1, sharex=True)
+    ax_i = ax_a.twinx()  # the dwell current: where it steps, the model line jumps (sawtooth)
+    ax_i.set_ylabel("dwell current amplitude [A] (grey steps)", color="#6e7781")
     markers = "osd^v<>"
     for k, run in enumerate(runs):
         dw = dwell_sine_fits(run.table, dwell_s=(run.metadata.get("excitation") or {}).get("dwell_s"))
@@ -134,6 +137,8 @@ def driveline_figures(runs, d: dict) -> dict[str, Figure]:
                   label=f"{run.run_id}: model at each dwell's current")
         ax_a.plot(dw["frequency_Hz"], np.degrees(dw["amplitude_rad"]), m, color=c, ms=4,
                   mfc="none", label=f"{run.run_id}: measured dwells")
+        ax_i.step(dw["frequency_Hz"], dw["current_amplitude_A"], where="mid", color="#6e7781",
+                  lw=0.8, ls=":")
         ax_p.plot(dw["frequency_Hz"], np.degrees(dw["phase_lag_rad"]), m, color=c, ms=4, mfc="none")
         ax_p.plot(dw["frequency_Hz"], np.degrees(lag), "-", color=c, lw=1)
     for ax in (ax_a, ax_p):

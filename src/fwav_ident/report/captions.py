@@ -50,8 +50,8 @@ CAPTIONS: dict[tuple[str, str], str] = {
         "each sweep of the group; open markers: measured dwells, lines: the model at each dwell's "
         "measured current. The model line is jagged (a sawtooth) where the sweep steps its current "
         "amplitude from dwell to dwell: each point is the model at that dwell's own current, so "
-        "the line jumps with the current, not with the fit. Look at the markers against the line "
-        "near "
+        "the line jumps with the current, not with the fit (the dotted grey steps, right axis, are "
+        "the dwell currents). Look at the markers against the line near "
         "the dashed natural frequency."),
     # --- drive-line analyses (section 5)
     ("driveline_analyses", "frequency_response"): (
