@@ -49,13 +49,27 @@ def test_fit_wing_group_writes_joint_and_per_run_files(tmp_path):
     assert {r["role"] for r in saved["dwells"]} == {"calibration", "prediction"}
     assert set(saved["profiles"]) == {"GJ_Nm2", "gk_k2"}
     assert d["parameters"]["GJ_Nm2"]["value"] == saved["parameters"]["GJ_Nm2"]["value"]
-    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["wingA_tunnel_5ms.json"]
+    # per-run fits: every log of the group, started from the joint optimum
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == [
+        "wingA_still_air.json", "wingA_tunnel_5ms.json"]
+    tunnel = json.loads((tmp_path / "runs" / "wingA_tunnel_5ms.json").read_text())
+    still = json.loads((tmp_path / "runs" / "wingA_still_air.json").read_text())
+    for one, rid in ((tunnel, "wingA_tunnel_5ms"), (still, "wingA_still_air")):
+        jsonschema.validate(one, load_schema("paramfile.json"))
+        assert one["group"] == rid and one["runs"] == [rid] and one["model"] == "wing"
+    assert tunnel["statistics"]["success"] is True
+    assert {r["role"] for r in tunnel["dwells"]} == {"calibration"}
+    assert "still_air_only" in {f["code"] for f in still["flags"]}
 
 
 def test_fit_wing_group_without_accepted_logs_writes_a_failed_file(tmp_path):
     a = _run(tmp_path, "wingA_tunnel_5ms", 5.0, status="rejected")
     out = tmp_path / "A.json"
-    d = fit_wing_group([a[0]], [a[1]], CFG, str(out))
+    d = fit_wing_group([a[0]], [a[1]], CFG, str(out), per_run_dir=str(tmp_path / "runs"))
+    one = json.loads((tmp_path / "runs" / "wingA_tunnel_5ms.json").read_text())
+    jsonschema.validate(one, load_schema("paramfile.json"))
+    assert one["statistics"]["success"] is False
+    assert "log rejected" in one["flags"][0]["message"]
     assert d["statistics"]["success"] is False
     jsonschema.validate(json.loads(out.read_text()), load_schema("paramfile.json"))
     assert d["flags"][0]["code"] == "fit_setup_failed"

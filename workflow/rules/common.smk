@@ -127,7 +127,7 @@ def fit_targets():
     for model, group in (config.get("models") or {}).items():
         if model in MODELS:
             targets.append(f"results/params/{model}.json")
-    return targets + wing_targets() + battery_validation_files()
+    return targets + wing_targets() + wing_all_run_targets() + battery_validation_files()
 
 
 def selected_group_file(wildcards):
@@ -158,15 +158,18 @@ def summary_line():
 WING_GROUPS = sorted(GROUPS.get("wing", {}))
 
 
-def wing_members(wildcards):
-    """QC records and tables of every wing_bench log whose sidecar names this wing (``{group}``)."""
-    runs = GROUPS.get("wing", {}).get(wildcards.group, [])
-    return {"qc": qc_of("wing_bench", runs), "tables": tables_of("wing_bench", runs)}
+def wing_run_targets(group):
+    """Per-run wing fits of one group, ``results/params/wing/runs/<run_id>.json``."""
+    return [f"results/params/wing/runs/{r}.json" for r in GROUPS.get("wing", {}).get(group, [])]
 
 
 def wing_targets():
     """The joint wing fit of every wing with bench logs, ``results/params/wing/<wing>.json``."""
     return [f"results/params/wing/{g}.json" for g in WING_GROUPS]
+
+
+def wing_all_run_targets():
+    return [f for g in WING_GROUPS for f in wing_run_targets(g)]
 
 
 # ---- driveline stage: constants and input functions (rules in driveline.smk) ----
@@ -281,7 +284,7 @@ def report_inputs(wildcards):
         "params": params + wing_targets(),
         "selected_params": [f"results/params/{m}.json" for m in (config.get("models") or {})
                             if m in MODELS],
-        "run_params": runs,
+        "run_params": runs + wing_all_run_targets(),
         "fit_figures": figures,
         "battery_validation": other["battery_validation"] + battery_validation_files(),
         "vehicle_tables": other["vehicle_tables"],

@@ -77,17 +77,28 @@ rule validate_battery:
         "../scripts/validate_battery.py"
 
 
-rule fit_wing:
-    input:
-        unpack(wing_members),
-        configs=["config/vehicle.yaml"],
-    output:
-        "results/params/wing/{group}.json",
-    params:
-        options=(config.get("fit") or {}).get("wing", {}),
-    log:
-        "logs/fit/wing/{group}.log",
-    benchmark:
-        "benchmarks/results/fit/wing/{group}.tsv"
-    script:
-        "../scripts/fit_wing.py"
+# The wing (docs/model-forms.md section 6): one rule per wing.name group, because its per-run fits
+# (results/params/wing/runs/<run_id>.json, one per log of the group) are written by the same job:
+# they start from the joint optimum and reuse its converged cycles, which a job of their own could
+# not (docs/wing-identification.md, "Per-run fits").
+for _wing_group in WING_GROUPS:
+
+    rule:
+        name:
+            f"fit_wing_{_wing_group}"
+        input:
+            qc=qc_of("wing_bench", GROUPS["wing"][_wing_group]),
+            tables=tables_of("wing_bench", GROUPS["wing"][_wing_group]),
+            configs=["config/vehicle.yaml"],
+        output:
+            joint=f"results/params/wing/{_wing_group}.json",
+            runs=wing_run_targets(_wing_group),
+        params:
+            options=(config.get("fit") or {}).get("wing", {}),
+            runs_dir="results/params/wing/runs",
+        log:
+            f"logs/fit/wing/{_wing_group}.log",
+        benchmark:
+            f"benchmarks/results/fit/wing/{_wing_group}.tsv"
+        script:
+            "../scripts/fit_wing.py"

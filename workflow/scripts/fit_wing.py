@@ -6,7 +6,8 @@ with job_log(snakemake.log[0]):
         list(snakemake.input.tables),
         list(snakemake.input.qc),
         snakemake.config["vehicle"],
-        snakemake.output[0],
+        snakemake.output.joint,
         options=snakemake.params.options,
+        per_run_dir=snakemake.params.runs_dir,
         config=snakemake.config,
     )

@@ -45,14 +45,26 @@ PARAMETERS = ("GJ_Nm2", "gk_k2", "EI_Nm2")
 #: Options of ``fit.wing`` and their defaults.
 DEFAULT_OPTIONS: dict[str, Any] = {
     "n_strips": 16, "n_steps": 64,           # the fit's discretisation of the cycle solver
-    "tolerance": 1e-6,                       # fixed point tight enough for finite differences
+    "tolerance": 1e-5,                       # fixed point tight enough for finite differences
     "structure": "fd",
     "use_phase": True,                       # phase-resolved lift in the residual
     "fit_EI": False,
     "bounds": {"GJ_Nm2": [0.005, 2.0], "gk_k2": [0.2, 10.0], "EI_Nm2": [0.05, 5.0]},
-    "diff_step": 1e-3,                       # relative finite-difference step
-    "max_nfev": 40,
-    "profile_points": 5,                     # per parameter, log-spaced, optimum included
+    "diff_step": 1e-2,                       # relative finite-difference step
+    "max_nfev": 30,                          # of a stage started from the config values
+    "max_nfev_refine": 12,                   # of the fit-grid stage after the start stage
+    "xtol": 1e-4, "ftol": 1e-6,              # relative step and cost change that end a stage
+    # start stage: the same fit on a coarser, looser cycle (about half the cost per evaluation)
+    # from the config values; its optimum starts the fit-grid stage. None: no start stage.
+    "coarse": {"n_strips": 8, "n_steps": 32, "tolerance": 1e-4, "diff_step": 2e-2,
+               "xtol": 1e-3, "ftol": 1e-4},
+    # cycle of the cost profiles: "coarse" (the start stage's, about its own optimum; half the
+    # cost) or "fit" (the fit grid's, about the reported optimum)
+    "profile_model": "coarse",
+    # Jacobian of the fit-grid stage: "coarse" (the start stage's last one, kept fixed: one
+    # evaluation per iteration; lmfit's stderr then come from it) or "fd" (finite differences)
+    "fit_jacobian": "coarse",
+    "profile_points": 3,                     # per parameter, log-spaced, optimum included
     "profile_factor": 2.0,                   # grid spans optimum / factor ... optimum * factor
     "flat_delta_chi2": 3.84,
 }
@@ -61,7 +73,8 @@ DEFAULT_OPTIONS: dict[str, Any] = {
 class _Model:
     """Evaluates the dwells at a parameter point (caches the stopped-wing reactions)."""
 
-    def __init__(self, dwells: list[DwellRecord], wing: Wing, cycle_options: dict, opts: dict):
+    def __init__(self, dwells: list[DwellRecord], wing: Wing, cycle_options: dict, opts: dict,
+                 warm: dict | None = None):
         self.dwells = dwells
         self.wing = wing
         self.opts = opts
@@ -69,7 +82,10 @@ class _Model:
                      "n_steps": int(opts["n_steps"]), "tolerance": float(opts["tolerance"]),
                      "structure": opts["structure"]}
         self.nfev = 0
-        self._warm: dict[int, Any] = {}   # last converged cycle of each dwell (warm start)
+        # last converged cycle of each dwell (warm start); shared between fits of the same dwells
+        self._warm: dict[int, Any] = {} if warm is None else warm
+        self._recent: dict[tuple, np.ndarray] = {}   # the last few residuals by parameters
+        self._last_pred: tuple[tuple, list] | None = None
 
     def _setup(self, p: dict[str, float]):
         wing = replace(self.wing, GJ_Nm2=float(p["GJ_Nm2"]), EI_root_Nm2=float(p["EI_Nm2"]))
@@ -79,6 +95,15 @@ class _Model:
 
     def predict(self, p: dict[str, float], dwells: list[DwellRecord] | None = None) -> list[dict]:
         """Model mean lift, thrust and phase-binned lift of each dwell at parameters ``p``."""
+        key = tuple(float(p[n]) for n in PARAMETERS)
+        if dwells is None and self._last_pred is not None and self._last_pred[0] == key:
+            return self._last_pred[1]
+        out = self._predict(p, dwells)
+        if dwells is None:
+            self._last_pred = (key, out)
+        return out
+
+    def _predict(self, p, dwells):
         wing, opt = self._setup(p)
         self.nfev += 1
         rest_cache: dict[tuple, tuple[float, float]] = {}
@@ -112,7 +137,10 @@ class _Model:
         return out
 
     def residual(self, p: dict[str, float]) -> np.ndarray:
-        """Weighted residual over the fitted dwells."""
+        """Weighted residual over the fitted dwells (the last one is kept, not recomputed)."""
+        key = tuple(float(p[n]) for n in PARAMETERS)
+        if key in self._recent:
+            return self._recent[key].copy()
         pred = self.predict(p)
         parts = []
         for d, m in zip(self.dwells, pred, strict=True):
@@ -122,7 +150,11 @@ class _Model:
                 ok = np.isfinite(d.lift_phase_N)
                 parts.append((m["lift_phase_N"][ok] - d.lift_phase_N[ok])
                              / d.lift_phase_sigma_N[ok])
-        return np.concatenate([np.atleast_1d(np.asarray(x, dtype=float)) for x in parts])
+        r = np.concatenate([np.atleast_1d(np.asarray(x, dtype=float)) for x in parts])
+        self._recent[key] = r
+        while len(self._recent) > 8:
+            self._recent.pop(next(iter(self._recent)))
+        return r.copy()
 
 
 def _params(start: dict[str, float], vary: dict[str, bool], bounds: dict) -> lmfit.Parameters:
@@ -134,17 +166,44 @@ def _params(start: dict[str, float], vary: dict[str, bool], bounds: dict) -> lmf
     return params
 
 
-def _minimise(model: _Model, start, vary, opts):
+def _minimise(model: _Model, start, vary, opts, jac: dict[str, np.ndarray] | None = None):
+    """lmfit ``least_squares`` (trust-region reflective) over the varied parameters.
+
+    ``jac``: Jacobian columns to use at every iterate instead of finite differences (a chord
+    method: each iteration costs one model evaluation; the step's acceptance still uses the
+    model's own cost).
+    """
     def fcn(params):
         return model.residual(params.valuesdict())
 
-    return lmfit.minimize(fcn, _params(start, vary, opts["bounds"]), method="least_squares",
-                          diff_step=float(opts["diff_step"]), max_nfev=int(opts["max_nfev"]))
+    params = _params(start, vary, opts["bounds"])
+    kws: dict[str, Any] = {"diff_step": float(opts["diff_step"])}
+    if jac is not None:
+        fixed = np.column_stack([jac[n] for n in params if params[n].vary])
+        kws = {"jac": lambda _p: fixed}
+    return lmfit.minimize(fcn, params, method="least_squares", max_nfev=int(opts["max_nfev"]),
+                          xtol=float(opts["xtol"]), ftol=float(opts["ftol"]), **kws)
+
+
+def _jacobian_columns(result) -> dict[str, np.ndarray] | None:
+    """Columns of the fit's last Jacobian (weighted residual) by parameter name, if it has one."""
+    jac = getattr(result, "jac", None)
+    names = list(getattr(result, "var_names", []) or [])
+    if jac is None or np.ndim(jac) != 2 or np.shape(jac)[1] != len(names):
+        return None
+    jac = np.asarray(jac, dtype=float)
+    return {n: jac[:, i] for i, n in enumerate(names)} if np.all(np.isfinite(jac)) else None
 
 
 def cost_profile(model: _Model, best: dict[str, float], name: str, vary: dict[str, bool],
-                 opts: dict, r_best: np.ndarray | None = None) -> dict[str, Any]:
+                 opts: dict, r_best: np.ndarray | None = None,
+                 jac: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
     """Profile of chi^2 over ``name`` with the other varied parameters re-fitted (one GN step).
+
+    The Gauss-Newton step at each grid point uses ``jac`` (columns of the weighted residual's
+    Jacobian at the optimum, by parameter name, e.g. the fit's own last Jacobian) when given,
+    else forward differences at the grid point; the chi^2 is always that of the model evaluated
+    after the step (or before it, when the step did not lower it).
 
     Returns
     -------
@@ -172,6 +231,9 @@ def cost_profile(model: _Model, best: dict[str, float], name: str, vary: dict[st
         if others:
             cols = []
             for o in others:
+                if jac is not None and o in jac:
+                    cols.append(jac[o])
+                    continue
                 h = float(opts["diff_step"]) * max(abs(p[o]), 1e-6)
                 cols.append((model.residual({**p, o: p[o] + h}) - r0) / h)
             J = np.column_stack(cols)
@@ -208,7 +270,8 @@ def _dwell_table(dwells, pred, role):
 
 def fit_wing(dwells: list[DwellRecord], wing: Wing, cycle_options: dict, *,
              prior: dict[str, float] | None = None,
-             options: dict[str, Any] | None = None) -> dict[str, Any]:
+             options: dict[str, Any] | None = None, start: dict[str, float] | None = None,
+             warm: dict[str, dict] | None = None) -> dict[str, Any]:
     """Joint fit of ``GJ_Nm2`` and ``gk_k2`` (``EI_Nm2`` optional) over the dwells of one wing.
 
     Parameters
@@ -225,6 +288,13 @@ def fit_wing(dwells: list[DwellRecord], wing: Wing, cycle_options: dict, *,
         Start values and held values of unidentified parameters; default from config.
     options : dict, optional
         See :data:`DEFAULT_OPTIONS`.
+    start : dict, optional
+        Start values of the varied parameters (default ``prior``), e.g. a joint fit's optimum
+        for the per-run fit of one of its logs; a parameter flagged ``flat_profile`` is still
+        held at ``prior``.
+    warm : dict, optional
+        Warm-start store (``{}`` to begin with) shared between fits of the same
+        :class:`DwellRecord` objects: each keeps the last converged cycles there.
 
     Returns
     -------
@@ -240,10 +310,10 @@ def fit_wing(dwells: list[DwellRecord], wing: Wing, cycle_options: dict, *,
         ``still_air_only``).
     """
     with single_blas_thread():
-        return _fit_wing(dwells, wing, cycle_options, prior, options)
+        return _fit_wing(dwells, wing, cycle_options, prior, options, start, warm)
 
 
-def _fit_wing(dwells, wing, cycle_options, prior, options):
+def _fit_wing(dwells, wing, cycle_options, prior, options, start_values=None, warm=None):
     opts = {**DEFAULT_OPTIONS, **(options or {})}
     opts["bounds"] = {**DEFAULT_OPTIONS["bounds"], **(options or {}).get("bounds", {})}
     if prior is None:
@@ -259,13 +329,29 @@ def _fit_wing(dwells, wing, cycle_options, prior, options):
         flags.append({"parameter": None, "code": "still_air_only",
                       "message": f"all {len(fitted)} dwells are in still air: fitted to them "
                                  "(the linear torsion model is weakest in hover)"})
-    model = _Model(fitted, wing, cycle_options, opts)
+    warm = {} if warm is None else warm
+    model = _Model(fitted, wing, cycle_options, opts, warm.setdefault("fit", {}))
     vary = {"GJ_Nm2": True, "gk_k2": True, "EI_Nm2": bool(opts["fit_EI"])}
-    result = _minimise(model, prior, vary, opts)
+    start, cmodel, cresult = {**prior, **(start_values or {})}, None, None
+    copts = {**opts, **(opts.get("coarse") or {})}
+    if opts.get("coarse") and (int(copts["n_strips"]) * int(copts["n_steps"])
+                               < int(opts["n_strips"]) * int(opts["n_steps"])):
+        # start stage on a coarser cycle, from the config values
+        cmodel = _Model(fitted, wing, cycle_options, copts, warm.setdefault("coarse", {}))
+        cresult = _minimise(cmodel, start, vary, copts)
+        start = {**prior, **cresult.params.valuesdict()}
+    cjac = None if cresult is None or opts["fit_jacobian"] != "coarse" else _jacobian_columns(
+        cresult)
+    result = _minimise(model, start, vary, opts if cresult is None else
+                       {**opts, "max_nfev": opts["max_nfev_refine"]}, cjac)
     best = result.params.valuesdict()
-    r_best = model.residual(best)
-    profiles = {n: cost_profile(model, best, n, vary, opts, r_best) for n in PARAMETERS
-                if vary[n]}
+    if cmodel is not None and opts["profile_model"] == "coarse":
+        pmodel, pbest, presult, popts = cmodel, start, cresult, copts
+    else:
+        pmodel, pbest, presult, popts = model, best, result, opts
+    jac = _jacobian_columns(presult)
+    profiles = {n: cost_profile(pmodel, pbest, n, vary, popts, pmodel.residual(pbest), jac)
+                for n in PARAMETERS if vary[n]}
     flat = [n for n, pr in profiles.items() if pr["flat"]]
     for n in flat:
         pr = profiles[n]
@@ -273,7 +359,7 @@ def _fit_wing(dwells, wing, cycle_options, prior, options):
                       "message": f"cost profile of {n} rises by {pr['rise_low']:.3g} / "
                                  f"{pr['rise_high']:.3g} (scaled chi^2) at a factor "
                                  f"{opts['profile_factor']:g} below / above the optimum "
-                                 f"{best[n]:.4g} (< {opts['flat_delta_chi2']:g}): not identified "
+                                 f"{pbest[n]:.4g} (< {opts['flat_delta_chi2']:g}): not identified "
                                  f"by these dwells; held at its config value {prior[n]:.4g}"})
     if flat:
         vary_held = {n: vary[n] and n not in flat for n in PARAMETERS}
@@ -316,6 +402,10 @@ def _fit_wing(dwells, wing, cycle_options, prior, options):
                                      "chi2": float(np.sum(result.residual**2)),
                                      "redchi": float(result.redchi),
                                      "model_evaluations": model.nfev,
+                                     "model_evaluations_coarse": 0 if cmodel is None
+                                     else cmodel.nfev,
+                                     "profile_cycle": {k: int(popts[k]) for k in
+                                                       ("n_strips", "n_steps")},
                                      "rmse_units": "N (cycle-mean lift and thrust)"})
     d["profiles"] = profiles
     d["dwells"] = _dwell_table(fitted, pred_fit, "calibration") + _dwell_table(

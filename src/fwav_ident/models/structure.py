@@ -277,16 +277,19 @@ class FiniteElementSolver(_Discretisation):
         self.K = self.K_el + self.K_geo
         self._cache: tuple[float, int, np.ndarray] | None = None
 
-    def _inverse(self, omega, n_h):
-        """Inverse of the harmonic system matrices (cached for the last ``omega``)."""
-        if self._cache is not None and self._cache[0] == omega and self._cache[1] == n_h:
+    def _inverse(self, omega, n_h, n_t):
+        """Inverses of the harmonic system matrices (cached for the last ``omega``): the mask of
+        the harmonics the response carries (:func:`_unresolved`) and their inverses, shape
+        (kept, ndof, ndof); the others are never inverted."""
+        if self._cache is not None and self._cache[:2] == (omega, n_h):
             return self._cache[2]
-        Om = omega * np.arange(n_h)
+        keep = ~_unresolved(n_t, n_h)
+        Om = omega * np.arange(n_h)[keep]
         K = self.K + self.A[0]
         C = self.eta * self.K_el + self.A[1]
         M = self.M + self.A[2]
         sys = K[None] + 1j * Om[:, None, None] * C[None] - (Om**2)[:, None, None] * M[None]
-        inv = np.linalg.inv(sys)
+        inv = (keep, np.linalg.inv(sys))
         self._cache = (omega, n_h, inv)
         return inv
 
@@ -334,8 +337,9 @@ class FiniteElementSolver(_Discretisation):
                      + previous["x_ddot"] @ self.A[2].T)
         Fh = np.fft.rfft(F, axis=0)
         Om = omega * np.arange(Fh.shape[0])
-        Xh = np.einsum("hij,hj->hi", self._inverse(omega, Fh.shape[0]), Fh)
-        Xh[_unresolved(n_t, Fh.shape[0])] = 0.0
+        keep, inv = self._inverse(omega, Fh.shape[0], n_t)
+        Xh = np.zeros_like(Fh)
+        Xh[keep] = np.einsum("hij,hj->hi", inv, Fh[keep])
         d1 = 1j * Om
         x = np.fft.irfft(Xh, n_t, axis=0)
         x_dot = np.fft.irfft(d1[:, None] * Xh, n_t, axis=0)

@@ -66,7 +66,12 @@ def fit_wing_group(parquets: list[str], qc_records: list[str], vehicle_cfg: dict
     options : dict, optional
         ``fit.wing`` options (:data:`fwav_ident.fitting.wing.DEFAULT_OPTIONS`).
     per_run_dir : str, optional
-        Folder for per-run fits (``<run_id>.json`` of every tunnel log); none when omitted.
+        Folder for the per-run fits, ``<run_id>.json`` of every log of the group
+        (``results/params/wing/runs/``, docs/data-contract.md section 5); none when omitted.
+        Each starts from the joint optimum and reuses the joint fit's converged cycles as warm
+        starts. A still-air log is fitted to its own dwells (flag ``still_air_only``); a log
+        whose dwells do not bound a parameter says so (``flat_profile``, held at config). A log
+        without usable dwells gets a failed file with the reason.
     config : dict, optional
         Workflow config whose digest goes into the provenance (default ``vehicle_cfg``).
 
@@ -88,20 +93,51 @@ def fit_wing_group(parquets: list[str], qc_records: list[str], vehicle_cfg: dict
         cyc = cycle_options_from_config(vehicle_cfg)
         per_run = {r.run_id: run_dwells(r) for r in runs}
         dwells = [d for ds in per_run.values() for d in ds]
-        d = fit_wing(dwells, wing, cyc, options=options)
+        warm: dict = {}
+        d = fit_wing(dwells, wing, cyc, options=options, warm=warm)
     except FitError as exc:
         d = failed("wing", FORM, UNITS, str(exc), code="fit_setup_failed")
-        per_run = {}
+        per_run, warm = {}, {}
     d = _finish(d, "wing", group, runs, cfg_hash)
     write_param_file(d, out_path)
-    if per_run_dir is not None and per_run:
-        folder = Path(per_run_dir)
-        folder.mkdir(parents=True, exist_ok=True)
-        for run in runs:
-            ds = per_run[run.run_id]
-            if not ds or all(x.still_air for x in ds):
-                continue
-            one = fit_wing(ds, wing, cyc, options=options)
-            write_param_file(_finish(one, "wing", run.run_id, [run], cfg_hash),
-                             folder / f"{run.run_id}.json")
+    if per_run_dir is not None:
+        write_run_fits(records, runs, per_run, d, per_run_dir, cfg_hash,
+                       fit=lambda ds: fit_wing(ds, wing, cyc, options=options, warm=warm,
+                                               start=_start_values(d)))
     return d
+
+
+def _start_values(joint: dict) -> dict[str, float] | None:
+    """The joint fit's varied parameters (start of the per-run fits), if it succeeded."""
+    if not (joint.get("statistics") or {}).get("success"):
+        return None
+    return {n: float(p["value"]) for n, p in joint.get("parameters", {}).items() if p.get("vary")}
+
+
+def write_run_fits(records: list[dict], runs: list[RunData], per_run: dict, joint: dict,
+                   folder: str, cfg_hash: str, *, fit) -> list[Path]:
+    """Write ``<folder>/<run_id>.json`` for every log of the group (per-run fits).
+
+    A log the joint fit could not use (rejected, no dwells, the joint fit's set-up failed) gets
+    a failed file naming the reason, so every declared output exists.
+    """
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    by_id = {r.run_id: r for r in runs}
+    written = []
+    for rec in records:
+        rid = rec["run_id"]
+        run = by_id.get(rid)
+        try:
+            if run is None:
+                raise FitError(f"log {rec.get('status')}: not fitted")
+            if rid not in per_run:
+                raise FitError("the group's fit set-up failed: " + "; ".join(
+                    f["message"] for f in joint.get("flags", [])))
+            one = fit(per_run[rid])
+        except FitError as exc:
+            one = failed("wing", FORM, UNITS, str(exc), code="fit_setup_failed")
+        path = out / f"{rid}.json"
+        write_param_file(_finish(one, "wing", rid, [run] if run else [], cfg_hash), path)
+        written.append(path)
+    return written
