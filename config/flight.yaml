@@ -32,3 +32,18 @@ flight:
     allow_failed_fits: false      # refuse servo/geartrain files whose fit did not succeed
     commanded_amplitude_rad: null # servo command of the model; null: the measured amplitude
     cycle: {}                     # overrides of vehicle.cycle for solve_cycle (e.g. structure: rigid)
+    # The flown wing's parameters: its bench fit results/params/wing/<wing>.json when it exists
+    # (every segment a prediction); else, when enabled, GJ_Nm2 fitted to the lift and pack current
+    # of the log's first `segments` cruise segments, which are then marked `calibration` and left
+    # out of the validation; else the config values (wing_not_identified).
+    calibration:
+      enabled: true
+      segments: 1
+      GJ_bounds_Nm2: [0.01, 1.0]
+      xatol_rel: 0.002            # on log(GJ)
+      max_evaluations: 25
+    # Verdict of each prediction segment: |predicted - measured| / measured within these.
+    tolerance:
+      lift_rel: 0.10              # lift from climb and weight
+      current_rel: 0.10           # mean pack current
+      plunge_amplitude_rel: 0.10  # half peak-to-peak plunge angle

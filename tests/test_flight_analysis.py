@@ -167,8 +167,13 @@ def test_validation_with_a_stand_in_model(tmp_path, rng):
                 "plunge_rad": (TRUTH["mean"] + conditions["plunge_amplitude_rad"] * np.sin(2 * np.pi * (ph - 0.3))).tolist()}
 
     out = tmp_path / "val.json"
-    v = validate_flight_log(flight, servo, gear, {}, out, vehicle_cfg={"vehicle": {}}, simulate=stand_in)
+    # no bench fit of the wing and no flight calibration: config values, every segment predicted
+    nocal = {"validation": {"calibration": {"enabled": False}}}
+    v = validate_flight_log(flight, servo, gear, nocal, out, vehicle_cfg={"vehicle": {}},
+                            simulate=stand_in)
     assert v["status"] == "compared" and len(v["segments"]) == 2 and len(seen) == 2
+    assert v["wing_basis"] == "wing_not_identified"
+    assert {r["role"] for r in v["segments"]} == {"prediction"}
     assert seen[0]["voltage_V"] == pytest.approx(TRUTH["V"], rel=0.02)
     assert v["segments"][0]["lift_predicted_N"] == 3.5
     assert v["segments"][0]["lift_error_rel"] == pytest.approx((3.5 - v["segments"][0]["lift_measured_N"])
@@ -178,7 +183,8 @@ def test_validation_with_a_stand_in_model(tmp_path, rng):
     assert v["lift_metrics"]["n"] == 2
     # a failed fit is refused unless config allows it
     servo.write_text(json.dumps(_param("servo", {"a0": 0.1}, success=False)))
-    v = validate_flight_log(flight, servo, gear, {}, out, vehicle_cfg={"vehicle": {}}, simulate=stand_in)
+    v = validate_flight_log(flight, servo, gear, nocal, out, vehicle_cfg={"vehicle": {}},
+                            simulate=stand_in)
     assert v["status"] == "skipped" and "did not succeed" in v["reason"]
 
 

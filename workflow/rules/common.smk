@@ -237,9 +237,14 @@ def driveline_targets(loads=DRIVELINE_LOADS):
 
 # ---- flight stage: constants and input functions (rules in flight.smk) ----
 def flight_params(wildcards):
-    """The fitted servo and geartrain files the coupled model needs (when config selects them)."""
+    """The fitted servo and geartrain files the coupled model needs (when config selects them),
+    and the identified wings' files (config `models: wing:` with bench logs): the flown wing's
+    sets its parameters, else it is calibrated on the log's cruise segments."""
     models = config.get("models") or {}
-    return {m: f"results/params/{m}.json" for m in ("servo", "geartrain") if m in models}
+    files = {m: f"results/params/{m}.json" for m in ("servo", "geartrain") if m in models}
+    files["wings"] = [f"results/params/wing/{w}.json" for w in (models.get("wing") or [])
+                      if w in WING_GROUPS]
+    return files
 
 
 def flight_targets():

@@ -4,4 +4,5 @@ from fwav_ident.pipeline.joblog import job_log
 with job_log(snakemake.log[0]):
     validate_flight_log(snakemake.input.flight, snakemake.input.get("servo"),
                         snakemake.input.get("geartrain"), snakemake.params.flight, snakemake.output[0],
-                        vehicle_cfg=snakemake.params.vehicle)
+                        vehicle_cfg=snakemake.params.vehicle,
+                        wing_paths=list(snakemake.input.get("wings", [])))

@@ -170,7 +170,8 @@ def segment_conditions(seg: dict) -> tuple[dict | None, list[str]]:
 
 
 def run_vehicle_model(conditions: dict, *, wing: str, servo: dict, geartrain: dict,
-                      vehicle_cfg: dict, options: dict) -> dict:
+                      vehicle_cfg: dict, options: dict,
+                      wing_params: dict[str, float] | None = None) -> dict:
     """One converged flapping cycle of the coupled model at a segment's measured conditions.
 
     Parameters
@@ -187,11 +188,15 @@ def run_vehicle_model(conditions: dict, *, wing: str, servo: dict, geartrain: di
     options : dict
         ``flight.validation``: ``commanded_amplitude_rad`` (default: the measured amplitude) and
         ``cycle`` (solver option overrides).
+    wing_params : dict, optional
+        ``GJ_Nm2``, ``EI_Nm2``, ``gk_k2`` replacing the config values of the wing (identified
+        or flight-calibrated, :mod:`fwav_ident.pipeline.flight_calibration`).
 
     Returns
     -------
     dict
-        ``lift_N`` (cycle mean, wings and tail), ``power_W``, ``achieved_amplitude_rad``,
+        ``lift_N`` (cycle mean, wings and tail), ``power_W``, ``current_A`` (mean pack
+        current), ``achieved_amplitude_rad``,
         ``strouhal``, ``feasible``, ``converged``, ``phase`` and ``plunge_rad`` (one cycle).
 
     Notes
@@ -214,10 +219,19 @@ def run_vehicle_model(conditions: dict, *, wing: str, servo: dict, geartrain: di
         flap_frequency_Hz=conditions["flap_frequency_Hz"], amplitude_rad=float(commanded),
         voltage_V=conditions["voltage_V"], mean_angle_rad=conditions.get("plunge_mean_rad") or 0.0,
     )
-    res = solve_cycle(inp, wing_from_config(str(wing), vehicle_cfg), values(servo), values(geartrain),
-                      cycle_options_from_config(vehicle_cfg, **dict(options.get("cycle") or {})))
+    from dataclasses import replace
+
+    w = wing_from_config(str(wing), vehicle_cfg)
+    wp = dict(wing_params or {})
+    w = replace(w, GJ_Nm2=float(wp.get("GJ_Nm2", w.GJ_Nm2)),
+                EI_root_Nm2=float(wp.get("EI_Nm2", w.EI_root_Nm2)))
+    cyc = cycle_options_from_config(vehicle_cfg, **dict(options.get("cycle") or {}))
+    if "gk_k2" in wp:
+        cyc["aero"] = {**cyc["aero"], "gk_k2": float(wp["gk_k2"])}
+    res = solve_cycle(inp, w, values(servo), values(geartrain), cyc)
     n = len(res.phi_rad)
-    return {"lift_N": res.lift_N, "power_W": res.mean_power_W, "achieved_amplitude_rad": res.achieved_amplitude_rad,
+    return {"lift_N": res.lift_N, "power_W": res.mean_power_W, "current_A": res.mean_current_A,
+            "achieved_amplitude_rad": res.achieved_amplitude_rad,
             "strouhal": res.strouhal, "feasible": res.feasible, "converged": res.converged,
             "phase": (np.arange(n) / n).tolist(), "plunge_rad": np.asarray(res.phi_rad).tolist()}
 
@@ -243,7 +257,8 @@ def compare_cycle(measured: dict, simulated: dict) -> dict:
 
 def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,
                         geartrain_path: str | Path | None, config: dict[str, Any], out: str | Path,
-                        *, vehicle_cfg: dict | None = None, simulate=run_vehicle_model) -> dict:
+                        *, vehicle_cfg: dict | None = None, simulate=run_vehicle_model,
+                        wing_paths: list[str | Path] | None = None) -> dict:
     """Run the coupled model at each segment's measured conditions and compare (Fig. 19, Table 3).
 
     Parameters
@@ -261,9 +276,14 @@ def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,
         ``config/vehicle.yaml`` (wing geometry and solver options); without it the comparison is
         skipped with that reason.
     simulate : callable, optional
-        ``simulate(conditions, wing=, servo=, geartrain=, vehicle_cfg=, options=) -> {"lift_N",
-        "power_W", "phase", "plunge_rad", ...}``; default :func:`run_vehicle_model` (tests may
-        inject a stand-in).
+        ``simulate(conditions, wing=, servo=, geartrain=, vehicle_cfg=, options=, wing_params=)
+        -> {"lift_N", "power_W", "current_A", "phase", "plunge_rad", ...}``; default
+        :func:`run_vehicle_model` (tests may inject a stand-in).
+    wing_paths : list of path, optional
+        Identified wing files ``results/params/wing/<wing>.json``; the one whose group is the
+        flown wing sets its parameters (basis ``identified``). Without it the wing is calibrated
+        on the log's first cruise segments or keeps its config values
+        (:mod:`fwav_ident.pipeline.flight_calibration`).
 
     Returns
     -------
@@ -286,7 +306,7 @@ def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,
     else:
         try:
             result = _compare_segments(flight, servo_path, geartrain_path, vcfg, load_param_file, simulate,
-                                       vehicle_cfg)
+                                       vehicle_cfg, wing_paths or [])
         except Exception as exc:  # confined to this log: the file says why, the report lists it
             reason = f"flight validation failed: {_why(exc)}"
             result = _skip(flight, reason, failed={"stage": "flight_validate", "reason": reason})
@@ -303,48 +323,103 @@ def _load_params(path, allow_failed, loader) -> tuple[dict | None, str | None]:
         return None, str(exc)
 
 
-def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate, vehicle_cfg) -> dict:
+def _identified_wing(wing: str, paths, loader, allow: bool) -> tuple[dict | None, str | None]:
+    """Values of the flown wing's bench fit among ``paths`` (None when there is none)."""
+    from fwav_ident.fitting.paramfile import values
+
+    for p in paths:
+        if not Path(p).is_file():
+            continue
+        try:
+            d = loader(p, allow_failed=allow)
+        except ValueError:
+            continue
+        if str(d.get("group")) == str(wing):
+            return {k: float(v) for k, v in values(d).items()
+                    if k in ("GJ_Nm2", "gk_k2", "EI_Nm2")}, str(p)
+    return None, None
+
+
+def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate, vehicle_cfg,
+                      wing_paths=()) -> dict:
+    from fwav_ident.pipeline import flight_calibration as fc
+
     allow = bool(vcfg.get("allow_failed_fits", False))
     servo, why_s = _load_params(servo_path, allow, loader)
     gear, why_g = _load_params(geartrain_path, allow, loader)
     if servo is None or gear is None:
         return _skip(flight, "; ".join(w for w in (why_s, why_g) if w))
+    wing = flight.get("wing")
+    cal_cfg = {**fc.DEFAULT_CALIBRATION, **(vcfg.get("calibration") or {})}
+    tol = {**fc.DEFAULT_TOLERANCE, **(vcfg.get("tolerance") or {})}
+    wing_params, wing_file = _identified_wing(wing, wing_paths, loader, allow)
+    segs = flight["segments"][: int(vcfg.get("max_segments", 5))]
+    conds = [segment_conditions(s) for s in segs]
+    usable = [i for i, (c, _m) in enumerate(conds) if c is not None]
+    basis = fc.wing_basis(wing_params, len(usable), cal_cfg)
+    roles = dict(zip(usable, fc.segment_roles(len(usable), basis, cal_cfg), strict=True))
+
+    def run(idx, params):
+        seg = segs[idx]
+        extra = {k: seg[k] for k in ("plunge_mean_rad", "climb_m_s") if seg.get(k) is not None}
+        return simulate({**conds[idx][0], **extra}, wing=wing, servo=servo, geartrain=gear,
+                        vehicle_cfg=vehicle_cfg, options=vcfg, wing_params=params)
+
+    calibration = None
+    if basis == "flight_calibrated":
+        cal_idx = [i for i in usable if roles[i] == "calibration"]
+        try:
+            calibration = fc.calibrate_gj(
+                [segs[i].get("lift_N") for i in cal_idx], [segs[i].get("current_A") for i in cal_idx],
+                lambda gj: [(r["lift_N"], r.get("current_A", np.nan))
+                            for r in (run(i, {"GJ_Nm2": gj}) for i in cal_idx)], cal_cfg)
+            calibration["segments"] = cal_idx
+            wing_params = {"GJ_Nm2": calibration["GJ_Nm2"]}
+        except Exception as exc:  # no calibration: the wing keeps config values, and says why
+            basis, calibration = "wing_not_identified", {"failed": _why(exc)}
+            roles = {i: "prediction" for i in usable}
     rows, first_cycle = [], None
-    for idx, seg in enumerate(flight["segments"][: int(vcfg.get("max_segments", 5))]):
-        cond, missing = segment_conditions(seg)
+    for idx, seg in enumerate(segs):
+        cond, missing = conds[idx]
         row = {"index": idx, "t_start_s": seg["t_start_s"], "t_end_s": seg["t_end_s"], "conditions": cond,
+               "role": roles.get(idx, "prediction"),
                "lift_measured_N": seg.get("lift_N"), "lift_predicted_N": None,
+               "current_measured_A": seg.get("current_A"), "current_predicted_A": None,
                "plunge_amplitude_measured_rad": seg.get("plunge_amplitude_rad"),
                "plunge_amplitude_simulated_rad": None}
         if cond is None:
             rows.append({**row, "status": "skipped", "reason": "missing " + ", ".join(missing)})
             continue
         try:
-            extra = {k: seg[k] for k in ("plunge_mean_rad", "climb_m_s") if seg.get(k) is not None}
-            sim = simulate({**cond, **extra}, wing=flight.get("wing"), servo=servo, geartrain=gear,
-                           vehicle_cfg=vehicle_cfg, options=vcfg)
+            sim = run(idx, wing_params)
         except Exception as exc:  # the model's failure is reported, never replaced by a default
             rows.append({**row, "status": "failed", "reason": f"{type(exc).__name__}: {exc}"})
             continue
         row.update(status="compared", reason="", lift_predicted_N=sim["lift_N"],
+                   current_predicted_A=sim.get("current_A"),
                    plunge_amplitude_simulated_rad=float(0.5 * np.ptp(sim["plunge_rad"])),
                    power_measured_W=seg.get("power_W"), power_predicted_W=sim.get("power_W"),
                    strouhal_measured=seg.get("strouhal"), strouhal_simulated=sim.get("strouhal"),
                    feasible=sim.get("feasible"), converged=sim.get("converged"))
         if row["lift_measured_N"] is not None:
             row["lift_error_rel"] = float(metrics.relative_error(row["lift_measured_N"], sim["lift_N"]))
+        row["verdict"] = fc.verdicts(row, tol)
         measured = (flight.get("cycles", {}).get(str(idx)) or {})
         side = measured.get("left") or measured.get("right")
-        if first_cycle is None and side is not None:
+        if first_cycle is None and side is not None and row["role"] == "prediction":
             first_cycle = {"segment": idx, **compare_cycle(side, sim)}
         rows.append(row)
     done = [r for r in rows if r["status"] == "compared"]
-    lm = [(r["lift_measured_N"], r["lift_predicted_N"]) for r in done if r["lift_measured_N"] is not None]
+    # the wing's validation: prediction segments only (a calibration segment cannot validate)
+    lm = [(r["lift_measured_N"], r["lift_predicted_N"]) for r in done
+          if r["lift_measured_N"] is not None and r["role"] == "prediction"]
     status = "compared" if done and len(done) == len(rows) else ("partial" if done else "skipped")
     reasons = sorted({r["reason"] for r in rows if r["status"] != "compared"})
     return {"run_id": flight["run_id"], "status": status, "reason": "; ".join(reasons),
-            "wing": flight.get("wing"), "params": {"servo": str(servo_path), "geartrain": str(geartrain_path)},
-            "segments": rows, "cycle": first_cycle,
+            "wing": wing, "wing_basis": basis, "wing_params": wing_params,
+            "wing_params_file": wing_file, "calibration": calibration,
+            "params": {"servo": str(servo_path), "geartrain": str(geartrain_path)},
+            "segments": rows, "cycle": first_cycle, "verdict": fc.summary(done, tol),
             "lift_metrics": metrics.error_summary(*zip(*lm, strict=True)) if lm else None}
 
 
