@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -111,3 +112,29 @@ def test_roles_and_verdicts_pure():
 def test_calibration_without_a_measured_lift_is_refused():
     with pytest.raises(ValueError, match="measured lift"):
         fc.calibrate_gj([None], [3.0], lambda gj: [(1.0, 1.0)])
+
+
+def test_report_flight_section_marks_roles_and_verdicts(tmp_path):
+    from fwav_ident.pipeline.report import build_report
+    from test_report import FIXED_INFO, fabricate_results, section, tables_of
+
+    inputs = fabricate_results(tmp_path)
+    flight = json.loads(Path(inputs.flight[0]).read_text())
+    servo, gear = _params(tmp_path)
+    segs = [{**s, "voltage_V": 7.8, "pitch_rad": 0.3, "current_A": 3.5, "airspeed_m_s": 5.0,
+             "plunge_amplitude_rad": 0.4} for s in flight["segments"]]
+    for s in segs:
+        s["lift_N"] = _model_lift(GJ_TRUE, s)[0]
+    fpath = tmp_path / "flight_in.json"
+    fpath.write_text(json.dumps({**flight, "segments": segs * 2}))
+    validate_flight_log(fpath, servo, gear, {}, inputs.flight_validation[0],
+                        vehicle_cfg={"v": 1}, simulate=_stand_in([]))
+    index = build_report(inputs, tmp_path / "reports" / "validation", info=FIXED_INFO)
+    html = section(index.read_text(encoding="utf-8"), "flight")
+    table = next(t for t in tables_of(html) if t["attrs"].get("data-model-run") == "f1_tlog")
+    header, *rows = table["rows"]
+    col = {h: i for i, h in enumerate(header)}
+    assert [r[col["role"]] for r in rows] == ["calibration"] + ["prediction"] * (len(rows) - 1)
+    assert rows[0][col["verdict"]] == "calibration"
+    assert {r[col["verdict"]] for r in rows[1:]} <= {"pass", "fail"}
+    assert "Tolerances: lift 10 %" in html and "calibrated on this log" in html

@@ -106,8 +106,10 @@ def test_flight_quantities_recovered(flights):
         t, volt = series(res, "voltage_V")
         assert volt[t < t[0] + 1].mean() == pytest.approx(8.2, abs=0.1)
         assert volt[t > t[-1] - 1].mean() == pytest.approx(7.4, abs=0.1)
-        _, cur = series(res, "current_A")
-        assert cur.mean() == pytest.approx(3.4, abs=0.1)
+        # the pack current of the trimmed vehicle model (cruise mean in the truth)
+        t, cur = series(res, "current_A")
+        seg = ((t > a0) & (t < a1)) | ((t > b0) & (t < b1))
+        assert cur[seg].mean() == pytest.approx(truth["current_A"], abs=0.05)
 
 
 def test_same_seed_same_files(tmp_path):

@@ -211,8 +211,61 @@ def _flight(inputs: ReportInputs, qc: dict, store: ctx.FigureStore) -> list[dict
                                    "reason": (v or {}).get("reason", ""),
                                    "lift_metrics": {k: ctx.fmt(x) for k, x in ((v or {}).get("lift_metrics") or {}).items()},
                                    "cycle_metrics": {k: ctx.fmt(x) for k, x in (((v or {}).get("cycle") or {}).get("metrics") or {}).items()}},
-                    "figures": figs})
+                    "model": _flight_model(v), "figures": figs})
     return out
+
+
+_BASIS_TEXT = {
+    "identified": "identified from its wing-bench logs",
+    "flight_calibrated": "GJ calibrated on this log's calibration segment(s), which are "
+                         "therefore not part of its validation",
+    "wing_not_identified": "wing_not_identified: config values (no bench fit, no flight "
+                           "calibration)",
+}
+
+
+def _flight_model(v: dict | None) -> dict | None:
+    """Rows of the measured-vs-predicted table of one flight validation (role and verdicts)."""
+    if not v or not v.get("segments"):
+        return None
+
+    def pct(x):
+        return "–" if x is None else f"{100 * float(x):+.1f} %"
+
+    rows = []
+    for r in v["segments"]:
+        verdict = r.get("verdict") or {}
+        rows.append({"index": r.get("index"), "role": r.get("role", "prediction"),
+                     "lift_m": ctx.fmt(r.get("lift_measured_N")),
+                     "lift_p": ctx.fmt(r.get("lift_predicted_N")),
+                     "lift_e": pct(r.get("lift_error_rel")), "lift_v": verdict.get("lift", "–"),
+                     "cur_m": ctx.fmt(r.get("current_measured_A")),
+                     "cur_p": ctx.fmt(r.get("current_predicted_A")),
+                     "cur_e": pct(r.get("current_error_rel")),
+                     "cur_v": verdict.get("current", "–"),
+                     "amp_m": ctx.fmt(r.get("plunge_amplitude_measured_rad")),
+                     "amp_p": ctx.fmt(r.get("plunge_amplitude_simulated_rad")),
+                     "amp_e": pct(r.get("plunge_amplitude_error_rel")),
+                     "amp_v": verdict.get("plunge_amplitude", "–")})
+    summ = v.get("verdict") or {}
+    tol = summ.get("tolerance") or {}
+    cal = v.get("calibration") or {}
+    cal_text = ""
+    if cal.get("failed"):
+        cal_text = f"Flight calibration failed: {cal['failed']}."
+    elif cal:
+        cal_text = (f"Calibrated GJ_Nm2 = {ctx.fmt(cal.get('GJ_Nm2'))} N m^2 on segment(s) "
+                    f"{', '.join(str(i) for i in cal.get('segments', []))} "
+                    f"({cal.get('evaluations')} model runs; gk_k2 and EI_Nm2 at config"
+                    f"{'; at a bound of its range' if cal.get('at_bound') else ''}).")
+    wp = v.get("wing_params") or {}
+    return {"rows": rows, "basis": v.get("wing_basis"),
+            "basis_text": _BASIS_TEXT.get(v.get("wing_basis"), v.get("wing_basis") or "–"),
+            "wing_params": ", ".join(f"{k} = {ctx.fmt(x)}" for k, x in wp.items()),
+            "calibration": cal_text,
+            "tolerance": {k.replace("_rel", ""): f"{100 * float(x):g} %" for k, x in tol.items()},
+            "summary": [{"name": k.replace("_", " "), **summ[k]}
+                        for k in ("lift", "current", "plunge_amplitude") if k in summ]}
 
 
 def _provenance(inputs: ReportInputs, inventory: dict | None, command: str) -> dict:

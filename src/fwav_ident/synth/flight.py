@@ -6,9 +6,16 @@ MAVLink 2 telemetry log (``.tlog``) and an MCAP file with JSON channels, each wi
 
 The flight: climb-out, a steady cruise, a banked turn (roll about 0.4 rad, yaw rate g tan(phi)/V),
 a second steady cruise. Both wings plunge sinusoidally at the flap frequency with slightly
-different amplitudes; the 2S pack sags from 8.2 V towards 7.4 V while drawing about 3.4 A with a
-ripple at the flap frequency. The true cruise windows, flap frequency, plunge amplitude and
-airspeed go into the sidecar's ``synthetic.truth.flight``.
+different amplitudes; the 2S pack sags from 8.2 V towards 7.4 V.
+
+The example flights are **trimmed with the vehicle model** (:mod:`fwav_ident.synth.flight_trim`):
+wing C's true parameters (the wing-bench truth), the servo and geartrain truths of the lab; the
+body angle and airspeed of the cruise and of the turn are those of steady flight (lift carries the
+weight, thrust equals drag), and the pack current over each cycle is the model's. The true cruise
+windows, flap frequency, plunge amplitude, airspeed, pitch, lift and current go into the
+sidecar's ``synthetic.truth.flight``, the parameters flown into ``synthetic.truth.vehicle``. The
+pack voltage is a prescribed sag (not the battery model), so the model's current at the measured
+voltage is a prediction of the servo and geartrain truths only.
 """
 
 from __future__ import annotations
@@ -55,6 +62,10 @@ class FlightProfile:
     current_ripple_A: float = 0.5
     resistance_ohm: float = 0.12
     phase_rad: float = 0.3
+    #: Trimmed cruise and turn (:class:`fwav_ident.synth.flight_trim.Trim`); when given they set
+    #: airspeed, pitch and current instead of the constants above.
+    cruise_trim: object | None = None
+    turn_trim: object | None = None
 
     @property
     def t_end_s(self) -> float:
@@ -79,7 +90,29 @@ class FlightProfile:
         return np.interp(tau, grid, yaw)
 
     def _airspeed(self, tau: np.ndarray) -> np.ndarray:
-        return self.airspeed_m_s - 0.2 * self._roll(tau) / self.turn_roll_rad
+        w = self._roll(tau) / self.turn_roll_rad
+        if self.cruise_trim is not None:
+            c, t = self.cruise_trim, self.turn_trim or self.cruise_trim
+            return c.airspeed_m_s + (t.airspeed_m_s - c.airspeed_m_s) * w
+        return self.airspeed_m_s - 0.2 * w
+
+    def _trim_pitch(self, tau: np.ndarray) -> np.ndarray:
+        """Body angle of the trim (cruise to turn by bank) plus the flight-path angle. [rad]"""
+        c, t = self.cruise_trim, self.turn_trim or self.cruise_trim
+        w = self._roll(tau) / self.turn_roll_rad
+        body = c.body_angle_rad + (t.body_angle_rad - c.body_angle_rad) * w
+        return body + np.arctan2(self._climb(tau), self._airspeed(tau))
+
+    def _trim_current(self, tau: np.ndarray, flap: np.ndarray) -> np.ndarray:
+        """Pack current of the trimmed cycles at the flap phase (cruise to turn by bank). [A]"""
+        c, t = self.cruise_trim, self.turn_trim or self.cruise_trim
+        w = self._roll(tau) / self.turn_roll_rad
+        ph = np.mod(flap / (2 * np.pi), 1.0)
+
+        def wave(tr):
+            return np.interp(ph, np.asarray(tr.phase), np.asarray(tr.current_A), period=1.0)
+
+        return wave(c) + (wave(t) - wave(c)) * w
 
     def _climb(self, tau: np.ndarray) -> np.ndarray:
         """Climb-out at ``climb_rate_m_s`` easing (over about a second) into a gentle porpoise."""
@@ -101,16 +134,23 @@ class FlightProfile:
         t = np.asarray(t, dtype=np.float64)
         tau = t - self.t_start_s
         flap = self._flap(t)
-        current = (self.current_mean_A + 0.2 * self._roll(tau) / self.turn_roll_rad
-                   + self.current_ripple_A * np.sin(flap))
+        if self.cruise_trim is not None:
+            current = self._trim_current(tau, flap)
+            i_mean = self.cruise_trim.mean_current_A
+            pitch = self._trim_pitch(tau)
+        else:
+            current = (self.current_mean_A + 0.2 * self._roll(tau) / self.turn_roll_rad
+                       + self.current_ripple_A * np.sin(flap))
+            i_mean = self.current_mean_A
+            pitch = np.full_like(tau, self.pitch_rad)
         frac = np.clip(tau / self.duration_s, 0.0, 1.0)
         v_rest = self.v_start_V - (self.v_start_V - self.v_end_V) * (0.25 * (1 - np.exp(-frac / 0.05)) + 0.75 * frac)
         yaw = self._yaw(tau)
         return {
-            "voltage_V": v_rest - self.resistance_ohm * (current - self.current_mean_A),
+            "voltage_V": v_rest - self.resistance_ohm * (current - i_mean),
             "current_A": current,
             "roll_rad": self._roll(tau),
-            "pitch_rad": self.pitch_rad + 0.01 * np.sin(flap + 1.0),
+            "pitch_rad": pitch + 0.01 * np.sin(flap + 1.0),
             "yaw_rad": np.angle(np.exp(1j * yaw)),
             "heading_rad": np.mod(yaw, 2 * np.pi),
             "altitude_m": self._altitude(tau),
@@ -121,8 +161,8 @@ class FlightProfile:
         }
 
     def truth(self) -> dict:
-        """Flat truth for the sidecar's ``synthetic.truth.flight``."""
-        return {
+        """Flat truth for the sidecar's ``synthetic.truth.flight`` (cruise values)."""
+        out = {
             "flap_frequency_Hz": self.flap_frequency_Hz,
             "plunge_amplitude_rad": 0.5 * (self.plunge_amplitude_left_rad + self.plunge_amplitude_right_rad),
             "plunge_amplitude_left_rad": self.plunge_amplitude_left_rad,
@@ -130,6 +170,28 @@ class FlightProfile:
             "airspeed_m_s": self.airspeed_m_s,
             "segments": [[round(a, 3), round(b, 3)] for a, b in self.segments()],
         }
+        c = self.cruise_trim
+        if c is not None:
+            out.update(airspeed_m_s=round(c.airspeed_m_s, 4), pitch_rad=round(c.body_angle_rad, 4),
+                       lift_N=round(c.lift_N, 4), current_A=round(c.mean_current_A, 4))
+        return out
+
+    def vehicle_truth(self) -> dict | None:
+        """Parameters and trims the flight was flown with (``synthetic.truth.vehicle``)."""
+        if self.cruise_trim is None:
+            return None
+        from fwav_ident.synth.flight_trim import truths
+
+        def brief(t):
+            return {"body_angle_rad": round(t.body_angle_rad, 5),
+                    "airspeed_m_s": round(t.airspeed_m_s, 5), "lift_N": round(t.lift_N, 5),
+                    "net_thrust_N": round(t.net_thrust_N, 6),
+                    "mean_current_A": round(t.mean_current_A, 5),
+                    "achieved_amplitude_rad": round(t.achieved_amplitude_rad, 5),
+                    "saturated_fraction": round(t.saturated_fraction, 4)}
+
+        return {**truths(), "cruise": brief(self.cruise_trim),
+                "turn": brief(self.turn_trim or self.cruise_trim)}
 
 
 #: Sensor noise (standard deviation) per canonical signal, SI.
@@ -240,11 +302,32 @@ def _mcap_channels(profile: FlightProfile, rng: np.random.Generator) -> dict[str
     return channels
 
 
-def example_profiles(seed: int) -> dict[str, FlightProfile]:
-    """The example flights by file name, varied slightly with ``seed``."""
+#: Mass of the example vehicle (sidecar ``vehicle.mass_kg``). [kg]
+EXAMPLE_MASS_KG = 0.375
+#: Pack voltage the example trims are solved at (mid-discharge of the prescribed sag). [V]
+TRIM_VOLTAGE_V = 7.8
+
+
+def _trimmed(profile: FlightProfile) -> FlightProfile:
+    """``profile`` with its cruise and turn trimmed by the vehicle model (lab truths)."""
+    from dataclasses import replace
+
+    from fwav_ident.synth.flight_trim import trim
+
+    amp = round(0.5 * (profile.plunge_amplitude_left_rad + profile.plunge_amplitude_right_rad), 6)
+    args = (profile.flap_frequency_Hz, amp, profile.plunge_mean_rad, TRIM_VOLTAGE_V)
+    cruise = trim(EXAMPLE_MASS_KG, 0.0, *args)
+    turn = trim(EXAMPLE_MASS_KG, profile.turn_roll_rad, *args, cruise.airspeed_m_s,
+                cruise.body_angle_rad)
+    return replace(profile, cruise_trim=cruise, turn_trim=turn)
+
+
+def example_profiles(seed: int, trimmed: bool = True) -> dict[str, FlightProfile]:
+    """The example flights by file name, varied slightly with ``seed``; ``trimmed``: airspeed,
+    pitch and current from the vehicle model (:func:`_trimmed`)."""
     rng = np.random.default_rng(seed)
     d_amp = rng.uniform(-0.01, 0.01)
-    return {
+    profiles = {
         "rr2_example_f1.tlog": FlightProfile(t_start_s=12.0, duration_s=70.0,
                                              plunge_amplitude_left_rad=0.41 + d_amp,
                                              plunge_amplitude_right_rad=0.39 + d_amp),
@@ -254,6 +337,7 @@ def example_profiles(seed: int) -> dict[str, FlightProfile]:
                                              plunge_amplitude_right_rad=0.38 - d_amp,
                                              phase_rad=1.1),
     }
+    return {k: _trimmed(p) for k, p in profiles.items()} if trimmed else profiles
 
 
 def write_flight_examples(out_dir: Path, seed: int) -> list[Path]:
@@ -280,11 +364,14 @@ def write_flight_examples(out_dir: Path, seed: int) -> list[Path]:
 
 
 def _write_sidecar(path: Path, profile: FlightProfile, seed: int) -> None:
+    truth = {"flight": profile.truth()}
+    if profile.vehicle_truth() is not None:
+        truth["vehicle"] = profile.vehicle_truth()
     meta = {
         "kind": "flight",
-        "vehicle": {"mass_kg": 0.375, "wing": "C", "battery_capacity_mAh": 850},
+        "vehicle": {"mass_kg": EXAMPLE_MASS_KG, "wing": "C", "battery_capacity_mAh": 850},
         "command": {"flap_frequency_Hz": 4.0},
         "synthetic": {"generator": "fwav_ident.synth.flight", "seed": int(seed),
-                      "truth": {"flight": profile.truth()}},
+                      "truth": truth},
     }
     path.write_text(yaml.safe_dump(meta, sort_keys=False), encoding="utf-8")
