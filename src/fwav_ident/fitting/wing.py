@@ -15,10 +15,16 @@ lift, of the cycle-mean thrust and of the phase-resolved lift in every phase bin
 dwells are predicted with the fitted parameters and reported beside them (``dwells`` list of the
 parameter file, ``role: prediction``).
 
-Parameters: ``GJ_Nm2`` and ``gk_k2`` (``EI_Nm2`` fixed at config unless ``fit_EI``). Each varied
-parameter gets a **cost profile**: chi^2 over a log-spaced grid (a factor 2 either side of the
-optimum by default) with the other parameters re-fitted at each grid point (one Gauss-Newton
-step from the optimum). With the chi^2 scaled by its reduced value (when above 1), a rise below
+Parameters: ``GJ_Nm2`` and ``gk_k2`` (``EI_Nm2`` fixed at config unless ``fit_EI``).
+
+Two stages (docs/wing-identification.md, "How the fit runs"): a start stage on a coarser, looser
+cycle (``coarse`` options) from the config values, then the fit grid from its optimum with the
+start stage's Jacobian kept fixed (one evaluation per iteration).
+
+Each varied parameter gets a **cost profile**: chi^2 over a log-spaced grid (a factor 2 either
+side of the optimum by default) with the other parameters re-fitted at each grid point (one
+Gauss-Newton step with the stage's Jacobian), on the start stage's cycle by default
+(``profile_model``). With the chi^2 scaled by its reduced value (when above 1), a rise below
 ``flat_delta_chi2`` (3.84, the 95 % level of one parameter) at either end of the grid means the
 data do not bound the parameter within a factor 2: it is flagged ``flat_profile``, held at its
 config value and the others re-fitted.
