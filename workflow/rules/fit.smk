@@ -95,7 +95,6 @@ for _wing_group in WING_GROUPS:
             runs=wing_run_targets(_wing_group),
         params:
             options=(config.get("fit") or {}).get("wing", {}),
-            runs_dir="results/params/wing/runs",
         log:
             f"logs/fit/wing/{_wing_group}.log",
         benchmark:
