@@ -29,6 +29,7 @@ include: "workflow/rules/fit.smk"
 include: "workflow/rules/vehicle.smk"
 include: "workflow/rules/driveline.smk"
 include: "workflow/rules/flight.smk"
+include: "workflow/rules/uncertainty.smk"
 include: "workflow/rules/report.smk"
 
 
@@ -40,6 +41,7 @@ rule all:
         rules.vehicle_all.input,
         rules.driveline_all.input,
         flight_targets(),
+        uncertainty_targets(),
         "reports/validation/index.html",
     default_target: True
 

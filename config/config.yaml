@@ -36,6 +36,15 @@ defaults:
   flight: {}
   wing_bench: {}
 
+# Parameter uncertainty (docs/uncertainty.md; schema schemas/config_uncertainty.json): the seed
+# and design of the draws of the joint parameter distribution, and the leave-one-log-out refits
+# (warm-started from each group's joint fit, capped at max_nfev solver evaluations each).
+uncertainty:
+  seed: 20190101
+  method: sobol
+  n_draws: 64
+  heldout: {enabled: true, wing: true, max_nfev: 6}
+
 # Fit options per model (schemas/fit_<model>.json).
 fit:
   servo: {}

@@ -292,4 +292,5 @@ def report_inputs(wildcards):
         "flight_validation": [f"results/validation/flight/{r}.json" for r in flights],
         "flight_figures": [f"results/figures/flight/{r}/{n}.png" for r in flights for n in ("plunge_cycle", "lift")],
         "config_files": sorted(str(p) for p in _Path("config").glob("*.yaml")),
+        "uncertainty": globals().get("uncertainty_targets", list)(),
     }

@@ -14,7 +14,7 @@ from typing import Any
 
 from fwav_ident.exceptions import ConfigError
 
-STAGE_SECTIONS = ("vehicle", "mission", "driveline", "flight", "report")
+STAGE_SECTIONS = ("vehicle", "mission", "driveline", "flight", "report", "uncertainty")
 
 
 @cache

@@ -79,6 +79,7 @@ class ReportInputs:
     flight_validation: list[str] = field(default_factory=list)  # results/validation/flight/<run_id>.json
     flight_figures: list[str] = field(default_factory=list)
     config_files: list[str] = field(default_factory=list)
+    uncertainty: list[str] = field(default_factory=list)  # results/validation/identifiability.csv, ...
 
     @classmethod
     def from_mapping(cls, mapping: dict[str, Any]) -> ReportInputs:
@@ -215,6 +216,26 @@ def _flight(inputs: ReportInputs, qc: dict, store: ctx.FigureStore) -> list[dict
     return out
 
 
+def _uncertainty(inputs: ReportInputs) -> dict:
+    """The "Uncertainty and identifiability" section (fwav_ident.report.uncertainty)."""
+    from fwav_ident.report.uncertainty import uncertainty_context
+
+    selected = {}
+    for p in inputs.selected_params:
+        d = ctx.read_json(p)
+        if d:
+            selected[str(d.get("model"))] = str(d.get("group"))
+    at_bound = []
+    for p in inputs.params:
+        d = ctx.read_json(p)
+        for f in (d or {}).get("flags") or []:
+            if f.get("code") == "at_bound" and f.get("parameter"):
+                at_bound.append((str(d.get("model")), str(d.get("group")), str(d.get("form")),
+                                 str(f["parameter"])))
+    return uncertainty_context([p for p in inputs.uncertainty if Path(p).is_file()], selected,
+                               at_bound)
+
+
 def _provenance(inputs: ReportInputs, inventory: dict | None, command: str) -> dict:
     configs = [{"path": p, "sha256": ctx.sha256_file(p)} for p in inputs.config_files if Path(p).is_file()]
     combined = hashlib.sha256("".join(c["sha256"] for c in configs).encode()).hexdigest() if configs else None
@@ -242,6 +263,7 @@ def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = No
         "flight": _flight(inputs, qc, store),
         "downstream_failures": ctx.downstream_failures(inputs.flight + inputs.flight_validation,
                                                        inputs.run_params + inputs.params),
+        "uncertainty": _uncertainty(inputs),
         "provenance": _provenance(inputs, inventory, command),
         "counts": {"qc": len(qc), "params": sum(Path(p).is_file() for p in inputs.params),
                    "run_params": sum(Path(p).is_file() for p in inputs.run_params),

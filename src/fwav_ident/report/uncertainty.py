@@ -1,0 +1,178 @@
+"""Context of the report's "Uncertainty and identifiability" section (template
+``_uncertainty.html.j2``): the Fisher table, the form comparison with held-out errors, the
+held-out errors per log and how each selected parameter is drawn. Reads results files only.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+from fwav_ident.report.context import fmt
+
+#: Why the downstream models use the default form of each model (docs/model-forms.md).
+DEFAULT_FORM_REASON = {
+    "battery": "rate-kernel is the form the vehicle and mission models implement "
+               "[Roberts2019, eq. 30]; kibam and two-rc are fitted beside it for comparison only",
+    "servo": "linear-bandwidth is the servo form the coupled model implements "
+             "(docs/model-forms.md section 1); linear-bandwidth-i0v is a comparison form",
+    "driveline": "quadratic-damping is the drive-line form of [ISMA2018, eq. 1] the drive-line "
+                 "analyses use; quadratic-damping-motor is the comparison form with motor-side "
+                 "losses (the only one that can describe a change of gear ratio)",
+}
+DEFAULT_FORMS = {"battery": "rate-kernel", "servo": "linear-bandwidth",
+                 "driveline": "quadratic-damping", "geartrain": "quadratic-acceleration",
+                 "wing": "torsion-gk"}
+
+#: Parameters at a bound whose bound the project justifies (docs/uncertainty.md).
+BOUND_NOTES = {
+    ("battery", "tau_b"): "tau_b at its 2000 s upper bound: the logs (constant current, no "
+                          "rests) prefer a polarisation at least that slow, more than half of a "
+                          "1 C discharge; a term that slow is no longer a polarisation but a "
+                          "reshaping of the open-circuit curve (it trades with K1, which trades "
+                          "with ocv_c0: both correlations are flagged), so the bound is kept, "
+                          "tau_b is drawn from the feasible side only, and rests after a load "
+                          "step (a pulse-rest log) would show its time constant directly",
+}
+
+
+def _read_csv(path: str | Path) -> list[dict[str, str]]:
+    if not Path(path).is_file():
+        return []
+    with open(path, newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _num(x: Any) -> float | None:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def _is_true(x: Any) -> bool:
+    return str(x).strip().lower() in ("true", "1", "yes")
+
+
+def _fisher_rows(path: str | None) -> list[dict]:
+    out = []
+    for r in _read_csv(path) if path else []:
+        out.append({"model": r["model"], "group": r["group"], "form": r["form"],
+                    "n_logs": r.get("n_logs", ""), "rank": r.get("rank", ""),
+                    "n_parameters": r.get("n_parameters", ""),
+                    "condition": fmt(_num(r.get("condition")), 3),
+                    "identifiable": _is_true(r.get("identifiable")),
+                    "weak": r.get("weak_combination", ""),
+                    "relative_sd": fmt(_num(r.get("relative_sd")), 2),
+                    "suggested": r.get("suggested_test", ""), "note": r.get("note", "")})
+    return out
+
+
+def _comparison(heldout: list[dict], selected: dict[str, str]) -> tuple[list[dict], list[str]]:
+    """Per form: AIC, BIC, mean held-out vs in-sample RMSE; and one sentence per group."""
+    groups: dict[tuple, dict] = {}
+    for r in heldout:
+        if not r.get("form"):
+            continue
+        key = (r["model"], r["group"], r["form"])
+        g = groups.setdefault(key, {"h": [], "j": [], "dt": [], "aic": _num(r.get("aic")),
+                                    "bic": _num(r.get("bic")), "unit": r.get("unit", "")})
+        for k, src in (("h", "rmse_heldout"), ("j", "rmse_joint"), ("dt", "dt_100pct_s_heldout")):
+            v = _num(r.get(src))
+            if v is not None:
+                g[k].append(abs(v) if k == "dt" else v)
+    rows, why = [], []
+    by_group: dict[tuple, list] = {}
+    for (model, group, form), g in groups.items():
+        h = sum(g["h"]) / len(g["h"]) if g["h"] else None
+        j = sum(g["j"]) / len(g["j"]) if g["j"] else None
+        used = form == DEFAULT_FORMS.get(model) and selected.get(model) == group
+        row = {"model": model, "group": group, "form": form, "aic": fmt(g["aic"], 6),
+               "bic": fmt(g["bic"], 6), "rmse_heldout": fmt(h, 3), "rmse_joint": fmt(j, 3),
+               "unit": g["unit"], "cutoff_error_s": fmt(max(g["dt"]) if g["dt"] else None, 3),
+               "used": used, "_h": h, "_aic": g["aic"]}
+        rows.append(row)
+        by_group.setdefault((model, group), []).append(row)
+    for (model, group), forms in by_group.items():
+        if len(forms) < 2:
+            continue
+        best_h = min((f for f in forms if f["_h"] is not None), key=lambda f: f["_h"],
+                     default=None)
+        best_a = min((f for f in forms if f["_aic"] is not None), key=lambda f: f["_aic"],
+                     default=None)
+        default = DEFAULT_FORMS.get(model)
+        text = f"{model} {group}: lowest held-out error {best_h['form'] if best_h else '–'}"
+        text += f", lowest AIC {best_a['form'] if best_a else '–'}"
+        if best_h and best_a and best_h["form"] != best_a["form"]:
+            text += " (the criteria disagree: AIC rewards the in-sample fit)"
+        if selected.get(model) == group and model in DEFAULT_FORM_REASON:
+            text += f". Downstream uses {default}: {DEFAULT_FORM_REASON[model]}"
+            if best_h and best_h["form"] != default:
+                text += (f"; on held-out logs {best_h['form']} predicts better "
+                         f"({best_h['rmse_heldout']} vs "
+                         + next((f["rmse_heldout"] for f in forms if f["form"] == default), "–")
+                         + f" {best_h['unit']})")
+        why.append(text + ".")
+    for r in rows:
+        r.pop("_h")
+        r.pop("_aic")
+    return rows, why
+
+
+def _heldout_detail(heldout: list[dict]) -> list[dict]:
+    out = []
+    for r in heldout:
+        if not r.get("form"):
+            continue
+        extra = {k[:-len("_heldout")]: fmt(_num(v), 3) for k, v in r.items()
+                 if k.endswith("_heldout") and k != "rmse_heldout" and _num(v) is not None}
+        out.append({"model": r["model"], "group": r["group"], "form": r["form"],
+                    "left_out": r["left_out"], "rmse_heldout": fmt(_num(r["rmse_heldout"]), 3),
+                    "rmse_joint": fmt(_num(r["rmse_joint"]), 3), "unit": r.get("unit", ""),
+                    "converged": _is_true(r.get("converged")),
+                    "shift": r.get("largest_shift", ""),
+                    "extra": ", ".join(f"{k} {v}" for k, v in extra.items())})
+    return out
+
+
+def uncertainty_context(paths: list[str], selected: dict[str, str],
+                        at_bound: list[tuple[str, str, str, str]] | None = None) -> dict[str, Any]:
+    """The section's context from ``results/validation/identifiability.csv``,
+    ``heldout_<model>.csv`` and ``parameter_distribution.csv`` (any may be absent).
+
+    Parameters
+    ----------
+    paths : list of str
+        The files (other paths are ignored).
+    selected : dict
+        Config ``models``: the selected group of each model (its default form is used
+        downstream).
+    at_bound : list of tuple, optional
+        ``(model, group, form, parameter)`` of every parameter a group fit flags ``at_bound``.
+    """
+    names = {Path(p).name: p for p in paths}
+    heldout = [r for p in paths if Path(p).name.startswith("heldout_") for r in _read_csv(p)]
+    comparison, why = _comparison(heldout, selected)
+    dist = _read_csv(names["parameter_distribution.csv"]) \
+        if "parameter_distribution.csv" in names else []
+    bound_notes = []
+    for model, group, form, par in at_bound or []:
+        text = BOUND_NOTES.get((model, par), f"{par} at a bound: the bound is the physical limit "
+                               "of docs/model-forms.md; its draws are cut at the bound")
+        bound_notes.append(f"{model} {group} ({form}): {text}")
+    missing = [n for n in ("identifiability.csv", "parameter_distribution.csv") if n not in names]
+    return {
+        "produced": bool(paths),
+        "fisher": _fisher_rows(names.get("identifiability.csv")),
+        "comparison": comparison, "why": why,
+        "heldout": _heldout_detail(heldout),
+        "distribution": [{"block": r["block"], "parameter": r["parameter"], "method": r["method"],
+                          "value": fmt(_num(r.get("value"))), "sd": fmt(_num(r.get("sd")), 2),
+                          "detail": r.get("detail", "")} for r in dist if r["method"] != "note"],
+        "notes": [f"{r['block']}: {r['detail']}" for r in dist if r["method"] == "note"],
+        "bound_notes": bound_notes,
+        "missing": missing,
+    }
