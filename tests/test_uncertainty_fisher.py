@@ -70,7 +70,7 @@ def test_fisher_matches_a_linear_least_squares_problem():
     def residual(vals, ids):
         return (vals["a"] + vals["b"] * x) - y
 
-    pr = problems.Problem("geartrain", "line", "g", ["r"], {"a": 1.0, "b": 2.0}, ["a", "b"],
+    pr = problems.FitProblem("geartrain", "line", "g", ["r"], {"a": 1.0, "b": 2.0}, ["a", "b"],
                           ["a", "b"], {}, residual, lambda v, r: {}, "-")
     res = fisher.fisher_check(pr, sigma2=0.01)
     X = np.column_stack([np.ones_like(x), x])
@@ -94,7 +94,7 @@ def test_fisher_matches_a_linear_least_squares_problem():
 def test_suggestions_follow_the_design_flags(flag, text):
     model = {"single_voltage": "servo", "not_identified": "driveline",
              "still_air_only": "wing"}[flag]
-    pr = problems.Problem(model, "f", "g", ["r"], {"a": 1.0}, ["a"], ["a"], {},
+    pr = problems.FitProblem(model, "f", "g", ["r"], {"a": 1.0}, ["a"], ["a"], {},
                           lambda v, i: np.array([v["a"] - 1.0, 0.0]), lambda v, r: {}, "-",
                           flags=[{"code": flag, "parameter": None}])
     res = fisher.fisher_check(pr, sigma2=1.0)

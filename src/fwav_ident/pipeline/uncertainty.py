@@ -40,7 +40,7 @@ def uncertainty_options(config: dict[str, Any]) -> dict[str, Any]:
 
 
 def _problems(model: str, runs, files: list[dict], config: dict[str, Any]) -> list:
-    """The :class:`~fwav_ident.uncertainty.problems.Problem` of every parameter file."""
+    """The :class:`~fwav_ident.uncertainty.problems.FitProblem` of every parameter file."""
     from fwav_ident.uncertainty import problems as pb
 
     options = (config.get("fit") or {}).get(model) or {}

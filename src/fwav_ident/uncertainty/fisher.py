@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from fwav_ident.uncertainty.problems import Problem
+from fwav_ident.uncertainty.problems import FitProblem
 
 #: A direction whose relative standard deviation exceeds this is "not separable". [-]
 RELATIVE_SD_LIMIT = 0.5
@@ -79,7 +79,7 @@ class FisherResult:
         return not self.weak
 
 
-def jacobian(problem: Problem, names: list[str] | None = None, *, rel_step: float = REL_STEP,
+def jacobian(problem: FitProblem, names: list[str] | None = None, *, rel_step: float = REL_STEP,
              r0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Forward-difference Jacobian of the problem's residual at its point.
 
@@ -103,13 +103,13 @@ def jacobian(problem: Problem, names: list[str] | None = None, *, rel_step: floa
     return (np.column_stack(cols) if cols else np.zeros((r0.size, 0))), r0
 
 
-def fisher_check(problem: Problem, *, sigma2: float | None = None,
+def fisher_check(problem: FitProblem, *, sigma2: float | None = None,
                  limit: float = RELATIVE_SD_LIMIT) -> FisherResult:
     """Fisher information, rank, condition number and weak directions of ``problem``'s design.
 
     Parameters
     ----------
-    problem : Problem
+    problem : FitProblem
         The fit's residual at the point to judge.
     sigma2 : float, optional
         Residual variance; default the reduced chi-square at the point (residual sum of squares
@@ -149,7 +149,7 @@ def fisher_check(problem: Problem, *, sigma2: float | None = None,
     return FisherResult(names, x, fisher, lam, vec, rank, condition, sigma2, weak, rel_sd)
 
 
-def suggest(problem: Problem, result: FisherResult) -> list[str]:
+def suggest(problem: FitProblem, result: FisherResult) -> list[str]:
     """The extra test(s) that would separate the weak directions, in words a lab can act on."""
     weak = {n for w in result.weak for n in w["parameters"]}
     codes = {f.get("code") for f in problem.flags}
@@ -191,7 +191,7 @@ def suggest(problem: Problem, result: FisherResult) -> list[str]:
     return out
 
 
-def rows(problem: Problem, result: FisherResult) -> list[dict[str, Any]]:
+def rows(problem: FitProblem, result: FisherResult) -> list[dict[str, Any]]:
     """One summary row per form and one per weak direction (for the identifiability table)."""
     base = {"model": problem.model, "group": problem.group, "form": problem.form,
             "n_logs": len(problem.run_ids), "n_parameters": len(result.names),

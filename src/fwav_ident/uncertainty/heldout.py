@@ -18,13 +18,13 @@ from typing import Any
 
 import numpy as np
 
-from fwav_ident.uncertainty.problems import Problem
+from fwav_ident.uncertainty.problems import FitProblem
 
 #: Default cap of the refits (scipy's ``max_nfev``).
 DEFAULT_MAX_NFEV = 6
 
 
-def refit(problem: Problem, run_ids: list[str], *, max_nfev: int = DEFAULT_MAX_NFEV,
+def refit(problem: FitProblem, run_ids: list[str], *, max_nfev: int = DEFAULT_MAX_NFEV,
           x_scale: Any = "jac") -> tuple[dict[str, float], dict[str, Any]]:
     """Minimise the problem's residual over ``run_ids`` from its point; returns values, facts.
 
@@ -53,13 +53,13 @@ def refit(problem: Problem, run_ids: list[str], *, max_nfev: int = DEFAULT_MAX_N
     return {**problem.values, **dict(zip(names, x, strict=True))}, facts
 
 
-def leave_one_out(problem: Problem, *, max_nfev: int = DEFAULT_MAX_NFEV,
+def leave_one_out(problem: FitProblem, *, max_nfev: int = DEFAULT_MAX_NFEV,
                   statistics: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     """One row per left-out log: held-out and in-sample errors, refit facts.
 
     Parameters
     ----------
-    problem : Problem
+    problem : FitProblem
         The group's joint fit (point = the group's parameter file).
     max_nfev : int
         Cap of each refit.
@@ -88,9 +88,13 @@ def leave_one_out(problem: Problem, *, max_nfev: int = DEFAULT_MAX_NFEV,
                "rmse_heldout": held.get("rmse"), "rmse_joint": joint.get("rmse"),
                "n_points": held.get("n_points")}
         for k in held:
-            if k not in ("rmse", "n_points"):
-                row[f"{k}_heldout"] = held[k]
-                row[f"{k}_joint"] = joint.get(k)
+            if k in ("rmse", "n_points"):
+                continue
+            if k.endswith("_measured_s"):          # a property of the log, not of the fit
+                row[k] = held[k]
+                continue
+            row[f"{k}_heldout"] = held[k]
+            row[f"{k}_joint"] = joint.get(k)
         row.update({"converged": facts["converged"], "evaluations": facts["evaluations"],
                     "aic": stats.get("aic"), "bic": stats.get("bic")})
         shifts = {n: values[n] / problem.values[n] - 1.0 for n in problem.varied

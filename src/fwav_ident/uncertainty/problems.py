@@ -1,10 +1,10 @@
 """Each model's least-squares problem rebuilt from its logs, at the point of a parameter file.
 
-A :class:`Problem` holds the fit's own residual (the function the fitting module minimises,
+A :class:`FitProblem` holds the fit's own residual (the function the fitting module minimises,
 weighted as it weights it) as a function of the parameter values and of the subset of logs it
 runs over. The Fisher check (:mod:`fwav_ident.uncertainty.fisher`) differentiates it; the
 held-out check (:mod:`fwav_ident.uncertainty.heldout`) refits it without one log and evaluates
-the left-out log with :attr:`Problem.metrics`.
+the left-out log with :attr:`FitProblem.metrics`.
 
 ``design`` lists the parameters whose identifiability the logs are judged on: the varied ones
 plus those the fit held *because of the design* (flags ``single_rate``, ``single_voltage``,
@@ -27,7 +27,7 @@ DESIGN_HELD_CODES = ("single_rate", "single_voltage", "not_identified", "flat_pr
 
 
 @dataclass
-class Problem:
+class FitProblem:
     """One fit's residual as a function of parameter values and of the logs it runs over.
 
     Attributes
@@ -89,7 +89,7 @@ def _point(d: dict[str, Any]) -> tuple[dict[str, float], list[str], list[str], d
 
 # ----------------------------------------------------------------------------- battery
 def battery_problem(runs: list[RunData], d: dict[str, Any], options: dict | None = None,
-                    ) -> Problem:
+                    ) -> FitProblem:
     """The battery fit's residual (window-mean model minus measured pack voltage). [V]
 
     Metrics of a left-out log: RMSE above cutoff [V] and the time error to the voltages the
@@ -130,12 +130,13 @@ def battery_problem(runs: list[RunData], d: dict[str, Any], options: dict | None
         out["t_cutoff_measured_s"] = float(t_cut)
         return out
 
-    return Problem("battery", form, str(d.get("group")), [r.run_id for r in runs], values,
+    return FitProblem("battery", form, str(d.get("group")), [r.run_id for r in runs], values,
                    varied, design, bounds, residual, metrics, "V", list(d.get("flags") or []))
 
 
 # ----------------------------------------------------------------------------- servo
-def servo_problem(runs: list[RunData], d: dict[str, Any], options: dict | None = None) -> Problem:
+def servo_problem(runs: list[RunData], d: dict[str, Any], options: dict | None = None,
+                  ) -> FitProblem:
     """The servo fit's residual: torque on the boundary and current on every sample, each over
     its effective-variance sigma (fixed from the file's point). [sigma]
 
@@ -174,13 +175,13 @@ def servo_problem(runs: list[RunData], d: dict[str, Any], options: dict | None =
                 "rmse_torque_Nm": float(np.sqrt(np.mean(r_tau**2))) if r_tau.size else np.nan,
                 "rmse_current_A": float(np.sqrt(np.mean(r_i**2)))}
 
-    return Problem("servo", form, str(d.get("group")), [r.run_id for r in runs], values, varied,
+    return FitProblem("servo", form, str(d.get("group")), [r.run_id for r in runs], values, varied,
                    design, bounds, residual, metrics, "sigma", list(d.get("flags") or []))
 
 
 # ----------------------------------------------------------------------------- geartrain
 def geartrain_problem(runs: list[RunData], d: dict[str, Any], options: dict | None = None,
-                      ) -> Problem:
+                      ) -> FitProblem:
     """The geartrain fit's residual: electrical power above idle minus the model. [W]"""
     from fwav_ident.fitting import geartrain as fg
     from fwav_ident.models import geartrain
@@ -202,7 +203,7 @@ def geartrain_problem(runs: list[RunData], d: dict[str, Any], options: dict | No
         r = residual(vals, [run_id])
         return {"rmse": float(np.sqrt(np.mean(r**2))), "n_points": int(r.size)}
 
-    return Problem("geartrain", d["form"], str(d.get("group")), list(sweeps), values, varied,
+    return FitProblem("geartrain", d["form"], str(d.get("group")), list(sweeps), values, varied,
                    design, bounds, residual, metrics, "W", list(d.get("flags") or []))
 
 
@@ -219,7 +220,7 @@ def driveline_points(runs: list[RunData], options: dict | None = None):
     return points, mask, opts
 
 
-def driveline_problem(points, mask, opts, d: dict[str, Any]) -> Problem:
+def driveline_problem(points, mask, opts, d: dict[str, Any]) -> FitProblem:
     """The drive-line fit's residual (complex first harmonic over measured amplitude). [-]
 
     Metrics of a left-out log: RMSE of the stroke amplitude [rad] and of the phase lag [rad].
@@ -269,13 +270,13 @@ def driveline_problem(points, mask, opts, d: dict[str, Any]) -> Problem:
                 "rmse_phase_rad": float(np.sqrt(np.mean(dlag**2)))}
 
     ids = [r for r in dict.fromkeys(run_col.tolist())]
-    return Problem("driveline", form, str(d.get("group")), ids, values, varied, design, bounds,
+    return FitProblem("driveline", form, str(d.get("group")), ids, values, varied, design, bounds,
                    residual, metrics, "-", list(d.get("flags") or []))
 
 
 # ----------------------------------------------------------------------------- wing
 def wing_problem(runs: list[RunData], d: dict[str, Any], vehicle_cfg: dict[str, Any],
-                 options: dict | None = None) -> Problem:
+                 options: dict | None = None) -> FitProblem:
     """The wing fit's residual over its fitted (tunnel) dwells, weighted by their sigmas. [sigma]
 
     Metrics of a left-out log: RMSE of its cycle-mean lift and thrust [N].
@@ -315,5 +316,5 @@ def wing_problem(runs: list[RunData], d: dict[str, Any], vehicle_cfg: dict[str, 
                 "rmse_lift_N": float(np.sqrt(np.mean(r[:, 0] ** 2))),
                 "rmse_thrust_N": float(np.sqrt(np.mean(r[:, 1] ** 2)))}
 
-    return Problem("wing", d["form"], str(d.get("group")), list(models), values, varied, design,
+    return FitProblem("wing", d["form"], str(d.get("group")), list(models), values, varied, design,
                    bounds, residual, metrics, "sigma", list(d.get("flags") or []))
