@@ -38,12 +38,13 @@ defaults:
 
 # Parameter uncertainty (docs/uncertainty.md; schema schemas/config_uncertainty.json): the seed
 # and design of the draws of the joint parameter distribution, and the leave-one-log-out refits
-# (warm-started from each group's joint fit, capped at max_nfev solver evaluations each).
+# (warm-started from each group's joint fit, capped at max_nfev solver evaluations each; the
+# costly wing fits refit by one Gauss-Newton step from the Fisher check's Jacobian instead).
 uncertainty:
   seed: 20190101
   method: sobol
   n_draws: 64
-  heldout: {enabled: true, wing: true, max_nfev: 6}
+  heldout: {enabled: true, wing: true, max_nfev: 6, linearised: [wing]}
 
 # Fit options per model (schemas/fit_<model>.json).
 fit:

@@ -76,19 +76,33 @@ def test_stage_writes_a_note_for_groups_it_cannot_check(tmp_path):
     qc = tmp_path / "a.json"
     qc.write_text(json.dumps({"run_id": "a", "status": "rejected", "metadata": {}, "path": "x",
                               "sha256": ""}))
-    out = tmp_path / "held.csv"
-    stage.heldout_group("battery", "g", [str(qc)], [str(tmp_path / "a.parquet")], [], {}, str(out))
-    df = pd.read_csv(out)
-    assert list(df["note"]) == ["0 accepted log(s): nothing to leave out"]
-    out2 = tmp_path / "held2.csv"
+    ident, held = tmp_path / "ident.json", tmp_path / "held.csv"
+    stage.check_group("battery", "g", [str(qc)], [str(tmp_path / "a.parquet")], [], {},
+                      str(ident), str(held))
+    assert json.loads(ident.read_text())["rows"][0]["note"].startswith("not checked")
+    assert "no accepted logs" in pd.read_csv(held)["note"][0]
     off = {"uncertainty": {"heldout": {"wing": False}}}
-    stage.heldout_group("wing", "A", [str(qc)], [], [], off, str(out2))
-    assert "switched off" in pd.read_csv(out2)["note"][0]
-    ident = tmp_path / "ident.json"
-    stage.identifiability_group("battery", "g", [str(qc)], [str(tmp_path / "a.parquet")], [], {},
-                                str(ident))
-    rows = json.loads(ident.read_text())["rows"]
-    assert rows[0]["note"].startswith("not checked")
+    stage.check_group("wing", "A", [str(qc)], [], [], off, str(ident), str(held))
+    assert "switched off" in pd.read_csv(held)["note"][0]
+
+
+def test_linearised_refit_is_exact_on_a_linear_problem_and_costs_no_evaluation():
+    from fwav_ident.uncertainty.fisher import jacobian_blocks
+
+    pr, _ = _line_problem()
+    blocks = jacobian_blocks(pr)
+    calls = []
+    inner = pr.residual_fn
+    pr.residual_fn = lambda v, ids: calls.append(ids) or inner(v, ids)
+    lin = leave_one_out(pr, blocks=blocks)
+    full = leave_one_out(pr, max_nfev=20)
+    for a, b in zip(lin, full, strict=True):
+        assert a["refit"] == "gauss-newton" and b["refit"] == "trust-region"
+        assert a["rmse_heldout"] == pytest.approx(b["rmse_heldout"], rel=1e-5)
+    assert len(calls) > 0           # the trust-region refits evaluate the residual ...
+    calls.clear()
+    leave_one_out(pr, blocks=blocks)
+    assert calls == []              # ... the linearised ones do not (metrics use their own)
 
 
 def _write_csv(path: Path, rows: list[dict]) -> str:

@@ -53,18 +53,19 @@ wildcard_constraints:
     umodel="|".join((*MODELS, "wing")),
 
 
-rule identifiability_group:
+rule uncertainty_group:
     input:
         unpack(uncertainty_group_inputs),
         configs=["config/vehicle.yaml"],
     output:
-        "results/validation/identifiability/{umodel}/{group}.json",
+        ident="results/validation/identifiability/{umodel}/{group}.json",
+        heldout="results/validation/heldout/{umodel}/{group}.csv",
     log:
-        "logs/uncertainty/identifiability/{umodel}/{group}.log",
+        "logs/uncertainty/{umodel}/{group}.log",
     benchmark:
-        "benchmarks/results/uncertainty/identifiability/{umodel}/{group}.tsv"
+        "benchmarks/results/uncertainty/{umodel}/{group}.tsv"
     script:
-        "../scripts/uncertainty_identifiability.py"
+        "../scripts/uncertainty_group.py"
 
 
 rule identifiability:
@@ -76,20 +77,6 @@ rule identifiability:
         "logs/uncertainty/identifiability.log",
     script:
         "../scripts/uncertainty_collect.py"
-
-
-rule heldout_group:
-    input:
-        unpack(uncertainty_group_inputs),
-        configs=["config/vehicle.yaml"],
-    output:
-        "results/validation/heldout/{umodel}/{group}.csv",
-    log:
-        "logs/uncertainty/heldout/{umodel}/{group}.log",
-    benchmark:
-        "benchmarks/results/uncertainty/heldout/{umodel}/{group}.tsv"
-    script:
-        "../scripts/uncertainty_heldout.py"
 
 
 rule heldout:

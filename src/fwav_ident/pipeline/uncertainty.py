@@ -1,11 +1,10 @@
 """Workflow stage of the parameter uncertainty (docs/uncertainty.md).
 
-- :func:`identifiability_group`: the Fisher check of every form of one fit group
-  (``results/validation/identifiability/<model>/<group>.json``), collected by
-  :func:`collect_identifiability` into ``results/validation/identifiability.csv``;
-- :func:`heldout_group`: the leave-one-log-out refits of every form of one group
-  (``results/validation/heldout/<model>/<group>.csv``), collected per model by
-  :func:`collect_heldout` into ``results/validation/heldout_<model>.csv``;
+- :func:`check_group`: the Fisher check of every form of one fit group
+  (``results/validation/identifiability/<model>/<group>.json``, collected by
+  :func:`collect_identifiability` into ``results/validation/identifiability.csv``) and its
+  leave-one-log-out refits (``results/validation/heldout/<model>/<group>.csv``, collected per
+  model by :func:`collect_heldout` into ``results/validation/heldout_<model>.csv``);
 - :func:`distribution_table`: how every selected parameter is drawn (normal, profile, prior,
   held) with its spread, ``results/validation/parameter_distribution.csv``.
 
@@ -34,7 +33,7 @@ def uncertainty_options(config: dict[str, Any]) -> dict[str, Any]:
     from fwav_ident.uncertainty.sampler import DEFAULT_SEED
 
     u = dict(config.get("uncertainty") or {})
-    held = {"enabled": True, "wing": True, "max_nfev": DEFAULT_MAX_NFEV,
+    held = {"enabled": True, "wing": True, "max_nfev": DEFAULT_MAX_NFEV, "linearised": ["wing"],
             **(u.get("heldout") or {})}
     return {"seed": DEFAULT_SEED, "method": "sobol", "n_draws": 64, **u, "heldout": held}
 
@@ -62,36 +61,67 @@ def _load(model, qc_paths, table_paths, param_paths):
     return runs, good, skipped
 
 
-def identifiability_group(model: str, group: str, qc_paths: list[str], table_paths: list[str],
-                          param_paths: list[str], config: dict[str, Any], out_json: str) -> dict:
-    """Fisher check of every form of one group; writes ``out_json`` and returns it.
+def check_group(model: str, group: str, qc_paths: list[str], table_paths: list[str],
+                param_paths: list[str], config: dict[str, Any], out_json: str,
+                out_csv: str) -> tuple[dict, Any]:
+    """Fisher check and leave-one-log-out refits of every form of one group.
 
-    The JSON holds ``rows`` (the table rows, :data:`IDENT_COLUMNS`) and per form the eigenvalues,
-    relative standard deviations and the suggested tests.
+    Writes ``out_json`` (``rows`` of the identifiability table, :data:`IDENT_COLUMNS`, and per
+    form the eigenvalues, relative standard deviations and suggested tests) and ``out_csv`` (the
+    held-out rows; a ``note`` row when the group has fewer than two logs, its fits failed, or the
+    checks are switched off). Both share the data preparation and, for the models listed in
+    ``uncertainty.heldout.linearised``, the Jacobian.
     """
-    from fwav_ident.uncertainty import fisher
+    import pandas as pd
 
-    out: dict[str, Any] = {"model": model, "group": group, "rows": [], "forms": {}}
+    from fwav_ident.uncertainty import fisher
+    from fwav_ident.uncertainty.heldout import leave_one_out
+
+    opts = uncertainty_options(config)["heldout"]
+    ident: dict[str, Any] = {"model": model, "group": group, "rows": [], "forms": {}}
+    rows: list[dict] = []
+    notes: list[str] = []
+    held_on = opts["enabled"] and not (model == "wing" and not opts["wing"])
+    if not held_on:
+        notes.append("held-out checks switched off (config uncertainty.heldout)")
     try:
         runs, files, skipped = _load(model, qc_paths, table_paths, param_paths)
         if not runs:
             raise ValueError("no accepted logs")
-        for pr in _problems(model, runs, files, config):
-            res = fisher.fisher_check(pr)
-            out["rows"] += [{**r, "note": ""} for r in fisher.rows(pr, res)]
-            out["forms"][pr.form] = {
+        notes += skipped
+        for pr, d in zip(_problems(model, runs, files, config), files, strict=True):
+            blocks = fisher.jacobian_blocks(pr)
+            res = fisher.fisher_check(pr, blocks=blocks)
+            ident["rows"] += [{**r, "note": ""} for r in fisher.rows(pr, res)]
+            ident["forms"][pr.form] = {
                 "names": res.names, "eigenvalues": res.eigenvalues, "rank": res.rank,
                 "condition": res.condition, "sigma2": res.sigma2, "unit": pr.unit,
                 "relative_sd": res.relative_sd, "weak": res.weak,
                 "suggested_tests": fisher.suggest(pr, res)}
+            if not held_on:
+                continue
+            if len(pr.run_ids) < 2:
+                notes.append(f"{pr.form}: {len(pr.run_ids)} fitted log(s), nothing to leave out")
+                continue
+            lin = model in (opts.get("linearised") or [])
+            rows += leave_one_out(pr, max_nfev=int(opts["max_nfev"]),
+                                  statistics=d.get("statistics"), blocks=blocks if lin else None)
         for s in skipped:
-            out["rows"].append({"model": model, "group": group, "form": s.split(":")[0],
-                                "note": s})
-    except Exception as exc:  # confined to this group's file (failure policy)
-        out["rows"].append({"model": model, "group": group, "form": "",
-                            "note": f"not checked: {type(exc).__name__}: {exc}"[:300]})
-    atomic_write_text(out_json, json.dumps(json_safe(out), indent=2) + "\n")
-    return out
+            ident["rows"].append({"model": model, "group": group, "form": s.split(":")[0],
+                                  "note": s})
+    except Exception as exc:  # confined to this group's files (failure policy)
+        why = f"not checked: {type(exc).__name__}: {exc}"[:300]
+        ident["rows"].append({"model": model, "group": group, "form": "", "note": why})
+        notes.append(why)
+    atomic_write_text(out_json, json.dumps(json_safe(ident), indent=2) + "\n")
+    df = pd.DataFrame(rows)
+    note = "; ".join(dict.fromkeys(notes))
+    if df.empty:
+        df = pd.DataFrame([{"model": model, "group": group, "note": note}])
+    else:
+        df["note"] = note
+    atomic_write_text(out_csv, df.to_csv(index=False, lineterminator="\n"))
+    return ident, df
 
 
 def collect_identifiability(json_paths: list[str], out_csv: str):
@@ -102,42 +132,6 @@ def collect_identifiability(json_paths: list[str], out_csv: str):
     for p in json_paths:
         rows += json.loads(Path(p).read_text(encoding="utf-8"))["rows"]
     df = pd.DataFrame(rows, columns=IDENT_COLUMNS)
-    atomic_write_text(out_csv, df.to_csv(index=False, lineterminator="\n"))
-    return df
-
-
-def heldout_group(model: str, group: str, qc_paths: list[str], table_paths: list[str],
-                  param_paths: list[str], config: dict[str, Any], out_csv: str):
-    """Leave-one-log-out refits of every form of one group; writes ``out_csv``.
-
-    A group with fewer than two accepted logs (or with held-out checks switched off for the
-    model) gets a table with a ``note`` row saying so.
-    """
-    import pandas as pd
-
-    from fwav_ident.uncertainty.heldout import leave_one_out
-
-    opts = uncertainty_options(config)["heldout"]
-    rows: list[dict] = []
-    note = ""
-    try:
-        if not opts["enabled"] or (model == "wing" and not opts["wing"]):
-            raise RuntimeError("held-out checks switched off (config uncertainty.heldout)")
-        runs, files, skipped = _load(model, qc_paths, table_paths, param_paths)
-        if len(runs) < 2:
-            raise RuntimeError(f"{len(runs)} accepted log(s): nothing to leave out")
-        for pr, d in zip(_problems(model, runs, files, config), files, strict=True):
-            rows += leave_one_out(pr, max_nfev=int(opts["max_nfev"]),
-                                  statistics=d.get("statistics"))
-        note = "; ".join(skipped)
-    except Exception as exc:  # confined to this group's file (failure policy)
-        note = f"{type(exc).__name__}: {exc}"[:300] if not isinstance(exc, RuntimeError) \
-            else str(exc)
-    df = pd.DataFrame(rows)
-    if df.empty:
-        df = pd.DataFrame([{"model": model, "group": group, "note": note}])
-    else:
-        df["note"] = note
     atomic_write_text(out_csv, df.to_csv(index=False, lineterminator="\n"))
     return df
 

@@ -79,32 +79,54 @@ class FisherResult:
         return not self.weak
 
 
-def jacobian(problem: FitProblem, names: list[str] | None = None, *, rel_step: float = REL_STEP,
-             r0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Forward-difference Jacobian of the problem's residual at its point.
+def jacobian_blocks(problem: FitProblem, names: list[str] | None = None, *,
+                    rel_step: float = REL_STEP) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Forward-difference Jacobian of the residual of each log at the problem's point.
+
+    The residuals of every model are concatenations over the logs, so the blocks stacked are the
+    Jacobian of the joint residual (row order aside) at the same cost; the held-out check's
+    linearised refits reuse them.
 
     Returns
     -------
-    J : numpy.ndarray
-        ``(n_residuals, n_names)``. [residual unit / parameter unit]
-    r0 : numpy.ndarray
-        The residual at the point.
+    dict
+        ``{run_id: (J, r0)}``: ``J`` ``(n_residuals_of_run, n_names)`` [residual unit / parameter
+        unit] and the residual ``r0`` of that log at the point.
     """
     names = list(problem.design if names is None else names)
-    r0 = problem.residual() if r0 is None else r0
-    cols = []
+    steps = {}
     for n in names:
         x = problem.values[n]
         lo, hi = problem.bounds.get(n, (-np.inf, np.inf))
         h = rel_step * max(abs(x), 1e-12)
-        if x + h > hi:          # step inside the bounds
-            h = -h
-        cols.append((problem.residual({n: x + h}) - r0) / h)
-    return (np.column_stack(cols) if cols else np.zeros((r0.size, 0))), r0
+        steps[n] = -h if x + h > hi else h          # step inside the bounds
+    out = {}
+    for run in problem.run_ids:
+        r0 = problem.residual(None, [run])
+        cols = [(problem.residual({n: problem.values[n] + h}, [run]) - r0) / h
+                for n, h in steps.items()]
+        out[run] = (np.column_stack(cols) if cols else np.zeros((r0.size, 0)), r0)
+    return out
+
+
+def jacobian(problem: FitProblem, names: list[str] | None = None, *, rel_step: float = REL_STEP,
+             blocks: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Forward-difference Jacobian of the problem's joint residual at its point.
+
+    Returns
+    -------
+    J : numpy.ndarray
+        ``(n_residuals, n_names)``, the logs' blocks stacked. [residual unit / parameter unit]
+    r0 : numpy.ndarray
+        The residual at the point.
+    """
+    blocks = jacobian_blocks(problem, names, rel_step=rel_step) if blocks is None else blocks
+    return (np.vstack([b[0] for b in blocks.values()]),
+            np.concatenate([b[1] for b in blocks.values()]))
 
 
 def fisher_check(problem: FitProblem, *, sigma2: float | None = None,
-                 limit: float = RELATIVE_SD_LIMIT) -> FisherResult:
+                 limit: float = RELATIVE_SD_LIMIT, blocks: dict | None = None) -> FisherResult:
     """Fisher information, rank, condition number and weak directions of ``problem``'s design.
 
     Parameters
@@ -116,9 +138,12 @@ def fisher_check(problem: FitProblem, *, sigma2: float | None = None,
         over residuals minus varied parameters).
     limit : float
         Relative standard deviation above which a direction is not separable. [-]
+    blocks : dict, optional
+        Per-log Jacobians from :func:`jacobian_blocks` over ``problem.design`` (computed when
+        not given).
     """
     names = list(problem.design)
-    J, r0 = jacobian(problem, names)
+    J, r0 = jacobian(problem, names, blocks=blocks)
     n, p = J.shape
     if sigma2 is None:
         sigma2 = float(r0 @ r0) / max(n - len(problem.varied), 1)

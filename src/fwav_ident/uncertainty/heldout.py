@@ -46,15 +46,37 @@ def refit(problem: FitProblem, run_ids: list[str], *, max_nfev: int = DEFAULT_MA
     res = least_squares(fun, x0, bounds=(lo, hi), method="trf", x_scale=x_scale,
                         max_nfev=int(max_nfev))
     x = res.x if float(res.fun @ res.fun) <= float(r0 @ r0) else x0
-    facts = {"nfev": int(res.nfev), "njev": int(res.njev or 0),
+    facts = {"method": "trust-region", "nfev": int(res.nfev), "njev": int(res.njev or 0),
              "evaluations": int(res.nfev + (res.njev or 0) * len(names)),
              "converged": bool(res.status > 0), "cost_start": float(r0 @ r0),
              "cost_end": float(min(res.fun @ res.fun, r0 @ r0))}
     return {**problem.values, **dict(zip(names, x, strict=True))}, facts
 
 
+def linearised_refit(problem: FitProblem, run_ids: list[str], blocks: dict,
+                     ) -> tuple[dict[str, float], dict[str, Any]]:
+    """One Gauss-Newton step from the point over ``run_ids``, from per-log Jacobians.
+
+    ``blocks`` come from :func:`fwav_ident.uncertainty.fisher.jacobian_blocks` over
+    ``problem.design``; only the varied parameters move, clipped to their bounds. No residual is
+    evaluated: the refit costs nothing beyond the Fisher check's Jacobian.
+    """
+    cols = [problem.design.index(n) for n in problem.varied]
+    J = np.vstack([blocks[i][0][:, cols] for i in run_ids])
+    r = np.concatenate([blocks[i][1] for i in run_ids])
+    x0 = np.array([problem.values[n] for n in problem.varied])
+    scale = np.where(np.abs(x0) > 0, np.abs(x0), 1.0)
+    step, *_ = np.linalg.lstsq(J * scale[None, :], -r, rcond=None)
+    values = dict(problem.values)
+    for n, x, s, c in zip(problem.varied, x0, step, scale, strict=True):
+        lo, hi = problem.bounds.get(n, (-np.inf, np.inf))
+        values[n] = float(np.clip(x + s * c, lo, hi))
+    return values, {"converged": False, "evaluations": 0, "method": "gauss-newton"}
+
+
 def leave_one_out(problem: FitProblem, *, max_nfev: int = DEFAULT_MAX_NFEV,
-                  statistics: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+                  statistics: dict[str, Any] | None = None,
+                  blocks: dict | None = None) -> list[dict[str, Any]]:
     """One row per left-out log: held-out and in-sample errors, refit facts.
 
     Parameters
@@ -65,6 +87,10 @@ def leave_one_out(problem: FitProblem, *, max_nfev: int = DEFAULT_MAX_NFEV,
         Cap of each refit.
     statistics : dict, optional
         The joint fit's ``statistics`` (its AIC/BIC go into every row).
+    blocks : dict, optional
+        Per-log Jacobians at the point (:func:`fwav_ident.uncertainty.fisher.jacobian_blocks`):
+        when given, each refit is one linearised Gauss-Newton step (:func:`linearised_refit`,
+        for the costly wing fits) instead of a capped trust-region refit.
 
     Returns
     -------
@@ -80,7 +106,10 @@ def leave_one_out(problem: FitProblem, *, max_nfev: int = DEFAULT_MAX_NFEV,
     rows = []
     for left in ids:
         keep = [i for i in ids if i != left]
-        values, facts = refit(problem, keep, max_nfev=max_nfev)
+        if blocks is None:
+            values, facts = refit(problem, keep, max_nfev=max_nfev)
+        else:
+            values, facts = linearised_refit(problem, keep, blocks)
         held = problem.metrics_fn(values, left)
         joint = problem.metrics_fn(problem.values, left)
         row = {"model": problem.model, "group": problem.group, "form": problem.form,
@@ -95,7 +124,8 @@ def leave_one_out(problem: FitProblem, *, max_nfev: int = DEFAULT_MAX_NFEV,
                 continue
             row[f"{k}_heldout"] = held[k]
             row[f"{k}_joint"] = joint.get(k)
-        row.update({"converged": facts["converged"], "evaluations": facts["evaluations"],
+        row.update({"refit": facts.get("method", "trust-region"),
+                    "converged": facts["converged"], "evaluations": facts["evaluations"],
                     "aic": stats.get("aic"), "bic": stats.get("bic")})
         shifts = {n: values[n] / problem.values[n] - 1.0 for n in problem.varied
                   if problem.values[n] != 0}
