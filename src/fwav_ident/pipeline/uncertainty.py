@@ -92,7 +92,7 @@ def check_group(model: str, group: str, qc_paths: list[str], table_paths: list[s
         for pr, d in zip(_problems(model, runs, files, config), files, strict=True):
             blocks = fisher.jacobian_blocks(pr)
             res = fisher.fisher_check(pr, blocks=blocks)
-            ident["rows"] += [{**r, "note": ""} for r in fisher.rows(pr, res)]
+            ident["rows"] += fisher.rows(pr, res)
             ident["forms"][pr.form] = {
                 "names": res.names, "eigenvalues": res.eigenvalues, "rank": res.rank,
                 "condition": res.condition, "sigma2": res.sigma2, "unit": pr.unit,

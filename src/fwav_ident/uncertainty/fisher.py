@@ -176,17 +176,27 @@ def fisher_check(problem: FitProblem, *, sigma2: float | None = None,
 
 def suggest(problem: FitProblem, result: FisherResult) -> list[str]:
     """The extra test(s) that would separate the weak directions, in words a lab can act on."""
-    weak = {n for w in result.weak for n in w["parameters"]}
     codes = {f.get("code") for f in problem.flags}
     out = []
+    weak = set()
+    for w in result.weak:
+        if len(w["parameters"]) == 1:       # one parameter alone: its term is not supported
+            n = w["parameters"][0]
+            out.append(f"{n} is not distinguishable from 0 with these logs (relative sd "
+                       f"{w['relative_sd']:.3g}): the term it carries is not supported by them")
+        else:
+            weak.update(w["parameters"])
     if problem.model == "battery":
-        if weak & {"K1", "K2", "tau_b", "c", "k", "r_tl", "tau_tl"} or "single_rate" in codes:
+        if weak & {"K1", "K2", "c", "k"} or "single_rate" in codes:
             out.append("a discharge at a second C-rate (at least 1.5x apart from the present "
                        "one) to separate the rate terms" + (" (K2 is held: single_rate)"
                                                              if "single_rate" in codes else ""))
         if weak & {"r0", "r_ts", "tau_ts", "tau_b"} or "constant_current_only" in codes:
             out.append("a pulse-rest discharge (current steps and rests) to separate the "
                        "resistance from the slow polarisation")
+        if weak & {"r_tl", "tau_tl"}:
+            out.append("rests long enough to show the slow relaxation (several times tau_tl) "
+                       "to identify the slow RC branch")
         if weak & {n for n in weak if n.startswith("ocv_")}:
             out.append("a low-rate (C/20) discharge or rest points along the charge to pin the "
                        "open-circuit curve")
@@ -211,7 +221,7 @@ def suggest(problem: FitProblem, result: FisherResult) -> list[str]:
             out.append("tunnel dwells at more airspeeds and stroke amplitudes")
     elif problem.model == "geartrain" and weak:
         out.append("a sweep reaching higher accelerations (faster stroke reversals)")
-    if weak and not out:
+    if weak and not any("not distinguishable" not in o for o in out):
         out.append("more logs spanning the operating range of " + ", ".join(sorted(weak)))
     return out
 
@@ -223,7 +233,9 @@ def rows(problem: FitProblem, result: FisherResult) -> list[dict[str, Any]]:
             "rank": result.rank, "condition": result.condition,
             "identifiable": result.identifiable,
             "parameters": " ".join(result.names),
-            "suggested_test": "; ".join(suggest(problem, result))}
+            "suggested_test": "; ".join(suggest(problem, result)),
+            "note": (f"not judged (value 0, no relative scale): {', '.join(problem.unjudged)}"
+                     if problem.unjudged else "")}
     if not result.weak:
         return [{**base, "weak_combination": "", "relative_sd": None}]
     return [{**base, "weak_combination": w["combination"], "relative_sd": w["relative_sd"]}

@@ -61,14 +61,15 @@ def linearised_refit(problem: FitProblem, run_ids: list[str], blocks: dict,
     ``problem.design``; only the varied parameters move, clipped to their bounds. No residual is
     evaluated: the refit costs nothing beyond the Fisher check's Jacobian.
     """
-    cols = [problem.design.index(n) for n in problem.varied]
+    moving = [n for n in problem.varied if n in problem.design]
+    cols = [problem.design.index(n) for n in moving]
     J = np.vstack([blocks[i][0][:, cols] for i in run_ids])
     r = np.concatenate([blocks[i][1] for i in run_ids])
-    x0 = np.array([problem.values[n] for n in problem.varied])
+    x0 = np.array([problem.values[n] for n in moving])
     scale = np.where(np.abs(x0) > 0, np.abs(x0), 1.0)
     step, *_ = np.linalg.lstsq(J * scale[None, :], -r, rcond=None)
     values = dict(problem.values)
-    for n, x, s, c in zip(problem.varied, x0, step, scale, strict=True):
+    for n, x, s, c in zip(moving, x0, step, scale, strict=True):
         lo, hi = problem.bounds.get(n, (-np.inf, np.inf))
         values[n] = float(np.clip(x + s * c, lo, hi))
     return values, {"converged": False, "evaluations": 0, "method": "gauss-newton"}

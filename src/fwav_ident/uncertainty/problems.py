@@ -8,7 +8,8 @@ the left-out log with :attr:`FitProblem.metrics`.
 
 ``design`` lists the parameters whose identifiability the logs are judged on: the varied ones
 plus those the fit held *because of the design* (flags ``single_rate``, ``single_voltage``,
-``not_identified``, ``flat_profile``), so a design that cannot separate them shows it.
+``not_identified``, ``flat_profile``), so a design that cannot separate them shows it; a
+parameter whose value is 0 has no relative scale and is left out (:attr:`FitProblem.unjudged`).
 """
 
 from __future__ import annotations
@@ -64,6 +65,14 @@ class FitProblem:
     unit: str = "-"
     flags: list[dict] = field(default_factory=list)
 
+    @property
+    def unjudged(self) -> list[str]:
+        """Varied or design-held parameters left out of the Fisher check: their value is 0, so
+        they have no relative scale."""
+        return [n for n in self.values if n not in self.design and self.values[n] == 0.0
+                and (n in self.varied or any(n in str(f.get("parameter") or "").split(",")
+                                             for f in self.flags))]
+
     def residual(self, values: dict[str, float] | None = None,
                  run_ids: list[str] | None = None) -> np.ndarray:
         """The residual at ``values`` (default the point) over ``run_ids`` (default all)."""
@@ -81,7 +90,8 @@ def _point(d: dict[str, Any]) -> tuple[dict[str, float], list[str], list[str], d
     values = {n: float(p["value"]) for n, p in params.items()
               if not p.get("derived") and p.get("value") is not None}
     varied = [n for n, p in params.items() if p.get("vary") and not p.get("derived")]
-    design = [n for n in params if n in values and (n in varied or n in held_by_design)]
+    design = [n for n in params if n in values and (n in varied or n in held_by_design)
+              and values[n] != 0.0]             # a zero value has no relative scale
     bounds = {n: (-np.inf if p.get("min") is None else float(p["min"]),
                   np.inf if p.get("max") is None else float(p["max"])) for n, p in params.items()}
     return values, varied, design, bounds
