@@ -367,6 +367,9 @@ def block_from_paramfile(d: dict[str, Any], *, key: str | None = None,
                                f"{se:.3g} truncated at the bounds [{lo:.4g}, {hi:.4g}]")
         else:
             gaussian.append(n)
+            if "high_correlation" in codes:
+                block.notes.append(f"{n}: high_correlation and no profile: kept in the joint "
+                                   "normal, whose covariance carries the correlation")
     block.normal = gaussian
     order = gaussian + prof_names
     if order:
