@@ -133,6 +133,7 @@ def _heldout_detail(heldout: list[dict]) -> list[dict]:
                     "left_out": r["left_out"], "rmse_heldout": fmt(_num(r["rmse_heldout"]), 3),
                     "rmse_joint": fmt(_num(r["rmse_joint"]), 3), "unit": r.get("unit", ""),
                     "converged": _is_true(r.get("converged")),
+                    "refit": r.get("refit", ""),
                     "shift": r.get("largest_shift", ""),
                     "extra": ", ".join(f"{k} {v}" for k, v in extra.items())})
     return out
