@@ -155,3 +155,34 @@ def test_failed_fit_refused_and_with_values_copies():
 def test_profile_needs_two_points():
     with pytest.raises(UncertaintyError, match="two distinct"):
         Profile(np.array([1.0]), np.array([0.0]))
+
+
+def test_distribution_table_states_every_draw_and_the_unidentified_wing(tmp_path):
+    import json
+
+    import pandas as pd
+
+    from fwav_ident.pipeline.uncertainty import distribution_table
+
+    bat = _file({"K1": (0.26, 0.02, True, 0.0, 1.0), "tau_b": (1999.95, 180.0, True, 1.0, 2000.0)},
+                {"K1,tau_b": 0.97}, flags=[{"parameter": "tau_b", "code": "at_bound"},
+                                           {"parameter": "K1,tau_b", "code": "high_correlation"}])
+    wing = _file({"GJ_Nm2": (0.05, 0.001, True, 0.005, 2.0), "gk_k2": (2.5, 0.01, True, 0.2, 10)},
+                 model="wing")
+    wing["group"] = "A"
+    paths = []
+    for name, d in (("battery.json", bat), ("A.json", wing)):
+        (tmp_path / name).write_text(json.dumps(d))
+        paths.append(str(tmp_path / name))
+    config = {"models": {"wing": ["A", "D"]},
+              "vehicle": {"wings": {"D": {"GJ_Nm2": 0.05}}, "aero": {"gk_k2": 1.0}}}
+    out = tmp_path / "dist.csv"
+    distribution_table(paths, config, str(out))
+    df = pd.read_csv(out, dtype=str, keep_default_na=False)
+    method = {(r.block, r.parameter): r.method for r in df.itertuples() if r.parameter}
+    assert method == {("battery", "K1"): "normal", ("battery", "tau_b"): "profile",
+                      ("wing/A", "GJ_Nm2"): "normal", ("wing/A", "gk_k2"): "normal",
+                      ("wing/D", "GJ_Nm2"): "prior", ("wing/D", "gk_k2"): "prior"}
+    notes = " ".join(df[df.method == "note"].detail)
+    assert "wing_not_identified" in notes and "tau_b: at_bound" in notes
+    assert "K1: high_correlation and no profile" in notes
