@@ -104,9 +104,19 @@ def _comparison(heldout: list[dict], selected: dict[str, str]) -> tuple[list[dic
         best_a = min((f for f in forms if f["_aic"] is not None), key=lambda f: f["_aic"],
                      default=None)
         default = DEFAULT_FORMS.get(model)
-        text = f"{model} {group}: lowest held-out error {best_h['form'] if best_h else '–'}"
-        text += f", lowest AIC {best_a['form'] if best_a else '–'}"
-        if best_h and best_a and best_h["form"] != best_a["form"]:
+
+        def ties(best, key, rel, forms=forms):
+            return [f["form"] for f in forms if best and f[key] is not None
+                    and abs(f[key] - best[key]) <= rel * max(abs(best[key]), 1e-300)]
+
+        tie_h, tie_a = ties(best_h, "_h", 1e-3), ties(best_a, "_aic", 1e-6)
+        if len(tie_h) == len(forms) and len(tie_a) == len(forms):
+            why.append(f"{model} {group}: the forms tie on held-out error and AIC (the "
+                       "alternative's extra terms are held at fixed values by these logs).")
+            continue
+        text = f"{model} {group}: lowest held-out error {' = '.join(tie_h) or '–'}"
+        text += f", lowest AIC {' = '.join(tie_a) or '–'}"
+        if best_h and best_a and not set(tie_h) & set(tie_a):
             text += " (the criteria disagree: AIC rewards the in-sample fit)"
         if selected.get(model) == group and model in DEFAULT_FORM_REASON:
             text += f". Downstream uses {default}: {DEFAULT_FORM_REASON[model]}"
