@@ -249,6 +249,53 @@ def flight_targets():
     return targets
 
 
+# ---- uncertainty stage: input functions (rules in uncertainty.smk) ----
+def uncertainty_group_inputs(wildcards):
+    """QC records, tables and parameter files (all forms) of one group of one model."""
+    model, group = wildcards.umodel, wildcards.group
+    kind = kind_of(model)
+    runs = GROUPS[model].get(group, [])
+    params = ([f"results/params/wing/{group}.json"] if model == "wing"
+              else group_outputs(model, group))
+    return {"qc": qc_of(kind, runs), "tables": tables_of(kind, runs), "params": params}
+
+
+def uncertainty_groups(model):
+    return sorted(GROUPS.get(model, {}))
+
+
+def identifiability_files():
+    return [f"results/validation/identifiability/{m}/{g}.json"
+            for m in (*MODELS, "wing") for g in uncertainty_groups(m)]
+
+
+def heldout_files(model):
+    """Per-group held-out tables of groups with two or more logs."""
+    return [f"results/validation/heldout/{model}/{g}.csv" for g in uncertainty_groups(model)
+            if len(GROUPS[model][g]) >= 2]
+
+
+def heldout_collect_inputs(wildcards):
+    return heldout_files(wildcards.umodel)
+
+
+def uncertainty_models():
+    return [m for m in (*MODELS, "wing") if heldout_files(m)]
+
+
+def distribution_inputs(wildcards):
+    models = config.get("models") or {}
+    files = [f"results/params/{m}.json" for m in MODELS if m in models]
+    return files + [f"results/params/wing/{w}.json" for w in (models.get("wing") or [])
+                    if w in WING_GROUPS]
+
+
+def uncertainty_targets():
+    return (["results/validation/identifiability.csv",
+             "results/validation/parameter_distribution.csv"]
+            + [f"results/validation/heldout_{m}.csv" for m in uncertainty_models()])
+
+
 # ---- report stage: constants and input functions (rules in report.smk) ----
 from pathlib import Path as _Path
 
@@ -263,6 +310,11 @@ def _rule_inputs(name):
         return [str(p) for p in getattr(rules, name).input]
     except (AttributeError, KeyError, WorkflowError):
         return []
+
+
+def _rule_names():
+    """Names of the rules of this workflow (a reduced workflow may leave stages out)."""
+    return {r.name for r in workflow.rules}
 
 
 def report_inputs(wildcards):
@@ -292,5 +344,5 @@ def report_inputs(wildcards):
         "flight_validation": [f"results/validation/flight/{r}.json" for r in flights],
         "flight_figures": [f"results/figures/flight/{r}/{n}.png" for r in flights for n in ("plunge_cycle", "lift")],
         "config_files": sorted(str(p) for p in _Path("config").glob("*.yaml")),
-        "uncertainty": globals().get("uncertainty_targets", list)(),
+        "uncertainty": uncertainty_targets() if "uncertainty_group" in _rule_names() else [],
     }
