@@ -99,3 +99,34 @@ def test_suggestions_follow_the_design_flags(flag, text):
                           flags=[{"code": flag, "parameter": None}])
     res = fisher.fisher_check(pr, sigma2=1.0)
     assert any(text in s for s in fisher.suggest(pr, res))
+
+
+def _servo_runs(names):
+    from fwav_ident.io.csvlog import read_csv_log
+    from fwav_ident.io.sidecar import load_sidecar
+
+    runs = []
+    for name in names:
+        path = RAW.parent / "dynamometer" / f"{name}.csv"
+        meta, _, _ = load_sidecar(path, "dynamometer", {})
+        runs.append(RunData(name, read_csv_log(path, "dynamometer", meta).table, meta, str(path)))
+    return runs, meta["synthetic"]["truth"]["servo"]
+
+
+def test_servo_voltage_terms_are_weaker_from_one_voltage():
+    names = ["example-s9352hv_6V0", "example-s9352hv_6V6", "example-s9352hv_7V4",
+             "example-s9352hv_8V2"]
+    runs, truth = _servo_runs(names)
+    d = {"model": "servo", "form": "linear-bandwidth", "group": "example-futaba-s9352hv",
+         "parameters": {n: {"value": v, "stderr": None, "vary": True, "min": None, "max": None}
+                        for n, v in truth.items()}, "flags": []}
+    res = fisher.fisher_check(problems.servo_problem(runs, d))
+    assert res.identifiable and res.rank == 6
+    one = problems.servo_problem(runs[:1], d)
+    res1 = fisher.fisher_check(one)
+    # one log: only the supply's sag under load (30 mOhm leads) spreads the voltage, so the
+    # voltage terms are determined far worse than from four supply voltages
+    for n in ("a1", "b1"):
+        assert res1.relative_sd[n] > 10 * res.relative_sd[n]
+    one.flags = [{"code": "single_voltage", "parameter": "a1,b1"}]
+    assert any("second supply voltage" in s for s in fisher.suggest(one, res1))
