@@ -30,6 +30,7 @@ include: "workflow/rules/vehicle.smk"
 include: "workflow/rules/driveline.smk"
 include: "workflow/rules/flight.smk"
 include: "workflow/rules/validation.smk"
+include: "workflow/rules/uncertainty.smk"
 include: "workflow/rules/report.smk"
 
 
@@ -41,6 +42,7 @@ rule all:
         rules.vehicle_all.input,
         rules.driveline_all.input,
         flight_targets(),
+        uncertainty_targets(),
         "reports/validation/index.html",
     default_target: True
 
