@@ -1,27 +1,28 @@
-"""Vehicle-model benchmarks: one cycle, fast vs direct missions, the whole trade space.
+"""Vehicle-model benchmarks: one cycle, the surrogate's error, fast vs direct missions, the
+invariants, the whole trade space.
 
-Prints (nothing is asserted):
+Prints (nothing is asserted; the machine may be shared, so CPU times are printed beside the wall
+times):
 
 1. wall time of one converged flapping cycle (FD structure) with the vehicle.yaml options and with
    the mission's ``cycle_overrides``, and their difference in lift and current;
-2. stated error of the fast path's table (simulation/bandtable.py) against direct solves, above
-   each trim point's saturation voltage (exact reuse) and between saturated voltage nodes;
-3. full missions by the direct path (cycle in every step and trim iteration) and the fast path
-   (bandwidth table) for at least two cases: wall times, cycle solves, ratio, the differences in
-   discharge time, endurance, mean lift, mean current and final SOC, and the per-step differences
-   in lift, current and SOC; the fast path's cost is given both stand-alone (its own table, built
-   during the mission) and amortised (one table serves the 30 cases of a wing);
-4. the whole trade space (wings x capacities x objectives of config/mission.yaml) through
+2. the surrogate (simulation/surrogate.py) against direct solves at ``--points`` random points
+   inside the trim bounds and random voltages between the cutoff and full charge: lift, current,
+   and thrust normalised by the lift (and by the drag);
+3. full missions by the direct path (the continuous trim on direct solves) and the fast path (the
+   same trim on the surrogate) for two cases: wall and CPU times, ratio, the differences in the
+   trim objective and the end times;
+4. invariants (a)-(c) on the fast path's missions of ``--cases``;
+5. the whole trade space (wings x capacities x objectives of config/mission.yaml) through
    Snakemake on 2 cores in a scratch directory, with synthetic-truth parameter files.
 
 Usage::
 
-    .venv/bin/python benchmarks/bench_vehicle.py [--lattice reduced|config] [--skip-tradespace]
-        [--cases B:400:max_lift,C:500:endurance] [--cores 2]
+    .venv/bin/python benchmarks/bench_vehicle.py [--box reduced|config] [--skip-tradespace]
+        [--cases B:400:max_lift,C:500:endurance] [--cores 2] [--points 200] [--max-time 7200]
 
-``--lattice reduced`` (default) runs the direct full missions on the 20-point lattice of
-tests/test_tradespace.py (the direct path on the 330-point production lattice takes 5-8 s per
-mission step); ``config`` uses config/mission.yaml's lattice.
+``--box reduced`` (default) runs on the reduced trim box and surrogate grid of the tests
+(simulation/trim.py ``REDUCED_TRIM``); ``config`` uses config/mission.yaml's.
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ import yaml
 
 from fwav_ident.models.cycle import CycleInput, solve_cycle
 from fwav_ident.simulation import tradespace
-from fwav_ident.simulation.trim import REDUCED_TRIM
+from fwav_ident.simulation.mission import run_mission
+from fwav_ident.simulation.trim import REDUCED_SURROGATE, REDUCED_TRIM, trim
 from fwav_ident.synth.discharge import TRUTH as BATTERY
 from fwav_ident.synth.dynamometer import TRUTH as SERVO
 from fwav_ident.synth.geartrain import TRUTH as GEARTRAIN
@@ -49,11 +51,12 @@ from fwav_ident.synth.geartrain import TRUTH as GEARTRAIN
 REPO = Path(__file__).resolve().parents[1]
 
 
-def context(lattice: str) -> tradespace.Context:
+def context(box: str) -> tradespace.Context:
     vehicle = yaml.safe_load((REPO / "config/vehicle.yaml").read_text())["vehicle"]
     mission = copy.deepcopy(yaml.safe_load((REPO / "config/mission.yaml").read_text())["mission"])
-    if lattice == "reduced":
+    if box == "reduced":
         mission["trim"] = copy.deepcopy(REDUCED_TRIM)
+        mission["surrogate"].update(copy.deepcopy(REDUCED_SURROGATE))
     return tradespace.Context(servo=SERVO, geartrain=GEARTRAIN, battery=BATTERY, n_s=2,
                               vehicle=vehicle, mission=mission)
 
@@ -82,78 +85,99 @@ def bench_cycle(ctx) -> None:
               f"{rb.mean_current_A:.3f} A ({(rb.mean_current_A / ra.mean_current_A - 1) * 100:+.1f} %)")
 
 
-def bench_table_error(ctx, wing: str = "B") -> None:
-    """Stated error of the fast path's table: exact region and saturated nodes vs direct solves."""
-    table = tradespace.new_table(ctx, ctx.wing(wing))
-    direct = tradespace.make_solver(ctx, ctx.wing(wing))
-    names = ("lift_N", "mean_current_A", "mean_power_W", "strouhal")
-    worst = {"exact": dict.fromkeys(names, 0.0), "saturated": dict.fromkeys(names, 0.0)}
-    count = {"exact": 0, "saturated": 0}
-    for key in ctx.space.keys:
-        point = ctx.space.point(key)
-        p = table.entry(key, point)
-        volts = ([("exact", v) for v in np.linspace(p.v_sat + 0.01, table.reference_V - 0.05, 2)]
-                 if np.isfinite(p.v_sat) else [])
-        volts += [("saturated", min(p.v_sat, table.reference_V) - table.dV * m) for m in (0.5, 1.5, 2.5)]
-        for region, v in volts:
-            t, d = table(key, point, v), direct(point, v)
-            if not (t.feasible and d.feasible) or v < table.entry(key, point).volts[0]:
-                continue
-            count[region] += 1
-            for n in names:
-                worst[region][n] = max(worst[region][n], abs(getattr(t, n) - getattr(d, n))
-                                       / max(abs(getattr(d, n)), 1e-9))
-    print(f"== fast-path table, wing {wing}, dV = {table.dV} V: max relative error vs direct solves ==")
-    for region in ("exact", "saturated"):
-        print(f"   {region:9s} ({count[region]:3d} comparisons): "
-              + ", ".join(f"{k} {v * 100:.3f} %" for k, v in worst[region].items()))
+def filled_table(ctx, wing):
+    t0, c0 = time.perf_counter(), time.process_time()
+    table = tradespace.build_table(ctx, wing)
+    print(f"  table of wing {wing}: {ctx.grid.size} grid nodes, {table.n_solves} cycle solves, "
+          f"wall {time.perf_counter() - t0:.1f} s, cpu {time.process_time() - c0:.1f} s")
+    return table
+
+
+def bench_surrogate_error(ctx, sur, wing: str, n: int) -> None:
+    """The surrogate against direct solves at ``n`` random points and voltages."""
+    direct = tradespace.direct_points(ctx, wing)
+    rng = np.random.default_rng(20261217)
+    X = ctx.bounds.unscale(rng.random((n, 4)))
+    lo, hi = tradespace.voltage_range(ctx)
+    V = rng.uniform(lo, hi, n)
+    rows = []
+    for x, v in zip(X, V, strict=True):
+        d, f = direct(x[None], v), sur(x[None], v)
+        rows.append([d[k][0] for k in ("lift_N", "thrust_N", "drag_N", "mean_current_A", "ok")]
+                    + [f[k][0] for k in ("lift_N", "thrust_N", "mean_current_A", "ok")])
+    r = np.array(rows, dtype=float)
+    ok = (r[:, 4] > 0) & (r[:, 8] > 0)
+    eL = np.abs(r[ok, 5] - r[ok, 0]) / np.abs(r[ok, 0])
+    eT = np.abs(r[ok, 6] - r[ok, 1]) / np.abs(r[ok, 0])
+    eTD = np.abs(r[ok, 6] - r[ok, 1]) / np.abs(r[ok, 2])
+    eI = np.abs(r[ok, 7] - r[ok, 3]) / np.abs(r[ok, 3])
+    print(f"== surrogate vs direct, wing {wing}, {n} random points ({ok.sum()} feasible in both, "
+          f"{int(np.sum((r[:, 4] > 0) != (r[:, 8] > 0)))} disagree on feasibility), grid "
+          f"{ctx.grid.shape} {ctx.mission['surrogate'].get('method', 'linear')} ==")
+    for name, e in (("lift", eL), ("thrust / lift", eT), ("thrust / drag", eTD), ("current", eI)):
+        print(f"   {name:14s}: max {e.max() * 100:6.2f} %, 95th percentile "
+              f"{np.percentile(e, 95) * 100:6.2f} %, median {np.median(e) * 100:6.2f} %")
 
 
 def _summary(rec):
     h = rec["history"]
-    return {"discharge": rec["discharge_time_s"], "endurance": rec["endurance_s"],
-            "lift": float(np.nanmean(h["lift_N"])), "current": float(np.nanmean(h["mean_current_A"])),
-            "soc_end": h["soc"][-1], "steps": rec["n_steps"]}
+    fly = np.asarray(h["flying"], dtype=bool)
+    obj = (float(np.nanmax(h["lift_N"])) if rec["objective"] == "max_lift"
+           else float(np.nanmean(np.asarray(h["mean_power_W"])[fly])) if fly.any() else np.nan)
+    return {"objective": obj, "discharge": rec["discharge_time_s"],
+            "endurance": rec["endurance_s"], "steps": rec["n_steps"]}
 
 
-def per_step(direct, fast, tol=0.02) -> dict[str, tuple[float, float]]:
-    """Per quantity: largest relative step difference and the fraction of steps above ``tol``."""
-    n = min(len(direct["history"]["t_s"]), len(fast["history"]["t_s"]))
-    out = {}
-    for k in ("lift_N", "mean_current_A", "soc"):
-        d, f = (np.asarray(r["history"][k][:n], dtype=float) for r in (direct, fast))
-        rel = np.abs(f - d) / np.abs(d)
-        out[k] = (float(np.nanmax(rel)), float(np.mean(rel > tol)))
+def bench_missions(ctx, sur, cases, max_time) -> list:
+    print(f"== missions, direct vs fast (dt {ctx.mission['dt_s']} s, max {max_time} s) ==")
+    out = []
+    for wing, q, obj in cases:
+        t0, c0 = time.perf_counter(), time.process_time()
+        fast = tradespace.run_case(ctx, wing, q, obj, evaluator=sur[wing], max_time_s=max_time)
+        t_fast, c_fast = time.perf_counter() - t0, time.process_time() - c0
+        t0, c0 = time.perf_counter(), time.process_time()
+        direct = tradespace.run_case(ctx, wing, q, obj, max_time_s=max_time)
+        t_dir, c_dir = time.perf_counter() - t0, time.process_time() - c0
+        d, f = _summary(direct), _summary(fast)
+        print(f"  {wing} {q} mAh {obj}: direct wall {t_dir:8.1f} s cpu {c_dir:8.1f} s "
+              f"({direct['cycle_solves']} cycles) | fast wall {t_fast:6.2f} s cpu {c_fast:6.2f} s "
+              f"({fast['n_verified']} verification solves) | ratio wall {t_dir / t_fast:6.1f}x, "
+              f"cpu {c_dir / c_fast:6.1f}x")
+        for k in ("objective", "discharge", "endurance"):
+            rel = (f[k] - d[k]) / d[k] * 100 if d[k] else float("nan")
+            print(f"      {k:9s}: direct {d[k]:9.3f}  fast {f[k]:9.3f}  ({rel:+.2f} %)")
+        print(f"      verification (fast path): max |lift| {fast['verify_max_lift_rel'] * 100:.2f} %, "
+              f"max |current| {fast['verify_max_current_rel'] * 100:.2f} %")
+        out.append(fast)
     return out
 
 
-def bench_missions(ctx, cases) -> None:
-    print(f"== full missions, direct vs fast (lattice {ctx.space.size} points, dt {ctx.mission['dt_s']} s) ==")
-    for wing, q, obj in cases:
-        t0 = time.perf_counter()
-        direct = tradespace.run_case(ctx, wing, q, obj)
-        t_direct = time.perf_counter() - t0
-        table = tradespace.new_table(ctx, ctx.wing(wing))
-        t0 = time.perf_counter()
-        fast = tradespace.run_case(ctx, wing, q, obj, evaluator=table)
-        t_fast = time.perf_counter() - t0
-        # amortised: the table build time shared by the 30 cases of a wing, plus the march
-        t1 = time.perf_counter()
-        tradespace.run_case(ctx, wing, q, obj, evaluator=table)
-        t_march = time.perf_counter() - t1
-        t_amort = t_march + (t_fast - t_march) / 30.0
-        d, f = _summary(direct), _summary(fast)
-        print(f"  {wing} {q} mAh {obj}: direct {t_direct:7.1f} s ({direct['cycle_solves']} cycles, "
-              f"{d['steps']} steps) | fast {t_fast:6.2f} s stand-alone ({fast['cycle_solves']} cycles: "
-              f"{table.n_points} reference + {fast['cycle_solves'] - table.n_points} saturated nodes), "
-              f"{t_amort:5.2f} s amortised | ratio {t_direct / t_fast:6.1f}x stand-alone, "
-              f"{t_direct / t_amort:6.1f}x amortised")
-        for k in ("discharge", "endurance", "lift", "current", "soc_end"):
-            rel = (f[k] - d[k]) / d[k] * 100 if d[k] else float("nan")
-            print(f"      {k:9s}: direct {d[k]:9.3f}  fast {f[k]:9.3f}  ({rel:+.2f} %)")
-        for k, (worst, frac) in per_step(direct, fast).items():
-            print(f"      per step {k:14s}: max difference {worst * 100:6.2f} %, "
-                  f"{frac * 100:5.1f} % of steps above 2 %")
+def bench_invariants(ctx, sur, records) -> None:
+    """Invariants (a)-(c) on the fast path."""
+    print("== invariants ==")
+    for wing in sorted({r["wing"] for r in records}):
+        c = ctx.constraints("max_lift", 0.0)
+        volts = np.arange(tradespace.voltage_range(ctx)[1] - 0.05, tradespace.voltage_range(ctx)[0], -0.1)
+        lifts = [trim(sur[wing], ctx.bounds, c, v, K2=ctx.K2).averages.lift_N for v in volts]
+        worst = max(b / a - 1 for a, b in zip(lifts, lifts[1:], strict=False))
+        print(f"  (a) wing {wing}: largest rise of the best lift as the voltage falls "
+              f"{worst * 100:+.3f} % (tolerance 0.5 %) over {len(volts)} voltages")
+        pack = ctx.pack(600)
+        res = run_mission(sur[wing], pack, ctx.bounds, ctx.constraints("max_lift", lifts[0] + 0.01),
+                          ctx.settings(max_time_s=600.0))
+        print(f"  (b) wing {wing}: weight 0.01 N above the full-charge best lift flies at "
+              f"{int(np.sum(res.history['flying']))} of {len(res.history['flying'])} steps (must be 0)")
+    for r in records:
+        h = r["history"]
+        lift = np.asarray(h["lift_N"], dtype=float)
+        jump = np.abs(np.diff(lift)) / np.abs(lift[:-1])
+        key = [f"{s}|{a}" for s, a in zip(h["status"], h["active"], strict=True)]
+        bad = [k for k in np.flatnonzero(jump > 0.01) if key[k] == key[k + 1]]
+        fly = np.asarray(h["flying"], dtype=bool)
+        later = bool(not fly[0] and fly.any())
+        print(f"  (c) {r['wing']} {r['capacity_mAh']} {r['objective']}: {int(np.sum(jump > 0.01))} "
+              f"lift jumps > 1 %, {len(bad)} without a change of active constraints; (b) flies "
+              f"later without flying at full charge: {later}")
 
 
 def bench_tradespace(cores: int) -> None:
@@ -184,7 +208,8 @@ def bench_tradespace(cores: int) -> None:
         wall = time.perf_counter() - t0
         if proc.returncode:
             print(proc.stdout[-2000:], proc.stderr[-4000:])
-        print(f"  wall time {wall:.1f} s ({wall / 60:.2f} min), exit {proc.returncode}")
+        print(f"  wall time {wall:.1f} s ({wall / 60:.2f} min), exit {proc.returncode} (the machine "
+              "may be shared: compare the CPU times below)")
         cpu = {}
         for b in sorted((work / "benchmarks/results/vehicle").glob("*.tsv")):
             row = dict(zip(*(line.split("\t") for line in b.read_text().splitlines()[:2]), strict=True))
@@ -203,18 +228,23 @@ def bench_tradespace(cores: int) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--lattice", choices=("reduced", "config"), default="reduced")
-    ap.add_argument("--cases", default="B:400:max_lift,C:500:endurance")
+    ap.add_argument("--box", choices=("reduced", "config"), default="reduced")
+    ap.add_argument("--cases", default="C:600:max_lift,C:900:endurance")
     ap.add_argument("--cores", type=int, default=2)
+    ap.add_argument("--points", type=int, default=200)
+    ap.add_argument("--max-time", type=float, default=7200.0)
     ap.add_argument("--skip-tradespace", action="store_true")
     ap.add_argument("--skip-missions", action="store_true")
     args = ap.parse_args()
-    ctx = context(args.lattice)
+    ctx = context(args.box)
     bench_cycle(ctx)
-    bench_table_error(ctx)
+    cases = [(w, int(q), o) for w, q, o in (c.split(":") for c in args.cases.split(","))]
+    print("== per-wing tables ==")
+    sur = {w: tradespace.surrogate(ctx, filled_table(ctx, w)) for w in sorted({c[0] for c in cases})}
+    bench_surrogate_error(ctx, sur[cases[0][0]], cases[0][0], args.points)
     if not args.skip_missions:
-        cases = [(w, int(q), o) for w, q, o in (c.split(":") for c in args.cases.split(","))]
-        bench_missions(ctx, cases)
+        records = bench_missions(ctx, sur, cases, args.max_time)
+        bench_invariants(ctx, sur, records)
     if not args.skip_tradespace:
         bench_tradespace(args.cores)
 

@@ -15,25 +15,42 @@ mission:
     k_m_kg_per_mAh: 5.5e-5
 
   # ---- mission stepping (docs/equations.md section 9) ----
-  dt_s: 2.0                     # battery step: 10 cycles at 5 Hz, 6 at 3 Hz (docs/equations.md section 9:
-                                # 1-10 flapping cycles); tau_b of the fit is ~25 s
+  dt_s: 2.0                     # battery step: 8-16 cycles at 4-8 Hz (docs/equations.md section 9:
+                                # 1-10 flapping cycles at the low end); tau_b of the fit is ~25 s
   max_time_s: 7200.0
-  path: fast                    # fast (voltage table) | direct (cycle in every step and trim)
-  voltage_step_V: 0.3           # fast path: node spacing below each point's saturation voltage
-  search: exhaustive            # every lattice point each step (global, history independent) | compass
-  warm_start: false             # compass only: start from the previous trim
-  n_starts: 3                   # compass only: coarse-grid starts
+  path: fast                    # fast (surrogate) | direct (cycle solved for every trim point)
 
-  # ---- trim (docs/equations.md section 8.3; docs/model-forms.md section 5): lattice lo + k (hi-lo)/((coarse-1) 2^refine) ----
-  strouhal_bounds: [0.3, 0.4]   # on the achieved amplitude, [Roberts2019, sec. Aeroelastic model]
-  require_thrust: true          # mean wing thrust >= tail + body drag (steady level flight)
+  # ---- continuous trim (docs/equations.md section 8.3; docs/model-forms.md section 5) ----
+  # max_lift: max L - W s.t. |T - D| <= thrust_tol_N; endurance: min power s.t. L = W, T = D;
+  # both: St in strouhal_bounds on the achieved amplitude, actuator margin >= 0, converged cycle.
+  # Every bound is wide enough that it is not the active limit at full charge (docs/mission.md,
+  # "Bounds"): the servo bandwidth, the Strouhal band, steady flight or the 50 deg stroke is.
+  strouhal_bounds: [0.3, 0.4]   # on the achieved amplitude [Roberts2019, eq. 30]
+  thrust_tol_N: 1.0e-3          # steady level flight |T - D| (and |L - W| for endurance)
   trim:
-    airspeed_m_s: {lo: 3.0, hi: 8.0, coarse: 6, refine: 1}        # 0.5 m/s lattice
-    body_angle_rad: {lo: 0.2, hi: 0.5, coarse: 3, refine: 0}      # flight test 0.35 rad, [Roberts2019, sec. Validation]
+    airspeed_m_s: {lo: 3.0, hi: 12.0}       # the T = D roots of the admissible trims lie inside
+    body_angle_rad: {lo: 0.1, hi: 0.6}      # 0.35 rad in the flight test [Roberts2019]; the
+                                            # optimum lies inside (docs/mission.md)
+    flap_frequency_Hz: {lo: 3.0, hi: 8.0}   # 8 Hz: the commanded rate 2 pi f A at the 50 deg
+                                            # stroke exceeds the servo's free speed at full charge
+    amplitude_rad: {lo: 0.2, hi: 0.436}     # hi: the 50 deg stroke of the mechanism [Roberts2019]
     tail_angle_rad: {value: 0.0}
-    flap_frequency_Hz: {lo: 3.0, hi: 5.0, coarse: 3, refine: 1}   # 0.5 Hz lattice; 4 Hz tests
-    amplitude_rad: {lo: 0.35, hi: 0.436, coarse: 2, refine: 0}    # stroke <= 50 deg, [Roberts2019, sec. Results]
     mean_angle_rad: {value: 0.0}
+    search:                                 # coarse multi-start, then SLSQP (simulation/trim.py)
+      starts: {body_angle_rad: 3, flap_frequency_Hz: 4, amplitude_rad: 3}
+      airspeed_scan: 10
+      n_starts: 1
+
+  # ---- fast path: surrogate over the trim box (simulation/surrogate.py) ----
+  surrogate:
+    # cubic needs >= 4 nodes per axis; 7 x 4 x 4 x 4 over the reduced box of the tests met the
+    # stated error at full charge (docs/mission.md); 5 x 4 x 4 x 4 here keeps the table cost
+    # near that of the old lattice
+    nodes: {airspeed_m_s: 5, body_angle_rad: 4, flap_frequency_Hz: 4, amplitude_rad: 4}
+    method: cubic               # cubic | linear tensor-product interpolation of the node values
+    voltage_step_V: 0.3         # node spacing below each grid point's saturation voltage
+    verify: true                # direct solve of the trimmed point at each accepted trim change
+    verify_move: 0.05           # ... i.e. a move of > 5 % of a range, or a new active set
 
   # Overrides of config/vehicle.yaml's vehicle.cycle for the mission and trade space (speed):
   # 8 strips x 32 steps change lift and current by < 1 % against 16 x 64 (bench_vehicle.py prints it).
@@ -59,12 +76,11 @@ mission:
     mean_angle_rad: 0.0
     structure: rigid            # fd converges but feathers ~80 deg at the tip (docs/vehicle-model.md)
 
-  # ---- Fig. 13: lift vs Strouhal trim, wing C, full battery [Roberts2019, sec. Results] ----
+  # ---- Fig. 13: lift vs Strouhal target, wing C, full battery [Roberts2019] ----
   strouhal_sweep:
     wing: C
     capacity_mAh: 850
-    targets: [0.30, 0.31, 0.32, 0.33, 0.34, 0.35, 0.36, 0.37, 0.38, 0.39, 0.40]
-    half_width: 0.005
+    targets: {lo: 0.30, hi: 0.40, n: 41}   # continuous sweep: the trim is solved at each target
 
   # ---- Fig. 14: spar bending over span and cycle for two stiffnesses [Roberts2019, sec. Discussion] ----
   bending:

@@ -32,14 +32,14 @@ def realdata() -> Path:
 @pytest.fixture(scope="session")
 def vehicle_ctx():
     """Vehicle context for the integration tests of the vehicle model: config/vehicle.yaml,
-    config/mission.yaml with the 20-point reduced trim lattice, and the synthetic lab's known
+    config/mission.yaml with the reduced trim box and surrogate grid, and the synthetic lab's known
     servo, geartrain and battery parameters (the fits recover them)."""
     import copy
 
     import yaml
 
     from fwav_ident.simulation import tradespace
-    from fwav_ident.simulation.trim import REDUCED_TRIM
+    from fwav_ident.simulation.trim import REDUCED_SURROGATE, REDUCED_TRIM
     from fwav_ident.synth.discharge import TRUTH as battery
     from fwav_ident.synth.dynamometer import TRUTH as servo
     from fwav_ident.synth.geartrain import TRUTH as geartrain
@@ -49,5 +49,6 @@ def vehicle_ctx():
 
     mission = copy.deepcopy(load("mission.yaml")["mission"])
     mission["trim"] = copy.deepcopy(REDUCED_TRIM)
+    mission["surrogate"] = {**mission["surrogate"], **copy.deepcopy(REDUCED_SURROGATE)}
     return tradespace.Context(servo=servo, geartrain=geartrain, battery=battery, n_s=2,
                               vehicle=load("vehicle.yaml")["vehicle"], mission=mission)

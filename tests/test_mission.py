@@ -1,8 +1,8 @@
 """Mission marching: <g(i)> not g(<i>), end times, Strouhal bounds, the direct evaluator.
 
 These unit tests run on the cycle TEST DOUBLE (tests/vehicle_test_double.py); the fast path
-against the direct path with the real aeroelastic cycle solver is in tests/test_tradespace.py
-and tests/test_bandtable.py.
+against the direct path with the real aeroelastic cycle solver is in tests/test_tradespace.py,
+tests/test_surrogate.py and tests/test_bandtable.py.
 """
 
 from __future__ import annotations
@@ -11,19 +11,14 @@ import numpy as np
 import pytest
 
 from fwav_ident.models import battery
-from fwav_ident.simulation.cyclecache import DirectEvaluator
+from fwav_ident.simulation.cyclecache import DirectEvaluator, DirectPoints
 from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_mission
-from fwav_ident.simulation.trim import TrimConstraints, TrimSpace
-from vehicle_test_double import fake_solver
+from fwav_ident.simulation.trim import TrimBounds, TrimConstraints
+from vehicle_test_double import fake_points, fake_solve_cycle, fake_solver
 
-SPACE_CFG = {
-    "airspeed_m_s": {"lo": 2.0, "hi": 8.0, "coarse": 13, "refine": 0},
-    "body_angle_rad": {"lo": 0.2, "hi": 0.5, "coarse": 3, "refine": 0},
-    "tail_angle_rad": {"value": 0.1},
-    "flap_frequency_Hz": {"lo": 3.0, "hi": 5.0, "coarse": 3, "refine": 0},
-    "amplitude_rad": {"lo": 0.25, "hi": 0.45, "coarse": 3, "refine": 0},
-    "mean_angle_rad": {"value": 0.0},
-}
+BOUNDS = TrimBounds((2.0, 0.1, 2.0, 0.15), (12.0, 0.9, 6.0, 0.45),
+                    {"tail_angle_rad": 0.1, "mean_angle_rad": 0.0}, starts=(2, 3, 2),
+                    airspeed_scan=8, n_starts=1)
 # never rate-saturated in the test double above 5.8 V, so the current does not depend on voltage
 BENCH = {"airspeed_m_s": 0.0, "body_angle_rad": 0.0, "tail_angle_rad": 0.0,
          "flap_frequency_Hz": 2.5, "amplitude_rad": 0.25, "mean_angle_rad": 0.0}
@@ -39,7 +34,7 @@ def test_polarisation_driven_by_mean_rate_term_not_rate_of_mean():
     p = pack()
     ripple = 0.8
     res = run_mission(DirectEvaluator(fake_solver(K2, ripple=ripple)), p,
-                      TrimSpace.from_config(SPACE_CFG), TrimConstraints("max_lift", 0.0),
+                      None, TrimConstraints("max_lift", 0.0),
                       MissionSettings(dt_s=5.0, max_time_s=5.0, bench=True), bench_point=BENCH)
     h = res.history
     i0 = h["mean_current_A"][0]
@@ -54,7 +49,7 @@ def test_polarisation_driven_by_mean_rate_term_not_rate_of_mean():
 def test_ripple_shortens_bench_discharge_at_same_mean_current():
     """A consequence of <g(i)>: the same mean current with ripple reaches the cutoff earlier."""
     s = MissionSettings(dt_s=2.0, max_time_s=5000.0, bench=True)
-    args = (pack(), TrimSpace.from_config(SPACE_CFG), TrimConstraints("max_lift", 0.0), s)
+    args = (pack(), None, TrimConstraints("max_lift", 0.0), s)
     smooth = run_mission(DirectEvaluator(fake_solver(K2, ripple=0.0)), *args, bench_point=BENCH)
     rippled = run_mission(DirectEvaluator(fake_solver(K2, ripple=0.8)), *args, bench_point=BENCH)
     assert smooth.end_reason == rippled.end_reason == "voltage_cutoff"
@@ -70,11 +65,10 @@ def test_ripple_shortens_bench_discharge_at_same_mean_current():
     assert np.isnan(smooth.endurance_s)
 
 
-def _mission(weight_N, objective="max_lift", Q_Ah=0.2, max_time_s=4000.0):
-    return run_mission(DirectEvaluator(fake_solver(1.3)), pack(Q_Ah, K2=1.3),
-                       TrimSpace.from_config(SPACE_CFG),
+def _mission(weight_N, objective="max_lift", Q_Ah=0.2, max_time_s=4000.0, verify=None):
+    return run_mission(fake_points, pack(Q_Ah, K2=1.3), BOUNDS,
                        TrimConstraints(objective, weight_N),
-                       MissionSettings(dt_s=8.0, max_time_s=max_time_s))
+                       MissionSettings(dt_s=8.0, max_time_s=max_time_s), verify=verify)
 
 
 def test_cutoff_and_feasibility_end_times_distinguished():
@@ -101,16 +95,51 @@ def test_strouhal_bounds_hold_whenever_flying():
         res = _mission(3.0, objective, Q_Ah=0.5, max_time_s=200.0)
         st = np.asarray(res.history["strouhal"])[np.asarray(res.history["flying"])]
         assert st.size > 5
-        assert st.min() >= 0.3 and st.max() <= 0.4
+        assert st.min() >= 0.3 - 1e-6 and st.max() <= 0.4 + 1e-6
 
 
 def test_direct_evaluator_solves_each_point_once_per_voltage():
     calls = []
     ev = DirectEvaluator(fake_solver(1.3, calls=calls))
-    space = TrimSpace.from_config(SPACE_CFG)
-    k = space.keys[5]
-    a = ev(k, space.point(k), 7.5)
-    assert ev(k, space.point(k), 7.5) is a and ev.n_solves == 1
-    ev(k, space.point(k), 7.4)
-    ev(k, space.point(k), 7.5)
+    point = {"airspeed_m_s": 5.0, "body_angle_rad": 0.3, "tail_angle_rad": 0.1,
+             "flap_frequency_Hz": 4.0, "amplitude_rad": 0.3, "mean_angle_rad": 0.0}
+    a = ev("k", point, 7.5)
+    assert ev("k", point, 7.5) is a and ev.n_solves == 1
+    ev("k", point, 7.4)
+    ev("k", point, 7.5)
     assert ev.n_solves == 3 and [v for _, v in calls] == [7.5, 7.4, 7.5]
+
+
+def test_direct_points_equal_the_vectorised_test_double():
+    pts = DirectPoints(lambda p, v: fake_solve_cycle(voltage_V=v, **p), 1.3, BOUNDS.fixed)
+    X = np.array([[5.0, 0.3, 4.0, 0.3], [7.0, 0.5, 5.5, 0.45], [3.0, 0.2, 2.0, 0.2]])
+    a, b = pts(X, 7.1), fake_points(X, 7.1)
+    for k in ("lift_N", "thrust_N", "drag_N", "strouhal", "achieved_amplitude_rad"):
+        assert a[k] == pytest.approx(b[k], rel=1e-12), k
+    assert list(a["ok"]) == list(b["ok"]) and pts.n_solves == 3
+    pts(X[:1], 7.1)
+    assert pts.n_solves == 3
+
+
+def test_history_lists_status_and_active_constraints_and_verification():
+    def verify(point, v):
+        from fwav_ident.simulation.cyclecache import averages_from_result
+        return averages_from_result(fake_solve_cycle(voltage_V=v, **point), 1.3)
+
+    res = _mission(3.0, Q_Ah=0.3, max_time_s=80.0, verify=verify)
+    h = res.history
+    assert set(h["status"]) <= {"ok", "below_weight", "no_steady_flight", "strouhal_infeasible"}
+    assert all("steady_flight" in a for a, s in zip(h["active"], h["status"], strict=True)
+               if s == "ok")
+    checked = np.asarray(h["verified"])
+    assert checked[0] and 0 < checked.sum() <= len(checked)
+    # the surrogate here IS the closed form: verification differences are round-off
+    assert np.nanmax(np.abs(h["verify_lift_rel"])) < 1e-9
+
+
+def test_a_vehicle_too_heavy_at_full_charge_never_flies_later():
+    """Invariant (b) on the test double."""
+    full = _mission(3.0, Q_Ah=0.3, max_time_s=8.0)
+    w = full.history["lift_N"][0] + 0.05       # just more than the full-charge best lift
+    res = _mission(w, Q_Ah=0.3)
+    assert not any(res.history["flying"]) and res.endurance_s == 0.0

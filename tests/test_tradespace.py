@@ -2,13 +2,12 @@
 
 Parameters are the synthetic lab's known servo, geartrain and battery values (the fits recover
 them); wings, body and solver options come from config/vehicle.yaml, the mission settings from
-config/mission.yaml with a reduced trim lattice so that the direct path runs in seconds.
+config/mission.yaml with the reduced trim box and surrogate grid (tests/conftest.py).
 """
 
 from __future__ import annotations
 
 import copy
-import dataclasses
 
 import numpy as np
 import pandas as pd
@@ -16,8 +15,11 @@ import pytest
 import yaml
 
 from conftest import REPO
+from dense_search import dense_search
 from fwav_ident.models.battery_mass import battery_mass
 from fwav_ident.simulation import published, tradespace
+from fwav_ident.simulation.mission import run_mission
+from fwav_ident.simulation.trim import trim
 
 
 def load_yaml(name):
@@ -29,11 +31,6 @@ def ctx(vehicle_ctx):
     return vehicle_ctx
 
 
-@pytest.fixture(scope="module")
-def tables(ctx):
-    return {w: tradespace.new_table(ctx, ctx.wing(w)) for w in ("B", "C", "D")}
-
-
 def test_configs_validate_against_schema():
     from fwav_ident.pipeline.config import _errors, load_schema
 
@@ -42,52 +39,116 @@ def test_configs_validate_against_schema():
     bad = copy.deepcopy(cfg)
     bad["mission"]["tradespace"]["objective"] = ["max_lift"]
     assert any("objective" in e for e in _errors(bad, load_schema("config_mission.json"), "m"))
+    bad = copy.deepcopy(cfg)
+    bad["mission"]["trim"]["airspeed_m_s"] = {"lo": 3.0, "hi": 12.0, "coarse": 5}
+    assert any("coarse" in e for e in _errors(bad, load_schema("config_mission.json"), "m"))
 
 
-@pytest.mark.parametrize("case", [("B", 600, "max_lift", 1.0), ("C", 900, "endurance", 1.0),
-                                  pytest.param(("D", 1400, "max_lift", 0.25),
-                                               marks=pytest.mark.slow)])
-def test_fast_path_matches_direct_first_60_s(ctx, tables, case):
-    """Fast (bandwidth table) vs direct (cycle in every step and trim), FD structure, first 60 s:
-    lift, pack current and SOC agree within 2 % at every step. The third case starts at 25 %
-    charge, where the servos saturate and the table interpolates between voltage nodes."""
-    wing, q, objective, soc0 = case
-    c = dataclasses.replace(ctx, mission={**ctx.mission, "initial_soc": soc0})
-    assert c.cycle_options()["structure"] == "fd"
-    direct = tradespace.run_case(c, wing, q, objective, max_time_s=60.0)
-    fast = tradespace.run_case(c, wing, q, objective, evaluator=tables[wing], max_time_s=60.0)
-    n = len(direct["history"]["t_s"])
-    assert n == len(fast["history"]["t_s"]) >= 30
-    for name in ("lift_N", "mean_current_A", "soc"):
-        d, f = (np.asarray(r["history"][name], dtype=float) for r in (direct, fast))
-        assert np.max(np.abs(f - d) / np.abs(d)) < 0.02, name
-    assert direct["cycle_solves"] > 5 * fast["cycle_solves"]
-    if soc0 < 1.0:
-        v = np.asarray(fast["history"]["voltage_V"])
-        assert any(v.max() < p.v_sat for p in tables[wing]._points.values()), \
-            "no trim point saturated: the low-charge case would not test the saturated nodes"
+@pytest.fixture(scope="module")
+def table_c(ctx):
+    table = tradespace.new_table(ctx, ctx.wing("C"))
+    table.fill(tradespace.nodes(ctx.grid), tradespace.voltage_range(ctx)[0] - ctx.voltage_step_V)
+    return table
 
 
-def test_reduced_tradespace_respects_strouhal_bounds(ctx, tables):
-    records = [tradespace.run_case(ctx, w, q, obj, evaluator=tables[w])
-               for w in ("B", "C") for q in (600, 1400) for obj in ("max_lift", "endurance")]
+@pytest.fixture(scope="module")
+def surrogate_c(ctx, table_c):
+    return tradespace.surrogate(ctx, table_c)
+
+
+@pytest.fixture(scope="module")
+def records(ctx, surrogate_c):
+    return [tradespace.run_case(ctx, "C", q, obj, evaluator=surrogate_c, max_time_s=120.0)
+            for q in (600, 1400) for obj in ("max_lift", "endurance")]
+
+
+def test_reduced_tradespace_respects_strouhal_bounds_and_steady_flight(records):
     flew = 0
     for r in records:
         h = r["history"]
         fly = np.asarray(h["flying"], dtype=bool)
         st = np.asarray(h["strouhal"], dtype=float)[fly]
+        net = np.abs(np.asarray(h["thrust_N"]) - np.asarray(h["drag_N"]))[fly]
         flew += fly.sum()
-        assert np.all((st >= 0.3) & (st <= 0.4)), (r["wing"], r["capacity_mAh"], r["objective"])
-        assert np.isfinite(r["discharge_time_s"]) and 0 <= r["endurance_s"] <= r["discharge_time_s"]
-        if fly.any():
-            assert 0.3 <= r["strouhal_min"] <= r["strouhal_max"] <= 0.4
+        assert np.all((st >= 0.3 - 1e-6) & (st <= 0.4 + 1e-6)), (r["capacity_mAh"], r["objective"])
+        assert np.all(net <= 1e-3)
+        assert 0 <= r["endurance_s"] <= r["discharge_time_s"] or not np.isfinite(
+            r["discharge_time_s"])
+        assert r["n_verified"] >= 1
     assert flew > 0, "no case flew at all: the Strouhal check would be vacuous"
     df = tradespace.collect(records)
     assert list(df.columns) == list(tradespace.TRADESPACE_COLUMNS)
-    assert len(df) == 8 and set(df["objective"]) == {"max_lift", "endurance"}
+    assert len(df) == 4 and set(df["objective"]) == {"max_lift", "endurance"}
     t2 = tradespace.table2(records)
-    assert set(t2["wing"]) == {"B", "C"}
-    assert np.all((t2["strouhal"] >= 0.3) & (t2["strouhal"] <= 0.4) | t2["max_net_lift_N"].lt(0))
+    assert set(t2["wing"]) == {"C"}
+
+
+def test_invariant_best_lift_never_increases_as_the_voltage_falls(ctx, surrogate_c):
+    """Invariant (a) on the reduced box: the best lift of a fixed box at falling voltage."""
+    c = ctx.constraints("max_lift", ctx.weight_N("C", 850))
+    lifts = [trim(surrogate_c, ctx.bounds, c, v, K2=ctx.K2).averages.lift_N
+             for v in np.arange(8.35, 6.0, -0.15)]
+    worst = max(b / a - 1 for a, b in zip(lifts, lifts[1:], strict=False))
+    assert worst <= 0.005, lifts
+
+
+def test_invariant_too_heavy_at_full_charge_never_flies_later(ctx, surrogate_c, records):
+    """Invariant (b): over the reduced cases, and for a weight just above the full-charge best."""
+    for r in records:
+        fly = np.asarray(r["history"]["flying"], dtype=bool)
+        if not fly[0]:
+            assert not fly.any(), (r["capacity_mAh"], r["objective"])
+    pack = ctx.pack(600)
+    best = trim(surrogate_c, ctx.bounds, ctx.constraints("max_lift", 0.0),
+                pack.voltage(1.0, 0.0, 0.0), K2=ctx.K2).averages.lift_N
+    res = run_mission(surrogate_c, pack, ctx.bounds, ctx.constraints("max_lift", best + 0.01),
+                      ctx.settings(max_time_s=120.0))
+    assert not any(res.history["flying"])
+
+
+def test_invariant_no_lift_jump_without_a_change_of_active_constraints(records):
+    """Invariant (c): a step-to-step change of the trimmed lift above 1 % only where the active
+    constraints (or the trim status) change."""
+    n_change = 0
+    for r in records:
+        h = r["history"]
+        lift = np.asarray(h["lift_N"], dtype=float)
+        jump = np.abs(np.diff(lift)) / np.abs(lift[:-1])
+        key = [f"{s}|{a}" for s, a in zip(h["status"], h["active"], strict=True)]
+        for k in np.flatnonzero(jump > 0.01):
+            assert key[k] != key[k + 1], (r["capacity_mAh"], r["objective"], h["t_s"][k], key[k])
+            n_change += 1
+    assert len(records) == 4
+
+
+@pytest.mark.parametrize("objective", ["max_lift", "endurance"])
+def test_invariant_continuous_trim_no_worse_than_a_dense_search(ctx, surrogate_c, objective):
+    """Invariant (d) on the surrogate (what the fast path's trim uses): 20 points per variable in
+    (body angle, f, A), the airspeed solved for T = D at each, at 5 states (voltage, weight)."""
+    states = [(8.3, 3.0), (7.8, 3.2), (7.3, 3.1), (6.9, 3.0), (6.6, 2.9)]
+    for v, w in states:
+        c = ctx.constraints(objective, w)
+        r = trim(surrogate_c, ctx.bounds, c, v, K2=ctx.K2)
+        best = dense_search(surrogate_c, ctx.bounds, c, v)
+        if objective == "max_lift":
+            assert r.averages.lift_N - w >= best - 0.005, (v, w, r.averages.lift_N - w, best)
+        elif np.isfinite(best):
+            assert r.flying and r.averages.mean_power_W <= best * 1.005, (v, w)
+
+
+@pytest.mark.slow
+def test_fast_trim_matches_direct_trim(ctx, surrogate_c):
+    """The trim on the surrogate against the same trim on direct solves, full charge and a
+    saturated voltage: objective within 1 % (max_lift: lift; endurance: power)."""
+    direct = tradespace.direct_points(ctx, "C")
+    W = ctx.weight_N("C", 850)
+    for v in (8.3, 6.9):
+        for obj, name in (("max_lift", "lift_N"), ("endurance", "mean_power_W")):
+            c = ctx.constraints(obj, W)
+            f = trim(surrogate_c, ctx.bounds, c, v, K2=ctx.K2)
+            d = trim(direct, ctx.bounds, c, v, K2=ctx.K2)
+            assert f.flying == d.flying
+            assert getattr(f.averages, name) == pytest.approx(getattr(d.averages, name), rel=0.01)
 
 
 def test_weight_uses_battery_mass_law(ctx):

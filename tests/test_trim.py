@@ -1,126 +1,98 @@
-"""Trim on a lattice: admissibility, objectives, determinism (unit tests on a cycle test double)."""
+"""Continuous trim: constraints, objectives, statuses, determinism and the dense-search invariant
+(unit tests on the vectorised cycle test double of tests/vehicle_test_double.py)."""
 
 from __future__ import annotations
 
-import itertools
+import functools
 
+import numpy as np
 import pytest
 
-from fwav_ident.simulation.cyclecache import DirectEvaluator
+from dense_search import dense_search
 from fwav_ident.simulation.trim import (
+    VARIABLES,
+    TrimBounds,
     TrimConstraints,
-    TrimSpace,
-    TrimVariable,
-    admissible,
-    score,
     trim,
 )
-from vehicle_test_double import fake_solver
+from vehicle_test_double import fake_points
 
-SPACE_CFG = {
-    "airspeed_m_s": {"lo": 3.0, "hi": 8.0, "coarse": 6, "refine": 2},
-    "body_angle_rad": {"lo": 0.2, "hi": 0.5, "coarse": 3, "refine": 2},
-    "tail_angle_rad": {"value": 0.1},
-    "flap_frequency_Hz": {"lo": 3.0, "hi": 5.0, "coarse": 3, "refine": 1},
-    "amplitude_rad": {"lo": 0.25, "hi": 0.45, "coarse": 3, "refine": 1},
-    "mean_angle_rad": {"value": 0.0},
-}
+BOUNDS = TrimBounds((2.0, 0.1, 2.0, 0.15), (12.0, 0.9, 8.0, 0.45),
+                    {"tail_angle_rad": 0.1, "mean_angle_rad": 0.0})
+W = 3.0
 
 
-@pytest.fixture
-def space():
-    return TrimSpace.from_config(SPACE_CFG)
+def test_bounds_checked_and_read_from_config():
+    with pytest.raises(ValueError, match="lo < hi"):
+        TrimBounds((2.0, 0.1, 2.0, 0.3), (12.0, 0.1, 8.0, 0.45))
+    with pytest.raises(ValueError, match="objective"):
+        TrimConstraints("min_noise", 3.0)
+    cfg = {n: {"lo": a, "hi": b} for n, a, b in zip(VARIABLES, BOUNDS.lo, BOUNDS.hi, strict=True)}
+    cfg.update(tail_angle_rad={"value": 0.1}, mean_angle_rad={"value": 0.0},
+               search={"airspeed_scan": 9})
+    b = TrimBounds.from_config(cfg)
+    assert b.lo == BOUNDS.lo and b.fixed["tail_angle_rad"] == 0.1 and b.airspeed_scan == 9
+    assert b.coarse().shape == (3 * 4 * 3, 9, 4)
 
 
-@pytest.fixture
-def evaluator():
-    return DirectEvaluator(fake_solver(K2=1.3))
+@pytest.mark.parametrize("V", [8.0, 7.2, 6.6])
+def test_max_lift_is_steady_inside_the_band_and_beats_a_dense_search(V):
+    c = TrimConstraints("max_lift", W)
+    r = trim(fake_points, BOUNDS, c, V)
+    a = r.averages
+    assert r.status == "ok" and r.objective == "max_lift"
+    assert abs(a.thrust_N - a.drag_N) <= 1e-3
+    assert 0.3 - 1e-6 <= a.strouhal <= 0.4 + 1e-6
+    assert "steady_flight" in r.active
+    assert a.lift_N - W >= dense_search(fake_points, BOUNDS, c, V) - 0.005
 
 
-def all_keys(space):
-    return list(itertools.product(*[range(v.n_max + 1) for v in space.variables]))
+@pytest.mark.parametrize("V", [8.0, 7.6, 7.2, 6.9, 6.6])
+def test_endurance_holds_weight_in_steady_flight_at_no_more_power_than_a_dense_search(V):
+    c = TrimConstraints("endurance", W)
+    r = trim(fake_points, BOUNDS, c, V)
+    a = r.averages
+    assert r.flying and r.status == "ok" and r.objective == "endurance"
+    assert abs(a.lift_N - W) <= 1e-3 and abs(a.thrust_N - a.drag_N) <= 1e-3
+    assert {"steady_flight", "lift_equals_weight"} <= set(r.active)
+    assert a.mean_power_W <= dense_search(fake_points, BOUNDS, c, V) * 1.005
+    lift = trim(fake_points, BOUNDS, TrimConstraints("max_lift", W), V)
+    assert a.mean_power_W < lift.averages.mean_power_W
 
 
-def test_lattice_round_trip():
-    v = TrimVariable("airspeed_m_s", 3.0, 8.0, coarse=6, refine=2)
-    assert v.n_max == 20
-    assert v.value(0) == pytest.approx(3.0) and v.value(20) == pytest.approx(8.0)
-    assert v.value(4) == pytest.approx(4.0)
-    assert v.index(5.26) == 9 and v.index(100.0) == 20
-    with pytest.raises(ValueError, match="lo <= hi"):
-        TrimVariable("airspeed_m_s", 3.0, 1.0, coarse=2)
-    with pytest.raises(ValueError, match="expected one of"):
-        TrimVariable("speed", 1.0, 2.0)
+def test_no_steady_flight_when_thrust_never_reaches_drag():
+    drag = functools.partial(fake_points, extra_drag=50.0)
+    r = trim(drag, BOUNDS, TrimConstraints("max_lift", W), 8.0)
+    assert r.status == "no_steady_flight" and not r.flying
+    assert r.averages.thrust_N < r.averages.drag_N
 
 
-def test_max_lift_is_admissible_local_optimum_and_near_global(space, evaluator):
-    c = TrimConstraints("max_lift", weight_N=3.0)
-    res = trim(evaluator, space, c, voltage_V=8.0, method="compass")
-    assert res is not None and res.flying
-    assert 0.3 <= res.averages.strouhal <= 0.4
-    for k in space.neighbours(res.key, 1):
-        s = score(evaluator(k, space.point(k), 8.0), c, "max_lift")
-        assert s is None or s <= res.averages.lift_N - 3.0 + 1e-12
-    best = max(s for k in all_keys(space)
-               if (s := score(evaluator(k, space.point(k), 8.0), c, "max_lift")) is not None)
-    assert res.averages.lift_N - 3.0 >= best - 0.02 * abs(best + 3.0)
+def test_too_heavy_does_not_fly_and_endurance_falls_back_to_best_effort():
+    r = trim(fake_points, BOUNDS, TrimConstraints("endurance", 50.0), 8.0)
+    assert not r.flying and r.objective == "max_lift" and r.status == "below_weight"
+    best = trim(fake_points, BOUNDS, TrimConstraints("max_lift", 50.0), 8.0)
+    assert r.averages.lift_N == pytest.approx(best.averages.lift_N)
 
 
-def test_endurance_holds_weight_at_min_power(space, evaluator):
-    W = 3.0
-    c = TrimConstraints("endurance", weight_N=W)
-    res = trim(evaluator, space, c, voltage_V=8.0, method="compass")
-    assert res.flying and res.objective == "endurance"
-    a = res.averages
-    assert a.lift_N >= W and a.thrust_N >= a.drag_N and 0.3 <= a.strouhal <= 0.4
-    powers = [a2.mean_power_W for k in all_keys(space)
-              if score(a2 := evaluator(k, space.point(k), 8.0), c, "endurance") is not None]
-    assert a.mean_power_W <= min(powers) * 1.05
-    lift_trim = trim(evaluator, space, TrimConstraints("max_lift", weight_N=W), voltage_V=8.0,
-                     method="compass")
-    assert a.mean_power_W < lift_trim.averages.mean_power_W
+def test_strouhal_target_and_infeasible_band():
+    r = trim(fake_points, BOUNDS, TrimConstraints("max_lift", W, 0.35, 0.35), 8.0)
+    assert r.averages.strouhal == pytest.approx(0.35, abs=1e-4)
+    # the test double's steady flight has St <= 0.42 inside these bounds
+    r = trim(fake_points, BOUNDS, TrimConstraints("max_lift", W, 0.6, 0.7), 8.0)
+    assert r.status == "strouhal_infeasible" and not r.flying
 
 
-def test_strouhal_outside_bounds_rejected(space, evaluator):
-    c = TrimConstraints("max_lift", weight_N=3.0, strouhal_min=0.30, strouhal_max=0.32)
-    res = trim(evaluator, space, c, voltage_V=8.0, method="compass")
-    assert 0.30 <= res.averages.strouhal <= 0.32
-    a = evaluator(None, {**space.point(res.key), "airspeed_m_s": 3.0}, 8.0)
-    assert a.strouhal > 0.4 and not admissible(a, TrimConstraints("max_lift", 3.0))
+def test_deterministic_and_history_independent():
+    c = TrimConstraints("max_lift", W)
+    r1 = trim(fake_points, BOUNDS, c, 7.3)
+    trim(fake_points, BOUNDS, c, 6.5)
+    r2 = trim(fake_points, BOUNDS, c, 7.3)
+    assert r1.point == r2.point and r1.averages == r2.averages and r1.active == r2.active
 
 
-def test_deterministic_and_warm_start_consistent(space):
-    c = TrimConstraints("max_lift", weight_N=3.0)
-    r1 = trim(DirectEvaluator(fake_solver(1.3)), space, c, voltage_V=7.6, method="compass")
-    r2 = trim(DirectEvaluator(fake_solver(1.3)), space, c, voltage_V=7.6, method="compass")
-    assert r1.key == r2.key and r1.averages == r2.averages
-    warm = trim(DirectEvaluator(fake_solver(1.3)), space, c, voltage_V=7.6, start=r1.key,
-                method="compass")
-    assert warm.key == r1.key and warm.n_evals < r1.n_evals
-
-
-def test_exhaustive_finds_the_lattice_optimum(evaluator):
-    small = TrimSpace.from_config({**SPACE_CFG,
-                                   "airspeed_m_s": {"lo": 3.0, "hi": 8.0, "coarse": 11, "refine": 0},
-                                   "body_angle_rad": {"lo": 0.2, "hi": 0.5, "coarse": 3, "refine": 0},
-                                   "flap_frequency_Hz": {"lo": 3.0, "hi": 5.0, "coarse": 5, "refine": 0},
-                                   "amplitude_rad": {"lo": 0.25, "hi": 0.45, "coarse": 3, "refine": 0}})
-    c = TrimConstraints("max_lift", weight_N=3.0)
-    res = trim(evaluator, small, c, voltage_V=7.8)
-    scores = [s for k in small.all_keys()
-              if (s := score(evaluator(k, small.point(k), 7.8), c, "max_lift")) is not None]
-    assert res.n_evals == small.size == 495
-    assert res.averages.lift_N - 3.0 == pytest.approx(max(scores), abs=1e-12)
-    with pytest.raises(ValueError, match="search method"):
-        trim(evaluator, small, c, voltage_V=7.8, method="simplex")
-
-
-def test_endurance_falls_back_to_best_effort_when_too_heavy(space, evaluator):
-    c = TrimConstraints("endurance", weight_N=50.0)
-    res = trim(evaluator, space, c, voltage_V=8.0, method="compass")
-    assert res is not None and not res.flying and res.objective == "max_lift"
-
-
-def test_no_admissible_candidate_returns_none(space, evaluator):
-    c = TrimConstraints("max_lift", weight_N=3.0, strouhal_min=5.0, strouhal_max=6.0)
-    assert trim(evaluator, space, c, voltage_V=8.0, method="compass") is None
+def test_best_lift_never_increases_as_the_voltage_falls():
+    """Invariant (a) on the test double: a fixed box, the pack voltage falling."""
+    c = TrimConstraints("max_lift", W)
+    lifts = [trim(fake_points, BOUNDS, c, v).averages.lift_N for v in np.linspace(8.4, 6.0, 13)]
+    assert all(b <= a * 1.005 for a, b in zip(lifts, lifts[1:], strict=False)), lifts
+    assert lifts[-1] < lifts[0]

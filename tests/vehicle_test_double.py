@@ -52,3 +52,27 @@ def fake_solver(K2, ripple=0.8, calls=None):
         return averages_from_result(fake_solve_cycle(voltage_V=voltage_V, ripple=ripple, **point), K2)
 
     return solve
+
+
+def fake_points(X, voltage_V, tail_angle_rad=0.1, ripple=0.8, K2=1.3, extra_drag=0.0):
+    """Vectorised points evaluator of the continuous trim on the same closed forms as
+    :func:`fake_solve_cycle` (columns of ``X``: airspeed, body angle, frequency, amplitude)."""
+    from fwav_ident.simulation.cyclecache import NUMERIC_FIELDS
+
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    U, th, f, amp = X.T
+    omega_max = 2.2 * (voltage_V - 4.0)
+    phi = np.minimum(amp, omega_max / (2 * np.pi * f)) if omega_max > 0 else np.zeros_like(amp)
+    A = 2 * SEMISPAN_M * np.sin(phi)
+    i_mean = 0.6 + 0.9 * (f * phi) ** 2
+    out = {"lift_N": 0.12 * U**2 * th * 3.0 + 1.1 * (f * phi) ** 2 * 0.55,
+           "thrust_N": 0.35 * (f * A) ** 2,
+           "drag_N": 0.012 * U**2 * (1 + 4 * th**2) + 0.002 * U**2 * abs(tail_angle_rad)
+           + extra_drag,
+           "mean_current_A": i_mean, "mean_current_sq_A2": i_mean**2 * (1 + ripple**2 / 2),
+           "rate_moment": i_mean**K2, "mean_power_W": i_mean * voltage_V, "strouhal": f * A / U,
+           "achieved_amplitude_rad": phi, "torque_peak_Nm": 0.05 * (f * phi) ** 2}
+    assert set(out) == set(NUMERIC_FIELDS)
+    out["ok"] = phi > 0.05
+    out["margin"] = np.where(out["ok"], phi / amp - 0.5, -1.0)
+    return out

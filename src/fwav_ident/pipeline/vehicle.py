@@ -106,7 +106,8 @@ def case(wing: str, capacity_mAh: int, objective: str, table_path, servo_path, g
     """Run one trade-space case and write its record (summary, initial trim, history)."""
     ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     path = ctx.mission.get("path", "fast")
-    evaluator = load_table(table_path, ctx, wing) if path == "fast" else None
+    evaluator = (tradespace.surrogate(ctx, load_table(table_path, ctx, wing)) if path == "fast"
+                 else None)
     rec = tradespace.run_case(ctx, wing, int(capacity_mAh), objective, evaluator=evaluator)
     rec["path"] = path
     log.info("case %s %s mAh %s: max net lift %.3f N, discharge %.1f s, endurance %.1f s (%s)",
@@ -143,14 +144,14 @@ def bench(servo_path, geartrain_path, battery_path, config, out_path, wing_paths
 
 def strouhal_sweep(table_path, servo_path, geartrain_path, battery_path, config, out_csv,
                    wing_paths=()) -> None:
-    """Fig. 13 data: maximum lift within narrow Strouhal bands, full charge."""
+    """Fig. 13 data: maximum lift trimmed at each Strouhal target, full charge."""
     ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     s = ctx.mission.get("strouhal_sweep", {})
     wing = s.get("wing", "C")
-    df = tradespace.strouhal_sweep(ctx, load_table(table_path, ctx, wing), wing,
-                                   s.get("capacity_mAh", 850),
-                                   s.get("targets", np.round(np.arange(0.30, 0.401, 0.01), 2)),
-                                   float(s.get("half_width", 0.005)))
+    t = s.get("targets", {})
+    targets = np.linspace(float(t.get("lo", 0.30)), float(t.get("hi", 0.40)), int(t.get("n", 41)))
+    df = tradespace.strouhal_sweep(ctx, tradespace.surrogate(ctx, load_table(table_path, ctx, wing)),
+                                   wing, s.get("capacity_mAh", 850), targets)
     _write_csv(out_csv, df)
 
 
@@ -160,7 +161,8 @@ def bending(table_path, servo_path, geartrain_path, battery_path, config, out_pa
     ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     b = ctx.mission.get("bending", {})
     wing = b.get("wing", "C")
-    runs = tradespace.bending_cases(ctx, load_table(table_path, ctx, wing), wing,
+    runs = tradespace.bending_cases(ctx, tradespace.surrogate(ctx, load_table(table_path, ctx, wing)),
+                                    wing,
                                     b.get("capacity_mAh", 850), float(b.get("strouhal", 0.32)),
                                     b.get("stiffness_factors", [1.0, 0.1]))
     _write_json(out_path, {"runs": runs})

@@ -56,10 +56,11 @@ def net_lift_figures(records: list[Mapping[str, Any]]) -> dict[str, plt.Figure]:
 
 
 def lift_vs_strouhal(sweep: pd.DataFrame) -> plt.Figure:
-    """Maximum lift per Strouhal band at full charge with the vehicle weight (Fig. 13)."""
+    """Maximum lift trimmed at each Strouhal target at full charge, with the weight (Fig. 13)."""
     fig, ax = plt.subplots(figsize=(5.5, 4))
     ok = sweep.dropna(subset=["lift_N"])
-    ax.plot(ok["strouhal"], ok["lift_N"], "o-", color=wing_colour("C"), label="max lift, wing C")
+    ax.plot(ok["strouhal"], ok["lift_N"], "-", marker=".", color=wing_colour("C"),
+            label="max lift, wing C (trim at each target)")
     if len(sweep):
         ax.axhline(float(sweep["weight_N"].iloc[0]), color="k", ls="--", lw=1, label="weight")
     ax.axhline(3.39, color="grey", ls=":", lw=1, label="[Roberts2019] experiment 3.39 N")

@@ -95,25 +95,17 @@ class BandwidthTable:
         Node spacing ``dV`` below ``V_sat``. [V]
     min_step_V : float, optional
         Width to which a feasibility boundary is bisected (default ``dV/8``). [V]
-    admissible_floor : tuple (float, bool), optional
-        ``(St_min, require_thrust)`` of the trims the table serves. Below a saturated node whose
-        Strouhal number is under ``St_min`` (or whose thrust is short of the drag by more than
-        ``thrust_margin_N``, if thrust is required) no further node is solved: the achieved
-        amplitude, hence ``St``, and the thrust only fall as the voltage falls (the servo's
-        bandwidth shrinks), so every lower voltage is inadmissible too, and the table returns
-        that node there. ``None`` solves every node.
-    thrust_margin_N : float, optional
-        Margin of the thrust criterion, against the cycle solver's convergence noise. [N]
 
     Notes
     -----
-    The call signature is that of every evaluator (``table(key, point, voltage_V)``), plus
-    :meth:`batch` for the vectorised exhaustive trim. ``n_solves`` counts cycle solves.
+    The call signature is ``table(key, point, voltage_V)``, plus :meth:`batch` for every node of
+    a grid at one voltage (the surrogate's input). ``n_solves`` counts cycle solves. Every node is
+    solved down to the requested voltage: the surrogate interpolates between grid points, so a
+    node outside the admissible set still carries values its neighbours need.
     """
 
     def __init__(self, solve: ResultSolver, K2: float, servo: Mapping[str, float],
-                 reference_V: float, voltage_step_V: float, min_step_V: float | None = None,
-                 admissible_floor: tuple[float, bool] | None = None, thrust_margin_N: float = 0.005):
+                 reference_V: float, voltage_step_V: float, min_step_V: float | None = None):
         if not voltage_step_V > 0 or not reference_V > 0:
             raise ValueError(f"BandwidthTable: voltage_step_V ({voltage_step_V!r}) and reference_V "
                              f"({reference_V!r}) must be > 0 [V]")
@@ -123,9 +115,6 @@ class BandwidthTable:
         self.reference_V = float(reference_V)
         self.dV = float(voltage_step_V)
         self.min_step_V = float(min_step_V if min_step_V is not None else voltage_step_V / 8)
-        self.admissible_floor = (None if admissible_floor is None else
-                                 (float(admissible_floor[0]), bool(admissible_floor[1])))
-        self.thrust_margin_N = float(thrust_margin_N)
         self._points: dict[Hashable, _Point] = {}
         self._stacks: dict = {}
         self.n_solves = 0
@@ -162,19 +151,9 @@ class BandwidthTable:
         p.volts.insert(j, v)
         p.nodes.insert(j, a)
 
-    def _out(self, a: CycleAverages) -> bool:
-        """A feasible saturated cycle already outside the admissible set for good: below
-        ``St_min`` or short of thrust (both only fall further as the voltage falls)."""
-        if self.admissible_floor is None or not (a.feasible and a.converged):
-            return False
-        st_min, require_thrust = self.admissible_floor
-        return bool(a.strouhal < st_min
-                    or (require_thrust and a.thrust_N - a.drag_N < -self.thrust_margin_N))
-
     def _extend(self, p: _Point, point: Mapping[str, float], v: float) -> None:
-        """Solve grid nodes ``anchor - m*dV`` until one lies at or below ``v``, or until the
-        lowest node is out of the admissible set for good (:meth:`_out`)."""
-        while p.volts[0] > v and not self._out(p.nodes[0]):
+        """Solve grid nodes ``anchor - m*dV`` until one lies at or below ``v``."""
+        while p.volts[0] > v:
             p.n_grid += 1
             self._insert(p, point, p.anchor - p.n_grid * self.dV)
 
@@ -205,8 +184,6 @@ class BandwidthTable:
         if v >= p.anchor:
             return p.nodes[-1]
         self._extend(p, point, v)
-        if v < p.volts[0]:
-            return p.nodes[0]   # below a node that is out for good: inadmissible (see _out)
         j = self._bracket(p, point, v)
         v0, v1 = p.volts[j], p.volts[j + 1]
         w = (v - v0) / (v1 - v0)
@@ -226,12 +203,12 @@ class BandwidthTable:
             self._stacks[space] = s
         return s
 
-    def batch(self, space, voltage_V: float, constraints=None) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        """Averages of every lattice point of ``space`` at ``voltage_V`` (``space.keys`` order).
+    def batch(self, space, voltage_V: float) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """Averages of every node of ``space`` (a surrogate grid) at ``voltage_V``.
 
-        Returns ``({average name: array}, ok)`` with ``ok`` feasible and converged; the same
-        numbers as calling the table point by point, the exact region vectorised.
-        ``constraints`` is accepted for the evaluator interface and unused.
+        Returns ``({average name: array}, ok)`` in ``space.keys`` order, ``ok`` feasible and
+        converged; the same numbers as calling the table point by point, the exact region
+        vectorised.
         """
         pts, v_sat, base, pacc, ref = self._stack(space)
         v = float(voltage_V)
@@ -261,7 +238,7 @@ class BandwidthTable:
             p = self.entry(key, point)
             if floor_V >= p.anchor:
                 continue
-            self._extend(p, point, floor_V)   # stops early at a node that is out for good
+            self._extend(p, point, floor_V)
             j = 0
             while j < len(p.volts) - 1:
                 if self._mixed(p, j) and p.volts[j + 1] - p.volts[j] > self.min_step_V * (1 + 1e-9):
@@ -280,7 +257,7 @@ class BandwidthTable:
         return len(self._points)
 
     def to_arrays(self) -> dict[str, np.ndarray]:
-        """The table as arrays (integer lattice keys only), for ``numpy.savez``."""
+        """The table as arrays (integer grid keys only), for ``numpy.savez``."""
         keys = list(self._points)
         pts = [self._points[k] for k in keys]
         n = max((len(p.base) for p in pts if p.base is not None), default=1)
@@ -297,10 +274,7 @@ class BandwidthTable:
             "node_V": np.array([v for _, v, _ in nodes], dtype=float),
             "node_values": np.array([[getattr(a, c) for c in NUMERIC_FIELDS] for _, _, a in nodes], dtype=float),
             "node_flags": np.array([[a.feasible, a.converged] for _, _, a in nodes], dtype=bool),
-            "scalars": np.array([self.K2, self.reference_V, self.dV, self.min_step_V,
-                                 self.thrust_margin_N]),
-            "admissible_floor": np.array([] if self.admissible_floor is None
-                                         else [self.admissible_floor[0], float(self.admissible_floor[1])]),
+            "scalars": np.array([self.K2, self.reference_V, self.dV, self.min_step_V]),
             "servo": np.array([self.servo[k] for k in ("a0", "a1", "b0", "b1")]),
             "columns": np.array(NUMERIC_FIELDS),
         }
@@ -315,12 +289,9 @@ class BandwidthTable:
         def missing(point, voltage_V):
             raise KeyError(f"cycle table has no entry for {dict(point)} at {voltage_V:.3f} V")
 
-        K2, ref_V, dV, min_V, margin_T = (float(x) for x in arrays["scalars"])
+        K2, ref_V, dV, min_V = (float(x) for x in arrays["scalars"][:4])
         servo = dict(zip(("a0", "a1", "b0", "b1"), (float(x) for x in arrays["servo"]), strict=True))
-        floor = arrays["admissible_floor"]
-        table = cls(solve or missing, K2, servo, ref_V, dV, min_V,
-                    admissible_floor=(float(floor[0]), bool(floor[1])) if len(floor) else None,
-                    thrust_margin_N=margin_T)
+        table = cls(solve or missing, K2, servo, ref_V, dV, min_V)
 
         def averages(values, flags):
             return CycleAverages(K2=K2, feasible=bool(flags[0]), converged=bool(flags[1]),

@@ -158,6 +158,77 @@ def interpolate(a: CycleAverages, b: CycleAverages, w: float) -> CycleAverages:
 Solver = Callable[[Mapping[str, float], float], CycleAverages]
 
 
+def actuator_margin(achieved_rad, commanded_rad, torque_peak_Nm, stall_torque_Nm,
+                    min_ratio: float = 0.5):
+    """Smooth actuator-feasibility margin, ``>= 0`` where the cycle is actuator feasible. [-]
+
+    ``min(A_achieved/A_commanded - min_ratio, 1 - max|tau|/tau_s(V))``: the two limits of
+    :class:`~fwav_ident.models.cycle.CycleResult` ``feasible`` that vary smoothly with the trim
+    (the amplitude ratio and stall); vectorised.
+    """
+    amp = np.asarray(achieved_rad, dtype=float) / np.asarray(commanded_rad, dtype=float) - min_ratio
+    with np.errstate(divide="ignore", invalid="ignore"):
+        stall = 1.0 - np.asarray(torque_peak_Nm, dtype=float) / np.asarray(stall_torque_Nm, dtype=float)
+    return np.minimum(amp, np.where(np.isfinite(stall), stall, np.inf))
+
+
+class DirectPoints:
+    """Points evaluator of the continuous trim that solves the cycle for every row (direct path).
+
+    Parameters
+    ----------
+    solve : callable
+        ``solve(point, voltage_V) -> CycleResult`` (or a test double with its fields).
+    K2 : float
+        Rate exponent of the battery fit. [-]
+    fixed : dict
+        Cycle inputs held fixed by the trim (tail angle, mean angle). [rad]
+    min_ratio : float, optional
+        Smallest admissible achieved/commanded amplitude ratio (the cycle option
+        ``min_amplitude_ratio``). [-]
+
+    Notes
+    -----
+    Within one voltage a point is solved once (the trim asks again for its accepted point).
+    ``n_solves`` counts cycle solves. The columns of ``X`` are
+    :data:`fwav_ident.simulation.trim.VARIABLES`.
+    """
+
+    def __init__(self, solve, K2: float, fixed: Mapping[str, float], min_ratio: float = 0.5):
+        self._solve, self.K2, self.min_ratio = solve, float(K2), float(min_ratio)
+        self.fixed = {k: float(v) for k, v in fixed.items()}
+        self.n_solves = 0
+        self._voltage: float | None = None
+        self._memo: dict[tuple, tuple] = {}
+
+    def _one(self, x, v: float) -> tuple:
+        key = tuple(float(t) for t in x)
+        hit = self._memo.get(key)
+        if hit is None:
+            self.n_solves += 1
+            r = self._solve({"airspeed_m_s": key[0], "body_angle_rad": key[1],
+                             "flap_frequency_Hz": key[2], "amplitude_rad": key[3], **self.fixed}, v)
+            a = averages_from_result(r, self.K2)
+            ts = getattr(r, "info", {}).get("stall_torque_Nm", np.inf)
+            m = float(actuator_margin(a.achieved_amplitude_rad, key[3], a.torque_peak_Nm, ts,
+                                      self.min_ratio))
+            ok = a.feasible and a.converged and np.isfinite(a.lift_N)
+            hit = self._memo[key] = (tuple(getattr(a, c) for c in NUMERIC_FIELDS), ok,
+                                     m if ok else min(m, -1e-3))
+        return hit
+
+    def __call__(self, X, voltage_V: float) -> dict[str, np.ndarray]:
+        v = float(voltage_V)
+        if v != self._voltage:
+            self._voltage, self._memo = v, {}
+        rows = [self._one(x, v) for x in np.atleast_2d(np.asarray(X, dtype=float))]
+        vals = np.array([r[0] for r in rows], dtype=float).reshape(-1, len(NUMERIC_FIELDS))
+        out = {c: vals[:, n] for n, c in enumerate(NUMERIC_FIELDS)}
+        out["ok"] = np.array([r[1] for r in rows], dtype=bool)
+        out["margin"] = np.array([r[2] for r in rows], dtype=float)
+        return out
+
+
 class DirectEvaluator:
     """Solve the flapping cycle at the exact voltage on every call (the paper's direct path).
 

@@ -6,9 +6,10 @@ Each mission step of length ``dt``:
    step's cycle-mean current; at the first step one extra pass replaces the open-circuit guess);
 2. if ``V_n`` is below the cutoff (``n_s * 3.0 V``) the battery is discharged: the *time to
    discharge* is interpolated linearly in voltage between the last two steps and the mission ends;
-3. the trim (:mod:`fwav_ident.simulation.trim`) at ``V_n``, warm-started from the previous trim;
-   the first step at which no trim holds the weight ends the *flight endurance* (the vehicle keeps
-   flapping at its best-effort trim so that the time to discharge is still found);
+3. the continuous trim (:mod:`fwav_ident.simulation.trim`) at ``V_n``, solved afresh at every
+   step (history independent); a step at which no trim holds the weight in steady flight does not
+   count as flight (the vehicle keeps flapping at its best-effort trim so that the time to
+   discharge is still found); the trim's status and active constraints go into the history;
 4. SOC and polarisation advance with ``<i>`` and ``<g(i)>`` of the trimmed cycle
    (:func:`fwav_ident.models.battery.step`).
 
@@ -16,9 +17,12 @@ In bench mode (docs/model-forms.md section 5) there is no forward speed, no trim
 servos flap at the commanded frequency and amplitude and only the voltage cutoff ends the run.
 
 Whether the cycle averages come from a direct solve at every call
-(:class:`~fwav_ident.simulation.cyclecache.DirectEvaluator`) or from the fast path's table
-(:class:`~fwav_ident.simulation.bandtable.BandwidthTable`) is decided by the evaluator handed in;
-the marching is the same for both paths.
+(:class:`~fwav_ident.simulation.cyclecache.DirectPoints`) or from the fast path's surrogate
+(:class:`~fwav_ident.simulation.surrogate.Surrogate`) is decided by the evaluator handed in; the
+marching is the same for both paths. On the fast path an optional ``verify`` solver re-solves the
+trimmed point directly at every accepted trim change (the active constraints change, or the point
+moves by more than ``verify_move`` of the box since the last verification) and the history records
+the relative differences in lift and current.
 
 References
 ----------
@@ -39,13 +43,14 @@ import numpy as np
 
 from fwav_ident.models import battery
 from fwav_ident.simulation.cyclecache import CycleAverages
-from fwav_ident.simulation.trim import Evaluator, TrimConstraints, TrimSpace, trim
+from fwav_ident.simulation.trim import VARIABLES, TrimBounds, TrimConstraints, trim
 
 #: Per-step quantities stored in a mission history.
 HISTORY_FIELDS = ("t_s", "soc", "v_p_V", "voltage_V", "mean_current_A", "rate_term_mean_V",
                   "lift_N", "thrust_N", "drag_N", "net_lift_N", "mean_power_W", "strouhal",
                   "achieved_amplitude_rad", "airspeed_m_s", "body_angle_rad", "tail_angle_rad",
-                  "flap_frequency_Hz", "amplitude_rad", "flying")
+                  "flap_frequency_Hz", "amplitude_rad", "flying", "status", "active",
+                  "verified", "verify_lift_rel", "verify_current_rel")
 
 
 @dataclass(frozen=True)
@@ -108,25 +113,15 @@ class MissionSettings:
         Safety stop. [s]
     bench : bool
         Stationary flapping at a fixed commanded point (no trim, no Strouhal bound).
-    warm_step : int
-        Initial compass step of the warm-started trim, in lattice units.
-    n_starts : int
-        Coarse-grid points a cold-started trim searches from.
-    warm_start : bool
-        Start each trim from the previous step's (cheaper, but the trim then depends on the path
-        and two evaluators may settle in different local optima). Default: every step is trimmed
-        from the coarse grid, so the trim is a function of the voltage alone.
-    search : str
-        Trim search method, ``exhaustive`` or ``compass`` (:func:`~fwav_ident.simulation.trim.trim`).
+    verify_move : float
+        Scaled move of the trimmed point (fraction of each variable's range) beyond which the
+        fast path's ``verify`` solver re-solves it. [-]
     """
 
     dt_s: float = 1.0
     max_time_s: float = 7200.0
     bench: bool = False
-    warm_step: int = 1
-    n_starts: int = 3
-    warm_start: bool = False
-    search: str = "exhaustive"
+    verify_move: float = 0.05
 
 
 @dataclass
@@ -166,7 +161,7 @@ class MissionResult:
 
 
 def _record(h: dict[str, list], t, soc, v_p, V, a: CycleAverages | None, g_mean, point, weight_N,
-            flying):
+            flying, status="", active=(), check=None):
     nan = float("nan")
     vals = {"t_s": t, "soc": soc, "v_p_V": v_p, "voltage_V": V,
             "mean_current_A": a.mean_current_A if a else nan, "rate_term_mean_V": g_mean,
@@ -178,69 +173,85 @@ def _record(h: dict[str, list], t, soc, v_p, V, a: CycleAverages | None, g_mean,
     for name in ("airspeed_m_s", "body_angle_rad", "tail_angle_rad", "flap_frequency_Hz",
                  "amplitude_rad"):
         vals[name] = point.get(name, nan) if point else nan
+    vals.update(status=status, active="+".join(active), verified=check is not None,
+                verify_lift_rel=check[0] if check else nan,
+                verify_current_rel=check[1] if check else nan)
     for k in HISTORY_FIELDS:
-        h[k].append(float(vals[k]) if k != "flying" else vals[k])
+        h[k].append(vals[k] if k in ("flying", "status", "active", "verified") else float(vals[k]))
 
 
-def run_mission(evaluate: Evaluator, pack: BatterySpec, space: TrimSpace,
+def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
                 constraints: TrimConstraints, settings: MissionSettings,
-                bench_point: Mapping[str, float] | None = None) -> MissionResult:
+                bench_point: Mapping[str, float] | None = None, verify=None) -> MissionResult:
     """March one mission from full charge to the voltage cutoff.
 
     Parameters
     ----------
     evaluate : callable
-        ``evaluate(key, point, voltage_V) -> CycleAverages`` (direct path or fast-path table).
+        Trim mode: a points evaluator ``evaluate(X, voltage_V) -> dict`` (direct path or
+        surrogate, :mod:`fwav_ident.simulation.trim`). Bench mode: ``evaluate(key, point,
+        voltage_V) -> CycleAverages`` (a bandwidth table or a direct evaluator).
     pack : BatterySpec
         The battery of the case.
-    space : TrimSpace
-        Trim lattice (ignored in bench mode).
+    bounds : TrimBounds or None
+        Box of the continuous trim (ignored in bench mode).
     constraints : TrimConstraints
-        Objective, weight, Strouhal bounds (weight and bounds ignored in bench mode).
+        Objective, weight, Strouhal bounds (ignored in bench mode).
     settings : MissionSettings
         Step, time limit, bench flag.
     bench_point : dict, optional
         Cycle inputs (without voltage) of the bench mode; required when ``settings.bench``.
+    verify : callable, optional
+        ``verify(point, voltage_V) -> CycleAverages``, a direct solve of the trimmed point at each
+        accepted trim change (fast path).
 
     Returns
     -------
     MissionResult
         ``discharge_time_s`` is the voltage-cutoff time (``nan`` if ``max_time_s`` came first);
-        ``endurance_s`` the time during which a trim held the weight (the discharge time if the
-        vehicle flew to the cutoff, 0 if it never flew; ``nan`` in bench mode), see
-        :func:`flying_time`; ``first_grounded_s`` the first step without such a trim.
+        ``endurance_s`` the time during which a trim held the weight in steady flight (the
+        discharge time if the vehicle flew to the cutoff, 0 if it never flew; ``nan`` in bench
+        mode), see :func:`flying_time`; ``first_grounded_s`` the first step without such a trim.
     """
     if settings.bench and bench_point is None:
         raise ValueError("run_mission: bench mode needs bench_point (frequency, amplitude, ...)")
+    if not settings.bench and bounds is None:
+        raise ValueError("run_mission: trim mode needs the trim bounds")
     wall0 = time.perf_counter()
     h: dict[str, list] = {k: [] for k in HISTORY_FIELDS}
     soc, v_p, i_prev = pack.soc0, 0.0, 0.0
     t, dt = 0.0, settings.dt_s
-    prev_key, prev_point = None, None
     endurance = None
     discharge = float("nan")
     reason = "max_time"
     n_eval, n_steps = 0, 0
     V_last = None
     initial = None
+    last_verified: tuple[np.ndarray, tuple] | None = None
     bench_key = ("bench",) + tuple(sorted((bench_point or {}).items()))
 
     def solve_step(V):
         nonlocal n_eval
         if settings.bench:
             n_eval += 1
-            return evaluate(bench_key, bench_point, V), dict(bench_point), None, True
-        res = trim(evaluate, space, constraints, V,
-                   start=prev_key if settings.warm_start else None, warm_step=settings.warm_step,
-                   n_starts=settings.n_starts, method=settings.search)
-        if res is None:
-            # no admissible trim at all: keep flapping at the previous commanded point
-            if prev_point is None:
-                return None, None, None, False
-            n_eval += 1
-            return evaluate(prev_key, prev_point, V), prev_point, prev_key, False
+            return evaluate(bench_key, bench_point, V), dict(bench_point), True, "bench", ()
+        res = trim(evaluate, bounds, constraints, V, K2=pack.K2)
         n_eval += res.n_evals
-        return res.averages, res.point, res.key, res.flying
+        return res.averages, res.point, res.flying, res.status, res.active
+
+    def check(point, a, active, V):
+        """Direct solve of an accepted trim change: relative lift and current differences."""
+        nonlocal last_verified
+        if verify is None or settings.bench:
+            return None
+        z = bounds.scale([point[n] for n in VARIABLES])
+        if (last_verified is not None and last_verified[1] == active
+                and np.max(np.abs(z - last_verified[0])) <= settings.verify_move):
+            return None
+        last_verified = (z, active)
+        d = verify(point, V)
+        return (float((a.lift_N - d.lift_N) / d.lift_N),
+                float((a.mean_current_A - d.mean_current_A) / d.mean_current_A))
 
     while t <= settings.max_time_s + 1e-9:
         V = pack.voltage(soc, v_p, i_prev)
@@ -251,27 +262,23 @@ def run_mission(evaluate: Evaluator, pack: BatterySpec, space: TrimSpace,
                 discharge = t - dt + dt * (V_last - pack.cutoff_V) / (V_last - V)
             reason = "voltage_cutoff"
             break
-        a, point, key, flying = solve_step(V)
-        if n_steps == 0 and a is not None:
+        a, point, flying, status, active = solve_step(V)
+        if n_steps == 0:
             # first step: replace the open-circuit guess by the loaded voltage once
             V = pack.voltage(soc, v_p, a.mean_current_A)
             if V > pack.cutoff_V:
-                a, point, key, flying = solve_step(V)
-        if a is None:
-            reason = "no_admissible_trim"
-            _record(h, t, soc, v_p, V, None, float("nan"), None, constraints.weight_N, False)
-            discharge = float("nan")
-            break
+                a, point, flying, status, active = solve_step(V)
         if initial is None:
-            initial = {"voltage_V": V, **point, **a.as_dict()}
+            initial = {"voltage_V": V, **point, **a.as_dict(), "status": status,
+                       "active": "+".join(active)}
         if not flying and endurance is None and not settings.bench:
             endurance = t
         g_mean = a.rate_term_mean(pack.Q_Ah, pack.K1)
-        _record(h, t, soc, v_p, V, a, g_mean, point, constraints.weight_N, flying)
+        _record(h, t, soc, v_p, V, a, g_mean, point, constraints.weight_N, flying, status,
+                active, check(point, a, active, V))
         soc, v_p = battery.step(soc, v_p, dt, a.mean_current_A, g_mean, pack.Q_Ah, pack.tau_b)
         soc, v_p = float(soc), float(v_p)
         i_prev, V_last = a.mean_current_A, V
-        prev_key, prev_point = key, point
         t += dt
         n_steps += 1
     endurance_s = float("nan") if settings.bench else flying_time(h, discharge, dt)

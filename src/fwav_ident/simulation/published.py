@@ -36,11 +36,12 @@ def _twist(wing_params: Mapping[str, Mapping[str, float]] | None, wing: str = "C
     return (f"wing {wing} identified from its wing-bench logs (GJ = {p['GJ_Nm2']:.4g} N m^2, "
             f"gk_k2 = {p['gk_k2']:.3g}; results/params/wing/{wing}.json)")
 _FITS = "servo/geartrain/battery from the fitted parameter files, not the paper's Appendix 2"
-_CAPACITY = ("the trimmed lift is a function of the pack voltage only and every pack passes through "
-             "the same voltages (the best lift comes late, near 6.6-6.8 V, where the saturated servo's "
-             "smaller stroke gives the flexible wing more lift), so the best lift is the same for every capacity "
-             "and the net lift falls by the pack weight, 0.054 N per 100 mAh: the lightest pack wins")
-_ST = "St bounds 0.3-0.4 enforced on the achieved amplitude (candidates outside rejected)"
+_CAPACITY = ("the max-lift trim (continuous, steady flight T = D) is a function of the pack voltage "
+             "only and every pack starts near the same full-charge voltage, where the best lift is "
+             "reached; the net lift then falls by the pack weight, 0.054 N per 100 mAh, unless a "
+             "heavier pack's smaller sag keeps the servo bandwidth")
+_ST = ("St bounds 0.3-0.4 enforced on the achieved amplitude, steady level flight |T - D| <= 1e-3 N "
+       "(continuous trim)")
 _MASS = "battery mass law 2 g + 0.055 g/mAh (docs/equations.md section 3.5) and empty weight 2.65 N with wing C"
 
 
@@ -116,9 +117,9 @@ def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str,
     else:
         st_opt = lift_opt = np.nan
     rows.append(_row(13, "wing C Strouhal of maximum lift (full charge)", "-", 0.320, st_opt,
-                     f"{_ST}; lift rises as St falls, so the optimum sits at the lower bound by construction"))
+                     f"{_ST}; continuous sweep of the Strouhal target, trim solved at each"))
     rows.append(_row(13, "wing C maximum lift vs experimental 3.39 N", "N", 3.39, lift_opt,
-                     f"{_twist(wing_params)}; {_GEOMETRY}; trim lattice (0.5 m/s, 0.5 Hz) limits the optimum"))
+                     f"{_twist(wing_params)}; {_GEOMETRY}"))
     # an unconverged cycle (a diverged structural iteration) has no lift to compare
     by_f = {round(float(r["stiffness_factor"]), 6): float(r["lift_N"]) if r.get("converged", True)
             else np.nan for r in bending}

@@ -1,12 +1,13 @@
 """The wing x battery trade space of [Roberts2019, secs. Results, Discussion]: cases, cycle tables and the summary.
 
 A *case* is one wing, one rated capacity and one objective (``max_lift`` or ``endurance``). Its
-mission (:mod:`fwav_ident.simulation.mission`) reads cycle averages from a per-wing table
-(:class:`~fwav_ident.simulation.bandtable.BandwidthTable`): one reference cycle per trim-lattice
-point, exact at every voltage where its servo is unsaturated, and voltage nodes below that. A
-flapping cycle depends on the wing, the trim point and the voltage only, not on the battery
-capacity or the objective, so the 30 cases of a wing share one table. The direct path solves the
-cycle at the exact voltage instead.
+mission (:mod:`fwav_ident.simulation.mission`) trims continuously on the fast path's surrogate
+(:class:`~fwav_ident.simulation.surrogate.Surrogate`): a per-wing
+:class:`~fwav_ident.simulation.bandtable.BandwidthTable` on a grid over the trim box (one
+reference cycle per node, exact at every voltage where its servo is unsaturated, voltage nodes
+below that), interpolated in the trim variables. A flapping cycle depends on the wing, the trim
+point and the voltage only, not on the battery capacity or the objective, so the 30 cases of a
+wing share one table. The direct path solves the cycle at the exact voltage instead.
 
 Everything here is pure computation on already-loaded parameters and configuration;
 :mod:`fwav_ident.pipeline.vehicle` does the file I/O.
@@ -34,11 +35,12 @@ from fwav_ident.models.wing import Wing, empty_weight_N, wing_from_config
 from fwav_ident.simulation.bandtable import BandwidthTable
 from fwav_ident.simulation.cyclecache import (
     CycleAverages,
-    DirectEvaluator,
+    DirectPoints,
     averages_from_result,
 )
 from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_mission
-from fwav_ident.simulation.trim import TrimConstraints, TrimSpace, trim
+from fwav_ident.simulation.surrogate import Grid, Surrogate
+from fwav_ident.simulation.trim import TrimBounds, TrimConstraints, trim
 
 #: Columns of results/sim/tradespace.csv (docs/data-contract.md section 5), in order.
 TRADESPACE_COLUMNS = ("wing", "capacity_mAh", "objective", "max_net_lift_N", "discharge_time_s",
@@ -74,8 +76,12 @@ class Context:
     wing_params: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
 
     @property
-    def space(self) -> TrimSpace:
-        return TrimSpace.from_config(self.mission["trim"])
+    def bounds(self) -> TrimBounds:
+        return TrimBounds.from_config(self.mission["trim"])
+
+    @property
+    def grid(self) -> Grid:
+        return Grid.from_config(self.bounds, self.mission["surrogate"]["nodes"])
 
     @property
     def K2(self) -> float:
@@ -119,19 +125,23 @@ class Context:
     def constraints(self, objective: str, weight_N: float, bounds=None) -> TrimConstraints:
         lo, hi = bounds or self.mission.get("strouhal_bounds", (0.3, 0.4))
         return TrimConstraints(objective, weight_N, float(lo), float(hi),
-                               bool(self.mission.get("require_thrust", True)))
+                               float(self.mission.get("thrust_tol_N", 1e-3)),
+                               float(self.mission.get("thrust_tol_N", 1e-3)))
 
     def settings(self, bench: bool = False, max_time_s: float | None = None) -> MissionSettings:
         m = self.mission
-        return MissionSettings(dt_s=float(m.get("dt_s", 5.0)),
+        return MissionSettings(dt_s=float(m.get("dt_s", 2.0)),
                                max_time_s=float(max_time_s or m.get("max_time_s", 7200.0)),
-                               bench=bench, n_starts=int(m.get("n_starts", 3)),
-                               warm_start=bool(m.get("warm_start", False)),
-                               search=str(m.get("search", "exhaustive")))
+                               bench=bench,
+                               verify_move=float(m.get("surrogate", {}).get("verify_move", 0.05)))
 
     @property
     def voltage_step_V(self) -> float:
-        return float(self.mission.get("voltage_step_V", 0.3))
+        return float(self.mission.get("surrogate", {}).get("voltage_step_V", 0.3))
+
+    @property
+    def min_ratio(self) -> float:
+        return float(self.cycle_options()["min_amplitude_ratio"])
 
 
 def make_result_solver(ctx: Context, wing: Wing, **option_overrides):
@@ -165,28 +175,39 @@ def voltage_range(ctx: Context) -> tuple[float, float]:
     return ctx.n_s * float(ctx.mission.get("cutoff_V_per_cell", 3.0)), v_max
 
 
-def new_table(ctx: Context, wing: Wing, trims: bool = True, **option_overrides) -> BandwidthTable:
+def new_table(ctx: Context, wing: Wing, **option_overrides) -> BandwidthTable:
     """An empty fast-path table of one wing: reference cycles at the full-charge voltage.
 
-    ``trims``: the table serves trims with the mission's Strouhal bounds and thrust condition
-    (nodes below the admissible set are not solved); ``False`` for the bench, which has neither.
+    Every node is solved down to the cutoff (no pruning below the admissible set): the surrogate
+    interpolates between nodes, so an inadmissible node still carries the values its neighbours
+    need.
     """
-    c = ctx.constraints("max_lift", 0.0)
     return BandwidthTable(make_result_solver(ctx, wing, **option_overrides), ctx.K2, ctx.servo,
-                          reference_V=voltage_range(ctx)[1], voltage_step_V=ctx.voltage_step_V,
-                          admissible_floor=(c.strouhal_min, c.require_thrust) if trims else None)
+                          reference_V=voltage_range(ctx)[1], voltage_step_V=ctx.voltage_step_V)
 
 
-def lattice(space: TrimSpace) -> list[tuple[tuple[int, ...], dict[str, float]]]:
-    """Every (key, point) of the trim lattice."""
-    return [(k, space.point(k)) for k in space.keys]
+def nodes(grid: Grid) -> list[tuple[tuple[int, ...], dict[str, float]]]:
+    """Every (key, point) of the surrogate grid."""
+    return [(k, grid.point(k)) for k in grid.keys]
 
 
 def build_table(ctx: Context, wing_name: str) -> BandwidthTable:
     """The fast path's table of one wing, filled down to one node step below the cutoff."""
     table = new_table(ctx, ctx.wing(wing_name))
-    table.fill(lattice(ctx.space), voltage_range(ctx)[0] - ctx.voltage_step_V)
+    table.fill(nodes(ctx.grid), voltage_range(ctx)[0] - ctx.voltage_step_V)
     return table
+
+
+def surrogate(ctx: Context, table: BandwidthTable) -> Surrogate:
+    """The surrogate of a wing's table on the configured grid."""
+    return Surrogate(table, ctx.grid, ctx.servo, ctx.min_ratio,
+                     str(ctx.mission["surrogate"].get("method", "linear")))
+
+
+def direct_points(ctx: Context, wing_name: str) -> DirectPoints:
+    """The direct path's points evaluator of one wing."""
+    return DirectPoints(make_result_solver(ctx, ctx.wing(wing_name)), ctx.K2, ctx.bounds.fixed,
+                        ctx.min_ratio)
 
 
 def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
@@ -202,22 +223,34 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
     objective : str
         ``max_lift`` or ``endurance``.
     evaluator : callable, optional
-        The cycle evaluator (a :class:`~fwav_ident.simulation.bandtable.BandwidthTable` for the
-        fast path); by default the direct path (a cycle solved in every step and trim iteration).
+        The points evaluator (a :class:`~fwav_ident.simulation.surrogate.Surrogate` for the fast
+        path, whose trimmed points are then verified by direct solves at each accepted trim
+        change); by default the direct path (a cycle solved for every point of every trim).
     max_time_s : float, optional
         Truncate the mission (tests, benchmarks). [s]
     """
     weight = ctx.weight_N(wing_name, capacity_mAh)
+    verify = None
     if evaluator is None:
-        evaluator = DirectEvaluator(make_solver(ctx, ctx.wing(wing_name)))
-    res = run_mission(evaluator, ctx.pack(capacity_mAh), ctx.space,
-                      ctx.constraints(objective, weight), ctx.settings(max_time_s=max_time_s))
+        evaluator = direct_points(ctx, wing_name)
+    elif ctx.mission.get("surrogate", {}).get("verify", True):
+        verify = make_solver(ctx, ctx.wing(wing_name))
+    res = run_mission(evaluator, ctx.pack(capacity_mAh), ctx.bounds,
+                      ctx.constraints(objective, weight), ctx.settings(max_time_s=max_time_s),
+                      verify=verify)
+    h = res.history
+    checked = np.asarray(h["verified"], dtype=bool)
+    ver = {"n_verified": int(checked.sum()),
+           "verify_max_lift_rel": float(np.max(np.abs(np.asarray(h["verify_lift_rel"])[checked])))
+           if checked.any() else float("nan"),
+           "verify_max_current_rel": float(np.max(np.abs(np.asarray(
+               h["verify_current_rel"])[checked]))) if checked.any() else float("nan")}
     basis = "identified" if ctx.wing_identified(wing_name) else "wing_not_identified"
     return {"wing": wing_name, "capacity_mAh": int(capacity_mAh), "objective": objective,
             "wing_basis": basis, **res.summary(weight), "first_grounded_s": res.first_grounded_s,
             "end_reason": res.end_reason, "n_steps": res.n_steps,
             "n_evaluations": res.n_evaluations, "cycle_solves": getattr(evaluator, "n_solves", None),
-            "wall_time_s": res.wall_time_s, "initial_trim": res.initial_trim,
+            "wall_time_s": res.wall_time_s, "initial_trim": res.initial_trim, **ver,
             "history": res.history}
 
 
@@ -255,30 +288,29 @@ def table2(records: list[Mapping[str, Any]]) -> pd.DataFrame:
 
 
 def strouhal_sweep(ctx: Context, evaluator, wing_name: str, capacity_mAh: float,
-                   targets, half_width: float) -> pd.DataFrame:
-    """Maximum lift trimmed within narrow Strouhal bands at full charge (analogue of S0 Fig. 13)."""
+                   targets) -> pd.DataFrame:
+    """Maximum lift trimmed at each Strouhal target at full charge (analogue of S0 Fig. 13).
+
+    The continuous trim is solved with ``St`` held at the target (both Strouhal bounds equal to
+    it), at the loaded full-charge voltage of the trim's own current.
+    """
     pack = ctx.pack(capacity_mAh)
     weight = ctx.weight_N(wing_name, capacity_mAh)
     v0 = pack.voltage(pack.soc0, 0.0, 0.0)
     rows = []
-    lo, hi = ctx.mission.get("strouhal_bounds", (0.3, 0.4))
     for st in targets:
-        band = (max(st - half_width, float(lo)), min(st + half_width, float(hi)))
-        c = ctx.constraints("max_lift", weight, band)
-        res = trim(evaluator, ctx.space, c, v0, n_starts=int(ctx.mission.get("n_starts", 3)),
-                   method=str(ctx.mission.get("search", "exhaustive")))
-        if res is not None:
-            # loaded voltage with the trim's current, trimmed again once
-            v = pack.voltage(pack.soc0, 0.0, res.averages.mean_current_A)
-            res = trim(evaluator, ctx.space, c, v,
-                       method=str(ctx.mission.get("search", "exhaustive"))) or res
-        a = res.averages if res else None
-        rows.append({"strouhal_target": st, "strouhal": a.strouhal if a else np.nan,
-                     "lift_N": a.lift_N if a else np.nan, "weight_N": weight,
-                     "feasible": res is not None,
-                     **({k: res.point[k] for k in ("airspeed_m_s", "body_angle_rad",
-                                                    "flap_frequency_Hz", "amplitude_rad")}
-                        if res else {})})
+        c = ctx.constraints("max_lift", weight, (float(st), float(st)))
+        res = trim(evaluator, ctx.bounds, c, v0, K2=ctx.K2)
+        v = pack.voltage(pack.soc0, 0.0, res.averages.mean_current_A)
+        res = trim(evaluator, ctx.bounds, c, v, K2=ctx.K2)
+        a = res.averages
+        ok = res.status in ("ok", "below_weight")
+        rows.append({"strouhal_target": float(st), "strouhal": a.strouhal if ok else np.nan,
+                     "lift_N": a.lift_N if ok else np.nan, "weight_N": weight,
+                     "feasible": ok, "status": res.status, "active": "+".join(res.active),
+                     "voltage_V": v,
+                     **{k: res.point[k] for k in ("airspeed_m_s", "body_angle_rad",
+                                                  "flap_frequency_Hz", "amplitude_rad")}})
     return pd.DataFrame(rows)
 
 
@@ -291,9 +323,9 @@ def bench_mission(ctx: Context, wing_name: str, capacity_mAh: float) -> dict[str
              "mean_angle_rad": float(b.get("mean_angle_rad", 0.0))}
     # structure: "rigid" by default, because the flexible structures feather to ~80 deg of tip
     # twist at zero airspeed (docs/vehicle-model.md); config mission.bench.structure selects another
-    table = new_table(ctx, ctx.wing(wing_name), trims=False, mode="bench",
+    table = new_table(ctx, ctx.wing(wing_name), mode="bench",
                       structure=str(b.get("structure", "rigid")))
-    res = run_mission(table, ctx.pack(capacity_mAh), ctx.space, ctx.constraints("max_lift", 0.0),
+    res = run_mission(table, ctx.pack(capacity_mAh), None, ctx.constraints("max_lift", 0.0),
                       ctx.settings(bench=True), bench_point=point)
     i = np.asarray(res.history["mean_current_A"], dtype=float)
     return {"wing": wing_name, "capacity_mAh": int(capacity_mAh), "point": point,
@@ -306,21 +338,19 @@ def bending_cases(ctx: Context, evaluator, wing_name: str, capacity_mAh: float, 
                   factors) -> list[dict[str, Any]]:
     """Spar bending over span and cycle for several stiffness factors (analogue of [Roberts2019, Fig. 14]).
 
-    The trim point is the maximum-lift trim at full charge within ``strouhal +- 0.005`` for the
-    material stiffness; each factor then re-solves that point with ``EI`` scaled.
+    The trim point is the maximum-lift trim at full charge at the Strouhal target ``strouhal``
+    for the material stiffness (the whole band if the target is infeasible); each factor then
+    re-solves that point with ``EI`` scaled.
     """
     pack = ctx.pack(capacity_mAh)
     weight = ctx.weight_N(wing_name, capacity_mAh)
     v0 = pack.voltage(pack.soc0, 0.0, 0.0)
-    lo, hi = ctx.mission.get("strouhal_bounds", (0.3, 0.4))
-    band = (max(strouhal - 0.005, float(lo)), min(strouhal + 0.005, float(hi)))
-    res = trim(evaluator, ctx.space, ctx.constraints("max_lift", weight, band), v0)
-    if res is None:
-        res = trim(evaluator, ctx.space, ctx.constraints("max_lift", weight), v0)
-    point = res.point if res else {"airspeed_m_s": 5.0, "body_angle_rad": 0.35,
-                                   "tail_angle_rad": 0.0, "flap_frequency_Hz": 4.0,
-                                   "amplitude_rad": 0.436, "mean_angle_rad": 0.0}
-    v = pack.voltage(pack.soc0, 0.0, res.averages.mean_current_A) if res else v0
+    res = trim(evaluator, ctx.bounds, ctx.constraints("max_lift", weight, (strouhal, strouhal)),
+               v0, K2=ctx.K2)
+    if res.status not in ("ok", "below_weight"):
+        res = trim(evaluator, ctx.bounds, ctx.constraints("max_lift", weight), v0, K2=ctx.K2)
+    point = res.point
+    v = pack.voltage(pack.soc0, 0.0, res.averages.mean_current_A)
     out = []
     for f in factors:
         with np.errstate(all="ignore"):

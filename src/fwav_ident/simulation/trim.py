@@ -1,224 +1,159 @@
-"""Trim of the flapping-wing vehicle at one mission step (docs/equations.md section 8.3, [Roberts2019, secs. Results, Discussion]).
+"""Continuous trim of the flapping-wing vehicle at one mission step [Roberts2019, eq. 30].
 
-At a battery voltage the trim chooses the cycle inputs ``x = (airspeed, body angle, tail angle,
-flapping frequency, commanded amplitude)`` for one of two objectives:
+At a battery voltage the trim chooses the continuous cycle inputs
+``x = (airspeed U, body angle, flapping frequency f, commanded amplitude A)`` inside a box of
+bounds (tail angle and mean flap angle are fixed) for one of two objectives:
 
-* ``max_lift``: maximise the net lift ``L - W``;
-* ``endurance``: lift equal to weight and thrust at least the drag, at minimum electrical power
-  (the lattice search keeps ``L >= W``; the result is then blended with its airspeed neighbour to
-  ``L = W`` exactly, see :func:`_equalise`);
+* ``max_lift``: maximise the net lift ``L - W`` subject to steady level flight ``T = D``
+  (``|T - D| <= thrust_tol_N``, 1e-3 N);
+* ``endurance``: minimise the electrical power subject to ``L = W`` and ``T = D``;
 
-subject to ``St_min <= St <= St_max`` on the *achieved* amplitude (candidates outside are
-rejected, docs/model-forms.md section 5), actuator feasibility and a converged cycle. With
-``require_thrust`` (the default) ``max_lift`` also requires ``T >= D`` (steady level flight).
+and, for both, ``St_min <= St <= St_max`` on the *achieved* amplitude (docs/model-forms.md
+section 5), actuator feasibility (a smooth margin: stall torque and the achieved/commanded
+amplitude ratio) and a converged cycle.
 
-Algorithm (deterministic): ``exhaustive`` (default) scores every lattice point and keeps the best
-(the lattice is small: a few hundred points); ``compass`` is the cheaper alternative: every
-variable lives on a lattice ``lo + k*h`` with
-``h = (hi - lo)/((coarse - 1)*2**refine)``. A cold start evaluates the full coarse grid
-(``k`` multiples of ``2**refine``) and then runs a compass (pattern) search from each of the
-``n_starts`` best admissible points, halving the step from ``2**refine`` to 1 lattice unit. The
-compass moves are the axis moves plus moves of the airspeed together with one other variable,
-because the Strouhal band ``f*A/U`` is a narrow diagonal valley that axis moves alone cannot follow
-(the lift optimum sits on its edge ``St = St_min``, [Roberts2019, secs. Aeroelastic model, Results]). A warm start (the previous mission
-step's trim) runs the compass search from that point with a small step and falls back to the
-cold start when no admissible point is found around it. Candidates are compared by score with a
-fixed visiting order, ties kept, so a given evaluator always returns the same trim.
+Algorithm (deterministic and history independent; the same for the direct path and the
+surrogate):
+
+1. **coarse multi-start**: a fixed grid of ``(body angle, f, A)`` starts, each scanned in airspeed
+   over the airspeed bounds; every sign change of ``T - D`` from positive to negative between two
+   converged, feasible scan points is a steady-flight root (linear interpolation);
+2. **refinement**: from the ``n_starts`` best roots (by the penalised objective), SLSQP in the
+   bound-scaled variables ``z in [0, 1]^4`` with ``T - D = 0`` (and ``L = W`` for endurance) as
+   equality constraints and the Strouhal band and the actuator margin as inequalities; finite-
+   difference gradients with a fixed scaled step;
+3. **acceptance**: the refined points are evaluated once more and the best that satisfies every
+   constraint within its tolerance is kept; if none does, the coarse roots with their airspeed
+   polished by a bracketed root find (Brent) are tried instead.
+
+A state where no converged point reaches ``T >= D`` is ``no_steady_flight``: the vehicle does not
+fly there (it keeps flapping at the point of largest ``T - D`` so that the discharge goes on).
+
+Each result lists its **active constraints** (:func:`active_constraints`): ``steady_flight``,
+``lift_equals_weight``, ``strouhal_min``/``strouhal_max``, ``servo_bandwidth`` (the servo
+saturates: achieved amplitude below the command), ``actuator_margin`` and any bound
+``<variable>_lo``/``_hi`` the point sits on.
+
+Evaluators have the signature ``evaluate(X, voltage_V) -> dict`` of arrays (one row of ``X`` per
+point, columns in :data:`VARIABLES` order): the :data:`~fwav_ident.simulation.cyclecache.
+NUMERIC_FIELDS`, ``ok`` (converged and feasible) and ``margin`` (actuator margin, >= 0 feasible).
+:class:`~fwav_ident.simulation.cyclecache.DirectPoints` solves the cycle for each row;
+:class:`~fwav_ident.simulation.surrogate.Surrogate` interpolates.
 
 References
 ----------
-[Roberts2019] (sec. Aeroelastic model: the Strouhal bounds; secs. Results and Discussion: trim at
-each time step, lift equal to weight); docs/equations.md sections 8.1-8.3; docs/model-forms.md section 5.
+[Roberts2019, eq. 30] (Strouhal number); docs/equations.md section 8.3; docs/model-forms.md
+section 5; docs/mission.md ("Trim").
 """
 
 from __future__ import annotations
 
-import functools
-import itertools
-from collections.abc import Callable, Hashable, Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import brentq, minimize
 
-from fwav_ident.simulation.cyclecache import CycleAverages, interpolate
+from fwav_ident.simulation.cyclecache import NUMERIC_FIELDS, CycleAverages
 
-#: A 20-point trim lattice (``mission.trim`` form) for quick checks: the fast-vs-direct tests
-#: and the full-mission benchmark run the direct path on it.
-REDUCED_TRIM = {
-    "airspeed_m_s": {"lo": 4.0, "hi": 8.0, "coarse": 5, "refine": 0},
-    "body_angle_rad": {"lo": 0.35, "hi": 0.5, "coarse": 2, "refine": 0},
-    "tail_angle_rad": {"value": 0.0},
-    "flap_frequency_Hz": {"lo": 4.0, "hi": 5.0, "coarse": 2, "refine": 0},
-    "amplitude_rad": {"value": 0.436},
-    "mean_angle_rad": {"value": 0.0},
-}
-
-#: Cycle inputs a trim may vary (the CycleInput fields other than the voltage).
-TRIM_FIELDS = ("airspeed_m_s", "body_angle_rad", "tail_angle_rad", "flap_frequency_Hz",
-               "amplitude_rad", "mean_angle_rad")
+#: Continuous trim variables, in the column order of every evaluator's ``X``.
+VARIABLES = ("airspeed_m_s", "body_angle_rad", "flap_frequency_Hz", "amplitude_rad")
+#: Cycle inputs held fixed during a trim.
+FIXED = ("tail_angle_rad", "mean_angle_rad")
 OBJECTIVES = ("max_lift", "endurance")
 
-Evaluator = Callable[[Hashable, Mapping[str, float], float], CycleAverages]
+PointsEvaluator = Callable[[np.ndarray, float], Mapping[str, np.ndarray]]
+
+#: A reduced trim box and surrogate grid (``mission.trim`` / ``mission.surrogate`` form) for
+#: quick checks: the tests and the fast-vs-direct benchmark run the direct path on it.
+REDUCED_TRIM = {
+    "airspeed_m_s": {"lo": 4.0, "hi": 10.0},
+    "body_angle_rad": {"lo": 0.2, "hi": 0.5},
+    "flap_frequency_Hz": {"lo": 4.0, "hi": 6.0},
+    "amplitude_rad": {"lo": 0.3, "hi": 0.436},
+    "tail_angle_rad": {"value": 0.0},
+    "mean_angle_rad": {"value": 0.0},
+    "search": {"starts": {"body_angle_rad": 2, "flap_frequency_Hz": 2, "amplitude_rad": 2},
+               "airspeed_scan": 7, "n_starts": 2},
+}
+REDUCED_SURROGATE = {"nodes": {"airspeed_m_s": 7, "body_angle_rad": 2, "flap_frequency_Hz": 3,
+                               "amplitude_rad": 2}, "method": "linear"}
 
 
 @dataclass(frozen=True)
-class TrimVariable:
-    """One trim variable on a lattice.
+class TrimBounds:
+    """The box of the continuous trim and the coarse multi-start grid.
 
     Attributes
     ----------
-    name : str
-        CycleInput field name.
-    lo, hi : float
-        Range (SI units of the field). ``lo == hi`` or ``coarse == 1`` fixes the variable.
-    coarse : int
-        Points of the coarse grid (>= 1).
-    refine : int
-        Halvings of the coarse step in the local search (>= 0).
+    lo, hi : tuple of float
+        Bounds of :data:`VARIABLES` (SI units of each field).
+    fixed : dict
+        Values of :data:`FIXED`. [rad]
+    starts : tuple of int
+        Coarse starts per variable in ``(body angle, frequency, amplitude)`` (>= 1; 1 puts the
+        start at the middle of the range).
+    airspeed_scan : int
+        Airspeed points of each start's scan (>= 2).
+    n_starts : int
+        Coarse roots refined by SLSQP.
     """
 
-    name: str
-    lo: float
-    hi: float
-    coarse: int = 1
-    refine: int = 0
+    lo: tuple[float, ...]
+    hi: tuple[float, ...]
+    fixed: Mapping[str, float] = field(default_factory=lambda: {k: 0.0 for k in FIXED})
+    starts: tuple[int, int, int] = (3, 4, 3)
+    airspeed_scan: int = 12
+    n_starts: int = 3
 
     def __post_init__(self):
-        if self.name not in TRIM_FIELDS:
-            raise ValueError(f"trim variable {self.name!r}: expected one of {TRIM_FIELDS}")
-        if self.hi < self.lo or self.coarse < 1 or self.refine < 0:
-            raise ValueError(f"trim variable {self.name}: need lo <= hi, coarse >= 1, refine >= 0; "
-                             f"got lo={self.lo}, hi={self.hi}, coarse={self.coarse}, refine={self.refine}")
-
-    @property
-    def fixed(self) -> bool:
-        return self.coarse == 1 or self.hi == self.lo
-
-    @property
-    def n_max(self) -> int:
-        """Largest lattice index."""
-        return 0 if self.fixed else (self.coarse - 1) * 2 ** self.refine
-
-    @property
-    def unit(self) -> int:
-        """Lattice units per coarse step."""
-        return 2 ** self.refine
-
-    def value(self, k: int) -> float:
-        if self.fixed:
-            return float(self.lo)
-        return float(self.lo + (self.hi - self.lo) * k / self.n_max)
-
-    def index(self, value: float) -> int:
-        """Nearest lattice index of a value (clipped to the range)."""
-        if self.fixed:
-            return 0
-        return int(np.clip(round((value - self.lo) / (self.hi - self.lo) * self.n_max), 0, self.n_max))
-
-
-@dataclass(frozen=True)
-class TrimSpace:
-    """The lattice of trim candidates: one :class:`TrimVariable` per CycleInput field."""
-
-    variables: tuple[TrimVariable, ...]
-
-    def __post_init__(self):
-        names = [v.name for v in self.variables]
-        missing = set(TRIM_FIELDS) - set(names)
-        if missing or len(names) != len(set(names)):
-            raise ValueError(f"TrimSpace: need each of {TRIM_FIELDS} exactly once, got {names}")
+        if len(self.lo) != 4 or len(self.hi) != 4:
+            raise ValueError(f"TrimBounds: need 4 lower and upper bounds for {VARIABLES}")
+        for n, a, b in zip(VARIABLES, self.lo, self.hi, strict=True):
+            if not (np.isfinite(a) and np.isfinite(b) and a < b):
+                raise ValueError(f"trim bound {n}: need finite lo < hi, got lo={a}, hi={b}")
+        if self.lo[0] <= 0 or self.lo[2] <= 0 or self.lo[3] <= 0:
+            raise ValueError(f"trim bounds: airspeed, frequency and amplitude must be > 0, "
+                             f"got lo={self.lo}")
+        if min(self.starts) < 1 or self.airspeed_scan < 2 or self.n_starts < 1:
+            raise ValueError(f"trim starts {self.starts}, airspeed_scan {self.airspeed_scan}, "
+                             f"n_starts {self.n_starts}: need >= 1, >= 2, >= 1")
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Mapping]) -> TrimSpace:
-        """Build from ``{field: {lo, hi, coarse, refine}}`` or ``{field: {value: v}}``."""
-        out = []
-        for name in TRIM_FIELDS:
-            c = cfg[name]
-            if "value" in c:
-                out.append(TrimVariable(name, float(c["value"]), float(c["value"])))
-            else:
-                out.append(TrimVariable(name, float(c["lo"]), float(c["hi"]), int(c.get("coarse", 3)),
-                                        int(c.get("refine", 2))))
-        return cls(tuple(out))
+    def from_config(cls, cfg: Mapping[str, Mapping]) -> TrimBounds:
+        """From ``mission.trim``: ``{variable: {lo, hi}}``, ``{fixed: {value}}``, ``search: {...}``."""
+        lo = tuple(float(cfg[n]["lo"]) for n in VARIABLES)
+        hi = tuple(float(cfg[n]["hi"]) for n in VARIABLES)
+        fixed = {n: float(cfg.get(n, {"value": 0.0})["value"]) for n in FIXED}
+        s = cfg.get("search", {})
+        starts = tuple(int(s.get("starts", {}).get(n, d)) for n, d in
+                       zip(VARIABLES[1:], (3, 4, 3), strict=True))
+        return cls(lo, hi, fixed, starts, int(s.get("airspeed_scan", 12)),
+                   int(s.get("n_starts", 3)))
 
-    def point(self, key: tuple[int, ...]) -> dict[str, float]:
-        return {v.name: v.value(k) for v, k in zip(self.variables, key, strict=True)}
+    def scale(self, x) -> np.ndarray:
+        lo, hi = np.asarray(self.lo), np.asarray(self.hi)
+        return (np.asarray(x, dtype=float) - lo) / (hi - lo)
 
-    def key(self, point: Mapping[str, float]) -> tuple[int, ...]:
-        return tuple(v.index(point[v.name]) for v in self.variables)
+    def unscale(self, z) -> np.ndarray:
+        lo, hi = np.asarray(self.lo), np.asarray(self.hi)
+        return lo + np.asarray(z, dtype=float) * (hi - lo)
 
-    def coarse_keys(self, airspeed_level: int = 0) -> list[tuple[int, ...]]:
-        """Keys of the coarse grid; ``airspeed_level`` halvings of the airspeed step only.
+    def point(self, x) -> dict[str, float]:
+        """Cycle inputs (without the voltage) of a trim vector."""
+        return {**{n: float(v) for n, v in zip(VARIABLES, x, strict=True)},
+                **{k: float(v) for k, v in self.fixed.items()}}
 
-        ``airspeed_level = l > 0`` returns only the keys that the level ``l - 1`` grid lacks.
-        """
-        axes = []
-        for v in self.variables:
-            if v.fixed:
-                axes.append(range(1))
-            elif v.name == "airspeed_m_s" and airspeed_level > 0:
-                h = max(v.unit >> airspeed_level, 1)
-                axes.append([k for k in range(0, v.n_max + 1, h) if k % (2 * h) != 0 or 2 * h > v.unit])
-            else:
-                axes.append(range(0, v.n_max + 1, v.unit))
-        return list(itertools.product(*axes))
-
-    def all_keys(self) -> list[tuple[int, ...]]:
-        """Every key of the lattice, in lexicographic order."""
-        return list(self.keys)
-
-    @functools.cached_property
-    def keys(self) -> tuple[tuple[int, ...], ...]:
-        """Every key of the lattice, in lexicographic order (cached)."""
-        return tuple(itertools.product(*[range(v.n_max + 1) for v in self.variables]))
-
-    @property
-    def size(self) -> int:
-        return int(np.prod([v.n_max + 1 for v in self.variables]))
-
-    def neighbours(self, key: tuple[int, ...], step: int) -> list[tuple[int, ...]]:
-        """Axis neighbours ``key +- step*e_d`` inside the lattice."""
-        out = []
-        for d, v in enumerate(self.variables):
-            if v.fixed:
-                continue
-            for s in (step, -step):
-                k = key[d] + s
-                if 0 <= k <= v.n_max:
-                    out.append(key[:d] + (k,) + key[d + 1:])
+    def coarse(self) -> np.ndarray:
+        """The coarse scan, shape ``(n_starts_grid, airspeed_scan, 4)``."""
+        axes = [np.linspace(a, b, n) if n > 1 else np.array([0.5 * (a + b)])
+                for a, b, n in zip(self.lo[1:], self.hi[1:], self.starts, strict=True)]
+        u = np.linspace(self.lo[0], self.hi[0], self.airspeed_scan)
+        g = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+        out = np.empty((g.shape[0], u.size, 4))
+        out[:, :, 0] = u[None, :]
+        out[:, :, 1:] = g[:, None, :]
         return out
-
-    def diagonal_neighbours(self, key: tuple[int, ...], step: int) -> list[tuple[int, ...]]:
-        """Neighbours moving the airspeed together with one other variable (both signs).
-
-        The Strouhal band ``f*A/U`` is a narrow diagonal valley in (airspeed, frequency, amplitude);
-        axis moves alone stall at its edge, these moves follow it.
-        """
-        names = [v.name for v in self.variables]
-        a = names.index("airspeed_m_s")
-        va = self.variables[a]
-        if va.fixed:
-            return []
-        out = []
-        for d, v in enumerate(self.variables):
-            if v.fixed or d == a:
-                continue
-            for sa, sd in ((step, step), (step, -step), (-step, step), (-step, -step)):
-                ka, kd = key[a] + sa, key[d] + sd
-                if 0 <= ka <= va.n_max and 0 <= kd <= v.n_max:
-                    k = list(key)
-                    k[a], k[d] = ka, kd
-                    out.append(tuple(k))
-        return out
-
-    @property
-    def airspeed_refine(self) -> int:
-        v = self.variables[[x.name for x in self.variables].index("airspeed_m_s")]
-        return 0 if v.fixed else v.refine
-
-    @property
-    def max_unit(self) -> int:
-        return max([v.unit for v in self.variables if not v.fixed], default=1)
 
 
 @dataclass(frozen=True)
@@ -233,19 +168,25 @@ class TrimConstraints:
         Vehicle weight including the battery. [N]
     strouhal_min, strouhal_max : float
         Admissible Strouhal range on the achieved amplitude. [-]
-    require_thrust : bool
-        Require mean thrust >= mean drag (steady level flight).
+    thrust_tol_N : float
+        Tolerance of steady flight ``|T - D|``. [N]
+    lift_tol_N : float
+        Tolerance of ``L = W`` (endurance). [N]
     """
 
     objective: str
     weight_N: float
     strouhal_min: float = 0.3
     strouhal_max: float = 0.4
-    require_thrust: bool = True
+    thrust_tol_N: float = 1e-3
+    lift_tol_N: float = 1e-3
 
     def __post_init__(self):
         if self.objective not in OBJECTIVES:
             raise ValueError(f"trim objective {self.objective!r}: expected one of {OBJECTIVES}")
+        if not self.strouhal_min <= self.strouhal_max:
+            raise ValueError(f"Strouhal bounds {self.strouhal_min}, {self.strouhal_max}: "
+                             "need min <= max (equal: a Strouhal target)")
 
 
 @dataclass(frozen=True)
@@ -254,226 +195,261 @@ class TrimResult:
 
     Attributes
     ----------
-    key : tuple of int
-        Lattice key of the chosen point.
     point : dict
         Chosen cycle inputs (without the voltage).
     averages : CycleAverages
-        Cycle averages at the chosen point.
+        Cycle averages at the chosen point (from the evaluator that trimmed).
     flying : bool
-        Whether the trim holds the weight (``L >= W``, plus ``T >= D`` if required).
+        The trim satisfies every constraint and holds the weight.
     objective : str
         Objective actually solved (``max_lift`` when an endurance trim fell back to best effort).
+    status : str
+        ``ok``, ``below_weight`` (admissible but ``L < W``), ``strouhal_infeasible`` (steady
+        flight exists but not inside the Strouhal band) or ``no_steady_flight``.
+    active : tuple of str
+        Active constraints (:func:`active_constraints`).
     n_evals : int
-        Evaluator calls made.
+        Points evaluated.
+    margin : float
+        Actuator margin at the point. [-]
     """
 
-    key: tuple[int, ...]
     point: dict[str, float]
     averages: CycleAverages
     flying: bool
     objective: str
+    status: str
+    active: tuple[str, ...]
     n_evals: int
+    margin: float
+
+    @property
+    def x(self) -> np.ndarray:
+        return np.array([self.point[n] for n in VARIABLES])
 
 
-def admissible(a: CycleAverages, c: TrimConstraints) -> bool:
-    """Converged, actuator-feasible, Strouhal within bounds and (optionally) thrust >= drag."""
-    if not (a.converged and a.feasible and np.isfinite(a.lift_N) and np.isfinite(a.strouhal)):
-        return False
-    if not (c.strouhal_min <= a.strouhal <= c.strouhal_max):
-        return False
-    return not (c.require_thrust and a.thrust_N < a.drag_N)
+def row_averages(vals: Mapping[str, np.ndarray], i: int, K2: float) -> CycleAverages:
+    """Row ``i`` of an evaluator's output as :class:`CycleAverages`."""
+    ok = bool(vals["ok"][i])
+    return CycleAverages(K2=float(K2), feasible=ok, converged=ok,
+                         **{c: float(vals[c][i]) for c in NUMERIC_FIELDS})
 
 
-def score(a: CycleAverages, c: TrimConstraints, objective: str) -> float | None:
-    """Score to maximise, ``None`` for a rejected candidate."""
-    if not admissible(a, c):
-        return None
-    if objective == "max_lift":
-        return a.lift_N - c.weight_N
-    if a.lift_N < c.weight_N:
-        return None
-    return -a.mean_power_W
+def active_constraints(x, vals: Mapping[str, np.ndarray], i: int, bounds: TrimBounds,
+                       c: TrimConstraints, objective: str, tol: float = 2e-3) -> tuple[str, ...]:
+    """Constraints active at row ``i`` (``x`` its trim vector), in a fixed order.
+
+    ``strouhal_*`` within ``tol`` of the bound, ``servo_bandwidth`` when the achieved amplitude is
+    more than 0.2 % below the command (the velocity-saturated servo cuts the stroke), bounds within
+    ``tol`` of the scaled box.
+    """
+    out = ["steady_flight"]
+    if objective == "endurance":
+        out.append("lift_equals_weight")
+    st = float(vals["strouhal"][i])
+    if st <= c.strouhal_min + tol:
+        out.append("strouhal_min")
+    if st >= c.strouhal_max - tol:
+        out.append("strouhal_max")
+    if float(vals["achieved_amplitude_rad"][i]) < x[3] * (1 - 2e-3):
+        out.append("servo_bandwidth")
+    if float(vals["margin"][i]) < tol:
+        out.append("actuator_margin")
+    z = bounds.scale(x)
+    for n, zi in zip(VARIABLES, z, strict=True):
+        if zi <= tol:
+            out.append(f"{n}_lo")
+        if zi >= 1 - tol:
+            out.append(f"{n}_hi")
+    return tuple(out)
 
 
-def _best_of_batch(evaluate, space: TrimSpace, c: TrimConstraints, objective: str,
-                   voltage_V: float) -> tuple[int, ...] | None:
-    """Vectorised exhaustive search on a table evaluator (same scores as :func:`score`)."""
-    a, ok = evaluate.batch(space, voltage_V, constraints=c)
-    lift, st = a["lift_N"], a["strouhal"]
-    adm = ok & np.isfinite(lift) & np.isfinite(st) & (st >= c.strouhal_min) & (st <= c.strouhal_max)
-    if c.require_thrust:
-        adm &= a["thrust_N"] >= a["drag_N"]
-    if objective == "max_lift":
-        s = np.where(adm, lift - c.weight_N, -np.inf)
-    else:
-        s = np.where(adm & (lift >= c.weight_N), -a["mean_power_W"], -np.inf)
-    if not np.isfinite(s).any():
-        return None
-    return space.keys[int(np.argmax(s))]
+class _Problem:
+    """One trim problem on an evaluator: cached single-point and gradient evaluations."""
 
+    def __init__(self, evaluate, bounds: TrimBounds, c: TrimConstraints, objective: str, V: float,
+                 h: float):
+        self.ev, self.b, self.c, self.obj, self.V, self.h = evaluate, bounds, c, objective, V, h
+        self.n = 0
+        self._cache: dict[bytes, tuple[np.ndarray, dict]] = {}
 
-def _compass(ev, space: TrimSpace, best: tuple[int, ...], step: int) -> tuple[int, ...]:
-    """Compass search (axis and airspeed-diagonal moves, first improvement) halving the step."""
-    while step >= 1:
-        improved = True
-        while improved:
-            improved = False
-            for k in space.neighbours(best, step) + space.diagonal_neighbours(best, step):
-                s = ev(k)[0]
-                if s is not None and s > ev(best)[0] + 1e-12:
-                    best, improved = k, True
-                    break
-        step //= 2
-    return best
+    def values(self, Z: np.ndarray) -> dict[str, np.ndarray]:
+        Z = np.atleast_2d(np.asarray(Z, dtype=float))
+        self.n += Z.shape[0]
+        return self.ev(self.b.unscale(Z), self.V)
 
-
-def _search(evaluate: Evaluator, space: TrimSpace, c: TrimConstraints, objective: str,
-            voltage_V: float, start: tuple[int, ...] | None, warm_step: int, n_starts: int,
-            method: str = "exhaustive"):
-    n = 0
-    memo: dict[tuple[int, ...], tuple[float | None, CycleAverages]] = {}
-
-    def ev(key):
-        nonlocal n
-        if key not in memo:
-            n += 1
-            a = evaluate(key, space.point(key), voltage_V)
-            memo[key] = (score(a, c, objective), a)
-        return memo[key]
-
-    if method == "exhaustive" and hasattr(evaluate, "batch"):
-        best = _best_of_batch(evaluate, space, c, objective, voltage_V)
-        if best is not None:
-            ev(best)
-        return best, space.size, memo
-    if method == "exhaustive":
-        best = None
-        for k in space.all_keys():
-            sc = ev(k)[0]
-            if sc is not None and (best is None or sc > memo[best][0] + 1e-12):
-                best = k
-        return best, n, memo
-    if method != "compass":
-        raise ValueError(f"trim search method {method!r}: expected 'exhaustive' or 'compass'")
-    starts: list[tuple[int, ...]] = []
-    step = warm_step
-    if start is not None:
-        s, _ = ev(start)
-        if s is not None:
-            starts = [start]
+    def _f(self, v):
+        """Objective (to minimise) and constraint vectors ``(eq, ineq)`` from values ``v``."""
+        c = self.c
+        tscale = max(c.weight_N, 0.1)
+        eq = [(v["thrust_N"] - v["drag_N"]) / tscale]
+        if self.obj == "endurance":
+            eq.append((v["lift_N"] - c.weight_N) / tscale)
+            f = v["mean_power_W"]
         else:
-            cands = [(ev(k)[0], k) for k in space.neighbours(start, warm_step)]
-            cands = [(s, k) for s, k in cands if s is not None]
-            if cands:
-                starts = [max(cands, key=lambda sk: sk[0])[1]]
-    if not starts:
-        # coarse grid; if nothing is admissible, fill in the airspeed axis (the Strouhal band is
-        # narrow in airspeed) down to the lattice step before giving up
-        level, scored = 0, []
-        while not scored and level <= space.airspeed_refine:
-            cand = [(ev(k)[0], i, k) for i, k in enumerate(space.coarse_keys(level))]
-            scored = sorted((x for x in cand if x[0] is not None), key=lambda x: (-x[0], x[1]))
-            level += 1
-        starts = [k for _, _, k in scored[:n_starts]]
-        step = space.max_unit
-    if not starts:
-        return None, n, memo
-    best = None
-    for k0 in starts:
-        k = _compass(ev, space, k0, step)
-        if best is None or ev(k)[0] > ev(best)[0] + 1e-12:
-            best = k
-    return best, n, memo
+            f = -(v["lift_N"] - c.weight_N) / tscale
+        ineq = [(v["strouhal"] - c.strouhal_min) * 10, (c.strouhal_max - v["strouhal"]) * 10,
+                v["margin"]]
+        return f, np.stack(eq), np.stack(ineq)
+
+    def at(self, z):
+        """Objective, eq, ineq at ``z`` and their forward-difference Jacobians (one batch)."""
+        z = np.clip(np.asarray(z, dtype=float), 0.0, 1.0)
+        key = z.tobytes()
+        hit = self._cache.get(key)
+        if hit is None:
+            steps = np.where(z + self.h <= 1.0, self.h, -self.h)
+            Z = np.vstack([z, z + np.diag(steps)])
+            v = self.values(Z)
+            f, eq, ineq = self._f(v)
+            d = steps[None, :]
+            hit = {"f": float(f[0]), "eq": eq[:, 0], "ineq": ineq[:, 0],
+                   "df": (f[1:] - f[0]) / steps, "deq": (eq[:, 1:] - eq[:, :1]) / d,
+                   "dineq": (ineq[:, 1:] - ineq[:, :1]) / d}
+            self._cache = {key: hit}
+        return hit
 
 
-def trim(evaluate: Evaluator, space: TrimSpace, constraints: TrimConstraints, voltage_V: float,
-         start: tuple[int, ...] | None = None, warm_step: int = 1,
-         n_starts: int = 3, method: str = "exhaustive") -> TrimResult | None:
-    """Trim the vehicle at one battery voltage.
+def _roots(X: np.ndarray, v: Mapping[str, np.ndarray]):
+    """Steady-flight roots of every start's airspeed scan: rows ``(x, weight, k)`` per root."""
+    n_s, n_u = X.shape[:2]
+    g = (v["thrust_N"] - v["drag_N"]).reshape(n_s, n_u)
+    ok = (np.asarray(v["ok"], dtype=bool) & (v["margin"] >= 0)).reshape(n_s, n_u)
+    out = []
+    for s in range(n_s):
+        for k in range(n_u - 1):
+            if ok[s, k] and ok[s, k + 1] and g[s, k] >= 0 > g[s, k + 1]:
+                w = g[s, k] / (g[s, k] - g[s, k + 1])
+                out.append(((1 - w) * X[s, k] + w * X[s, k + 1], w, s * n_u + k))
+    return out
+
+
+def _interp_row(v, flat_k: int, w: float) -> dict[str, float]:
+    return {n: (1 - w) * float(np.ravel(v[n])[flat_k]) + w * float(np.ravel(v[n])[flat_k + 1])
+            for n in (*NUMERIC_FIELDS, "margin")}
+
+
+def _penalised(r, c: TrimConstraints, objective: str) -> float:
+    """Score (to maximise) of a coarse root, with the Strouhal and lift violations penalised."""
+    viol = max(c.strouhal_min - r["strouhal"], 0) + max(r["strouhal"] - c.strouhal_max, 0)
+    if objective == "max_lift":
+        return r["lift_N"] - c.weight_N - 50 * viol
+    return -r["mean_power_W"] - 50 * (viol + 0.2 * abs(r["lift_N"] - c.weight_N))
+
+
+def _satisfied(v, i: int, c: TrimConstraints, objective: str, slack: float = 1.0) -> bool:
+    if not (bool(v["ok"][i]) and float(v["margin"][i]) >= 0
+            and np.isfinite(float(v["lift_N"][i]))):
+        return False
+    st = float(v["strouhal"][i])
+    if not (c.strouhal_min - 1e-6 <= st <= c.strouhal_max + 1e-6):
+        return False
+    if abs(float(v["thrust_N"][i] - v["drag_N"][i])) > c.thrust_tol_N * slack:
+        return False
+    return not (objective == "endurance"
+                and abs(float(v["lift_N"][i]) - c.weight_N) > c.lift_tol_N * slack)
+
+
+def _polish_airspeed(p: _Problem, x: np.ndarray, bracket: tuple[float, float]) -> np.ndarray:
+    """Airspeed of ``T = D`` at fixed (body angle, f, A) in a bracket, by Brent's method."""
+    def g(u):
+        v = p.values(p.b.scale([u, *x[1:]]))
+        return float(v["thrust_N"][0] - v["drag_N"][0])
+
+    a, b = bracket
+    ga, gb = g(a), g(b)
+    if not (np.isfinite(ga) and np.isfinite(gb)) or ga * gb > 0:
+        return x
+    u = brentq(g, a, b, xtol=1e-6, rtol=1e-9, maxiter=50) if ga * gb < 0 else (a if ga == 0 else b)
+    return np.array([u, *x[1:]])
+
+
+def _refine(p: _Problem, z0: np.ndarray, maxiter: int) -> np.ndarray:
+    cons = [{"type": "eq", "fun": lambda z: p.at(z)["eq"], "jac": lambda z: p.at(z)["deq"]},
+            {"type": "ineq", "fun": lambda z: p.at(z)["ineq"], "jac": lambda z: p.at(z)["dineq"]}]
+    res = minimize(lambda z: p.at(z)["f"], z0, jac=lambda z: p.at(z)["df"], method="SLSQP",
+                   bounds=[(0.0, 1.0)] * 4, constraints=cons,
+                   options={"maxiter": maxiter, "ftol": 1e-9})
+    return np.clip(res.x, 0.0, 1.0)
+
+
+def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstraints,
+         voltage_V: float, K2: float = 1.0, fd_step: float = 2e-3,
+         maxiter: int = 25) -> TrimResult:
+    """Trim the vehicle at one battery voltage (module docstring: algorithm and statuses).
 
     Parameters
     ----------
     evaluate : callable
-        ``evaluate(key, point, voltage_V) -> CycleAverages`` (direct or tabulated, see
-        :mod:`fwav_ident.simulation.cyclecache`, :mod:`fwav_ident.simulation.bandtable`).
-    space : TrimSpace
-        Lattice of candidates.
+        ``evaluate(X, voltage_V) -> dict`` of arrays (module docstring).
+    bounds : TrimBounds
+        Box and coarse grid.
     constraints : TrimConstraints
-        Objective, weight, Strouhal bounds.
+        Objective, weight, Strouhal band, tolerances.
     voltage_V : float
-        Battery terminal voltage for the cycle. [V]
-    start : tuple of int, optional
-        Lattice key to warm-start from (the previous step's trim).
-    warm_step : int, optional
-        Initial compass step of a warm start, in lattice units.
-    n_starts : int, optional
-        Best coarse-grid points a cold start runs the compass search from.
-    method : str, optional
-        ``exhaustive`` (every lattice point: the global lattice optimum, independent of history
-        and of the visiting order) or ``compass`` (coarse grid plus compass search: fewer cycles,
-        but it may settle in a local optimum of the multimodal Strouhal-constrained landscape).
+        Battery terminal voltage. [V]
+    K2 : float, optional
+        Rate exponent stored in the returned averages. [-]
+    fd_step : float, optional
+        Forward-difference step in the scaled variables. [-]
+    maxiter : int, optional
+        SLSQP iterations per start.
 
     Returns
     -------
-    TrimResult or None
-        ``None`` when no admissible candidate exists at all (the Strouhal bounds and actuator limits
-        cannot be met). An endurance trim with no candidate holding the weight falls back to the
-        best-effort ``max_lift`` trim with ``flying = False``.
+    TrimResult
+        Always a result; ``flying`` says whether it holds the weight in steady flight.
     """
-    objective = constraints.objective
-    best, n, memo = _search(evaluate, space, constraints, objective, voltage_V, start, warm_step,
-                            n_starts, method)
-    if best is None and objective == "endurance":
-        objective = "max_lift"
-        best, n2, memo = _search(evaluate, space, constraints, objective, voltage_V, start, warm_step,
-                            n_starts, method)
-        n += n2
-    if best is None:
-        return None
-    a = memo[best][1]
-    point = space.point(best)
-    if objective == "endurance":
-        point, a, n_eq = _equalise(evaluate, space, constraints, voltage_V, best, a)
-        n += n_eq
-    flying = a.lift_N >= constraints.weight_N * (1 - 1e-9) and admissible(a, constraints)
-    return TrimResult(key=best, point=point, averages=a, flying=bool(flying),
-                      objective=objective, n_evals=n)
-
-
-def _equalise(evaluate: Evaluator, space: TrimSpace, c: TrimConstraints, voltage_V: float,
-              best: tuple[int, ...], a: CycleAverages):
-    """Blend the endurance trim with an airspeed neighbour so that lift equals weight exactly.
-
-    The lattice trim holds ``L >= W`` with some excess. Along the airspeed axis the neighbour with
-    ``L < W`` (admissible otherwise) brackets ``L = W``; the averages are interpolated linearly
-    between the two points at the blend weight ``w = (L - W)/(L - L_nb)`` and the airspeed likewise
-    (the pilot's trim speed, [Roberts2019, sec. Results]). Both points come from the same evaluator, so the direct and
-    the tabulated path make the same approximation. Without such a neighbour the lattice point is
-    kept.
-    """
-    names = [v.name for v in space.variables]
-    d = names.index("airspeed_m_s")
-    var = space.variables[d]
-    out = (space.point(best), a, 0)
-    if var.fixed or a.lift_N <= c.weight_N:
-        return out
-    n = 0
-    best_power = None
-    for s in (-1, 1):
-        k = best[d] + s
-        if not 0 <= k <= var.n_max:
-            continue
-        key = best[:d] + (k,) + best[d + 1:]
-        nb = evaluate(key, space.point(key), voltage_V)
-        n += 1
-        if not admissible(nb, c) or nb.lift_N >= c.weight_N:
-            continue
-        w = (a.lift_N - c.weight_N) / (a.lift_N - nb.lift_N)
-        blend = interpolate(a, nb, w)
-        if admissible(blend, c) and (best_power is None or blend.mean_power_W < best_power):
-            point = space.point(best)
-            point["airspeed_m_s"] = (1 - w) * var.value(best[d]) + w * var.value(k)
-            best_power = blend.mean_power_W
-            out = (point, blend, 0)
-    return out[0], out[1], n
+    c, V = constraints, float(voltage_V)
+    objective = c.objective
+    X = bounds.coarse()
+    p = _Problem(evaluate, bounds, c, objective, V, fd_step)
+    flatX = X.reshape(-1, 4)
+    v = p.values(bounds.scale(flatX))
+    roots = _roots(X, v)
+    if not roots:
+        g = np.where(np.asarray(v["ok"], dtype=bool), v["thrust_N"] - v["drag_N"], -np.inf)
+        i = int(np.argmax(g)) if np.isfinite(g).any() else 0
+        return TrimResult(bounds.point(flatX[i]), row_averages(v, i, K2), False, objective,
+                          "no_steady_flight", (), p.n, float(v["margin"][i]))
+    if objective == "endurance" and not any(
+            _interp_row(v, k, w)["lift_N"] >= c.weight_N for _, w, k in roots):
+        # no steady-flight root holds the weight: best effort is the maximum-lift trim
+        res = trim(evaluate, bounds, TrimConstraints("max_lift", c.weight_N, c.strouhal_min,
+                                                     c.strouhal_max, c.thrust_tol_N,
+                                                     c.lift_tol_N), V, K2, fd_step, maxiter)
+        return TrimResult(res.point, res.averages, False, "max_lift",
+                          res.status if res.status != "ok" else "below_weight", res.active,
+                          res.n_evals + p.n, res.margin)
+    scored = sorted(((-_penalised(_interp_row(v, k, w), c, objective), i, x, k)
+                     for i, (x, w, k) in enumerate(roots)), key=lambda t: (t[0], t[1]))
+    cands = [bounds.unscale(_refine(p, bounds.scale(x0), maxiter))
+             for _, _, x0, _ in scored[:bounds.n_starts]]
+    C = np.array(cands)
+    vc = p.values(bounds.scale(C))
+    good = [i for i in range(len(C)) if _satisfied(vc, i, c, objective)]
+    if not good:
+        # no refinement met every constraint: the coarse roots, airspeed polished to T = D
+        C = np.array([_polish_airspeed(p, x0, (flatX[k][0], flatX[k + 1][0]))
+                      for _, _, x0, k in scored[:bounds.n_starts]])
+        vc = p.values(bounds.scale(C))
+        good = [i for i in range(len(C)) if _satisfied(vc, i, c, objective)]
+    sign = 1.0 if objective == "max_lift" else -1.0
+    score = sign * np.where(objective == "max_lift", vc["lift_N"], vc["mean_power_W"])
+    if good:
+        i = max(good, key=lambda j: (score[j], -j))
+        status = "ok"
+    else:
+        # steady flight exists but no candidate meets the band: closest to it
+        dist = np.abs(np.clip(vc["strouhal"], c.strouhal_min, c.strouhal_max) - vc["strouhal"])
+        dist = np.where(np.asarray(vc["ok"], dtype=bool), dist, np.inf)
+        i = int(np.argmin(dist))
+        status = "strouhal_infeasible"
+    a = row_averages(vc, i, K2)
+    flying = status == "ok" and a.lift_N >= c.weight_N - c.lift_tol_N
+    if status == "ok" and not flying:
+        status = "below_weight"
+    active = active_constraints(C[i], vc, i, bounds, c, objective) if status != \
+        "strouhal_infeasible" else ()
+    return TrimResult(bounds.point(C[i]), a, bool(flying), objective, status, active, p.n,
+                      float(vc["margin"][i]))

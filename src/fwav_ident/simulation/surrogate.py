@@ -1,0 +1,179 @@
+"""The fast path's surrogate: cycle averages interpolated over the continuous trim variables.
+
+A :class:`Grid` of nodes spans the trim box in ``(airspeed, body angle, frequency, amplitude)``.
+Every node is a point of a :class:`~fwav_ident.simulation.bandtable.BandwidthTable`: exact at
+every voltage above its saturation voltage ``V_sat`` (the unsaturated cycle does not depend on
+the voltage; the current is recomputed from the stored arrays), voltage nodes below it. At a
+mission voltage the :class:`Surrogate` takes the node values at that voltage from the table (one
+vectorised batch) and interpolates every average in the four trim variables (multilinear by
+default, tensor-product ``cubic`` optional). A trim-space point is feasible only where every
+node of its interpolation cell (the 16 corners) is converged and feasible; the smooth actuator margin
+(:func:`~fwav_ident.simulation.cyclecache.actuator_margin`) is computed from the interpolated
+achieved amplitude and peak torque.
+
+The stated error against direct solves (200 random points inside the bounds) is measured by
+``benchmarks/bench_vehicle.py`` and asserted on the reduced box by tests/test_surrogate.py.
+
+References
+----------
+docs/mission.md ("Fast path"); design.md "Two time scales".
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import RegularGridInterpolator
+
+from fwav_ident.models.servo import stall_torque
+from fwav_ident.simulation.bandtable import BandwidthTable
+from fwav_ident.simulation.cyclecache import NUMERIC_FIELDS, actuator_margin
+from fwav_ident.simulation.trim import FIXED, VARIABLES, TrimBounds
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Nodes of the surrogate: one axis per trim variable, fixed tail and mean angle.
+
+    Attributes
+    ----------
+    axes : tuple of tuple of float
+        Ascending node coordinates of :data:`~fwav_ident.simulation.trim.VARIABLES`.
+    fixed : dict
+        Values of the fixed cycle inputs. [rad]
+    """
+
+    axes: tuple[tuple[float, ...], ...]
+    fixed: Mapping[str, float]
+
+    def __post_init__(self):
+        if len(self.axes) != 4 or any(len(a) < 2 or np.any(np.diff(a) <= 0) for a in self.axes):
+            raise ValueError(f"surrogate grid: need 4 ascending axes of >= 2 nodes, got {self.axes}")
+
+    def __hash__(self):
+        return hash((self.axes, tuple(sorted(self.fixed.items()))))
+
+    @classmethod
+    def from_config(cls, bounds: TrimBounds, nodes: Mapping[str, int]) -> Grid:
+        """Uniform axes over the trim bounds with ``nodes[variable]`` points each."""
+        axes = tuple(tuple(float(x) for x in np.linspace(lo, hi, int(nodes[n])))
+                     for n, lo, hi in zip(VARIABLES, bounds.lo, bounds.hi, strict=True))
+        return cls(axes, dict(bounds.fixed))
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(a) for a in self.axes)
+
+    @property
+    def keys(self) -> tuple[tuple[int, ...], ...]:
+        """Node index tuples in C order (the rows of :meth:`BandwidthTable.batch`)."""
+        return tuple(itertools.product(*[range(n) for n in self.shape]))
+
+    def point(self, key) -> dict[str, float]:
+        return {**{n: self.axes[d][k] for d, (n, k) in enumerate(zip(VARIABLES, key, strict=True))},
+                **{k: float(self.fixed.get(k, 0.0)) for k in FIXED}}
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape))
+
+
+class Surrogate:
+    """Points evaluator of the continuous trim on a filled :class:`BandwidthTable`.
+
+    Parameters
+    ----------
+    table : BandwidthTable
+        Table whose points are the grid's nodes (keys :attr:`Grid.keys`).
+    grid : Grid
+    servo : dict
+        Bandwidth coefficients (``a0, a1`` give the stall torque of the margin).
+    min_ratio : float, optional
+        Smallest admissible achieved/commanded amplitude ratio. [-]
+    method : str, optional
+        ``linear`` or ``cubic`` interpolation in the trim variables.
+
+    Notes
+    -----
+    The node values at the last voltage asked for are cached (a trim asks hundreds of times at
+    one voltage). ``n_solves`` is the table's cycle solves (0 for a filled, saved table within its
+    voltage range).
+    """
+
+    def __init__(self, table: BandwidthTable, grid: Grid, servo: Mapping[str, float],
+                 min_ratio: float = 0.5, method: str = "linear"):
+        if method not in ("linear", "cubic"):
+            raise ValueError(f"surrogate method {method!r}: expected 'linear' or 'cubic'")
+        self.table, self.grid, self.method = table, grid, method
+        self.a0, self.a1 = float(servo["a0"]), float(servo["a1"])
+        self.min_ratio = float(min_ratio)
+        self._v: float | None = None
+        self._interp = None
+        self._axes = [np.asarray(a, dtype=float) for a in grid.axes]
+        self._lo = np.array([a[0] for a in grid.axes])
+        self._hi = np.array([a[-1] for a in grid.axes])
+        self._nmax = np.array([len(a) - 2 for a in grid.axes])
+        self._h = (self._hi - self._lo) / (self._nmax + 1)
+        self._uniform = all(np.allclose(np.diff(a), h, rtol=1e-9, atol=0)
+                            for a, h in zip(self._axes, self._h, strict=True))
+        self.n_calls = 0
+
+    @property
+    def n_solves(self) -> int:
+        return self.table.n_solves
+
+    def _at_voltage(self, v: float):
+        """Node values (grid shape + fields) and node feasibility at voltage ``v`` (cached)."""
+        if v != self._v:
+            vals, ok = self.table.batch(self.grid, v)
+            arr = np.stack([vals[c] for c in NUMERIC_FIELDS], -1).reshape(*self.grid.shape, -1)
+            # infeasible nodes keep finite values (their cells are masked by ``ok``)
+            arr = np.where(np.isfinite(arr), arr, 0.0)
+            okg = ok.reshape(self.grid.shape)
+            cubic = (RegularGridInterpolator(self.grid.axes, arr, method="cubic")
+                     if self.method == "cubic" else None)
+            self._interp = (arr, okg, cubic)
+            self._v = v
+        return self._interp
+
+    def _cells(self, X: np.ndarray):
+        """Lower-corner indices and local coordinates of every row of ``X`` (clipped to the grid)."""
+        if self._uniform:
+            u = (X - self._lo) / self._h
+            idx = np.minimum(np.maximum(np.floor(u).astype(int), 0), self._nmax)
+            return idx, np.minimum(np.maximum(u - idx, 0.0), 1.0)
+        idx, loc = [], []
+        for d, ax in enumerate(self._axes):
+            i = np.clip(np.searchsorted(ax, X[:, d], side="right") - 1, 0, ax.size - 2)
+            idx.append(i)
+            loc.append(np.clip((X[:, d] - ax[i]) / (ax[i + 1] - ax[i]), 0.0, 1.0))
+        return np.stack(idx, 1), np.stack(loc, 1)
+
+    def __call__(self, X, voltage_V: float) -> dict[str, np.ndarray]:
+        self.n_calls += 1
+        v = float(voltage_V)
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        arr, okg, cubic = self._at_voltage(v)
+        idx, loc = self._cells(X)
+        corner = idx[:, None, :] + _CORNERS[None, :, :]            # (n, 16, 4)
+        c = tuple(corner[..., d] for d in range(4))
+        w = np.prod(np.where(_CORNERS[None, :, :] == 1, loc[:, None, :], 1 - loc[:, None, :]), -1)
+        if cubic is None:
+            y = np.einsum("nk,nkf->nf", w, arr[c])
+        else:
+            y = cubic(np.clip(X, self._lo, self._hi))
+        out = {name: y[:, n] for n, name in enumerate(NUMERIC_FIELDS)}
+        inside = np.all((X >= self._lo - 1e-12) & (X <= self._hi + 1e-12), axis=1)
+        out["ok"] = np.all(okg[c], axis=1) & inside
+        ts = float(stall_torque(v, self.a0, self.a1))
+        m = actuator_margin(out["achieved_amplitude_rad"], X[:, 3], out["torque_peak_Nm"], ts,
+                            self.min_ratio)
+        out["margin"] = np.where(out["ok"], m, np.minimum(m, -1e-3))
+        return out
+
+
+#: The 16 corners of a cell of the 4-D grid (offsets 0/1 per axis).
+_CORNERS = np.array(list(itertools.product((0, 1), repeat=4)), dtype=int)

@@ -1,0 +1,84 @@
+"""The fast path's surrogate against direct solves of the real aeroelastic cycle (wing C, the
+synthetic lab's servo, geartrain and battery; the ``vehicle_ctx`` fixture of tests/conftest.py).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import numpy as np
+import pytest
+
+from fwav_ident.simulation import tradespace
+from fwav_ident.simulation.bandtable import BandwidthTable
+from fwav_ident.simulation.surrogate import Grid, Surrogate
+
+#: Stated error of the surrogate (docs/mission.md): lift and thrust (normalised by the lift) 0.5 %,
+#: current 1 %.
+TOL = {"lift": 0.005, "thrust_over_lift": 0.005, "current": 0.01}
+
+
+def _ctx(vehicle_ctx, nodes, method):
+    m = copy.deepcopy(dict(vehicle_ctx.mission))
+    m["surrogate"] = {**m["surrogate"], "nodes": nodes, "method": method}
+    return dataclasses.replace(vehicle_ctx, mission=m)
+
+
+def _references(ctx):
+    table = tradespace.new_table(ctx, ctx.wing("C"))
+    for key, point in tradespace.nodes(ctx.grid):
+        table.entry(key, point)
+    return table
+
+
+def test_grid_and_nodes_are_reproduced_exactly(vehicle_ctx):
+    ctx = _ctx(vehicle_ctx, {"airspeed_m_s": 2, "body_angle_rad": 2, "flap_frequency_Hz": 2,
+                             "amplitude_rad": 2}, "linear")
+    grid = ctx.grid
+    assert grid.shape == (2, 2, 2, 2) and grid.size == 16
+    with pytest.raises(ValueError, match="ascending"):
+        Grid(((1.0, 0.5), (0, 1), (0, 1), (0, 1)), {})
+    table = _references(ctx)
+    sur = tradespace.surrogate(ctx, table)
+    v = table.reference_V
+    X = np.array([[grid.point(k)[n] for n in ("airspeed_m_s", "body_angle_rad",
+                                                 "flap_frequency_Hz", "amplitude_rad")]
+                  for k in grid.keys])
+    y = sur(X, v)
+    for r, k in enumerate(grid.keys):
+        a = table(k, grid.point(k), v)
+        assert y["lift_N"][r] == pytest.approx(a.lift_N, rel=1e-12)
+        assert y["mean_current_A"][r] == pytest.approx(a.mean_current_A, rel=1e-12)
+    # a point outside the grid is infeasible; saving and loading keeps the answers
+    assert not sur(X[:1] + [[100.0, 0, 0, 0]], v)["ok"][0]
+    again = Surrogate(BandwidthTable.from_arrays(table.to_arrays()), grid, ctx.servo)
+    mid = X.mean(axis=0, keepdims=True)
+    assert again(mid, v)["lift_N"][0] == sur(mid, v)["lift_N"][0]
+    with pytest.raises(ValueError, match="method"):
+        Surrogate(table, grid, ctx.servo, method="spline")
+
+
+@pytest.mark.slow
+def test_surrogate_within_stated_error_at_200_random_points(vehicle_ctx):
+    """200 random points inside the reduced box at the full-charge voltage (the exact region
+    of the table above every node's saturation voltage, and the saturated reference cycles):
+    cubic interpolation on 7 x 4 x 4 x 4 nodes. Thrust crosses zero along the steady-flight
+    manifold, so its error is normalised by the lift: that is the error of the force balance
+    ``T = D`` and ``L`` the trim solves (relative to the drag it is printed by the benchmark)."""
+    ctx = _ctx(vehicle_ctx, {"airspeed_m_s": 7, "body_angle_rad": 4, "flap_frequency_Hz": 4,
+                             "amplitude_rad": 4}, "cubic")
+    table = _references(ctx)
+    sur = tradespace.surrogate(ctx, table)
+    direct = tradespace.direct_points(ctx, "C")
+    X = ctx.bounds.unscale(np.random.default_rng(20261217).random((200, 4)))
+    v = table.reference_V - 0.05
+    d, s = direct(X, v), sur(X, v)
+    assert np.array_equal(d["ok"], s["ok"])
+    ok = d["ok"]
+    assert ok.sum() >= 150
+    err = {"lift": np.abs(s["lift_N"] - d["lift_N"]) / np.abs(d["lift_N"]),
+           "thrust_over_lift": np.abs(s["thrust_N"] - d["thrust_N"]) / np.abs(d["lift_N"]),
+           "current": np.abs(s["mean_current_A"] - d["mean_current_A"]) / d["mean_current_A"]}
+    for name, tol in TOL.items():
+        assert np.max(err[name][ok]) < tol, (name, np.max(err[name][ok]))
