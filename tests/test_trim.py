@@ -96,3 +96,12 @@ def test_best_lift_never_increases_as_the_voltage_falls():
     lifts = [trim(fake_points, BOUNDS, c, v).averages.lift_N for v in np.linspace(8.4, 6.0, 13)]
     assert all(b <= a * 1.005 for a, b in zip(lifts, lifts[1:], strict=False)), lifts
     assert lifts[-1] < lifts[0]
+
+
+def test_endurance_in_a_box_that_cannot_shed_lift_flies_with_a_lift_surplus():
+    """Every steady-flight point of a box with an airspeed floor of 4 m/s lifts more than 1 N."""
+    box = TrimBounds((4.0, 0.5, 2.0, 0.15), (12.0, 0.9, 8.0, 0.45), BOUNDS.fixed)
+    r = trim(fake_points, box, TrimConstraints("endurance", 1.0), 8.0)
+    assert r.status == "lift_above_weight" and r.flying and r.averages.lift_N > 1.0
+    assert "lift_above_weight" in r.active and "lift_equals_weight" not in r.active
+    assert abs(r.averages.thrust_N - r.averages.drag_N) <= 1e-3

@@ -204,8 +204,10 @@ class TrimResult:
     objective : str
         Objective actually solved (``max_lift`` when an endurance trim fell back to best effort).
     status : str
-        ``ok``, ``below_weight`` (admissible but ``L < W``), ``strouhal_infeasible`` (steady
-        flight exists but not inside the Strouhal band) or ``no_steady_flight``.
+        ``ok``, ``below_weight`` (admissible but ``L < W``), ``lift_above_weight`` (endurance:
+        every admissible steady-flight point of the box lifts more than the weight; the one of
+        least power is kept and flies), ``strouhal_infeasible`` (steady flight exists but not
+        inside the Strouhal band) or ``no_steady_flight``.
     active : tuple of str
         Active constraints (:func:`active_constraints`).
     n_evals : int
@@ -436,9 +438,17 @@ def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstra
         good = [i for i in range(len(C)) if _satisfied(vc, i, c, objective)]
     sign = 1.0 if objective == "max_lift" else -1.0
     score = sign * np.where(objective == "max_lift", vc["lift_N"], vc["mean_power_W"])
+    lift_ok = [] if good or objective != "endurance" else [
+        i for i in range(len(C)) if _satisfied(vc, i, c, "max_lift")
+        and vc["lift_N"][i] >= c.weight_N]
     if good:
         i = max(good, key=lambda j: (score[j], -j))
         status = "ok"
+    elif lift_ok:
+        # endurance: every steady-flight point of the box lifts more than the weight (a bound
+        # of the box prevents L = W): the least power among them, flagged
+        i = max(lift_ok, key=lambda j: (score[j], -j))
+        status = "lift_above_weight"
     else:
         # steady flight exists but no candidate meets the band: closest to it
         dist = np.abs(np.clip(vc["strouhal"], c.strouhal_min, c.strouhal_max) - vc["strouhal"])
@@ -446,10 +456,14 @@ def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstra
         i = int(np.argmin(dist))
         status = "strouhal_infeasible"
     a = row_averages(vc, i, K2)
-    flying = status == "ok" and a.lift_N >= c.weight_N - c.lift_tol_N
+    flying = status in ("ok", "lift_above_weight") and a.lift_N >= c.weight_N - c.lift_tol_N
     if status == "ok" and not flying:
         status = "below_weight"
-    active = active_constraints(C[i], vc, i, bounds, c, objective) if status != \
-        "strouhal_infeasible" else ()
+    if status == "strouhal_infeasible":
+        active = ()
+    elif status == "lift_above_weight":
+        active = active_constraints(C[i], vc, i, bounds, c, "max_lift") + ("lift_above_weight",)
+    else:
+        active = active_constraints(C[i], vc, i, bounds, c, objective)
     return TrimResult(bounds.point(C[i]), a, bool(flying), objective, status, active, p.n,
                       float(vc["margin"][i]))
