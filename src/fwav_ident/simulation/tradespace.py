@@ -271,7 +271,7 @@ def table2(records: list[Mapping[str, Any]]) -> pd.DataFrame:
 
 def strouhal_sweep(ctx: Context, evaluator, wing_name: str, capacity_mAh: float,
                    targets) -> pd.DataFrame:
-    """Maximum lift trimmed at each Strouhal target at full charge (analogue of S0 Fig. 13).
+    """Maximum lift trimmed at each Strouhal target at full charge (cf. [Roberts2019], Fig. 13).
 
     The continuous trim is solved with ``St`` held at the target (both Strouhal bounds equal to
     it), at the loaded full-charge voltage of the trim's own current.
