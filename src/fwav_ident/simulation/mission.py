@@ -7,7 +7,8 @@ Each mission step of length ``dt``:
 2. if ``V_n`` is below the cutoff (``n_s * 3.0 V``) the battery is discharged: the *time to
    discharge* is interpolated linearly in voltage between the last two steps and the mission ends;
 3. the continuous trim (:mod:`fwav_ident.simulation.trim`) at ``V_n``, solved afresh at every
-   step (history independent); a step at which no trim holds the weight in steady flight does not
+   step, or interpolated between the trims of a voltage curve
+   (:mod:`fwav_ident.simulation.trimtable`, the trade space's fast path); history independent; a step at which no trim holds the weight in steady flight does not
    count as flight (the vehicle keeps flapping at its best-effort trim so that the time to
    discharge is still found); the trim's status and active constraints go into the history;
 4. SOC and polarisation advance with ``<i>`` and ``<g(i)>`` of the trimmed cycle
@@ -182,7 +183,8 @@ def _record(h: dict[str, list], t, soc, v_p, V, a: CycleAverages | None, g_mean,
 
 def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
                 constraints: TrimConstraints, settings: MissionSettings,
-                bench_point: Mapping[str, float] | None = None, verify=None) -> MissionResult:
+                bench_point: Mapping[str, float] | None = None, verify=None,
+                trimmer=None) -> MissionResult:
     """March one mission from full charge to the voltage cutoff.
 
     Parameters
@@ -204,6 +206,10 @@ def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
     verify : callable, optional
         ``verify(point, voltage_V) -> CycleAverages``, a direct solve of the trimmed point at each
         accepted trim change (fast path).
+    trimmer : callable, optional
+        ``trimmer(voltage_V) -> TrimResult`` in place of a trim on ``evaluate`` at every step
+        (a :class:`~fwav_ident.simulation.trimtable.CurveTrimmer`: trims tabulated over the
+        voltage); ``evaluate`` is then not used in trim mode.
 
     Returns
     -------
@@ -235,7 +241,8 @@ def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
         if settings.bench:
             n_eval += 1
             return evaluate(bench_key, bench_point, V), dict(bench_point), True, "bench", ()
-        res = trim(evaluate, bounds, constraints, V, K2=pack.K2)
+        res = (trimmer(V) if trimmer is not None
+               else trim(evaluate, bounds, constraints, V, K2=pack.K2))
         n_eval += res.n_evals
         return res.averages, res.point, res.flying, res.status, res.active
 

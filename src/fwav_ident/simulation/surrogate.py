@@ -6,7 +6,8 @@ every voltage above its saturation voltage ``V_sat`` (the unsaturated cycle does
 the voltage; the current is recomputed from the stored arrays), voltage nodes below it. At a
 mission voltage the :class:`Surrogate` takes the node values at that voltage from the table (one
 vectorised batch) and interpolates every average in the four trim variables (multilinear by
-default, tensor-product ``cubic`` optional). A trim-space point is feasible only where every
+default, or a tensor-product ``cubic`` B-spline through the nodes with natural end conditions,
+evaluated by :func:`scipy.ndimage.map_coordinates` on coefficients computed once per voltage). A trim-space point is feasible only where every
 node of its interpolation cell (the 16 corners) is converged and feasible; the smooth actuator margin
 (:func:`~fwav_ident.simulation.cyclecache.actuator_margin`) is computed from the interpolated
 achieved amplitude and peak torque.
@@ -26,7 +27,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import RegularGridInterpolator
+from scipy import ndimage
 
 from fwav_ident.models.servo import stall_torque
 from fwav_ident.simulation.bandtable import BandwidthTable
@@ -119,6 +120,8 @@ class Surrogate:
         self._h = (self._hi - self._lo) / (self._nmax + 1)
         self._uniform = all(np.allclose(np.diff(a), h, rtol=1e-9, atol=0)
                             for a, h in zip(self._axes, self._h, strict=True))
+        if method == "cubic" and not self._uniform:
+            raise ValueError("surrogate method 'cubic': needs uniformly spaced grid axes")
         self.n_calls = 0
 
     @property
@@ -133,8 +136,7 @@ class Surrogate:
             # infeasible nodes keep finite values (their cells are masked by ``ok``)
             arr = np.where(np.isfinite(arr), arr, 0.0)
             okg = ok.reshape(self.grid.shape)
-            cubic = (RegularGridInterpolator(self.grid.axes, arr, method="cubic")
-                     if self.method == "cubic" else None)
+            cubic = _spline_coefficients(arr) if self.method == "cubic" else None
             self._interp = (arr, okg, cubic)
             self._v = v
         return self._interp
@@ -164,7 +166,10 @@ class Surrogate:
         if cubic is None:
             y = np.einsum("nk,nkf->nf", w, arr[c])
         else:
-            y = cubic(np.clip(X, self._lo, self._hi))
+            u = (np.clip(X, self._lo, self._hi) - self._lo) / self._h + _PAD
+            y = np.stack([ndimage.map_coordinates(cubic[..., k], u.T, order=3, mode="mirror",
+                                                  prefilter=False)
+                          for k in range(cubic.shape[-1])], -1)
         out = {name: y[:, n] for n, name in enumerate(NUMERIC_FIELDS)}
         inside = np.all((X >= self._lo - 1e-12) & (X <= self._hi + 1e-12), axis=1)
         out["ok"] = np.all(okg[c], axis=1) & inside
@@ -173,6 +178,22 @@ class Surrogate:
                             self.min_ratio)
         out["margin"] = np.where(out["ok"], m, np.minimum(m, -1e-3))
         return out
+
+
+#: Nodes added at each end of every axis before the cubic B-spline prefilter.
+_PAD = 3
+
+
+def _spline_coefficients(arr: np.ndarray) -> np.ndarray:
+    """Cubic B-spline coefficients of node values ``arr`` (4 grid axes + a field axis).
+
+    Each grid axis is first extended by :data:`_PAD` nodes of odd reflection about its end node
+    (``y(-k) = 2 y(0) - y(k)``, which continues a linear trend and leaves no curvature at the end:
+    a natural-spline end condition); the interpolant then passes through every node.
+    """
+    ext = np.pad(arr, [(_PAD, _PAD)] * 4 + [(0, 0)], mode="reflect", reflect_type="odd")
+    return np.stack([ndimage.spline_filter(ext[..., k], order=3, mode="mirror")
+                     for k in range(ext.shape[-1])], -1)
 
 
 #: The 16 corners of a cell of the 4-D grid (offsets 0/1 per axis).

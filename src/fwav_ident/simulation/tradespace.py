@@ -41,6 +41,7 @@ from fwav_ident.simulation.cyclecache import (
 from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_mission
 from fwav_ident.simulation.surrogate import Grid, Surrogate
 from fwav_ident.simulation.trim import TrimBounds, TrimConstraints, trim
+from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve, voltage_nodes
 
 #: Columns of results/sim/tradespace.csv (docs/data-contract.md section 5), in order.
 TRADESPACE_COLUMNS = ("wing", "capacity_mAh", "objective", "max_net_lift_N", "discharge_time_s",
@@ -211,7 +212,7 @@ def direct_points(ctx: Context, wing_name: str) -> DirectPoints:
 
 
 def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
-             evaluator=None, max_time_s: float | None = None) -> dict[str, Any]:
+             evaluator=None, max_time_s: float | None = None, trimmer=None) -> dict[str, Any]:
     """Run one trade-space case and return its record (summary, history, initial trim).
 
     Parameters
@@ -228,16 +229,22 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
         change); by default the direct path (a cycle solved for every point of every trim).
     max_time_s : float, optional
         Truncate the mission (tests, benchmarks). [s]
+    trimmer : callable, optional
+        Trims tabulated over the voltage (:class:`~fwav_ident.simulation.trimtable.CurveTrimmer`,
+        see :func:`wing_cases`) in place of a trim on ``evaluator`` at every step.
     """
     weight = ctx.weight_N(wing_name, capacity_mAh)
     verify = None
-    if evaluator is None:
+    if trimmer is not None:
+        if ctx.mission.get("surrogate", {}).get("verify", True):
+            verify = make_solver(ctx, ctx.wing(wing_name))
+    elif evaluator is None:
         evaluator = direct_points(ctx, wing_name)
     elif ctx.mission.get("surrogate", {}).get("verify", True):
         verify = make_solver(ctx, ctx.wing(wing_name))
     res = run_mission(evaluator, ctx.pack(capacity_mAh), ctx.bounds,
                       ctx.constraints(objective, weight), ctx.settings(max_time_s=max_time_s),
-                      verify=verify)
+                      verify=verify, trimmer=trimmer)
     h = res.history
     checked = np.asarray(h["verified"], dtype=bool)
     ver = {"n_verified": int(checked.sum()),
@@ -252,6 +259,72 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
             "n_evaluations": res.n_evaluations, "cycle_solves": getattr(evaluator, "n_solves", None),
             "wall_time_s": res.wall_time_s, "initial_trim": res.initial_trim, **ver,
             "history": res.history}
+
+
+#: Capacity whose weight scales the objective of a wing's shared ``max_lift`` curve (the argmax
+#: does not depend on the weight). [mA h]
+REFERENCE_CAPACITY_mAh = 1000
+
+
+def curve_nodes(ctx: Context) -> np.ndarray:
+    """Descending voltage nodes of the trim curves (``mission.trim_curve.voltage_step_V``). [V]"""
+    lo, hi = voltage_range(ctx)
+    step = float(ctx.mission.get("trim_curve", {}).get("voltage_step_V", 0.05))
+    return voltage_nodes(hi, lo - step, step)
+
+
+def wing_curves(ctx: Context, wing_name: str, evaluator, capacities, objectives):
+    """The trim curves of one wing: ``{("max_lift", None): [...], ("endurance", q): [...]}``.
+
+    One ``max_lift`` curve serves every capacity; ``endurance`` has one per capacity (its weight).
+    """
+    volts = curve_nodes(ctx)
+    out = {}
+    if "max_lift" in objectives:
+        c = ctx.constraints("max_lift", ctx.weight_N(wing_name, REFERENCE_CAPACITY_mAh))
+        out[("max_lift", None)] = solve_curve(evaluator, ctx.bounds, c, volts, K2=ctx.K2)
+    if "endurance" in objectives:
+        for q in capacities:
+            c = ctx.constraints("endurance", ctx.weight_N(wing_name, q))
+            out[("endurance", int(q))] = solve_curve(evaluator, ctx.bounds, c, volts, K2=ctx.K2)
+    return volts, out
+
+
+def wing_cases(ctx: Context, wing_name: str, evaluator, capacities, objectives,
+               max_time_s: float | None = None) -> list[dict[str, Any]]:
+    """Every case of one wing on the fast path: trim curves over the voltage, then the missions.
+
+    Parameters
+    ----------
+    ctx : Context
+    wing_name : str
+    evaluator : callable
+        The wing's surrogate (:func:`surrogate`).
+    capacities : sequence of int
+        Rated capacities. [mA h]
+    objectives : sequence of str
+    max_time_s : float, optional
+        Truncate the missions. [s]
+
+    Returns
+    -------
+    list of dict
+        The records of :func:`run_case`, in the order capacities x objectives, each with the
+        number of voltage nodes and the node step of its curve.
+    """
+    volts, curves = wing_curves(ctx, wing_name, evaluator, capacities, objectives)
+    step = float(volts[0] - volts[1]) if len(volts) > 1 else float("nan")
+    records = []
+    for q in capacities:
+        for obj in objectives:
+            c = ctx.constraints(obj, ctx.weight_N(wing_name, q))
+            res = curves[(obj, None if obj == "max_lift" else int(q))]
+            rec = run_case(ctx, wing_name, q, obj, max_time_s=max_time_s,
+                           trimmer=CurveTrimmer(volts, res, c))
+            rec.update(trim_curve_nodes=len(volts), trim_curve_step_V=step,
+                       cycle_solves=getattr(evaluator, "n_solves", None))
+            records.append(rec)
+    return records
 
 
 def collect(records: list[Mapping[str, Any]]) -> pd.DataFrame:

@@ -377,7 +377,7 @@ def _refine(p: _Problem, z0: np.ndarray, maxiter: int) -> np.ndarray:
 
 def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstraints,
          voltage_V: float, K2: float = 1.0, fd_step: float = 2e-3,
-         maxiter: int = 25) -> TrimResult:
+         maxiter: int = 25, starts=()) -> TrimResult:
     """Trim the vehicle at one battery voltage (module docstring: algorithm and statuses).
 
     Parameters
@@ -396,6 +396,9 @@ def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstra
         Forward-difference step in the scaled variables. [-]
     maxiter : int, optional
         SLSQP iterations per start.
+    starts : sequence of array_like, optional
+        Further trim vectors refined by SLSQP besides the coarse roots (e.g. the trims at the
+        neighbouring voltage nodes of :mod:`fwav_ident.simulation.trimtable`); clipped to the box.
 
     Returns
     -------
@@ -414,19 +417,27 @@ def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstra
         i = int(np.argmax(g)) if np.isfinite(g).any() else 0
         return TrimResult(bounds.point(flatX[i]), row_averages(v, i, K2), False, objective,
                           "no_steady_flight", (), p.n, float(v["margin"][i]))
+    starts = list(starts)
     if objective == "endurance" and not any(
             _interp_row(v, k, w)["lift_N"] >= c.weight_N for _, w, k in roots):
-        # no steady-flight root holds the weight: best effort is the maximum-lift trim
+        # no coarse steady-flight root holds the weight: the maximum-lift trim decides; if it
+        # holds the weight it is one more start of the endurance refinement, else it is the
+        # best effort (does not fly)
         res = trim(evaluate, bounds, TrimConstraints("max_lift", c.weight_N, c.strouhal_min,
                                                      c.strouhal_max, c.thrust_tol_N,
-                                                     c.lift_tol_N), V, K2, fd_step, maxiter)
-        return TrimResult(res.point, res.averages, False, "max_lift",
-                          res.status if res.status != "ok" else "below_weight", res.active,
-                          res.n_evals + p.n, res.margin)
+                                                     c.lift_tol_N), V, K2, fd_step, maxiter,
+                   starts)
+        if not res.flying:
+            return TrimResult(res.point, res.averages, False, "max_lift",
+                              res.status if res.status != "ok" else "below_weight", res.active,
+                              res.n_evals + p.n, res.margin)
+        p.n += res.n_evals
+        starts.append(res.x)
     scored = sorted(((-_penalised(_interp_row(v, k, w), c, objective), i, x, k)
                      for i, (x, w, k) in enumerate(roots)), key=lambda t: (t[0], t[1]))
-    cands = [bounds.unscale(_refine(p, bounds.scale(x0), maxiter))
-             for _, _, x0, _ in scored[:bounds.n_starts]]
+    extra = [np.clip(bounds.scale(x0), 0.0, 1.0) for x0 in starts]
+    cands = [bounds.unscale(_refine(p, z0, maxiter))
+             for z0 in [bounds.scale(x0) for _, _, x0, _ in scored[:bounds.n_starts]] + extra]
     C = np.array(cands)
     vc = p.values(bounds.scale(C))
     good = [i for i in range(len(C)) if _satisfied(vc, i, c, objective)]
