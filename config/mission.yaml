@@ -52,6 +52,14 @@ mission:
     verify: true                # direct solve of the trimmed point at each accepted trim change
     verify_move: 0.05           # ... i.e. a move of > 5 % of a range, or a new active set
 
+  # ---- trims tabulated over the voltage (simulation/trimtable.py) ----
+  # The trade space trims at voltage nodes from the full-charge open-circuit voltage to below the
+  # cutoff and interpolates between them: one max_lift curve per wing (its argmax does not depend
+  # on the weight), one endurance curve per capacity. 0.05 V: about 50 nodes per curve; the
+  # interpolated trim is verified by a direct solve at each accepted trim change (docs/mission.md).
+  trim_curve:
+    voltage_step_V: 0.05
+
   # Overrides of config/vehicle.yaml's vehicle.cycle for the mission and trade space (speed):
   # 8 strips x 32 steps change lift and current by < 1 % against 16 x 64 (bench_vehicle.py prints it).
   cycle_overrides:

@@ -1,4 +1,4 @@
-# Vehicle stage: per-wing cycle tables, one job per trade-space case, collection,
+# Vehicle stage: per-wing cycle tables, one job per wing for its trade-space cases, collection,
 # bench / Fig. 13 / Fig. 14 runs, published-vs-ours table and figures. Logic: fwav_ident.pipeline.vehicle.
 # Config: config/mission.yaml (mission:) and config/vehicle.yaml (vehicle:), loaded by the Snakefile.
 
@@ -16,19 +16,22 @@ rule vehicle_cycle_table:
         "../scripts/vehicle_table.py"
 
 
-rule vehicle_case:
+# All cases of one wing in one job: the trim curves over the voltage are shared by its missions
+# (one max_lift curve per wing, one endurance curve per capacity; simulation/trimtable.py), and
+# one Python start-up per wing instead of one per case. File names per case are unchanged.
+rule vehicle_wing_cases:
     input:
         **VEHICLE_PARAMS,
         table="results/sim/tables/{wing}.npz",
         configs=VEHICLE_CONFIGS,
     output:
-        "results/sim/cases/{wing}_{capacity}_{objective}.json",
+        vehicle_wing_case_files("{wing}"),
     log:
-        "logs/vehicle/case_{wing}_{capacity}_{objective}.log",
+        "logs/vehicle/cases_{wing}.log",
     benchmark:
-        "benchmarks/results/vehicle/case_{wing}_{capacity}_{objective}.tsv"
+        "benchmarks/results/vehicle/cases_{wing}.tsv"
     script:
-        "../scripts/vehicle_case.py"
+        "../scripts/vehicle_wing_cases.py"
 
 
 rule vehicle_tradespace:

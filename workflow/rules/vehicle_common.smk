@@ -31,6 +31,11 @@ def vehicle_cases():
                   wing=_TS["wings"], capacity=_TS["capacities_mAh"], objective=_TS["objectives"])
 
 
+def vehicle_wing_case_files(wing):
+    return expand("results/sim/cases/{wing}_{capacity}_{objective}.json", wing=wing,
+                  capacity=_TS["capacities_mAh"], objective=_TS["objectives"])
+
+
 def vehicle_figures():
     figs = [f"results/sim/figures/fig{_FIG_NO.get(w, 0):02d}_net_lift_wing{w}.png"
             for w in _TS["wings"] if "max_lift" in _TS["objectives"]]

@@ -116,6 +116,35 @@ def case(wing: str, capacity_mAh: int, objective: str, table_path, servo_path, g
     _write_json(out_path, rec)
 
 
+def wing_cases(wing: str, table_path, servo_path, geartrain_path, battery_path, config,
+               out_paths, wing_paths=()) -> None:
+    """All trade-space cases of one wing in one job (fast path): the wing's trim curves over the
+    voltage once, then every mission; one record per case written to the path among
+    ``out_paths`` named ``<wing>_<capacity>_<objective>.json``."""
+    ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
+    ts = ctx.mission["tradespace"]
+    by_name = {Path(p).name: p for p in out_paths}
+    want = [(int(q), o) for q in ts["capacities_mAh"] for o in ts["objectives"]
+            if f"{wing}_{int(q)}_{o}.json" in by_name]
+    if len(want) != len(by_name):
+        raise ValueError(f"wing {wing}: outputs {sorted(by_name)} do not match the trade space's "
+                         f"capacities and objectives (config/mission.yaml, mission.tradespace)")
+    if ctx.mission.get("path", "fast") != "fast":
+        for q, o in want:
+            case(wing, q, o, table_path, servo_path, geartrain_path, battery_path, config,
+                 by_name[f"{wing}_{q}_{o}.json"], wing_paths)
+        return
+    sur = tradespace.surrogate(ctx, load_table(table_path, ctx, wing))
+    caps = sorted({q for q, _ in want})
+    objs = [o for o in ts["objectives"] if any(o == w for _, w in want)]
+    for rec in tradespace.wing_cases(ctx, wing, sur, caps, objs):
+        rec["path"] = "fast"
+        log.info("case %s %s mAh %s: max net lift %.3f N, discharge %.1f s, endurance %.1f s "
+                 "(%s)", wing, rec["capacity_mAh"], rec["objective"], rec["max_net_lift_N"],
+                 rec["discharge_time_s"], rec["endurance_s"], rec["end_reason"])
+        _write_json(by_name[f"{wing}_{rec['capacity_mAh']}_{rec['objective']}.json"], rec)
+
+
 def _read_records(paths) -> list[dict[str, Any]]:
     out = []
     for p in paths:

@@ -7,8 +7,9 @@ the voltage; the current is recomputed from the stored arrays), voltage nodes be
 mission voltage the :class:`Surrogate` takes the node values at that voltage from the table (one
 vectorised batch) and interpolates every average in the four trim variables (multilinear by
 default, or a tensor-product ``cubic`` B-spline through the nodes with natural end conditions,
-evaluated by :func:`scipy.ndimage.map_coordinates` on coefficients computed once per voltage). A trim-space point is feasible only where every
-node of its interpolation cell (the 16 corners) is converged and feasible; the smooth actuator margin
+evaluated by :func:`scipy.ndimage.map_coordinates` on coefficients computed once per voltage).
+A trim-space point is feasible only where every node of its interpolation cell (the 16 corners)
+is converged and feasible; the smooth actuator margin
 (:func:`~fwav_ident.simulation.cyclecache.actuator_margin`) is computed from the interpolated
 achieved amplitude and peak torque.
 
@@ -52,7 +53,8 @@ class Grid:
 
     def __post_init__(self):
         if len(self.axes) != 4 or any(len(a) < 2 or np.any(np.diff(a) <= 0) for a in self.axes):
-            raise ValueError(f"surrogate grid: need 4 ascending axes of >= 2 nodes, got {self.axes}")
+            raise ValueError(f"surrogate grid: need 4 ascending axes of >= 2 nodes, "
+                             f"got {self.axes}")
 
     def __hash__(self):
         return hash((self.axes, tuple(sorted(self.fixed.items()))))
@@ -142,7 +144,7 @@ class Surrogate:
         return self._interp
 
     def _cells(self, X: np.ndarray):
-        """Lower-corner indices and local coordinates of every row of ``X`` (clipped to the grid)."""
+        """Lower-corner indices and local coordinates of the rows of ``X`` (clipped to the grid)."""
         if self._uniform:
             u = (X - self._lo) / self._h
             idx = np.minimum(np.maximum(np.floor(u).astype(int), 0), self._nmax)

@@ -14,9 +14,10 @@ descending voltage nodes ``V_0 > V_1 > ...`` (uniform spacing ``dV``, from the f
 open-circuit voltage to below the cutoff). Each node is trimmed afresh from the coarse multi-start
 plus the neighbouring node's trim as one more start (a downward sweep); an upward sweep then
 re-trims, from its lower-voltage neighbour's trim, every node that this neighbour beats
-(``max_lift``: more lift; both objectives: the neighbour's status is ``ok`` and the node's is not). A node therefore never keeps a trim that its neighbour's optimum beats at the
-node's own voltage: the curve is history independent (a function of the nodes only) and a rise of
-the best lift as the voltage falls is left only where the cycle itself produces it
+(``max_lift``: more lift; both objectives: the neighbour's status is ``ok`` and the node's is
+not). A node therefore never keeps a trim that its neighbour's optimum beats at its own
+voltage: the curve is history independent (a function of the nodes only), and a rise of the
+best lift as the voltage falls is left only where the cycle itself produces it
 (docs/mission.md, "Trim over the voltage").
 
 :class:`CurveTrimmer` answers a mission's voltage by linear interpolation of every cycle average

@@ -1,8 +1,0 @@
-from fwav_ident.pipeline.joblog import job_log
-from fwav_ident.pipeline.vehicle import case
-
-with job_log(snakemake.log[0]):
-    w = snakemake.wildcards
-    case(w.wing, int(w.capacity), w.objective, snakemake.input.table, snakemake.input.servo,
-         snakemake.input.geartrain, snakemake.input.battery, snakemake.config, snakemake.output[0],
-         wing_paths=list(snakemake.input.get("wings", [])))
