@@ -9,10 +9,11 @@ times):
 2. the surrogate (simulation/surrogate.py) against direct solves at ``--points`` random points
    inside the trim bounds and random voltages between the cutoff and full charge: lift, current,
    and thrust normalised by the lift (and by the drag);
-3. full missions by the direct path (the continuous trim on direct solves) and the fast path (the
-   same trim on the surrogate) for two cases: wall and CPU times, ratio, the differences in the
-   trim objective and the end times;
-4. invariants (a)-(c) on the fast path's missions of ``--cases``;
+3. full missions by the fast path (the trim curves over the voltage on the surrogate, then the
+   mission on them) and, unless ``--max-time 0``, the direct path (the continuous trim on direct
+   solves at every step) for two cases: wall and CPU times, ratio, the differences in the trim
+   objective and the end times;
+4. invariants (a)-(d) on the fast path (the curves and the missions of ``--cases``);
 5. the whole trade space (wings x capacities x objectives of config/mission.yaml) through
    Snakemake on 2 cores in a scratch directory, with synthetic-truth parameter files.
 
@@ -20,6 +21,7 @@ Usage::
 
     .venv/bin/python benchmarks/bench_vehicle.py [--box reduced|config] [--skip-tradespace]
         [--cases B:400:max_lift,C:500:endurance] [--cores 2] [--points 200] [--max-time 7200]
+        [--direct-time 20]
 
 ``--box reduced`` (default) runs on the reduced trim box and surrogate grid of the tests
 (simulation/trim.py ``REDUCED_TRIM``); ``config`` uses config/mission.yaml's.
@@ -44,11 +46,14 @@ from fwav_ident.models.cycle import CycleInput, solve_cycle
 from fwav_ident.simulation import tradespace
 from fwav_ident.simulation.mission import run_mission
 from fwav_ident.simulation.trim import REDUCED_SURROGATE, REDUCED_TRIM, trim
+from fwav_ident.simulation.trimtable import CurveTrimmer
 from fwav_ident.synth.discharge import TRUTH as BATTERY
 from fwav_ident.synth.dynamometer import TRUTH as SERVO
 from fwav_ident.synth.geartrain import TRUTH as GEARTRAIN
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "tests"))
+from dense_search import dense_search  # noqa: E402  (the tests' invariant (d) helper)
 
 
 def context(box: str) -> tradespace.Context:
@@ -128,45 +133,80 @@ def _summary(rec):
             "endurance": rec["endurance_s"], "steps": rec["n_steps"]}
 
 
-def bench_missions(ctx, sur, cases, max_time) -> list:
+def bench_missions(ctx, sur, cases, max_time, direct_time) -> list:
+    """Fast path (trim curves over the voltage, then the mission on them) against the direct
+    path (the continuous trim on direct cycle solves at every step) for ``cases``."""
     print(f"== missions, direct vs fast (dt {ctx.mission['dt_s']} s, max {max_time} s) ==")
     out = []
     for wing, q, obj in cases:
         t0, c0 = time.perf_counter(), time.process_time()
-        fast = tradespace.run_case(ctx, wing, q, obj, evaluator=sur[wing], max_time_s=max_time)
-        t_fast, c_fast = time.perf_counter() - t0, time.process_time() - c0
+        volts, curves = tradespace.wing_curves(ctx, wing, sur[wing], [q], [obj])
+        t_curve, c_curve = time.perf_counter() - t0, time.process_time() - c0
+        res = curves[(obj, None if obj == "max_lift" else q)]
+        trimmer = CurveTrimmer(volts, res, ctx.constraints(obj, ctx.weight_N(wing, q)))
         t0, c0 = time.perf_counter(), time.process_time()
-        direct = tradespace.run_case(ctx, wing, q, obj, max_time_s=max_time)
-        t_dir, c_dir = time.perf_counter() - t0, time.process_time() - c0
-        d, f = _summary(direct), _summary(fast)
-        print(f"  {wing} {q} mAh {obj}: direct wall {t_dir:8.1f} s cpu {c_dir:8.1f} s "
-              f"({direct['cycle_solves']} cycles) | fast wall {t_fast:6.2f} s cpu {c_fast:6.2f} s "
-              f"({fast['n_verified']} verification solves) | ratio wall {t_dir / t_fast:6.1f}x, "
-              f"cpu {c_dir / c_fast:6.1f}x")
-        for k in ("objective", "discharge", "endurance"):
-            rel = (f[k] - d[k]) / d[k] * 100 if d[k] else float("nan")
-            print(f"      {k:9s}: direct {d[k]:9.3f}  fast {f[k]:9.3f}  ({rel:+.2f} %)")
-        print(f"      verification (fast path): max |lift| {fast['verify_max_lift_rel'] * 100:.2f} %, "
-              f"max |current| {fast['verify_max_current_rel'] * 100:.2f} %")
+        fast = tradespace.run_case(ctx, wing, q, obj, max_time_s=max_time, trimmer=trimmer)
+        t_fast, c_fast = time.perf_counter() - t0, time.process_time() - c0
+        print(f"  {wing} {q} mAh {obj}: curve of {len(volts)} nodes wall {t_curve:.1f} s cpu "
+              f"{c_curve:.1f} s; mission on it wall {t_fast:.2f} s cpu {c_fast:.2f} s "
+              f"({fast['n_steps']} steps, {fast['n_verified']} verification solves, max |lift| "
+              f"{fast['verify_max_lift_rel'] * 100:.2f} %, max |current| "
+              f"{fast['verify_max_current_rel'] * 100:.2f} %)")
         out.append(fast)
+        if direct_time <= 0:
+            continue
+        # the direct path costs a trim of ~1000 cycle solves per step: truncated to direct_time
+        t0, c0 = time.perf_counter(), time.process_time()
+        direct = tradespace.run_case(ctx, wing, q, obj, max_time_s=direct_time)
+        t_dir, c_dir = time.perf_counter() - t0, time.process_time() - c0
+        short = tradespace.run_case(ctx, wing, q, obj, max_time_s=direct_time, trimmer=trimmer)
+        n = min(direct["n_steps"], short["n_steps"])
+        per_dir = c_dir / max(direct["n_steps"], 1)
+        per_fast = (c_fast + c_curve) / max(fast["n_steps"], 1)
+        print(f"    direct, first {direct_time:.0f} s: wall {t_dir:8.1f} s cpu {c_dir:8.1f} s "
+              f"({direct['cycle_solves']} cycles, {direct['n_steps']} steps) | cpu per step "
+              f"direct {per_dir:.3f} s, fast {per_fast:.4f} s (curve included): {per_dir / per_fast:.0f}x")
+        name = "lift_N" if obj == "max_lift" else "mean_power_W"
+        a = np.asarray(short["history"][name][:n], dtype=float)
+        b = np.asarray(direct["history"][name][:n], dtype=float)
+        print(f"      {name} over the {n} common steps: largest fast/direct - 1 "
+              f"{np.max(np.abs(a / b - 1)) * 100:.2f} %; flying agrees at "
+              f"{int(np.sum(np.equal(short['history']['flying'][:n], direct['history']['flying'][:n])))}"
+              f"/{n} steps")
     return out
 
 
 def bench_invariants(ctx, sur, records) -> None:
-    """Invariants (a)-(c) on the fast path."""
+    """Invariants (a)-(d) on the fast path (the quantities the tests assert on the reduced box)."""
     print("== invariants ==")
     for wing in sorted({r["wing"] for r in records}):
-        c = ctx.constraints("max_lift", 0.0)
-        volts = np.arange(tradespace.voltage_range(ctx)[1] - 0.05, tradespace.voltage_range(ctx)[0], -0.1)
-        lifts = [trim(sur[wing], ctx.bounds, c, v, K2=ctx.K2).averages.lift_N for v in volts]
-        worst = max(b / a - 1 for a, b in zip(lifts, lifts[1:], strict=False))
+        volts, curves = tradespace.wing_curves(ctx, wing, sur[wing], [], ["max_lift"])
+        res = curves[("max_lift", None)]
+        lifts = np.array([r.averages.lift_N for r in res])
+        worst = float(np.max(lifts[1:] / lifts[:-1] - 1))
         print(f"  (a) wing {wing}: largest rise of the best lift as the voltage falls "
-              f"{worst * 100:+.3f} % (tolerance 0.5 %) over {len(volts)} voltages")
+              f"{worst * 100:+.3f} % (tolerance 0.5 %) over {len(volts)} nodes "
+              f"{volts[0]:.2f}-{volts[-1]:.2f} V; active at full charge: {'+'.join(res[0].active)}")
         pack = ctx.pack(600)
-        res = run_mission(sur[wing], pack, ctx.bounds, ctx.constraints("max_lift", lifts[0] + 0.01),
-                          ctx.settings(max_time_s=600.0))
+        probe = CurveTrimmer(volts, res, ctx.constraints("max_lift", 0.0))
+        v0 = pack.voltage(1.0, 0.0, probe(pack.voltage(1.0, 0.0, 0.0)).averages.mean_current_A)
+        c = ctx.constraints("max_lift", probe(v0).averages.lift_N + 0.01)
+        m = run_mission(None, pack, ctx.bounds, c, ctx.settings(max_time_s=7200.0),
+                        trimmer=CurveTrimmer(volts, res, c))
         print(f"  (b) wing {wing}: weight 0.01 N above the full-charge best lift flies at "
-              f"{int(np.sum(res.history['flying']))} of {len(res.history['flying'])} steps (must be 0)")
+              f"{int(np.sum(m.history['flying']))} of {len(m.history['flying'])} steps (must be 0)")
+        for obj in ("max_lift", "endurance"):
+            worst = []
+            for v, w in ((8.3, 3.0), (7.8, 3.2), (7.3, 3.1), (6.9, 3.0), (6.6, 2.9)):
+                cc = ctx.constraints(obj, w)
+                r = trim(sur[wing], ctx.bounds, cc, v, K2=ctx.K2)
+                best = dense_search(sur[wing], ctx.bounds, cc, v)
+                worst.append(best - (r.averages.lift_N - w) if obj == "max_lift"
+                             else r.averages.mean_power_W / best - 1 if np.isfinite(best)
+                             else 0.0)
+            print(f"  (d) wing {wing} {obj}: dense search (20 per variable) better by at most "
+                  f"{max(worst):+.4f} {'N' if obj == 'max_lift' else '(power ratio - 1)'} at 5 "
+                  f"states (limits 0.005 N, 0.005)")
     for r in records:
         h = r["history"]
         lift = np.asarray(h["lift_N"], dtype=float)
@@ -214,13 +254,11 @@ def bench_tradespace(cores: int) -> None:
         for b in sorted((work / "benchmarks/results/vehicle").glob("*.tsv")):
             row = dict(zip(*(line.split("\t") for line in b.read_text().splitlines()[:2]), strict=True))
             cpu[b.stem] = float(row["cpu_time"])
-            if b.stem.startswith("table_"):
+            if b.stem.startswith(("table_", "cases_")):
                 print(f"  {b.stem}: wall {float(row['s']):.1f} s, cpu {cpu[b.stem]:.1f} s")
-        cases = [v for k, v in cpu.items() if k.startswith("case_")]
         total = sum(cpu.values())
-        print(f"  case jobs: {len(cases)}, cpu {np.mean(cases):.2f} s each (mean); all benchmarked jobs "
-              f"cpu {total:.0f} s -> {total / cores / 60:.2f} min on {cores} free cores "
-              f"(the wall time above includes other users' load)")
+        print(f"  all benchmarked jobs cpu {total:.0f} s -> {total / cores / 60:.2f} min on {cores} "
+              f"free cores (the wall time above includes other users' load)")
         print((work / "results/sim/tradespace.csv").read_text() if proc.returncode == 0 else "")
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -233,6 +271,8 @@ def main() -> None:
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--points", type=int, default=200)
     ap.add_argument("--max-time", type=float, default=7200.0)
+    ap.add_argument("--direct-time", type=float, default=0.0,
+                    help="truncate the direct missions to this time [s] (0: skip them)")
     ap.add_argument("--skip-tradespace", action="store_true")
     ap.add_argument("--skip-missions", action="store_true")
     args = ap.parse_args()
@@ -243,7 +283,7 @@ def main() -> None:
     sur = {w: tradespace.surrogate(ctx, filled_table(ctx, w)) for w in sorted({c[0] for c in cases})}
     bench_surrogate_error(ctx, sur[cases[0][0]], cases[0][0], args.points)
     if not args.skip_missions:
-        records = bench_missions(ctx, sur, cases, args.max_time)
+        records = bench_missions(ctx, sur, cases, args.max_time, args.direct_time)
         bench_invariants(ctx, sur, records)
     if not args.skip_tradespace:
         bench_tradespace(args.cores)

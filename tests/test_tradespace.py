@@ -20,6 +20,7 @@ from fwav_ident.models.battery_mass import battery_mass
 from fwav_ident.simulation import published, tradespace
 from fwav_ident.simulation.mission import run_mission
 from fwav_ident.simulation.trim import trim
+from fwav_ident.simulation.trimtable import CurveTrimmer
 
 
 def load_yaml(name):
@@ -58,8 +59,15 @@ def surrogate_c(ctx, table_c):
 
 @pytest.fixture(scope="module")
 def records(ctx, surrogate_c):
-    return [tradespace.run_case(ctx, "C", q, obj, evaluator=surrogate_c, max_time_s=120.0)
-            for q in (600, 1400) for obj in ("max_lift", "endurance")]
+    """The fast path of the workflow: the wing's trim curves, then truncated missions on them."""
+    return tradespace.wing_cases(ctx, "C", surrogate_c, [600, 1400], ["max_lift", "endurance"],
+                                 max_time_s=120.0)
+
+
+@pytest.fixture(scope="module")
+def lift_curve(ctx, surrogate_c):
+    volts, curves = tradespace.wing_curves(ctx, "C", surrogate_c, [], ["max_lift"])
+    return volts, curves[("max_lift", None)]
 
 
 def test_reduced_tradespace_respects_strouhal_bounds_and_steady_flight(records):
@@ -83,13 +91,15 @@ def test_reduced_tradespace_respects_strouhal_bounds_and_steady_flight(records):
     assert set(t2["wing"]) == {"C"}
 
 
-def test_invariant_best_lift_never_increases_as_the_voltage_falls(ctx, surrogate_c):
-    """Invariant (a) on the reduced box: the best lift of a fixed box at falling voltage."""
-    c = ctx.constraints("max_lift", ctx.weight_N("C", 850))
-    lifts = [trim(surrogate_c, ctx.bounds, c, v, K2=ctx.K2).averages.lift_N
-             for v in np.arange(8.35, 6.0, -0.15)]
-    worst = max(b / a - 1 for a, b in zip(lifts, lifts[1:], strict=False))
-    assert worst <= 0.005, lifts
+def test_invariant_best_lift_never_increases_as_the_voltage_falls(lift_curve):
+    """Invariant (a) on the reduced box: the best lift of a fixed box at falling voltage (the
+    wing's max_lift curve, every node a continuous trim), tolerance 0.5 %."""
+    volts, res = lift_curve
+    lifts = np.array([r.averages.lift_N for r in res])
+    assert len(volts) >= 40 and all(r.status in ("ok", "below_weight") for r in res[:10])
+    worst = np.max(lifts[1:] / lifts[:-1] - 1)
+    assert worst <= 0.005, (worst, lifts)
+    assert lifts[-1] < lifts[0]
 
 
 def test_invariant_too_heavy_at_full_charge_never_flies_later(records):
@@ -100,20 +110,18 @@ def test_invariant_too_heavy_at_full_charge_never_flies_later(records):
             assert not fly.any(), (r["capacity_mAh"], r["objective"])
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known violation: on the reduced test grid the best lift of wing C rises by 0.016 N (0.41 %) "
-    "from 8.40 V to 8.10 V with the servo bandwidth active, so a weight 0.01 N above the "
-    "full-charge best is held from the third step on; below the 0.5 % tolerance of invariant (a) "
-    "and below the surrogate's 0.7 % lift error on that grid, so not yet attributed to the cycle "
-    "or to the interpolation (docs/decisions.md, closing note)"))
-def test_invariant_weight_just_above_the_full_charge_best_never_flies(ctx, surrogate_c):
-    """Invariant (b) for a weight 0.01 N above the best lift at the open-circuit voltage."""
+def test_invariant_weight_just_above_the_full_charge_best_never_flies(ctx, lift_curve):
+    """Invariant (b) for a weight 0.01 N above the best lift at the loaded full-charge voltage
+    (the case that failed with a trim re-solved from scratch at every step: a 0.41 % rise of the
+    best lift from 8.40 V to 8.10 V, docs/decisions.md)."""
+    volts, res = lift_curve
     pack = ctx.pack(600)
-    best = trim(surrogate_c, ctx.bounds, ctx.constraints("max_lift", 0.0),
-                pack.voltage(1.0, 0.0, 0.0), K2=ctx.K2).averages.lift_N
-    res = run_mission(surrogate_c, pack, ctx.bounds, ctx.constraints("max_lift", best + 0.01),
-                      ctx.settings(max_time_s=120.0))
-    assert not any(res.history["flying"])
+    probe = CurveTrimmer(volts, res, ctx.constraints("max_lift", 0.0))
+    v0 = pack.voltage(1.0, 0.0, probe(pack.voltage(1.0, 0.0, 0.0)).averages.mean_current_A)
+    c = ctx.constraints("max_lift", probe(v0).averages.lift_N + 0.01)
+    out = run_mission(None, pack, ctx.bounds, c, ctx.settings(max_time_s=400.0),
+                      trimmer=CurveTrimmer(volts, res, c))
+    assert out.n_steps > 50 and not any(out.history["flying"])
 
 
 def test_invariant_no_lift_jump_without_a_change_of_active_constraints(records):

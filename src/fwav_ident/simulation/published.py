@@ -36,10 +36,11 @@ def _twist(wing_params: Mapping[str, Mapping[str, float]] | None, wing: str = "C
     return (f"wing {wing} identified from its wing-bench logs (GJ = {p['GJ_Nm2']:.4g} N m^2, "
             f"gk_k2 = {p['gk_k2']:.3g}; results/params/wing/{wing}.json)")
 _FITS = "servo/geartrain/battery from the fitted parameter files, not the paper's Appendix 2"
-_CAPACITY = ("the max-lift trim (continuous, steady flight T = D) is a function of the pack voltage "
-             "only and every pack starts near the same full-charge voltage, where the best lift is "
-             "reached; the net lift then falls by the pack weight, 0.054 N per 100 mAh, unless a "
-             "heavier pack's smaller sag keeps the servo bandwidth")
+_CAPACITY = ("the max-lift trim (continuous, steady flight T = D) is one curve of the pack voltage "
+             "per wing, the same for every capacity (docs/mission.md, 'Trim over the voltage'), so "
+             "a capacity's max net lift is that curve at its loaded full-charge voltage minus its "
+             "weight: the optimum is where the lift a larger pack gains from its smaller sag "
+             "(r0/Q of the fitted battery) stops paying for its 0.054 N per 100 mAh")
 _ST = ("St bounds 0.3-0.4 enforced on the achieved amplitude, steady level flight |T - D| <= 1e-3 N "
        "(continuous trim)")
 _MASS = "battery mass law 2 g + 0.055 g/mAh (docs/equations.md section 3.5) and empty weight 2.65 N with wing C"

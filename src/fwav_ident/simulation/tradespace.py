@@ -365,17 +365,22 @@ def strouhal_sweep(ctx: Context, evaluator, wing_name: str, capacity_mAh: float,
     """Maximum lift trimmed at each Strouhal target at full charge (cf. [Roberts2019], Fig. 13).
 
     The continuous trim is solved with ``St`` held at the target (both Strouhal bounds equal to
-    it), at the loaded full-charge voltage of the trim's own current.
+    it), at the loaded full-charge voltage of the trim's own current; the trim at the previous
+    target is one more start (the sweep follows a branch of optima instead of jumping between
+    coarse starts).
     """
     pack = ctx.pack(capacity_mAh)
     weight = ctx.weight_N(wing_name, capacity_mAh)
     v0 = pack.voltage(pack.soc0, 0.0, 0.0)
     rows = []
+    prev: list = []
     for st in targets:
         c = ctx.constraints("max_lift", weight, (float(st), float(st)))
-        res = trim(evaluator, ctx.bounds, c, v0, K2=ctx.K2)
+        res = trim(evaluator, ctx.bounds, c, v0, K2=ctx.K2, starts=prev)
         v = pack.voltage(pack.soc0, 0.0, res.averages.mean_current_A)
-        res = trim(evaluator, ctx.bounds, c, v, K2=ctx.K2)
+        res = trim(evaluator, ctx.bounds, c, v, K2=ctx.K2, starts=[res.x, *prev])
+        if res.status in ("ok", "below_weight"):
+            prev = [res.x]
         a = res.averages
         ok = res.status in ("ok", "below_weight")
         rows.append({"strouhal_target": float(st), "strouhal": a.strouhal if ok else np.nan,
