@@ -48,6 +48,12 @@ mission:
     # near that of the old lattice
     nodes: {airspeed_m_s: 5, body_angle_rad: 4, flap_frequency_Hz: 4, amplitude_rad: 4}
     method: cubic               # cubic | linear tensor-product interpolation of the node values
+    # within_bandwidth: the trim admits only commands the servo follows at the pack voltage
+    # (V >= V_sat(x)); each node is one exact unsaturated cycle, solved at reference_factor x the
+    # full-charge voltage, and the admissible set shrinks as the pack sags (docs/mission.md).
+    # saturating: saturated cycles admitted, voltage nodes below each V_sat (voltage_step_V).
+    command: within_bandwidth
+    reference_factor: 2.0
     voltage_step_V: 0.3         # node spacing below each grid point's saturation voltage
     verify: true                # direct solve of the trimmed point at each accepted trim change
     verify_move: 0.05           # ... i.e. a move of > 5 % of a range, or a new active set

@@ -61,9 +61,9 @@ def test_grid_and_nodes_are_reproduced_exactly(vehicle_ctx):
 
 @pytest.mark.slow
 def test_surrogate_within_stated_error_at_200_random_points(vehicle_ctx):
-    """200 random points inside the reduced box at the full-charge voltage (the exact region
-    of the table above every node's saturation voltage, and the saturated reference cycles):
-    cubic interpolation on 7 x 4 x 4 x 4 nodes. Thrust crosses zero along the steady-flight
+    """200 random points inside the reduced box at the full-charge voltage: cubic interpolation
+    on 7 x 4 x 4 x 4 nodes of the within-bandwidth table (exact unsaturated cycles and their
+    saturation voltages) against each point's own cycle. Thrust crosses zero along the steady-flight
     manifold, so its error is normalised by the lift: that is the error of the force balance
     ``T = D`` and ``L`` the trim solves (relative to the drag it is printed by the benchmark)."""
     ctx = _ctx(vehicle_ctx, {"airspeed_m_s": 7, "body_angle_rad": 4, "flap_frequency_Hz": 4,
@@ -72,11 +72,14 @@ def test_surrogate_within_stated_error_at_200_random_points(vehicle_ctx):
     sur = tradespace.surrogate(ctx, table)
     direct = tradespace.direct_points(ctx, "C")
     X = ctx.bounds.unscale(np.random.default_rng(20261217).random((200, 4)))
-    v = table.reference_V - 0.05
+    v = tradespace.voltage_range(ctx)[1] - 0.05
     d, s = direct(X, v), sur(X, v)
     assert np.array_equal(d["ok"], s["ok"])
-    ok = d["ok"]
-    assert ok.sum() >= 150
+    # the within-bandwidth surrogate's values are the exact unsaturated cycles: compare where
+    # both are admissible at v (the servo follows the command), and the margin itself
+    ok = d["ok"] & (d["margin"] >= 0) & (s["margin"] >= 0)
+    assert ok.sum() >= 50
+    assert np.max(np.abs(s["bandwidth_margin"] - d["bandwidth_margin"])[d["ok"]]) < 0.01
     err = {"lift": np.abs(s["lift_N"] - d["lift_N"]) / np.abs(d["lift_N"]),
            "thrust_over_lift": np.abs(s["thrust_N"] - d["thrust_N"]) / np.abs(d["lift_N"]),
            "current": np.abs(s["mean_current_A"] - d["mean_current_A"]) / d["mean_current_A"]}

@@ -98,6 +98,12 @@ class Surrogate:
         Smallest admissible achieved/commanded amplitude ratio. [-]
     method : str, optional
         ``linear`` or ``cubic`` interpolation in the trim variables.
+    within_bandwidth : bool, optional
+        Admit only commands the servo follows at the voltage (``V >= V_sat(x)``, the margin
+        ``(V - V_sat)/V`` interpolated from the nodes' exact saturation voltages): the table then
+        needs only its reference cycles (solved at a supply voltage above every admissible one,
+        :func:`fwav_ident.simulation.tradespace.new_table`), every value is the exact unsaturated
+        cycle with the current at ``V``, and the admissible set shrinks as the voltage falls.
 
     Notes
     -----
@@ -107,10 +113,11 @@ class Surrogate:
     """
 
     def __init__(self, table: BandwidthTable, grid: Grid, servo: Mapping[str, float],
-                 min_ratio: float = 0.5, method: str = "linear"):
+                 min_ratio: float = 0.5, method: str = "linear", within_bandwidth: bool = False):
         if method not in ("linear", "cubic"):
             raise ValueError(f"surrogate method {method!r}: expected 'linear' or 'cubic'")
         self.table, self.grid, self.method = table, grid, method
+        self.within_bandwidth = bool(within_bandwidth)
         self.a0, self.a1 = float(servo["a0"]), float(servo["a1"])
         self.min_ratio = float(min_ratio)
         self._v: float | None = None
@@ -133,8 +140,10 @@ class Surrogate:
     def _at_voltage(self, v: float):
         """Node values (grid shape + fields) and node feasibility at voltage ``v`` (cached)."""
         if v != self._v:
-            vals, ok = self.table.batch(self.grid, v)
-            arr = np.stack([vals[c] for c in NUMERIC_FIELDS], -1).reshape(*self.grid.shape, -1)
+            vals, ok = (self._unsaturated(v) if self.within_bandwidth
+                        else self.table.batch(self.grid, v))
+            names = NUMERIC_FIELDS + (("v_sat",) if self.within_bandwidth else ())
+            arr = np.stack([vals[c] for c in names], -1).reshape(*self.grid.shape, -1)
             # infeasible nodes keep finite values (their cells are masked by ``ok``)
             arr = np.where(np.isfinite(arr), arr, 0.0)
             okg = ok.reshape(self.grid.shape)
@@ -142,6 +151,26 @@ class Surrogate:
             self._interp = (arr, okg, cubic)
             self._v = v
         return self._interp
+
+    def _unsaturated(self, v: float):
+        """Every node's unsaturated cycle with its current at ``v`` and its ``V_sat`` (exact)."""
+        pts, v_sat, base, pacc, ref = self.table._stack(self.grid)
+        col = {c: n for n, c in enumerate(NUMERIC_FIELDS)}
+        vals = ref.copy()
+        i = base + pacc / v
+        mean_i = i.mean(axis=1)
+        vals[:, col["mean_current_A"]] = mean_i
+        vals[:, col["mean_current_sq_A2"]] = (i * i).mean(axis=1)
+        vals[:, col["rate_moment"]] = (np.sign(i) * np.abs(i) ** self.table.K2).mean(axis=1)
+        vals[:, col["mean_power_W"]] = v * mean_i
+        finite = np.isfinite(v_sat)
+        ok = np.array([p.ref.feasible and p.ref.converged for p in pts], dtype=bool) & finite
+        out = {c: vals[:, n] for n, c in enumerate(NUMERIC_FIELDS)}
+        # a node saturated even at the reference voltage is masked; its neighbours' interpolation
+        # sees the largest finite saturation voltage there
+        fill = float(np.max(v_sat[finite])) if finite.any() else self.table.reference_V
+        out["v_sat"] = np.where(finite, v_sat, fill)
+        return out, ok
 
     def _cells(self, X: np.ndarray):
         """Lower-corner indices and local coordinates of the rows of ``X`` (clipped to the grid)."""
@@ -173,11 +202,62 @@ class Surrogate:
                                                   prefilter=False)
                           for k in range(cubic.shape[-1])], -1)
         out = {name: y[:, n] for n, name in enumerate(NUMERIC_FIELDS)}
+        if self.within_bandwidth:
+            # the servo must follow its command at this voltage: V >= V_sat(x)
+            out["bandwidth_margin"] = (v - y[:, len(NUMERIC_FIELDS)]) / v
         inside = np.all((X >= self._lo - 1e-12) & (X <= self._hi + 1e-12), axis=1)
         out["ok"] = np.all(okg[c], axis=1) & inside
         ts = float(stall_torque(v, self.a0, self.a1))
         m = actuator_margin(out["achieved_amplitude_rad"], X[:, 3], out["torque_peak_Nm"], ts,
                             self.min_ratio)
+        if self.within_bandwidth:
+            m = np.minimum(m, out["bandwidth_margin"])
+        out["margin"] = np.where(out["ok"], m, np.minimum(m, -1e-3))
+        return out
+
+
+class DirectWithinBandwidth:
+    """Direct points evaluator of the within-bandwidth trim: the cycle of every row solved (once)
+    at the table's reference voltage, its exact values and ``V_sat`` taken at the asked voltage.
+
+    The same model as :class:`Surrogate` with ``within_bandwidth=True``, without interpolation
+    (tests, benchmarks). ``n_solves`` counts cycle solves.
+    """
+
+    def __init__(self, table: BandwidthTable, servo: Mapping[str, float],
+                 fixed: Mapping[str, float],
+                 min_ratio: float = 0.5):
+        self.table, self.fixed = table, {k: float(v) for k, v in fixed.items()}
+        self.a0, self.a1 = float(servo["a0"]), float(servo["a1"])
+        self.min_ratio = float(min_ratio)
+
+    @property
+    def n_solves(self) -> int:
+        return self.table.n_solves
+
+    def __call__(self, X, voltage_V: float) -> dict[str, np.ndarray]:
+        from fwav_ident.simulation.bandtable import _exact
+
+        v = float(voltage_V)
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        rows, ok, vs = [], [], []
+        for x in X:
+            key = ("direct", *(float(t) for t in x))
+            p = self.table.entry(key, {**dict(zip(VARIABLES, (float(t) for t in x), strict=True)),
+                                       **self.fixed})
+            good = bool(np.isfinite(p.v_sat) and p.ref.feasible and p.ref.converged)
+            a = _exact(p, v, self.table.K2) if good else p.ref
+            rows.append([getattr(a, c) for c in NUMERIC_FIELDS])
+            ok.append(good)
+            vs.append(p.v_sat if good else np.inf)
+        vals = np.array(rows, dtype=float).reshape(-1, len(NUMERIC_FIELDS))
+        out = {c: vals[:, n] for n, c in enumerate(NUMERIC_FIELDS)}
+        out["ok"] = np.array(ok, dtype=bool)
+        out["bandwidth_margin"] = (v - np.array(vs)) / v
+        ts = float(stall_torque(v, self.a0, self.a1))
+        m = np.minimum(actuator_margin(out["achieved_amplitude_rad"], X[:, 3],
+                                       out["torque_peak_Nm"], ts, self.min_ratio),
+                       out["bandwidth_margin"])
         out["margin"] = np.where(out["ok"], m, np.minimum(m, -1e-3))
         return out
 

@@ -39,7 +39,7 @@ from fwav_ident.simulation.cyclecache import (
     averages_from_result,
 )
 from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_mission
-from fwav_ident.simulation.surrogate import Grid, Surrogate
+from fwav_ident.simulation.surrogate import DirectWithinBandwidth, Grid, Surrogate
 from fwav_ident.simulation.trim import TrimBounds, TrimConstraints, trim
 from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve, voltage_nodes
 
@@ -176,15 +176,28 @@ def voltage_range(ctx: Context) -> tuple[float, float]:
     return ctx.n_s * float(ctx.mission.get("cutoff_V_per_cell", 3.0)), v_max
 
 
-def new_table(ctx: Context, wing: Wing, **option_overrides) -> BandwidthTable:
-    """An empty fast-path table of one wing: reference cycles at the full-charge voltage.
+def within_bandwidth(ctx: Context) -> bool:
+    """Whether the trim admits only commands the servo follows (``mission.surrogate.command``)."""
+    return str(ctx.mission.get("surrogate", {}).get("command", "within_bandwidth")) \
+        == "within_bandwidth"
 
-    Every node is solved down to the cutoff (no pruning below the admissible set): the surrogate
-    interpolates between nodes, so an inadmissible node still carries the values its neighbours
-    need.
+
+def new_table(ctx: Context, wing: Wing, **option_overrides) -> BandwidthTable:
+    """An empty fast-path table of one wing.
+
+    Within-bandwidth trims (``mission.surrogate.command: within_bandwidth``, shipped): reference
+    cycles at ``reference_factor`` (2) times the full-charge open-circuit voltage, where the servo
+    follows every command of the box; each node's exact unsaturated cycle and its saturation
+    voltage are all the surrogate needs. Otherwise (``saturating``): reference cycles at the
+    full-charge voltage and every node solved down to the cutoff below its ``V_sat`` (no pruning:
+    the surrogate interpolates between nodes, so an inadmissible node still carries the values
+    its neighbours need).
     """
+    v_ref = voltage_range(ctx)[1]
+    if within_bandwidth(ctx):
+        v_ref *= float(ctx.mission.get("surrogate", {}).get("reference_factor", 2.0))
     return BandwidthTable(make_result_solver(ctx, wing, **option_overrides), ctx.K2, ctx.servo,
-                          reference_V=voltage_range(ctx)[1], voltage_step_V=ctx.voltage_step_V)
+                          reference_V=v_ref, voltage_step_V=ctx.voltage_step_V)
 
 
 def nodes(grid: Grid) -> list[tuple[tuple[int, ...], dict[str, float]]]:
@@ -193,20 +206,30 @@ def nodes(grid: Grid) -> list[tuple[tuple[int, ...], dict[str, float]]]:
 
 
 def build_table(ctx: Context, wing_name: str) -> BandwidthTable:
-    """The fast path's table of one wing, filled down to one node step below the cutoff."""
+    """The fast path's table of one wing: its reference cycles (within-bandwidth trims), or
+    filled down to one node step below the cutoff (saturating trims)."""
     table = new_table(ctx, ctx.wing(wing_name))
-    table.fill(nodes(ctx.grid), voltage_range(ctx)[0] - ctx.voltage_step_V)
+    if within_bandwidth(ctx):
+        for key, point in nodes(ctx.grid):
+            table.entry(key, point)
+    else:
+        table.fill(nodes(ctx.grid), voltage_range(ctx)[0] - ctx.voltage_step_V)
     return table
 
 
 def surrogate(ctx: Context, table: BandwidthTable) -> Surrogate:
     """The surrogate of a wing's table on the configured grid."""
     return Surrogate(table, ctx.grid, ctx.servo, ctx.min_ratio,
-                     str(ctx.mission["surrogate"].get("method", "linear")))
+                     str(ctx.mission["surrogate"].get("method", "linear")),
+                     within_bandwidth=within_bandwidth(ctx))
 
 
-def direct_points(ctx: Context, wing_name: str) -> DirectPoints:
-    """The direct path's points evaluator of one wing."""
+def direct_points(ctx: Context, wing_name: str):
+    """The direct path's points evaluator of one wing (the within-bandwidth trim's: each point's
+    cycle solved at the reference voltage, exact at every voltage above its ``V_sat``)."""
+    if within_bandwidth(ctx):
+        return DirectWithinBandwidth(new_table(ctx, ctx.wing(wing_name)), ctx.servo,
+                                     ctx.bounds.fixed, ctx.min_ratio)
     return DirectPoints(make_result_solver(ctx, ctx.wing(wing_name)), ctx.K2, ctx.bounds.fixed,
                         ctx.min_ratio)
 
@@ -276,17 +299,22 @@ def curve_nodes(ctx: Context) -> np.ndarray:
 def wing_curves(ctx: Context, wing_name: str, evaluator, capacities, objectives):
     """The trim curves of one wing: ``{("max_lift", None): [...], ("endurance", q): [...]}``.
 
-    One ``max_lift`` curve serves every capacity; ``endurance`` has one per capacity (its weight).
+    One ``max_lift`` curve serves every capacity; ``endurance`` has one per capacity (its weight),
+    which takes the ``max_lift`` node wherever that one cannot hold the weight.
     """
     volts = curve_nodes(ctx)
     out = {}
-    if "max_lift" in objectives:
+    lift = None
+    if "max_lift" in objectives or "endurance" in objectives:
         c = ctx.constraints("max_lift", ctx.weight_N(wing_name, REFERENCE_CAPACITY_mAh))
-        out[("max_lift", None)] = solve_curve(evaluator, ctx.bounds, c, volts, K2=ctx.K2)
+        lift = solve_curve(evaluator, ctx.bounds, c, volts, K2=ctx.K2)
+    if "max_lift" in objectives:
+        out[("max_lift", None)] = lift
     if "endurance" in objectives:
         for q in capacities:
             c = ctx.constraints("endurance", ctx.weight_N(wing_name, q))
-            out[("endurance", int(q))] = solve_curve(evaluator, ctx.bounds, c, volts, K2=ctx.K2)
+            out[("endurance", int(q))] = solve_curve(evaluator, ctx.bounds, c, volts, K2=ctx.K2,
+                                                     lift_curve=lift)
     return volts, out
 
 

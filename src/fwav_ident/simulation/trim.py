@@ -242,8 +242,9 @@ def active_constraints(x, vals: Mapping[str, np.ndarray], i: int, bounds: TrimBo
     """Constraints active at row ``i`` (``x`` its trim vector), in a fixed order.
 
     ``strouhal_*`` within ``tol`` of the bound, ``servo_bandwidth`` when the achieved amplitude is
-    more than 0.2 % below the command (the velocity-saturated servo cuts the stroke), bounds within
-    ``tol`` of the scaled box.
+    more than 0.2 % below the command (the velocity-saturated servo cuts the stroke) or, for an
+    evaluator that admits only commands within the bandwidth, its ``bandwidth_margin`` is below
+    ``tol``; bounds within ``tol`` of the scaled box.
     """
     out = ["steady_flight"]
     if objective == "endurance":
@@ -253,7 +254,8 @@ def active_constraints(x, vals: Mapping[str, np.ndarray], i: int, bounds: TrimBo
         out.append("strouhal_min")
     if st >= c.strouhal_max - tol:
         out.append("strouhal_max")
-    if float(vals["achieved_amplitude_rad"][i]) < x[3] * (1 - 2e-3):
+    if float(vals["achieved_amplitude_rad"][i]) < x[3] * (1 - 2e-3) or (
+            "bandwidth_margin" in vals and float(vals["bandwidth_margin"][i]) < tol):
         out.append("servo_bandwidth")
     if float(vals["margin"][i]) < tol:
         out.append("actuator_margin")
@@ -340,7 +342,8 @@ def _penalised(r, c: TrimConstraints, objective: str) -> float:
 
 
 def _satisfied(v, i: int, c: TrimConstraints, objective: str, slack: float = 1.0) -> bool:
-    if not (bool(v["ok"][i]) and float(v["margin"][i]) >= 0
+    # the margin is met to 1e-9 (SLSQP ends on an active margin with round-off of ~1e-11)
+    if not (bool(v["ok"][i]) and float(v["margin"][i]) >= -1e-9
             and np.isfinite(float(v["lift_N"][i]))):
         return False
     st = float(v["strouhal"][i])
@@ -438,7 +441,9 @@ def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstra
     extra = [np.clip(bounds.scale(x0), 0.0, 1.0) for x0 in starts]
     cands = [bounds.unscale(_refine(p, z0, maxiter))
              for z0 in [bounds.scale(x0) for _, _, x0, _ in scored[:bounds.n_starts]] + extra]
-    C = np.array(cands)
+    # the extra starts compete unrefined too: a start that already meets every constraint is
+    # never lost to a refinement that leaves the admissible set
+    C = np.array(cands + [bounds.unscale(z) for z in extra])
     vc = p.values(bounds.scale(C))
     good = [i for i in range(len(C)) if _satisfied(vc, i, c, objective)]
     if not good:

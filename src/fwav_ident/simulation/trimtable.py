@@ -14,10 +14,11 @@ descending voltage nodes ``V_0 > V_1 > ...`` (uniform spacing ``dV``, from the f
 open-circuit voltage to below the cutoff). Each node is trimmed afresh from the coarse multi-start
 plus the neighbouring node's trim as one more start (a downward sweep); an upward sweep then
 re-trims, from its lower-voltage neighbour's trim, every node that this neighbour beats
-(``max_lift``: more lift; both objectives: the neighbour's status is ``ok`` and the node's is
-not). A node therefore never keeps a trim that its neighbour's optimum beats at its own
-voltage: the curve is history independent (a function of the nodes only), and a rise of the
-best lift as the voltage falls is left only where the cycle itself produces it
+(``max_lift``: more lift; both objectives: the neighbour is admissible, or ``ok``, and the node
+is not). The neighbour's trim competes unrefined as well as refined. A node therefore never
+keeps a trim that its neighbour's optimum beats at its own voltage: the curve is history
+independent (a function of the nodes only), and a rise of the best lift as the voltage falls is
+left only where the cycle itself produces it
 (docs/mission.md, "Trim over the voltage").
 
 :class:`CurveTrimmer` answers a mission's voltage by linear interpolation of every cycle average
@@ -69,7 +70,8 @@ def _better(a: TrimResult, b: TrimResult, objective: str) -> bool:
 
 
 def solve_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints, volts: Sequence[float],
-                K2: float = 1.0) -> list[TrimResult]:
+                K2: float = 1.0, lift_curve: Sequence[TrimResult] | None = None
+                ) -> list[TrimResult]:
     """The continuous trim at every voltage node (module docstring: the two sweeps).
 
     Parameters
@@ -84,6 +86,11 @@ def solve_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints, volt
         Descending voltage nodes. [V]
     K2 : float, optional
         Rate exponent stored in the averages. [-]
+    lift_curve : sequence of TrimResult, optional
+        Endurance only: the ``max_lift`` curve on the same nodes. Where its best lift does not
+        hold the weight (or it is not admissible) no endurance trim can, and the node is that
+        trim, not flying (what :func:`~fwav_ident.simulation.trim.trim` falls back to), without
+        solving again.
 
     Returns
     -------
@@ -94,13 +101,23 @@ def solve_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints, volt
     if any(b >= a for a, b in zip(volts, volts[1:], strict=False)):
         raise ValueError(f"solve_curve: voltage nodes must descend, got {volts}")
     obj = constraints.objective
+    if lift_curve is not None and (obj != "endurance" or len(lift_curve) != len(volts)):
+        raise ValueError("solve_curve: lift_curve is for endurance, one trim per node")
     out: list[TrimResult] = []
-    for v in volts:
-        starts = [out[-1].x] if out else []
+    for k, v in enumerate(volts):
+        best = lift_curve[k] if lift_curve is not None else None
+        if best is not None and (best.status not in ADMISSIBLE or best.averages.lift_N
+                                 < constraints.weight_N - constraints.lift_tol_N):
+            out.append(dataclasses.replace(
+                best, flying=False, objective="max_lift", n_evals=0,
+                status="below_weight" if best.status in ADMISSIBLE else best.status))
+            continue
+        starts = [out[-1].x] if out and out[-1].objective == obj else []
         out.append(trim(evaluate, bounds, constraints, v, K2=K2, starts=starts))
     for k in range(len(volts) - 2, -1, -1):
         lower, here = out[k + 1], out[k]
         if (obj == "max_lift" and lower.averages.lift_N > here.averages.lift_N) or (
+                here.status not in ADMISSIBLE and lower.status in ADMISSIBLE) or (
                 here.status != "ok" and lower.status == "ok"):
             r = trim(evaluate, bounds, constraints, volts[k], K2=K2, starts=[lower.x])
             if _better(r, here, obj):
