@@ -275,7 +275,12 @@ def main() -> None:
                     help="truncate the direct missions to this time [s] (0: skip them)")
     ap.add_argument("--skip-tradespace", action="store_true")
     ap.add_argument("--skip-missions", action="store_true")
+    ap.add_argument("--only-tradespace", action="store_true",
+                    help="run section 5 alone (the whole trade space through Snakemake)")
     args = ap.parse_args()
+    if args.only_tradespace:
+        bench_tradespace(args.cores)
+        return
     ctx = context(args.box)
     bench_cycle(ctx)
     cases = [(w, int(q), o) for w, q, o in (c.split(":") for c in args.cases.split(","))]

@@ -65,6 +65,9 @@ mission:
   # interpolated trim is verified by a direct solve at each accepted trim change (docs/mission.md).
   trim_curve:
     voltage_step_V: 0.05
+    verify_move: 0.25           # missions on the curves: direct solve at each new active set and
+                                # at a move of > 25 % of a range (surrogate.verify_move: 5 % for
+                                # trims solved at every step); each costs one cycle solve
 
   # Overrides of config/vehicle.yaml's vehicle.cycle for the mission and trade space (speed):
   # 8 strips x 32 steps change lift and current by < 1 % against 16 x 64 (bench_vehicle.py prints it).

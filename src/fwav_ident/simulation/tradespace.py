@@ -265,8 +265,14 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
         evaluator = direct_points(ctx, wing_name)
     elif ctx.mission.get("surrogate", {}).get("verify", True):
         verify = make_solver(ctx, ctx.wing(wing_name))
+    settings = ctx.settings(max_time_s=max_time_s)
+    if trimmer is not None:
+        # interpolated trims move smoothly with the voltage: verified at each new active set and
+        # at moves of more than mission.trim_curve.verify_move of a range
+        settings = dataclasses.replace(settings, verify_move=float(
+            ctx.mission.get("trim_curve", {}).get("verify_move", 0.25)))
     res = run_mission(evaluator, ctx.pack(capacity_mAh), ctx.bounds,
-                      ctx.constraints(objective, weight), ctx.settings(max_time_s=max_time_s),
+                      ctx.constraints(objective, weight), settings,
                       verify=verify, trimmer=trimmer)
     h = res.history
     checked = np.asarray(h["verified"], dtype=bool)
