@@ -182,7 +182,8 @@ def within_bandwidth(ctx: Context) -> bool:
         == "within_bandwidth"
 
 
-def new_table(ctx: Context, wing: Wing, **option_overrides) -> BandwidthTable:
+def new_table(ctx: Context, wing: Wing, within: bool | None = None,
+              **option_overrides) -> BandwidthTable:
     """An empty fast-path table of one wing.
 
     Within-bandwidth trims (``mission.surrogate.command: within_bandwidth``, shipped): reference
@@ -191,10 +192,11 @@ def new_table(ctx: Context, wing: Wing, **option_overrides) -> BandwidthTable:
     voltage are all the surrogate needs. Otherwise (``saturating``): reference cycles at the
     full-charge voltage and every node solved down to the cutoff below its ``V_sat`` (no pruning:
     the surrogate interpolates between nodes, so an inadmissible node still carries the values
-    its neighbours need).
+    its neighbours need). ``within`` overrides the configured choice (the bench mission, which
+    flaps at a fixed command, uses the saturating table).
     """
     v_ref = voltage_range(ctx)[1]
-    if within_bandwidth(ctx):
+    if within_bandwidth(ctx) if within is None else within:
         v_ref *= float(ctx.mission.get("surrogate", {}).get("reference_factor", 2.0))
     return BandwidthTable(make_result_solver(ctx, wing, **option_overrides), ctx.K2, ctx.servo,
                           reference_V=v_ref, voltage_step_V=ctx.voltage_step_V)
@@ -435,7 +437,7 @@ def bench_mission(ctx: Context, wing_name: str, capacity_mAh: float) -> dict[str
              "mean_angle_rad": float(b.get("mean_angle_rad", 0.0))}
     # structure: "rigid" by default, because the flexible structures feather to ~80 deg of tip
     # twist at zero airspeed (docs/vehicle-model.md); config mission.bench.structure selects another
-    table = new_table(ctx, ctx.wing(wing_name), mode="bench",
+    table = new_table(ctx, ctx.wing(wing_name), within=False, mode="bench",
                       structure=str(b.get("structure", "rigid")))
     res = run_mission(table, ctx.pack(capacity_mAh), None, ctx.constraints("max_lift", 0.0),
                       ctx.settings(bench=True), bench_point=point)
