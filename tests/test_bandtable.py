@@ -36,7 +36,8 @@ def direct(ctx, wing):
 
 @pytest.fixture(scope="module")
 def table(ctx, wing):
-    return tradespace.new_table(ctx, wing)
+    # the saturating table (voltage nodes below V_sat), mission.surrogate.command: saturating
+    return tradespace.new_table(ctx, wing, within=False)
 
 
 def _rel(a, b, name):
@@ -96,7 +97,8 @@ def test_saturated_nodes_within_stated_error(ctx, table, direct):
 def test_answers_do_not_depend_on_call_order(ctx, wing):
     keys = ctx.grid.keys[::17]
     volts = [8.0, 7.1, 6.45, 6.2, 7.6, 6.05]
-    a, b = tradespace.new_table(ctx, wing), tradespace.new_table(ctx, wing)
+    a, b = tradespace.new_table(ctx, wing, within=False), tradespace.new_table(ctx, wing,
+                                                                                within=False)
     first = {(k, v): a(k, ctx.grid.point(k), v) for k in keys for v in volts}
     again = {(k, v): b(k, ctx.grid.point(k), v) for v in reversed(volts) for k in reversed(keys)}
     assert first == again
