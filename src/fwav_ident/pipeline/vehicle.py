@@ -106,13 +106,43 @@ def case(wing: str, capacity_mAh: int, objective: str, table_path, servo_path, g
     """Run one trade-space case and write its record (summary, initial trim, history)."""
     ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     path = ctx.mission.get("path", "fast")
-    evaluator = load_table(table_path, ctx, wing) if path == "fast" else None
+    evaluator = (tradespace.surrogate(ctx, load_table(table_path, ctx, wing)) if path == "fast"
+                 else None)
     rec = tradespace.run_case(ctx, wing, int(capacity_mAh), objective, evaluator=evaluator)
     rec["path"] = path
     log.info("case %s %s mAh %s: max net lift %.3f N, discharge %.1f s, endurance %.1f s (%s)",
              wing, capacity_mAh, objective, rec["max_net_lift_N"], rec["discharge_time_s"],
              rec["endurance_s"], rec["end_reason"])
     _write_json(out_path, rec)
+
+
+def wing_cases(wing: str, table_path, servo_path, geartrain_path, battery_path, config,
+               out_paths, wing_paths=()) -> None:
+    """All trade-space cases of one wing in one job (fast path): the wing's trim curves over the
+    voltage once, then every mission; one record per case written to the path among
+    ``out_paths`` named ``<wing>_<capacity>_<objective>.json``."""
+    ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
+    ts = ctx.mission["tradespace"]
+    by_name = {Path(p).name: p for p in out_paths}
+    want = [(int(q), o) for q in ts["capacities_mAh"] for o in ts["objectives"]
+            if f"{wing}_{int(q)}_{o}.json" in by_name]
+    if len(want) != len(by_name):
+        raise ValueError(f"wing {wing}: outputs {sorted(by_name)} do not match the trade space's "
+                         f"capacities and objectives (config/mission.yaml, mission.tradespace)")
+    if ctx.mission.get("path", "fast") != "fast":
+        for q, o in want:
+            case(wing, q, o, table_path, servo_path, geartrain_path, battery_path, config,
+                 by_name[f"{wing}_{q}_{o}.json"], wing_paths)
+        return
+    sur = tradespace.surrogate(ctx, load_table(table_path, ctx, wing))
+    caps = sorted({q for q, _ in want})
+    objs = [o for o in ts["objectives"] if any(o == w for _, w in want)]
+    for rec in tradespace.wing_cases(ctx, wing, sur, caps, objs):
+        rec["path"] = "fast"
+        log.info("case %s %s mAh %s: max net lift %.3f N, discharge %.1f s, endurance %.1f s "
+                 "(%s)", wing, rec["capacity_mAh"], rec["objective"], rec["max_net_lift_N"],
+                 rec["discharge_time_s"], rec["endurance_s"], rec["end_reason"])
+        _write_json(by_name[f"{wing}_{rec['capacity_mAh']}_{rec['objective']}.json"], rec)
 
 
 def _read_records(paths) -> list[dict[str, Any]]:
@@ -143,14 +173,14 @@ def bench(servo_path, geartrain_path, battery_path, config, out_path, wing_paths
 
 def strouhal_sweep(table_path, servo_path, geartrain_path, battery_path, config, out_csv,
                    wing_paths=()) -> None:
-    """Fig. 13 data: maximum lift within narrow Strouhal bands, full charge."""
+    """Fig. 13 data: maximum lift trimmed at each Strouhal target, full charge."""
     ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     s = ctx.mission.get("strouhal_sweep", {})
     wing = s.get("wing", "C")
-    df = tradespace.strouhal_sweep(ctx, load_table(table_path, ctx, wing), wing,
-                                   s.get("capacity_mAh", 850),
-                                   s.get("targets", np.round(np.arange(0.30, 0.401, 0.01), 2)),
-                                   float(s.get("half_width", 0.005)))
+    t = s.get("targets", {})
+    targets = np.linspace(float(t.get("lo", 0.30)), float(t.get("hi", 0.40)), int(t.get("n", 41)))
+    df = tradespace.strouhal_sweep(ctx, tradespace.surrogate(ctx, load_table(table_path, ctx, wing)),
+                                   wing, s.get("capacity_mAh", 850), targets)
     _write_csv(out_csv, df)
 
 
@@ -160,7 +190,8 @@ def bending(table_path, servo_path, geartrain_path, battery_path, config, out_pa
     ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     b = ctx.mission.get("bending", {})
     wing = b.get("wing", "C")
-    runs = tradespace.bending_cases(ctx, load_table(table_path, ctx, wing), wing,
+    runs = tradespace.bending_cases(ctx, tradespace.surrogate(ctx, load_table(table_path, ctx, wing)),
+                                    wing,
                                     b.get("capacity_mAh", 850), float(b.get("strouhal", 0.32)),
                                     b.get("stiffness_factors", [1.0, 0.1]))
     _write_json(out_path, {"runs": runs})
