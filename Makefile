@@ -7,7 +7,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: run test test-fast lint docs unlock browser examples bench clean
+.PHONY: run test test-fast lint docs unlock browser examples bench clean fuzz slurm
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -67,5 +67,16 @@ examples: $(STAMP)
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
+# Coverage-guided fuzzing of every reader (atheris), FUZZ_SECONDS per target (tests/fuzz/fuzz.py);
+# fails on a contract violation not yet pinned as a regression test. CI runs FUZZ_SECONDS=10.
+FUZZ_SECONDS ?= 60
+fuzz: $(STAMP)
+	@$(BIN)/python -c 'import atheris' 2>/dev/null || $(BIN)/python -m pip install --quiet 'atheris>=2.3'
+	MPLBACKEND=Agg $(BIN)/python tests/fuzz/fuzz.py --seconds $(FUZZ_SECONDS)
+
+# The trade space through a real single-node Slurm beside the local run (root: installs slurm-wlm).
+slurm: $(STAMP)
+	bash .ci/slurm/run.sh
+
 clean:
-	rm -rf results reports/validation .snakemake logs benchmarks/results docs/_build
+	rm -rf results reports/validation .snakemake logs benchmarks/results tests/artifacts/fuzz docs/_build
