@@ -156,6 +156,21 @@ TARGETS: dict[str, Callable[[bytes, Path], object]] = {
 }
 
 
+def ingest(folder: Path, kind: str, name: str, data: bytes, sidecar: str | bytes | None) -> dict:
+    """The ingest job on one log (``raw_data/<kind>/<name>`` under ``folder``) with the shipped
+    config's ``qc`` limits and ``defaults.<kind>``; returns its QC record (never raises)."""
+    import yaml
+
+    from fwav_ident.pipeline.ingest import ingest_log
+
+    config = yaml.safe_load((REPO / "config" / "config.yaml").read_text(encoding="utf-8"))
+    log = _write(folder / "raw_data", kind, name, data, sidecar)
+    out = folder / "out"
+    out.mkdir(parents=True, exist_ok=True)
+    return ingest_log(str(log), kind, "r", (config.get("defaults") or {}).get(kind), str(out / "t.parquet"),
+                      str(out / "qc.json"), limits=config.get("qc"))
+
+
 # ------------------------------------------------------------------------------------ contract
 def check(target: str, data: bytes, folder: Path, *, budget_s: float | None = TIME_BUDGET_S,
           memory: bool = True) -> str:

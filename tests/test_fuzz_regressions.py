@@ -1,9 +1,9 @@
 """Minimal inputs that broke, or were wrongly accepted by, a reader: one regression test each.
 
 Found by the hostile-lab corpus (tests/malformed_corpus.py), the property tests and the fuzz targets
-(tests/fuzz/). Cases whose fix belongs to the input-handling work (bounded sidecar parsing, the
-contract's severities, minimum log lengths) are marked ``xfail(strict=True)`` with the reason: they
-fail today and turn into an XPASS failure, to drop the marker, once that work lands.
+(tests/fuzz/). Reader-level cases call the reader the ingest job calls; the limits that live at
+ingest (plausible ranges, minimum samples and duration: config ``qc``, docs/qc-codes.md "Limits")
+are checked through :func:`fwav_ident.pipeline.ingest.ingest_log` with the shipped config.
 """
 
 from __future__ import annotations
@@ -13,15 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzz_harness import DISCHARGE_SIDECAR, _write, check, prepare_environment
+from fuzz_harness import DISCHARGE_SIDECAR, _write, check, ingest, prepare_environment
 
 prepare_environment()
-
-_BOUNDED = ("docs/data-contract.md section 3 (bounded parsing): a sidecar nesting, alias expansion or "
-            "size beyond its limit is rejected naming the limit; today the YAML loader runs into it; "
-            "fixed on branch reliability")
-_SEVERITY = ("docs/data-contract.md section 5 (defect table): this defect must reject the log or be "
-             "listed as a problem; today it is accepted silently; fixed on branch reliability")
 
 
 def _csv_rows(n: int = 300, dt: float = 0.5) -> list[str]:
@@ -40,13 +34,11 @@ def _read(tmp_path: Path, csv_text: str | bytes, sidecar: str = DISCHARGE_SIDECA
 
 
 # ---------------------------------------------------------------------------------- sidecar
-@pytest.mark.xfail(strict=True, reason=_BOUNDED)
 def test_a_sidecar_nested_20000_lists_deep_is_rejected_not_a_recursion_error(tmp_path):
     text = DISCHARGE_SIDECAR + "notes: " + "[" * 20000 + "]" * 20000 + "\n"
     assert check("sidecar", bytes([3]) + text.encode(), tmp_path, budget_s=15) == "rejected"
 
 
-@pytest.mark.xfail(strict=True, reason=_BOUNDED)
 def test_a_sidecar_nested_5000_mappings_deep_is_rejected_not_a_recursion_error(tmp_path):
     text = DISCHARGE_SIDECAR + "notes: " + "{a: " * 5000 + "1" + "}" * 5000 + "\n"
     assert check("sidecar", bytes([3]) + text.encode(), tmp_path, budget_s=15) == "rejected"
@@ -58,7 +50,6 @@ def test_moderate_sidecar_nesting_is_read_or_rejected_within_the_contract(tmp_pa
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=_BOUNDED)
 def test_a_billion_laughs_sidecar_is_rejected_within_the_budget(tmp_path):
     lines = ['a0: &a0 "lol"']
     for k in range(1, 10):
@@ -69,22 +60,17 @@ def test_a_billion_laughs_sidecar_is_rejected_within_the_budget(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=_BOUNDED)
 def test_a_20_mb_notes_string_is_rejected_by_the_size_limit_within_the_budget(tmp_path):
     text = DISCHARGE_SIDECAR + "notes: " + "x" * 20_000_000 + "\n"
     assert check("sidecar", bytes([3]) + text.encode(), tmp_path, budget_s=10) == "rejected"
 
 
-@pytest.mark.xfail(strict=True, reason=_SEVERITY + " (integers that must be integers)")
 def test_cells_series_1e308_is_rejected(tmp_path):
     side = "kind: discharge\nbattery: {type: fz, cells_series: 1.0e+308, capacity_mAh: 370}\n"
     assert check("sidecar", bytes([3]) + side.encode(), tmp_path) == "rejected"
 
 
 # --------------------------------------------------------------------------------------- CSV
-@pytest.mark.xfail(strict=True, reason="csv: {encoding: rot13} is a text transform, not a character "
-                   "encoding: today a TypeError inside the reader (reader_crash); must be a rejection "
-                   "naming the key; fixed on branch reliability")
 def test_a_non_text_encoding_is_a_rejection_not_a_crash(tmp_path):
     side = DISCHARGE_SIDECAR + "csv: {encoding: rot13}\n"
     data = ("time_s,voltage_V,current_A\n" + "\n".join(_csv_rows()) + "\n").encode()
@@ -92,9 +78,6 @@ def test_a_non_text_encoding_is_a_rejection_not_a_crash(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="a 30 MB single line: today csv's 'field larger than field "
-                   "limit' escapes as reader_crash; must be the line-length limit's own rejection; "
-                   "fixed on branch reliability")
 def test_a_30_mb_single_line_is_rejected_by_the_line_length_limit(tmp_path):
     data = b"time_s,voltage_V,current_A," + b"x" * 30_000_000   # one line, no newline
     assert check("csv", data, tmp_path, budget_s=60) == "rejected"
@@ -108,7 +91,6 @@ def test_a_30_mb_numeric_field_or_open_quote_is_a_plain_rejection(tmp_path):
     assert check("csv", quote, tmp_path / "q") == "rejected"
 
 
-@pytest.mark.xfail(strict=True, reason=_SEVERITY + " ('n/a' in a numeric column)")
 def test_n_a_in_a_numeric_column_rejects_naming_line_and_column(tmp_path):
     from fwav_ident.exceptions import LogRejected
 
@@ -127,7 +109,6 @@ def test_0x1a_in_a_numeric_column_rejects_naming_line_and_column(tmp_path):
         _read(tmp_path, "time_s,voltage_V,current_A\n" + "\n".join(rows) + "\n")
 
 
-@pytest.mark.xfail(strict=True, reason=_SEVERITY + " (a duplicated column header)")
 def test_a_duplicated_column_header_is_not_accepted_silently(tmp_path):
     from fwav_ident.exceptions import LogRejected
 
@@ -136,9 +117,6 @@ def test_a_duplicated_column_header_is_not_accepted_silently(tmp_path):
         _read(tmp_path, "time_s,voltage_V,current_A,voltage_V\n" + "\n".join(rows) + "\n")
 
 
-@pytest.mark.xfail(strict=True, reason="ragged rows: a row missing a trailing field is a NaN warning "
-                   "today, a row with an extra field a rejection; the contract's table treats both "
-                   "alike; fixed on branch reliability")
 def test_ragged_rows_of_either_kind_get_the_same_status(tmp_path):
     outcomes = []
     for k, bad in enumerate(("5.0,8.1", "5.0,8.1,0.37,1")):
@@ -149,35 +127,34 @@ def test_ragged_rows_of_either_kind_get_the_same_status(tmp_path):
     assert outcomes[0] == outcomes[1], outcomes
 
 
-@pytest.mark.xfail(strict=True, reason=_SEVERITY + " (1e308 V in 2 % of a voltage column: a "
-                   "non-physical magnitude, outside the per-kind plausibility range)")
-def test_non_physical_voltages_are_rejected_or_listed(tmp_path):
+def test_non_physical_voltages_are_rejected_at_ingest_naming_the_column(tmp_path):
+    """1e308 V in 2 % of a voltage column: outside the shipped plausible range (implausible_value)."""
     rng = np.random.default_rng(20261217)
     rows = _csv_rows()
-    for r in rng.choice(len(rows), size=6, replace=False):
+    picked = sorted(int(r) for r in rng.choice(len(rows), size=6, replace=False))
+    for r in picked:
         rows[r] = f"{0.5 * r!r},1e308,0.37"
-    try:
-        problems, _ = _read(tmp_path, "time_s,voltage_V,current_A\n" + "\n".join(rows) + "\n")
-    except Exception as exc:  # noqa: BLE001 - a rejection is the other accepted outcome
-        from fwav_ident.exceptions import LogRejected
-
-        assert isinstance(exc, LogRejected) and "voltage_V" in str(exc)
-        return
-    assert any("voltage_V" in p.message and p.severity in ("error", "warning") for p in problems)
+    data = ("time_s,voltage_V,current_A\n" + "\n".join(rows) + "\n").encode()
+    record = ingest(tmp_path, "discharge", "r.csv", data, DISCHARGE_SIDECAR)
+    assert record["status"] == "rejected"
+    bad = [p for p in record["problems"] if p["code"] == "implausible_value"]
+    assert len(bad) == 1 and bad[0]["severity"] == "error"
+    assert "voltage_V" in bad[0]["message"] and f"t = {0.5 * picked[0]:g} s" in bad[0]["message"]
+    assert "6 of 300 samples" in bad[0]["message"]
 
 
 # ------------------------------------------------------------------------------------ flight
-@pytest.mark.xfail(strict=True, reason="a stub of a good .tlog is accepted today (the 3 kB one with no "
-                   "problem at all, then flight analysis crashes on it); a log too short to analyse must "
-                   "be rejected, or carry a QC problem at ingest (minimum samples and duration per "
-                   "kind); fixed on branch reliability")
 @pytest.mark.parametrize("size", [2, 3000])
 def test_a_stub_tlog_is_rejected_at_ingest(tmp_path, size):
     """``size`` < 100: that many packets; else that many bytes, cut at a packet boundary."""
     import malformed_corpus as mc
 
     data = mc._tlog_head((mc.SHIPPED / "flight" / "rr2_example_f1.tlog").read_bytes(), size)
-    assert check("tlog", data, tmp_path) == "rejected"
+    assert check("tlog", data, tmp_path / "reader") in ("accepted", "rejected")   # the reader's contract
+    side = (mc.SHIPPED / "flight" / "rr2_example_f1.yaml").read_text(encoding="utf-8")
+    record = ingest(tmp_path / "ingest", "flight", "stub.tlog", data, side)
+    assert record["status"] == "rejected"
+    assert "too_short" in {p["code"] for p in record["problems"]}, record["problems"]
 
 
 @pytest.mark.parametrize("cut", [0, 1, 7, 8, 9, 20, 63, 100, 1000, 3000])

@@ -158,9 +158,6 @@ _NOT_A_NUMBER = st.text(alphabet=string.ascii_letters + "/-#?*", min_size=1, max
     lambda s: s.lower().lstrip("+-") not in ("nan", "inf", "infinity") and not s.strip("+-").isdigit())
 
 
-@pytest.mark.xfail(strict=True, reason="contract section 5: only nan, NaN, inf, -inf and an empty "
-                   "field are non-finite values; 'n/a', 'NA', 'NULL' ... are accepted as NaN today "
-                   "(pandas' default NA tokens); fixed on branch reliability")
 @example(token="n/a", row=5)
 @given(token=_NOT_A_NUMBER, row=st.integers(0, 299))
 def test_text_in_a_numeric_column_rejects_naming_line_and_column(token, row, scratch):
@@ -219,6 +216,7 @@ def test_a_misspelt_sidecar_key_is_always_rejected_naming_it(key, scratch):
 
 # ----------------------------------------------------------------------------------- run ids
 _ID = re.compile(r"[A-Za-z0-9._-]+")
+_HASHED = re.compile(r".{1,40}_[0-9a-f]{8}")
 _NAMES = st.text(min_size=1, max_size=300).filter(lambda s: "/" not in s and "\x00" not in s
                                                    and s not in (".", ".."))
 
@@ -231,14 +229,10 @@ def test_a_run_id_only_holds_the_wildcard_characters(name, kind, ext):
     rid = run_id_for(kind, Path(name + ext))
     assert _ID.fullmatch(rid), (name, rid)
     assert rid == run_id_for(kind, Path(name + ext))  # deterministic
-    if kind == "flight":
-        assert rid.endswith("_" + ext[1:].lower())
+    if kind == "flight" and not _HASHED.fullmatch(rid):
+        assert rid.endswith("_" + ext[1:].lower())   # unless shortened with the hash (section 1)
 
 
-@pytest.mark.xfail(strict=True, reason="data contract section 1 (ids): a sanitised id longer than 80 "
-                   "characters, with fewer than 3 letters or digits or a run of 8 of one character "
-                   "becomes 40 characters + '_' + 8 hex digits of the name's sha256; today it stays "
-                   "as sanitised (PeriodicWildcardError in rule ingest); fixed on branch reliability")
 @example(name="电池放电试验数据二〇二六年十二月十七日第一回目")
 @example(name="a" * 240)
 @example(name="fz_wildcard_{run_id}")
