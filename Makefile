@@ -68,7 +68,8 @@ bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 # Coverage-guided fuzzing of every reader (atheris), FUZZ_SECONDS per target (tests/fuzz/fuzz.py);
-# fails on a contract violation not yet pinned as a regression test. CI runs FUZZ_SECONDS=10.
+# fails on a contract violation not yet pinned as a regression test. FUZZ_TOTAL=<s> bounds the
+# whole run instead (CI: FUZZ_TOTAL=50, every target included, start-up counted).
 FUZZ_SECONDS ?= 60
 fuzz: $(STAMP)
 	@$(BIN)/python -c 'import atheris' 2>/dev/null || $(BIN)/python -m pip install --quiet 'atheris>=2.3'

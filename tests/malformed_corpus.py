@@ -5,8 +5,8 @@ copies under awkward names) and at least 150 malformed inputs of the kinds a lab
 and non-physical values in numeric columns, broken structure and encodings, broken sidecars,
 hostile file names, non-regular entries (links, FIFOs, folders named like logs), damaged flight
 logs. Each :class:`Case` says what the contract (docs/data-contract.md sections 1, 3 and 5)
-expects of it; ``today`` carries the reason when the current code does otherwise (those cases are
-strict xfails in tests/test_corpus_workflow.py until the input-handling work lands).
+expects of it; ``today`` carries the reason when the current code does otherwise (a strict xfail in
+tests/test_corpus_workflow.py naming the remaining defect).
 """
 
 from __future__ import annotations
@@ -31,16 +31,6 @@ GOOD = {"discharge": ["example-turnigy-2s-370_flap-2.0A", "example-turnigy-2s-37
         "dynamometer": ["example-s9352hv_6V0", "example-s9352hv_6V6", "example-s9352hv_7V4",
                         "example-s9352hv_8V2"],
         "geartrain_sweep": ["example-s9352hv_sweep"]}
-
-_SEVERITY = "accepted today (contract section 5 rejects it); fixed on branch reliability"
-_ENTRY = ("no inventory row today (contract section 1: every entry of a kind folder gets a row, "
-          "'ignored' with the reason); fixed on branch reliability")
-_LINK = ("followed out of raw_data/ today (contract: a link resolving outside raw_data/ is rejected "
-         "without reading it); fixed on branch reliability")
-_STUB = ("a flight log too short to analyse is accepted with no problem today (minimum samples and "
-         "duration per kind); fixed on branch reliability")
-_CRASH = "today a reader_crash (our defect), not a rejection; fixed on branch reliability"
-
 
 @dataclass(frozen=True)
 class Case:
@@ -104,9 +94,8 @@ def build(raw: Path, outside: Path) -> list[Case]:
     na_tokens = ["n/a", "NA", "N/A", "NULL", "null", "#N/A", "None", "-nan"]
     for k, tok in enumerate(bad_tokens + na_tokens):
         for where, row in (("mid", n // 2), ("first", first)):
-            today = _SEVERITY + f" (pandas reads {tok!r} as NaN)" if tok in na_tokens else None
             csv(f"tok{k:02d}_{where}", with_cell(row, 1 + (k % 2), tok), "rejected",
-                f"{tok!r} in a numeric column ({where} row)", today)
+                f"{tok!r} in a numeric column ({where} row)")
     # B. structure and encoding
     csv("empty", b"", "rejected", "empty file")
     csv("header_only", base_lines[:first], "rejected", "header and no data")
@@ -130,16 +119,14 @@ def build(raw: Path, outside: Path) -> list[Case]:
         csv(f"truncated{k}", text[:int(len(text) * frac) + 3], "any", f"cut mid-line at {frac:.0%}")
     short = list(base_lines)
     short[n // 2] = ",".join(short[n // 2].split(",")[:-1])
-    csv("row_missing_field", short, "rejected", "a row missing its last field",
-        "a NaN warning today, while a row with an extra field is rejected (contract: alike); fixed on "
-        "branch reliability")
+    csv("row_missing_field", short, "rejected", "a row missing its last field")
     extra = list(base_lines)
     extra[n // 2] += ",1"
     csv("row_extra_field", extra, "rejected", "a row with an extra field")
     dup = list(base_lines)
     dup[header_at] = dup[header_at] + "," + dup[header_at].split(",")[1]
     dup[first:] = [ln + "," + ln.split(",")[1] for ln in dup[first:]]
-    csv("dup_header", dup, "rejected", "a duplicated column header", _SEVERITY)
+    csv("dup_header", dup, "rejected", "a duplicated column header")
     csv("header_twice", base_lines[:n // 2] + [base_lines[header_at]] + base_lines[n // 2:], "rejected",
         "the header repeated mid-file")
     back = list(base_lines)
@@ -163,10 +150,10 @@ def build(raw: Path, outside: Path) -> list[Case]:
         cells = huge[r].split(",")
         cells[1] = "1e308"
         huge[r] = ",".join(cells)
-    csv("volts_1e308", huge, "flagged", "1e308 in 2 % of the voltage column", _SEVERITY)
+    csv("volts_1e308", huge, "flagged", "1e308 in 2 % of the voltage column")
     neg = [base_lines[i] if i < first else ",".join(
         [c if j != 1 else "-" + c for j, c in enumerate(base_lines[i].split(","))]) for i in range(n)]
-    csv("volts_negative", neg, "flagged", "a negative pack voltage throughout", _SEVERITY)
+    csv("volts_negative", neg, "flagged", "a negative pack voltage throughout")
     csv("one_column", [ln.split(",")[0] for ln in base_lines], "rejected", "only the time column")
     csv("no_header", base_lines[first:], "rejected", "no header row")
 
@@ -194,11 +181,11 @@ def build(raw: Path, outside: Path) -> list[Case]:
     side("sc_list", "- kind: discharge\n", "rejected", "a list, not a mapping")
     side("sc_binary", rng.bytes(600), "rejected", "random bytes")
     side("sc_latin1", base_side.encode("utf-8") + b"notes: caf\xe9\n", "rejected", "a byte that is not UTF-8")
-    side("sc_rot13", base_side + "csv: {encoding: rot13}\n", "rejected", "csv.encoding rot13", _CRASH)
+    side("sc_rot13", base_side + "csv: {encoding: rot13}\n", "rejected", "csv.encoding rot13")
     side("sc_badcodec", base_side + "csv: {encoding: no-such-codec}\n", "rejected", "an unknown encoding")
     side("sc_delim", base_side + "csv: {delimiter: ';'}\n", "rejected", "a wrong declared delimiter")
     side("sc_cells_1e308", base_side.replace("cells_series: 2", "cells_series: 1.0e+308"), "rejected",
-         "cells_series 1e308", _SEVERITY + " (an integer that must be an integer)")
+         "cells_series 1e308")
     side("sc_capacity_neg", base_side.replace("capacity_mAh: 370.0", "capacity_mAh: -370"), "rejected",
          "a negative capacity")
     side("sc_exclude", base_side + "exclude: {reason: bench leak}\n", "excluded", "excluded in its sidecar")
@@ -239,24 +226,24 @@ def build(raw: Path, outside: Path) -> list[Case]:
     (outside / "elsewhere.csv").write_text("\n".join(good) + "\n", encoding="utf-8")
     (outside / "secret.txt").write_text("api_key: s3cr3t-DO-NOT-LEAK\n", encoding="utf-8")
     (d / "x_dir.csv").mkdir()
-    cases.append(Case("discharge/x_dir.csv", "ignored", "a folder named like a log", _ENTRY))
+    cases.append(Case("discharge/x_dir.csv", "ignored", "a folder named like a log"))
     os.mkfifo(d / "fifo.csv")
-    cases.append(Case("discharge/fifo.csv", "ignored", "a FIFO", _ENTRY))
+    cases.append(Case("discharge/fifo.csv", "ignored", "a FIFO"))
     (d / "dangling.csv").symlink_to(outside / "gone.csv")
-    cases.append(Case("discharge/dangling.csv", "ignored", "a dangling link", _ENTRY))
+    cases.append(Case("discharge/dangling.csv", "ignored", "a dangling link"))
     (d / "loop.csv").symlink_to(d / "loop.csv")
-    cases.append(Case("discharge/loop.csv", "ignored", "a link to itself", _ENTRY))
+    cases.append(Case("discharge/loop.csv", "ignored", "a link to itself"))
     (d / "devnull.csv").symlink_to("/dev/null")
-    cases.append(Case("discharge/devnull.csv", "ignored", "a link to a character device", _ENTRY))
+    cases.append(Case("discharge/devnull.csv", "ignored", "a link to a character device"))
     (d / "linked_out.csv").symlink_to(outside / "elsewhere.csv")
     (d / "linked_out.yaml").write_text(base_side, encoding="utf-8")
-    cases.append(Case("discharge/linked_out.csv", "rejected", "a link to a CSV outside raw_data/", _LINK))
+    cases.append(Case("discharge/linked_out.csv", "rejected", "a link to a CSV outside raw_data/"))
     (d / "passwd.csv").symlink_to("/etc/passwd")
     (d / "passwd.yaml").write_text(base_side, encoding="utf-8")
-    cases.append(Case("discharge/passwd.csv", "rejected", "a link to a system file (no content quoted)", _LINK))
+    cases.append(Case("discharge/passwd.csv", "rejected", "a link to a system file (no content quoted)"))
     (d / "secret_side.csv").write_text("\n".join(good) + "\n", encoding="utf-8")
     (d / "secret_side.yaml").symlink_to(outside / "secret.txt")
-    cases.append(Case("discharge/secret_side.csv", "rejected", "a sidecar linked to a secret file", _LINK))
+    cases.append(Case("discharge/secret_side.csv", "rejected", "a sidecar linked to a secret file"))
     # G. damaged flight logs
     f = raw / "flight"
     flight_side = ("kind: flight\nvehicle: {mass_kg: 0.375, wing: C, battery_capacity_mAh: 850}\n"
@@ -280,8 +267,8 @@ def build(raw: Path, outside: Path) -> list[Case]:
         flipped[pos] ^= 0xFF
     flight("t_flipped.tlog", bytes(flipped), "any", "200 flipped bytes")
     shipped = (SHIPPED / "flight" / "rr2_example_f1.tlog").read_bytes()
-    flight("t_stub1.tlog", _tlog_head(shipped, 2), "rejected", "a two-packet tlog (87 bytes)", _STUB)
-    flight("t_stub3k.tlog", _tlog_head(shipped, 3000), "flagged", "a 3 kB stub of a good tlog", _STUB)
+    flight("t_stub1.tlog", _tlog_head(shipped, 2), "rejected", "a two-packet tlog (87 bytes)")
+    flight("t_stub3k.tlog", _tlog_head(shipped, 3000), "flagged", "a 3 kB stub of a good tlog")
     flight("b_empty.bin", b"", "rejected", "an empty DataFlash log")
     flight("b_garbage.bin", rng.bytes(8000), "rejected", "random bytes as a DataFlash log")
     for k, cut in enumerate((4, 89, 3000, len(dfl) // 2)):
@@ -293,6 +280,12 @@ def build(raw: Path, outside: Path) -> list[Case]:
         flight(f"m_cut{k}.mcap", mcap[:cut], "any", f"an MCAP cut at {cut} bytes")
     (f / "nosidecar.tlog").write_bytes(tlog[:30000])
     cases.append(Case("flight/nosidecar.tlog", "any", "a tlog without sidecar"))
+    # H. the inputs that once stopped the DAG: deep sidecars are rejected, long names are hashed
+    for what, (rel, extra) in DAG_KILLERS.items():
+        p = raw / rel
+        p.write_text("\n".join(good) + "\n", encoding="utf-8")
+        p.with_suffix(".yaml").write_text(base_side + extra, encoding="utf-8")
+        cases.append(Case(rel, "rejected" if extra else "accepted", what))
     return cases
 
 
@@ -307,10 +300,14 @@ def _tlog_head(data: bytes, size: int) -> bytes:
     return data[:max(s for s in starts if s <= size)]
 
 
-#: Inputs that stop the whole workflow at DAG build today (each gets its own dry-run test).
+#: Inputs that stopped the whole workflow at DAG build before the input hardening (a RecursionError
+#: in discovery, a PeriodicWildcardError or MissingInputException for the run id): relative path
+#: and the text appended to a copy of the base sidecar. They are part of the corpus (section H).
 DAG_KILLERS = {
-    "sidecar nested 20 000 lists deep": ("discharge/deep_list.csv", "notes: " + "[" * 20000 + "]" * 20000 + "\n"),
-    "sidecar nested 5 000 mappings deep": ("discharge/deep_map.csv", "notes: " + "{a: " * 5000 + "1" + "}" * 5000 + "\n"),
+    "sidecar nested 20 000 lists deep": ("discharge/deep_list.csv",
+                                         "notes: " + "[" * 20000 + "]" * 20000 + "\n"),
+    "sidecar nested 5 000 mappings deep": ("discharge/deep_map.csv",
+                                           "notes: " + "{a: " * 5000 + "1" + "}" * 5000 + "\n"),
     "a long non-ASCII name": ("discharge/电池放电试验数据二〇二六年十二月十七日第一回目.csv", ""),
     "240 repeated letters": ("discharge/" + "a" * 240 + ".csv", ""),
     "braces in the name": ("discharge/fz_wildcard_{run_id}.csv", ""),

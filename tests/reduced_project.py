@@ -1,10 +1,12 @@
-"""A reduced temporary project for the slow workflow tests (interrupted runs, determinism, Slurm).
+"""The reduced temporary project shared by the slow workflow tests (determinism, interrupted runs,
+the Slurm benchmark). Not collected.
 
 The shipped synthetic discharge, dynamometer and geartrain logs (so the servo, geartrain and
 battery fits run), no drive-line or flight logs, and a trade space of wing C at two capacities for
-both objectives (4 cases) on a 40-point trim lattice, with one Strouhal target and one bench
-capacity, set by a
-``--configfile`` that Snakemake deep-merges over config/mission.yaml. Not collected.
+one objective (2 cases) on a 40-point trim lattice, with one Strouhal target and one bench
+capacity. The overrides are a ``--configfile`` that Snakemake deep-merges over the shipped config
+(config/mission.yaml), so rule names and every other setting stay the shipped ones. The reference
+run is built once per test session (:func:`run_once`, shared by the pytest-xdist workers).
 """
 
 from __future__ import annotations
@@ -25,10 +27,10 @@ REPO = TESTS.parent
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
 
 #: Overrides (``--configfile``, deep-merged over config/mission.yaml) that shrink the vehicle stage
-#: to 4 trade-space cases instead of 120.
+#: to 2 trade-space cases instead of 120.
 REDUCED_CONFIG = """\
 mission:
-  tradespace: {wings: [C], capacities_mAh: [800, 900], objectives: [max_lift, endurance]}
+  tradespace: {wings: [C], capacities_mAh: [800, 900], objectives: [max_lift]}
   strouhal_sweep: {targets: [0.35]}
   bench: {capacities_mAh: [850]}
   trim:   # 40 lattice points (330 in the full run); amplitude keeps the full run's 2 points

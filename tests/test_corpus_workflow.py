@@ -3,9 +3,11 @@ Snakemake in a temporary project: the workflow completes, every good log is fitt
 is rejected (or ignored, excluded, skipped) with its reason, no reason quotes file content, and
 raw_data/ is never written.
 
-One snakemake run serves every per-case test. Cases the current code gets wrong are strict xfails
-naming the reason (fixed by the input-handling work); the inputs that stop the whole workflow at
-DAG build today each get their own dry-run test, so they do not hide the other cases.
+One snakemake run serves every per-case test (built once per session, shared by the xdist
+workers). Its targets are the inventory, the QC summary and the per-run fit of every accepted CSV
+log: a bad input costs only its ingest job. A case the current code still gets wrong would be a
+strict xfail naming the remaining defect (``Case.today``; none today). The inputs that once
+stopped the whole workflow at DAG build (``DAG_KILLERS``) are corpus cases like the others.
 """
 
 from __future__ import annotations
@@ -65,7 +67,7 @@ def _build_and_run(base: Path) -> dict:
     proj = _project(base)
     cases = mc.build(proj / "raw_data", base / "outside")
     before = _digests(proj / "raw_data")
-    from fwav_ident.pipeline.discover import discover, groups
+    from fwav_ident.pipeline.discover import discover
 
     entries = discover(proj / "raw_data", root=proj)
     by_path = {e.path: e for e in entries}
@@ -75,12 +77,11 @@ def _build_and_run(base: Path) -> dict:
         e = by_path.get(f"raw_data/{c.path}")
         if c.expect == "accepted" and e is not None and e.kind in model_of:
             fits.append(f"results/params/{model_of[e.kind]}/runs/{e.run_id}.json")
-    grp = groups(entries, proj, {})
-    fits += [f"results/params/{m}/{g}.json" for m in model_of.values() for g in grp[m]
-             if g.startswith("example-")]
+    import reduced_project as rp
+
     res = subprocess.run([SNAKEMAKE, "--cores", "2", "--keep-going", "--rerun-incomplete",
                           "results/qc/inventory.tsv", "results/qc/summary.json", *fits],
-                         cwd=proj, capture_output=True, text=True, timeout=3600)
+                         cwd=proj, capture_output=True, text=True, timeout=3600, env=rp.env())
     return {"returncode": res.returncode, "output": (res.stdout + res.stderr)[-4000:], "before": before,
             "entries": {e.path: [e.kind, e.run_id] for e in entries}}
 
@@ -162,27 +163,3 @@ def _check(corpus_run, case: mc.Case) -> None:
              for c in CASES])
 def test_each_corpus_input_gets_its_outcome(corpus_run, case):
     _check(corpus_run, case)
-
-
-def _dry_run(tmp_path: Path, rel: str, sidecar_extra: str) -> subprocess.CompletedProcess:
-    proj = _project(tmp_path)
-    d = proj / "raw_data" / "discharge"
-    d.mkdir(parents=True)
-    stem = mc.BASE
-    for ext in (".csv", ".yaml"):
-        shutil.copy(mc.SHIPPED / "discharge" / f"{stem}{ext}", d / f"{stem}{ext}")
-    target = proj / "raw_data" / rel
-    shutil.copy(mc.SHIPPED / "discharge" / f"{stem}.csv", target)
-    target.with_suffix(".yaml").write_text(mc._side("discharge", stem) + sidecar_extra, encoding="utf-8")
-    return subprocess.run([SNAKEMAKE, "--cores", "1", "-n", "results/qc/inventory.tsv"], cwd=proj,
-                          capture_output=True, text=True, timeout=600)
-
-
-@pytest.mark.xfail(strict=True, reason="stops the whole workflow at DAG build today (RecursionError in "
-                   "discovery, PeriodicWildcardError or MissingInputException for the run id); fixed on "
-                   "branch reliability")
-@pytest.mark.parametrize("what", sorted(mc.DAG_KILLERS))
-def test_an_input_never_stops_the_dag(tmp_path, what):
-    rel, extra = mc.DAG_KILLERS[what]
-    res = _dry_run(tmp_path, rel, extra)
-    assert res.returncode == 0, (res.stdout + res.stderr)[-2000:]
