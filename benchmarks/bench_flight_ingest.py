@@ -5,7 +5,8 @@ Run: ``.venv/bin/python benchmarks/bench_flight_ingest.py [--repeat 5]``
 Prints, for ``ardusub-small.tlog``, packets/s and decoded messages/s of ``read_tlog`` and the
 ratio of its time to (a) a bare ``mavmmaplog.recv_match(type=...)`` loop over the same message
 types and (b) a bare loop decoding every message; the same for DataFlash and a synthetic MCAP.
-Times are the best of ``--repeat`` interleaved rounds (the machine is shared).
+Times are the best of ``--repeat`` interleaved rounds of CPU time (``time.process_time``: the
+readers are single-threaded, and the machine is shared, so wall time would measure the others).
 """
 
 from __future__ import annotations
@@ -20,13 +21,13 @@ FLIGHT = REPO / "tests" / "data" / "realdata" / "flight"
 
 
 def best(fns, repeat: int) -> list[float]:
-    """Best wall time of each function over ``repeat`` rounds, the functions interleaved."""
+    """Best CPU time [s] of each function over ``repeat`` rounds, the functions interleaved."""
     times = [[] for _ in fns]
     for _ in range(repeat):
         for fn, acc in zip(fns, times, strict=True):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             fn()
-            acc.append(time.perf_counter() - t0)
+            acc.append(time.process_time() - t0)
     return [min(acc) for acc in times]
 
 

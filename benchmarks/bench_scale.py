@@ -54,7 +54,11 @@ def make_project(root: Path, n_logs: int, defective: float = 0.05) -> Path:
     for d in ("workflow", "config", "profiles"):
         shutil.copytree(REPO / d, proj / d)
     src = _sources()
-    pool = [(k, log, side) for k in KINDS for log, side in src[k]]
+    # interleaved in the shipped proportions, so a small lab holds every kind
+    pool = sorted(
+        ((k, log, side) for k in KINDS for log, side in src[k]),
+        key=lambda e: ([x[0] for x in src[e[0]]].index(e[1]) + 0.5) / len(src[e[0]]),
+    )
     n_bad = int(round(defective * n_logs))
     for i in range(n_logs):
         kind, log, side = pool[i % len(pool)]
@@ -117,6 +121,19 @@ def mark_done(proj: Path) -> None:
     _snakemake(proj, "--touch", "--quiet", "all")
 
 
+def _floor(root: Path) -> tuple[float, float]:
+    """Wall and CPU time [s] of ``snakemake -n`` on a one-rule Snakefile with nothing to do."""
+    proj = root / "floor"
+    proj.mkdir()
+    (proj / "Snakefile").write_text('rule a:\n    output: "a"\n    shell: "touch a"\n')
+    (proj / "a").touch()
+    best = (float("inf"), float("inf"))
+    for _ in range(2):
+        dt, _res = _snakemake(proj, "-n", "--quiet", "rules")
+        best = min(best, (dt, CPU["last"]), key=lambda x: x[1])
+    return best
+
+
 def _jobs(res: subprocess.CompletedProcess) -> int:
     m = re.search(r"^total\s+(\d+)", res.stdout + res.stderr, re.M)
     return int(m.group(1)) if m else 0
@@ -137,6 +154,11 @@ def main() -> None:
             f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs "
             "(wall time grows with it; "
             "CPU time is the cost of the run itself)"
+        )
+        floor = _floor(root)
+        print(
+            f"Snakemake's own start-up (one-rule Snakefile, snakemake -n): {floor[0]:.2f} s wall, "
+            f"{floor[1]:.2f} s CPU: the least any dry run costs"
         )
         print(
             f"{'logs':>6} {'wall s':>8} {'CPU s':>7} {'jobs':>6}"

@@ -1,6 +1,6 @@
 """The trade space through a real Slurm cluster (sbatch) beside the same run on the local executor.
 
-    python benchmarks/slurm_tradespace.py [--wings A B C D] [--capacities 800 1200] [--out FILE]
+    python benchmarks/slurm_tradespace.py [--wings C] [--capacities 800 1200] [--out FILE]
 
 Needs a running Slurm (``bash .ci/slurm/setup.sh``) and snakemake-executor-plugin-slurm; run by
 ``.ci/slurm/run.sh`` (which `.ci/run` calls when ``FWAV_SLURM=1``). In a temporary copy of the
@@ -35,22 +35,36 @@ TRADESPACE = ["results/sim/tradespace.csv", "results/sim/table2_initial_conditio
 
 def _config(wings: list[str], capacities: list[int]) -> str:
     base = rp.REDUCED_CONFIG.splitlines()
-    out = [f"  tradespace: {{wings: [{', '.join(wings)}], capacities_mAh: [{', '.join(map(str, capacities))}],"
-           " objectives: [max_lift, endurance]}" if line.strip().startswith("tradespace:") else line
-           for line in base]
+    out = [
+        f"  tradespace: {{wings: [{', '.join(wings)}], "
+        f"capacities_mAh: [{', '.join(map(str, capacities))}],"
+        " objectives: [max_lift, endurance]}"
+        if line.strip().startswith("tradespace:")
+        else line
+        for line in base
+    ]
     return "\n".join(out) + "\n"
 
 
 def _snakemake(proj: Path, profile: str, targets: list[str], log: Path) -> tuple[float, str]:
-    cmd = [rp.SNAKEMAKE, "--profile", f"profiles/{profile}", "--configfile", rp.REDUCED_FILE,
-           "--", *targets]
+    cmd = [
+        rp.SNAKEMAKE,
+        "--profile",
+        f"profiles/{profile}",
+        "--configfile",
+        rp.REDUCED_FILE,
+        "--",
+        *targets,
+    ]
     t0 = time.monotonic()
     res = subprocess.run(cmd, cwd=proj, capture_output=True, text=True, env=rp.env(), timeout=7200)
     wall = time.monotonic() - t0
     out = res.stdout + res.stderr
     log.write_text(f"$ {' '.join(cmd)}\n{out}")
     if res.returncode != 0:
-        raise SystemExit(f"{profile} run failed (exit {res.returncode}); its output: {log}\n{out[-3000:]}")
+        raise SystemExit(
+            f"{profile} run failed (exit {res.returncode}); its output: {log}\n{out[-3000:]}"
+        )
     return wall, out
 
 
@@ -65,7 +79,7 @@ def _slurm_states(job_ids: list[str]) -> dict[str, str]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--wings", nargs="+", default=["A", "B", "C", "D"])
+    ap.add_argument("--wings", nargs="+", default=["C"])  # 4 cases: a few minutes
     ap.add_argument("--capacities", nargs="+", type=int, default=[800, 1200])
     ap.add_argument("--out", type=Path, default=REPO / "benchmarks/results/slurm_tradespace.txt")
     ap.add_argument("--keep", action="store_true", help="keep the temporary projects")
@@ -83,8 +97,11 @@ def main(argv: list[str] | None = None) -> int:
     base = rp.make(tmp, "base")
     (base / rp.REDUCED_FILE).write_text(_config(args.wings, args.capacities))
     n_cases = len(args.wings) * len(args.capacities) * 2
-    say(f"trade space: wings {' '.join(args.wings)} x capacities {' '.join(map(str, args.capacities))} mAh "
-        f"x 2 objectives = {n_cases} cases (40-point trim lattice, tests/reduced_project.py)")
+    say(
+        f"trade space: wings {' '.join(args.wings)} x capacities "
+        f"{' '.join(map(str, args.capacities))} mAh "
+        f"x 2 objectives = {n_cases} cases (40-point trim lattice, tests/reduced_project.py)"
+    )
     wall_fits, _ = _snakemake(base, "default", FITS, tmp / "fits.log")
     say(f"fits (local, once, shared by both runs): {wall_fits:.1f} s")
     local, slurm = tmp / "local", tmp / "slurm"
@@ -104,7 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     by_state: dict[str, int] = {}
     for s in states.values():
         by_state[s] = by_state.get(s, 0) + 1
-    say("slurm job states (scontrol): " + ", ".join(f"{k} {v}" for k, v in sorted(by_state.items())))
+    say(
+        "slurm job states (scontrol): " + ", ".join(f"{k} {v}" for k, v in sorted(by_state.items()))
+    )
     rules = re.findall(r"^rule (\w+):", out_slurm, flags=re.M)
     say("rules submitted: " + ", ".join(f"{r} {rules.count(r)}" for r in sorted(set(rules))))
     say("first submissions as logged by snakemake:")
@@ -114,11 +133,18 @@ def main(argv: list[str] | None = None) -> int:
     d_local = {k: v for k, v in rp.digests(local, ("results/sim",)).items()}
     d_slurm = {k: v for k, v in rp.digests(slurm, ("results/sim",)).items()}
     differ = sorted(k for k in d_local.keys() | d_slurm.keys() if d_local.get(k) != d_slurm.get(k))
-    say(f"results/sim files compared (timestamps dropped): {len(d_local)} local, {len(d_slurm)} slurm; "
-        f"{'all identical' if not differ else f'{len(differ)} differ: ' + ', '.join(differ[:10])}")
-    say(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[1]:.1f} (5 min) at the end")
-    say(f"slurm {os.popen('sinfo -V').read().strip()}; "
-        f"plugin {_version('snakemake-executor-plugin-slurm')}, snakemake {_version('snakemake')}")
+    say(
+        f"results/sim files compared (timestamps dropped): {len(d_local)} local, "
+        f"{len(d_slurm)} slurm; "
+        f"{'all identical' if not differ else f'{len(differ)} differ: ' + ', '.join(differ[:10])}"
+    )
+    say(
+        f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[1]:.1f} (5 min) at the end"
+    )
+    say(
+        f"slurm {os.popen('sinfo -V').read().strip()}; "
+        f"plugin {_version('snakemake-executor-plugin-slurm')}, snakemake {_version('snakemake')}"
+    )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines) + "\n")
     print(f"written {args.out}")

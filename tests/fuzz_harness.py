@@ -31,8 +31,9 @@ MEMORY_BASE_MB = 300.0
 MEMORY_PER_BYTE = 20.0
 
 #: A discharge sidecar that the shipped CSV seeds satisfy (default columns, default dialect).
-DISCHARGE_SIDECAR = ("kind: discharge\n"
-                     "battery: {type: fuzz-2s, cells_series: 2, capacity_mAh: 370}\n")
+DISCHARGE_SIDECAR = (
+    "kind: discharge\nbattery: {type: fuzz-2s, cells_series: 2, capacity_mAh: 370}\n"
+)
 #: A flight sidecar with every required key.
 FLIGHT_SIDECAR = "kind: flight\nvehicle: {mass_kg: 0.375}\n"
 #: Separator between sidecar text and log bytes in a combined (sidecar + CSV) input.
@@ -40,7 +41,8 @@ SPLIT = b"\n%%LOG%%\n"
 
 
 class ContractViolation(AssertionError):
-    """A reader broke the contract: an exception other than LogRejected, a hang or too much memory."""
+    """A reader broke the contract: an exception other than LogRejected, a hang or too much
+    memory."""
 
 
 class _Hang(BaseException):
@@ -62,7 +64,9 @@ def time_budget(seconds: float | None):
     try:
         yield
     except _Hang:
-        raise ContractViolation(f"no answer within the time budget of {seconds:.0f} s (a hang)") from None
+        raise ContractViolation(
+            f"no answer within the time budget of {seconds:.0f} s (a hang)"
+        ) from None
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
@@ -98,7 +102,8 @@ def target_csv(data: bytes, folder: Path):
 
 
 def target_csv_sidecar(data: bytes, folder: Path):
-    """Sidecar and CSV both fuzzed: ``<sidecar>SPLIT<csv>`` (no SPLIT: the whole input is the CSV)."""
+    """Sidecar and CSV both fuzzed: ``<sidecar>SPLIT<csv>`` (no SPLIT: the whole input is the
+    CSV)."""
     from fwav_ident.io.csvlog import read_csv_log
     from fwav_ident.io.sidecar import load_sidecar
 
@@ -125,8 +130,11 @@ def _flight(ext: str, reader_name: str) -> Callable[[bytes, Path], object]:
     def target(data: bytes, folder: Path):
         from fwav_ident.io import dataflash, mavlink, mcap_reader
 
-        reader = {"read_tlog": mavlink.read_tlog, "read_dataflash": dataflash.read_dataflash,
-                  "read_mcap": mcap_reader.read_mcap}[reader_name]
+        reader = {
+            "read_tlog": mavlink.read_tlog,
+            "read_dataflash": dataflash.read_dataflash,
+            "read_mcap": mcap_reader.read_mcap,
+        }[reader_name]
         log = _write(folder, "flight", "fz" + ext, data, FLIGHT_SIDECAR)
         return reader(log, signals=None)
 
@@ -145,14 +153,21 @@ def target_run_id(data: bytes, folder: Path):
     from fwav_ident.pipeline.discover import run_id_for, sanitize_group
 
     name = data.decode("utf-8", errors="replace").replace("/", "_").replace("\x00", "_") or "x"
-    out = [run_id_for(kind, Path(name + ext)) for kind, ext in
-           (("discharge", ".csv"), ("flight", ".tlog"), ("flight", ".BIN"))]
+    out = [
+        run_id_for(kind, Path(name + ext))
+        for kind, ext in (("discharge", ".csv"), ("flight", ".tlog"), ("flight", ".BIN"))
+    ]
     return out, sanitize_group(name)
 
 
 TARGETS: dict[str, Callable[[bytes, Path], object]] = {
-    "csv": target_csv, "csv_sidecar": target_csv_sidecar, "sidecar": target_sidecar,
-    "tlog": target_tlog, "bin": target_bin, "mcap": target_mcap, "run_id": target_run_id,
+    "csv": target_csv,
+    "csv_sidecar": target_csv_sidecar,
+    "sidecar": target_sidecar,
+    "tlog": target_tlog,
+    "bin": target_bin,
+    "mcap": target_mcap,
+    "run_id": target_run_id,
 }
 
 
@@ -167,13 +182,26 @@ def ingest(folder: Path, kind: str, name: str, data: bytes, sidecar: str | bytes
     log = _write(folder / "raw_data", kind, name, data, sidecar)
     out = folder / "out"
     out.mkdir(parents=True, exist_ok=True)
-    return ingest_log(str(log), kind, "r", (config.get("defaults") or {}).get(kind), str(out / "t.parquet"),
-                      str(out / "qc.json"), limits=config.get("qc"))
+    return ingest_log(
+        str(log),
+        kind,
+        "r",
+        (config.get("defaults") or {}).get(kind),
+        str(out / "t.parquet"),
+        str(out / "qc.json"),
+        limits=config.get("qc"),
+    )
 
 
 # ------------------------------------------------------------------------------------ contract
-def check(target: str, data: bytes, folder: Path, *, budget_s: float | None = TIME_BUDGET_S,
-          memory: bool = True) -> str:
+def check(
+    target: str,
+    data: bytes,
+    folder: Path,
+    *,
+    budget_s: float | None = TIME_BUDGET_S,
+    memory: bool = True,
+) -> str:
     """Run one target on ``data`` under the contract; return ``accepted`` or ``rejected``.
 
     ``budget_s=None`` sets no alarm (under libFuzzer, whose own ``-timeout`` uses SIGALRM).
@@ -194,22 +222,30 @@ def check(target: str, data: bytes, folder: Path, *, budget_s: float | None = TI
         outcome = "accepted"
     except LogRejected as exc:
         if not exc.problems or not all(p.message.strip() and p.code for p in exc.problems):
-            raise ContractViolation(f"{target}: a rejection without message or code: {exc.problems!r}") from exc
+            raise ContractViolation(
+                f"{target}: a rejection without message or code: {exc.problems!r}"
+            ) from exc
         if not any(p.severity == "error" for p in exc.problems):
-            raise ContractViolation(f"{target}: a rejection with no error among {exc.problems!r}") from exc
+            raise ContractViolation(
+                f"{target}: a rejection with no error among {exc.problems!r}"
+            ) from exc
         outcome = "rejected"
     except ContractViolation:
         raise
     except RecursionError as exc:
-        raise ContractViolation(f"{target}: RecursionError (input nested too deep for the reader)") from exc
+        raise ContractViolation(
+            f"{target}: RecursionError (input nested too deep for the reader)"
+        ) from exc
     except Exception as exc:
         raise ContractViolation(f"{target}: {type(exc).__name__}: {exc}"[:600]) from exc
     if memory:
         after = peak_rss_mb()
         allowance = MEMORY_BASE_MB + MEMORY_PER_BYTE * len(data) / 2**20
         if after - before > allowance:
-            raise ContractViolation(f"{target}: peak memory grew by {after - before:.0f} MB on a "
-                                    f"{len(data)}-byte input (allowance {allowance:.0f} MB)")
+            raise ContractViolation(
+                f"{target}: peak memory grew by {after - before:.0f} MB on a "
+                f"{len(data)}-byte input (allowance {allowance:.0f} MB)"
+            )
     return outcome
 
 
@@ -225,15 +261,19 @@ def _csv_head(path: Path, n_lines: int = 40) -> bytes:
 
 
 def _small_mcap(chunked: bool) -> bytes:
-    """A 2 s MCAP with JSON /battery and /attitude channels at 50 Hz (the synthetic lab's layout)."""
+    """A 2 s MCAP with JSON /battery and /attitude channels at 50 Hz (the synthetic lab's
+    layout)."""
     import tempfile
 
     from fwav_ident.io.mcap_writer import write_mcap_json
 
     n = 100
-    channels = {"/battery": [(0.02 * k, {"voltage": 8.0 - 0.001 * k, "current": 2.0}) for k in range(n)],
-                "/attitude": [(0.02 * k + 0.001, {"roll": 0.0, "pitch": 0.1, "yaw": 0.01 * k})
-                              for k in range(n)]}
+    channels = {
+        "/battery": [(0.02 * k, {"voltage": 8.0 - 0.001 * k, "current": 2.0}) for k in range(n)],
+        "/attitude": [
+            (0.02 * k + 0.001, {"roll": 0.0, "pitch": 0.1, "yaw": 0.01 * k}) for k in range(n)
+        ],
+    }
     with tempfile.TemporaryDirectory() as tmp:
         path = write_mcap_json(Path(tmp) / "seed.mcap", channels, chunked=chunked)
         return path.read_bytes()
@@ -247,14 +287,20 @@ def seeds(target: str) -> list[bytes]:
     raw = REPO / "raw_data"
     if target == "csv":
         out = [_csv_head(p) for p in sorted((raw / "discharge").glob("*.csv"))]
-        out.append(b"time_s,voltage_V,current_A\n" + b"".join(
-            f"{k * 0.05:.2f},{8.2 - 0.001 * k:.4f},0.37\n".encode() for k in range(40)))
+        out.append(
+            b"time_s,voltage_V,current_A\n"
+            + b"".join(f"{k * 0.05:.2f},{8.2 - 0.001 * k:.4f},0.37\n".encode() for k in range(40))
+        )
         return out
     if target == "csv_sidecar":
         out = []
         for kind in ("discharge", "dynamometer", "geartrain_sweep", "driveline_sweep"):
             for p in sorted((raw / kind).glob("*.csv"))[:2]:
-                side = p.with_suffix(".yaml").read_bytes().replace(f"kind: {kind}".encode(), b"kind: discharge")
+                side = (
+                    p.with_suffix(".yaml")
+                    .read_bytes()
+                    .replace(f"kind: {kind}".encode(), b"kind: discharge")
+                )
                 out.append(side + SPLIT + _csv_head(p))
         return out
     if target == "sidecar":
@@ -267,25 +313,38 @@ def seeds(target: str) -> list[bytes]:
         out.append(bytes([KINDS.index("discharge")]) + DISCHARGE_SIDECAR.encode())
         return out
     if target == "tlog":
-        return [_head(REALDATA / "flight" / "pymavlink-battery_status.tlog", 4096),
-                _head(REALDATA / "flight" / "ardusub-small.tlog", 8192),
-                _head(raw / "flight" / "rr2_example_f1.tlog", 8192)]
+        return [
+            _head(REALDATA / "flight" / "pymavlink-battery_status.tlog", 4096),
+            _head(REALDATA / "flight" / "ardusub-small.tlog", 8192),
+            _head(raw / "flight" / "rr2_example_f1.tlog", 8192),
+        ]
     if target == "bin":
-        return [_head(REALDATA / "flight" / "pymavlink-test.BIN", 32768),
-                _head(REALDATA / "flight" / "ardusub-small.BIN", 65536)]
+        return [
+            _head(REALDATA / "flight" / "pymavlink-test.BIN", 32768),
+            _head(REALDATA / "flight" / "ardusub-small.BIN", 65536),
+        ]
     if target == "mcap":
-        return [_small_mcap(chunked=False), _small_mcap(chunked=True),
-                (REALDATA / "mcap" / "rosbag2-test_bag_for_seek_0.mcap").read_bytes(),
-                (REALDATA / "mcap" / "rosbag2-cdr_test_0.mcap").read_bytes()]
+        return [
+            _small_mcap(chunked=False),
+            _small_mcap(chunked=True),
+            (REALDATA / "mcap" / "rosbag2-test_bag_for_seek_0.mcap").read_bytes(),
+            (REALDATA / "mcap" / "rosbag2-cdr_test_0.mcap").read_bytes(),
+        ]
     if target == "run_id":
         return [p.name.encode() for p in sorted(raw.rglob("*")) if p.is_file()] + [
-            "电池放电试验数据二〇二六年十二月十七日第一回目".encode(), b"a" * 240,
-            b"fz_wildcard_{run_id}", b"-leading dash", "rtl\u202egol".encode(), b"tab\there"]
+            "电池放电试验数据二〇二六年十二月十七日第一回目".encode(),
+            b"a" * 240,
+            b"fz_wildcard_{run_id}",
+            b"-leading dash",
+            "rtl\u202egol".encode(),
+            b"tab\there",
+        ]
     raise KeyError(target)
 
 
 def prepare_environment() -> None:
-    """Process-wide settings every target needs: headless matplotlib, MAVLink 2 before any import."""
+    """Process-wide settings every target needs: headless matplotlib, MAVLink 2 before any
+    import."""
     os.environ.setdefault("MPLBACKEND", "Agg")
     sys.setrecursionlimit(max(sys.getrecursionlimit(), 1000))
     from fwav_ident.io.flight_common import import_mavutil

@@ -44,20 +44,47 @@ REDUCED_FILE = "reduced.yaml"
 TARGETS = os.environ.get("FWAV_REDUCED_TARGETS", "all").split()
 #: Numerical libraries run single-threaded in the tests, as in the profile (results independent
 #: of the machine's core count).
-THREADS_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
-                                "NUMEXPR_NUM_THREADS", "VECLIB_MAXIMUM_THREADS")}
+THREADS_ENV = {
+    k: "1"
+    for k in (
+        "OMP_NUM_THREADS",
+        "OPENBLAS_NUM_THREADS",
+        "MKL_NUM_THREADS",
+        "NUMEXPR_NUM_THREADS",
+        "VECLIB_MAXIMUM_THREADS",
+    )
+}
 
 # Keys whose value is a wall-clock time, a measured duration of the computation or the machine,
 # dropped before comparing. Exact names only: data fields such as time_s, duration_s or
 # time_to_cutoff_model_s must still compare.
-_VOLATILE_KEYS = frozenset({"created", "timestamp", "generated", "generated_at", "started", "finished",
-                            "date", "wall_time_s", "elapsed_s", "runtime_s", "cpu_time_s", "host",
-                            "hostname"})
+_VOLATILE_KEYS = frozenset(
+    {
+        "created",
+        "timestamp",
+        "generated",
+        "generated_at",
+        "started",
+        "finished",
+        "date",
+        "wall_time_s",
+        "elapsed_s",
+        "runtime_s",
+        "cpu_time_s",
+        "host",
+        "hostname",
+    }
+)
 _ISO_TIME = re.compile(r"\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}:\d{2}(\.\d+)?(Z|[+-]\d{2}:?\d{2})?")
 
 
-def make(tmp_path: Path, name: str = "proj", *, kinds=("discharge", "dynamometer", "geartrain_sweep"),
-         discharge_glob: str = "example-*") -> Path:
+def make(
+    tmp_path: Path,
+    name: str = "proj",
+    *,
+    kinds=("discharge", "dynamometer", "geartrain_sweep"),
+    discharge_glob: str = "example-*",
+) -> Path:
     """Copy the workflow, config and the chosen shipped logs into ``tmp_path/name``."""
     proj = tmp_path / name
     proj.mkdir(parents=True)
@@ -83,21 +110,38 @@ def env() -> dict[str, str]:
 
 def command(*args: str, cores: int = 2, targets=None) -> list[str]:
     """The snakemake command line of the reduced run (``args`` before the overrides)."""
-    return [SNAKEMAKE, "--cores", str(cores), "--keep-going", "--rerun-incomplete", *args,
-            "--configfile", REDUCED_FILE, "--", *(TARGETS if targets is None else targets)]
+    return [
+        SNAKEMAKE,
+        "--cores",
+        str(cores),
+        "--keep-going",
+        "--rerun-incomplete",
+        *args,
+        "--configfile",
+        REDUCED_FILE,
+        "--",
+        *(TARGETS if targets is None else targets),
+    ]
 
 
 def run(proj: Path, *args: str, timeout: float = 1800) -> subprocess.CompletedProcess:
     """Run the reduced workflow to completion (extra snakemake ``args`` before the targets)."""
-    return subprocess.run(command(*args), cwd=proj, capture_output=True,
-                          text=True, timeout=timeout, env=env())
+    return subprocess.run(
+        command(*args), cwd=proj, capture_output=True, text=True, timeout=timeout, env=env()
+    )
 
 
 def start(proj: Path, log: Path) -> subprocess.Popen:
     """Start the reduced workflow in the background (own process group), output to ``log``."""
-    with log.open("w") as fh:   # the child keeps its own copy of the descriptor
-        return subprocess.Popen(command(), cwd=proj, stdout=fh, stderr=subprocess.STDOUT, env=env(),
-                                start_new_session=True)
+    with log.open("w") as fh:  # the child keeps its own copy of the descriptor
+        return subprocess.Popen(
+            command(),
+            cwd=proj,
+            stdout=fh,
+            stderr=subprocess.STDOUT,
+            env=env(),
+            start_new_session=True,
+        )
 
 
 def kill_when(proc: subprocess.Popen, proj: Path, ready, timeout: float = 1200) -> float:
@@ -120,8 +164,10 @@ def kill_when(proc: subprocess.Popen, proj: Path, ready, timeout: float = 1200) 
 
 def _normalise_json(value):
     if isinstance(value, dict):
-        return {k: ("<dropped>" if k in _VOLATILE_KEYS else _normalise_json(v))
-                for k, v in sorted(value.items())}
+        return {
+            k: ("<dropped>" if k in _VOLATILE_KEYS else _normalise_json(v))
+            for k, v in sorted(value.items())
+        }
     if isinstance(value, list):
         return [_normalise_json(v) for v in value]
     if isinstance(value, str):
@@ -132,13 +178,16 @@ def _normalise_json(value):
 def normalised(path: Path, root: Path | None = None) -> bytes:
     """A results file's bytes after dropping timestamps and figure metadata.
 
-    JSON: the keys of :data:`_VOLATILE_KEYS` are dropped, ISO timestamps in strings replaced. CSV/TSV/HTML/text: ISO timestamps replaced. PNG: the pixel data only (text chunks,
+    JSON: the keys of :data:`_VOLATILE_KEYS` are dropped, ISO timestamps in strings replaced.
+    CSV/TSV/HTML/text: ISO timestamps replaced. PNG: the pixel data only (text chunks,
     which hold matplotlib's Software/CreationDate, dropped). Parquet: the table's values. The
     project folder ``root``, where a file names it, becomes ``<proj>``.
     """
     data = path.read_bytes()
     if root is not None and path.suffix.lower() not in (".png", ".parquet", ".npz"):
-        data = data.replace(str(root.resolve()).encode(), b"<proj>").replace(str(root).encode(), b"<proj>")
+        data = data.replace(str(root.resolve()).encode(), b"<proj>").replace(
+            str(root).encode(), b"<proj>"
+        )
     suffix = path.suffix.lower()
     if suffix == ".json":
         try:
@@ -165,10 +214,10 @@ def _png_pixels(data: bytes) -> bytes:
     """The IHDR and IDAT chunks of a PNG (pixels); tEXt/iTXt/zTXt/tIME chunks are metadata."""
     out, pos = [], 8
     while pos + 8 <= len(data):
-        length = int.from_bytes(data[pos:pos + 4], "big")
-        ctype = data[pos + 4:pos + 8]
+        length = int.from_bytes(data[pos : pos + 4], "big")
+        ctype = data[pos + 4 : pos + 8]
         if ctype in (b"IHDR", b"IDAT", b"PLTE", b"IEND"):
-            out.append(data[pos + 4:pos + 8 + length])
+            out.append(data[pos + 4 : pos + 8 + length])
         pos += 12 + length
     return b"".join(out)
 
@@ -182,13 +231,18 @@ def digests(proj: Path, folders=("results", "reports")) -> dict[str, str]:
             continue
         for p in sorted(base.rglob("*")):
             if p.is_file() and not p.name.startswith("."):
-                out[p.relative_to(proj).as_posix()] = hashlib.sha256(normalised(p, proj)).hexdigest()
+                out[p.relative_to(proj).as_posix()] = hashlib.sha256(
+                    normalised(p, proj)
+                ).hexdigest()
     return out
 
 
 def raw_digests(proj: Path) -> dict[str, str]:
-    return {p.relative_to(proj).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted((proj / "raw_data").rglob("*")) if p.is_file()}
+    return {
+        p.relative_to(proj).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted((proj / "raw_data").rglob("*"))
+        if p.is_file()
+    }
 
 
 def run_once(tmp_path_factory, name: str, build) -> tuple[Path, dict]:

@@ -79,11 +79,29 @@ def _build_and_run(base: Path) -> dict:
             fits.append(f"results/params/{model_of[e.kind]}/runs/{e.run_id}.json")
     import reduced_project as rp
 
-    res = subprocess.run([SNAKEMAKE, "--cores", "2", "--keep-going", "--rerun-incomplete",
-                          "results/qc/inventory.tsv", "results/qc/summary.json", *fits],
-                         cwd=proj, capture_output=True, text=True, timeout=3600, env=rp.env())
-    return {"returncode": res.returncode, "output": (res.stdout + res.stderr)[-4000:], "before": before,
-            "entries": {e.path: [e.kind, e.run_id] for e in entries}}
+    res = subprocess.run(
+        [
+            SNAKEMAKE,
+            "--cores",
+            "2",
+            "--keep-going",
+            "--rerun-incomplete",
+            "results/qc/inventory.tsv",
+            "results/qc/summary.json",
+            *fits,
+        ],
+        cwd=proj,
+        capture_output=True,
+        text=True,
+        timeout=3600,
+        env=rp.env(),
+    )
+    return {
+        "returncode": res.returncode,
+        "output": (res.stdout + res.stderr)[-4000:],
+        "before": before,
+        "entries": {e.path: [e.kind, e.run_id] for e in entries},
+    }
 
 
 @pytest.fixture(scope="module")
@@ -94,10 +112,16 @@ def corpus_run(tmp_path_factory):
     proj = base / "proj"
     inv = None
     if (proj / "results/qc/inventory.tsv").exists():
-        inv = pd.read_csv(proj / "results/qc/inventory.tsv", sep="\t", dtype=str, keep_default_na=False,
-                          quoting=3)
-    return {"proj": proj, "out": out, "inv": inv, "before": out["before"],
-            "by_path": {p: tuple(v) for p, v in out["entries"].items()}}
+        inv = pd.read_csv(
+            proj / "results/qc/inventory.tsv", sep="\t", dtype=str, keep_default_na=False, quoting=3
+        )
+    return {
+        "proj": proj,
+        "out": out,
+        "inv": inv,
+        "before": out["before"],
+        "by_path": {p: tuple(v) for p, v in out["entries"].items()},
+    }
 
 
 def test_the_corpus_is_large_and_varied():
@@ -119,7 +143,11 @@ def _row(corpus_run, case: mc.Case):
     assert inv is not None, "no inventory written"
     entry = corpus_run["by_path"].get(f"raw_data/{case.path}")
     wanted = f"raw_data/{case.path}"
-    rows = inv[inv["path"].map(lambda p: p == wanted or p.replace("\\t", "\t").replace("\\n", "\n") == wanted)]
+    rows = inv[
+        inv["path"].map(
+            lambda p: p == wanted or p.replace("\\t", "\t").replace("\\n", "\n") == wanted
+        )
+    ]
     if rows.empty and entry is not None:
         rows = inv[(inv["run_id"] == entry[1]) & (inv["kind"] == entry[0])]
     return rows, entry
@@ -133,7 +161,9 @@ def _check(corpus_run, case: mc.Case) -> None:
     assert len(rows) == 1, f"{case.path}: {len(rows)} inventory rows"
     row = rows.iloc[0]
     status, reason = row["status"], row["reason"]
-    assert not any(s in reason for s in _LEAKS), f"{case.path}: reason quotes file content: {reason[:200]}"
+    assert not any(s in reason for s in _LEAKS), (
+        f"{case.path}: reason quotes file content: {reason[:200]}"
+    )
     qc = corpus_run["proj"] / f"results/qc/{row['kind']}/{row['run_id']}.json"
     codes = set()
     if qc.exists():
@@ -142,14 +172,20 @@ def _check(corpus_run, case: mc.Case) -> None:
     if case.expect == "accepted":
         assert status == "accepted", f"{case.path}: {status}: {reason[:300]}"
         if row["kind"] in ("discharge", "dynamometer", "geartrain_sweep"):
-            model = {"discharge": "battery", "dynamometer": "servo", "geartrain_sweep": "geartrain"}[row["kind"]]
+            model = {
+                "discharge": "battery",
+                "dynamometer": "servo",
+                "geartrain_sweep": "geartrain",
+            }[row["kind"]]
             fit = corpus_run["proj"] / f"results/params/{model}/runs/{row['run_id']}.json"
             assert fit.exists(), f"{case.path}: no per-run fit"
             assert json.loads(fit.read_text())["statistics"]["success"] is True
     elif case.expect == "rejected":
         assert status == "rejected" and reason.strip(), f"{case.path}: {status}: {reason[:300]}"
     elif case.expect == "flagged":
-        assert status == "rejected" or (status == "accepted" and reason.strip()), f"{case.path}: {status}"
+        assert status == "rejected" or (status == "accepted" and reason.strip()), (
+            f"{case.path}: {status}"
+        )
     elif case.expect == "any":
         assert status in ("accepted", "rejected"), status
         assert status == "accepted" or reason.strip()
@@ -158,8 +194,15 @@ def _check(corpus_run, case: mc.Case) -> None:
 
 
 @pytest.mark.parametrize(
-    "case", [pytest.param(c, id=c.path.encode("unicode_escape").decode()[:60],
-                          marks=[pytest.mark.xfail(strict=True, reason=c.today)] if c.today else [])
-             for c in CASES])
+    "case",
+    [
+        pytest.param(
+            c,
+            id=c.path.encode("unicode_escape").decode()[:60],
+            marks=[pytest.mark.xfail(strict=True, reason=c.today)] if c.today else [],
+        )
+        for c in CASES
+    ],
+)
 def test_each_corpus_input_gets_its_outcome(corpus_run, case):
     _check(corpus_run, case)

@@ -79,7 +79,7 @@ def test_a_non_text_encoding_is_a_rejection_not_a_crash(tmp_path):
 
 @pytest.mark.slow
 def test_a_30_mb_single_line_is_rejected_by_the_line_length_limit(tmp_path):
-    data = b"time_s,voltage_V,current_A," + b"x" * 30_000_000   # one line, no newline
+    data = b"time_s,voltage_V,current_A," + b"x" * 30_000_000  # one line, no newline
     assert check("csv", data, tmp_path, budget_s=60) == "rejected"
 
 
@@ -128,7 +128,8 @@ def test_ragged_rows_of_either_kind_get_the_same_status(tmp_path):
 
 
 def test_non_physical_voltages_are_rejected_at_ingest_naming_the_column(tmp_path):
-    """1e308 V in 2 % of a voltage column: outside the shipped plausible range (implausible_value)."""
+    """1e308 V in 2 % of a voltage column: outside the shipped plausible range
+    (implausible_value)."""
     rng = np.random.default_rng(20261217)
     rows = _csv_rows()
     picked = sorted(int(r) for r in rng.choice(len(rows), size=6, replace=False))
@@ -150,7 +151,10 @@ def test_a_stub_tlog_is_rejected_at_ingest(tmp_path, size):
     import malformed_corpus as mc
 
     data = mc._tlog_head((mc.SHIPPED / "flight" / "rr2_example_f1.tlog").read_bytes(), size)
-    assert check("tlog", data, tmp_path / "reader") in ("accepted", "rejected")   # the reader's contract
+    assert check("tlog", data, tmp_path / "reader") in (
+        "accepted",
+        "rejected",
+    )  # the reader's contract
     side = (mc.SHIPPED / "flight" / "rr2_example_f1.yaml").read_text(encoding="utf-8")
     record = ingest(tmp_path / "ingest", "flight", "stub.tlog", data, side)
     assert record["status"] == "rejected"
@@ -159,7 +163,7 @@ def test_a_stub_tlog_is_rejected_at_ingest(tmp_path, size):
 
 @pytest.mark.parametrize("cut", [0, 1, 7, 8, 9, 20, 63, 100, 1000, 3000])
 def test_a_tlog_truncated_anywhere_stays_within_the_contract(tmp_path, cut, realdata):
-    data = (realdata / "flight" / "ardusub-small.tlog").read_bytes()[:cut + 8]
+    data = (realdata / "flight" / "ardusub-small.tlog").read_bytes()[: cut + 8]
     assert check("tlog", data, tmp_path) in ("accepted", "rejected")
 
 
@@ -173,7 +177,6 @@ def test_a_dataflash_log_truncated_anywhere_stays_within_the_contract(tmp_path, 
 def test_an_mcap_truncated_anywhere_stays_within_the_contract(tmp_path, cut, realdata):
     data = (realdata / "mcap" / "rosbag2-test_bag_for_seek_0.mcap").read_bytes()[:cut]
     assert check("mcap", data, tmp_path) in ("accepted", "rejected")
-
 
 
 def test_a_tlog_that_trips_the_indexer_leaves_no_file_open(tmp_path, realdata):

@@ -28,12 +28,28 @@ from hypothesis import strategies as st  # noqa: E402
 
 from fuzz_harness import SPLIT, check, prepare_environment, seeds  # noqa: E402
 
-settings.register_profile("ci", max_examples=40, deadline=None, derandomize=True, database=None,
-                          suppress_health_check=[HealthCheck.function_scoped_fixture,
-                                                 HealthCheck.too_slow, HealthCheck.data_too_large])
-settings.register_profile("explore", max_examples=1000, deadline=None,
-                          suppress_health_check=[HealthCheck.function_scoped_fixture,
-                                                 HealthCheck.too_slow, HealthCheck.data_too_large])
+settings.register_profile(
+    "ci",
+    max_examples=40,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[
+        HealthCheck.function_scoped_fixture,
+        HealthCheck.too_slow,
+        HealthCheck.data_too_large,
+    ],
+)
+settings.register_profile(
+    "explore",
+    max_examples=1000,
+    deadline=None,
+    suppress_health_check=[
+        HealthCheck.function_scoped_fixture,
+        HealthCheck.too_slow,
+        HealthCheck.data_too_large,
+    ],
+)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 prepare_environment()
@@ -50,7 +66,9 @@ def mutated(draw, pool: list[bytes]) -> bytes:
     """A seed with 1-6 random edits: flip, insert, delete, truncate, duplicate or splice."""
     data = bytearray(draw(st.sampled_from(pool)))
     for _ in range(draw(st.integers(1, 6))):
-        op = draw(st.sampled_from(["flip", "insert", "delete", "truncate", "dup", "splice", "magic"]))
+        op = draw(
+            st.sampled_from(["flip", "insert", "delete", "truncate", "dup", "splice", "magic"])
+        )
         n = len(data)
         at = draw(st.integers(0, max(n - 1, 0)))
         if op == "flip" and n:
@@ -58,19 +76,34 @@ def mutated(draw, pool: list[bytes]) -> bytes:
         elif op == "insert":
             data[at:at] = draw(st.binary(min_size=1, max_size=32))
         elif op == "delete" and n:
-            del data[at:at + draw(st.integers(1, 64))]
+            del data[at : at + draw(st.integers(1, 64))]
         elif op == "truncate":
             del data[at:]
         elif op == "dup" and n:
-            data[at:at] = data[at:at + draw(st.integers(1, 256))]
+            data[at:at] = data[at : at + draw(st.integers(1, 256))]
         elif op == "splice":
             other = draw(st.sampled_from(pool))
             cut = draw(st.integers(0, len(other)))
             data[at:] = other[cut:]
         elif op == "magic":
-            data[at:at] = draw(st.sampled_from(
-                [b"\xff\xff\xff\xff", b"\x00" * 8, b"\x7f\xff\xff\xff", b"\x80\x00\x00\x00",
-                 b"nan", b"-inf", b"1e308", b"\r\n", b'"', b"\xef\xbb\xbf", b"\xfd", b"\xa3\x95"]))
+            data[at:at] = draw(
+                st.sampled_from(
+                    [
+                        b"\xff\xff\xff\xff",
+                        b"\x00" * 8,
+                        b"\x7f\xff\xff\xff",
+                        b"\x80\x00\x00\x00",
+                        b"nan",
+                        b"-inf",
+                        b"1e308",
+                        b"\r\n",
+                        b'"',
+                        b"\xef\xbb\xbf",
+                        b"\xfd",
+                        b"\xa3\x95",
+                    ]
+                )
+            )
     return bytes(data)
 
 
@@ -97,14 +130,36 @@ def test_mutated_seeds_only_ever_give_a_rejection(target, scratch):
 # ----------------------------------------------------------------------------- CSV, generated
 NUMERIC = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=64).map(repr),
-    st.integers(-10**6, 10**6).map(str),
-    st.sampled_from(["nan", "NaN", "inf", "-inf", "", "n/a", "NA", "-", "0x1A", "1,5", "1e308",
-                     "--1", "1.2.3", " 3.1", "+", "∞", "1e-400"]),
+    st.integers(-(10**6), 10**6).map(str),
+    st.sampled_from(
+        [
+            "nan",
+            "NaN",
+            "inf",
+            "-inf",
+            "",
+            "n/a",
+            "NA",
+            "-",
+            "0x1A",
+            "1,5",
+            "1e308",
+            "--1",
+            "1.2.3",
+            " 3.1",
+            "+",
+            "∞",
+            "1e-400",
+        ]
+    ),
     st.text(alphabet=string.printable.replace("\n", "").replace("\r", ""), max_size=6),
 )
-HEADERS = st.one_of(st.sampled_from(["time_s", "voltage_V", "current_A", "temperature_C", "Time (ms)",
-                                     "timestamp", "x", ""]),
-                    st.text(max_size=8).filter(lambda s: "\n" not in s and "\r" not in s))
+HEADERS = st.one_of(
+    st.sampled_from(
+        ["time_s", "voltage_V", "current_A", "temperature_C", "Time (ms)", "timestamp", "x", ""]
+    ),
+    st.text(max_size=8).filter(lambda s: "\n" not in s and "\r" not in s),
+)
 
 
 @st.composite
@@ -115,7 +170,9 @@ def csv_files(draw) -> bytes:
     delim = draw(st.sampled_from([",", ",", ";", "\t", " "]))
     eol = draw(st.sampled_from(["\n", "\r\n", "\r"]))
     width = len(header)
-    rows = draw(st.lists(st.lists(NUMERIC, min_size=max(width - 1, 0), max_size=width + 1), max_size=40))
+    rows = draw(
+        st.lists(st.lists(NUMERIC, min_size=max(width - 1, 0), max_size=width + 1), max_size=40)
+    )
     lines = [f"# {draw(st.text(max_size=20))}" for _ in range(draw(st.integers(0, 2)))]
     lines += [delim.join(header)] + [delim.join(r) for r in rows]
     text = eol.join(lines) + draw(st.sampled_from([eol, ""]))
@@ -129,7 +186,9 @@ def csv_files(draw) -> bytes:
 def test_generated_csv_only_ever_gives_a_table_or_a_rejection(data, scratch):
     try:
         data.decode("utf-8")
-    except UnicodeDecodeError:  # lone surrogates from st.text: still a valid test of undecodable bytes
+    except (
+        UnicodeDecodeError
+    ):  # lone surrogates from st.text: still a valid test of undecodable bytes
         pass
     check("csv", data, scratch)
 
@@ -143,9 +202,16 @@ def test_a_well_formed_discharge_csv_round_trips_its_numbers(seed, n, eol, scrat
     rng = np.random.default_rng(seed)
     dt, v, i = rng.uniform(0.5, 2.0, n), rng.uniform(6.0, 8.4, n), rng.uniform(0.1, 5.0, n)
     t = np.cumsum(dt)
-    body = eol.join(f"{float(a)!r},{float(b)!r},{float(c)!r}" for a, b, c in zip(t, v, i, strict=True))
-    log = _write(scratch, "discharge", "ok.csv", f"time_s,voltage_V,current_A{eol}{body}{eol}".encode(),
-                 DISCHARGE_SIDECAR)
+    body = eol.join(
+        f"{float(a)!r},{float(b)!r},{float(c)!r}" for a, b, c in zip(t, v, i, strict=True)
+    )
+    log = _write(
+        scratch,
+        "discharge",
+        "ok.csv",
+        f"time_s,voltage_V,current_A{eol}{body}{eol}".encode(),
+        DISCHARGE_SIDECAR,
+    )
     meta, _, _ = load_sidecar(log, "discharge", {})
     res = read_csv_log(log, "discharge", meta)
     assert [p for p in res.problems if p.severity == "error"] == []
@@ -155,7 +221,10 @@ def test_a_well_formed_discharge_csv_round_trips_its_numbers(seed, n, eol, scrat
 
 
 _NOT_A_NUMBER = st.text(alphabet=string.ascii_letters + "/-#?*", min_size=1, max_size=6).filter(
-    lambda s: s.lower().lstrip("+-") not in ("nan", "inf", "infinity") and not s.strip("+-").isdigit())
+    lambda s: (
+        s.lower().lstrip("+-") not in ("nan", "inf", "infinity") and not s.strip("+-").isdigit()
+    )
+)
 
 
 @example(token="n/a", row=5)
@@ -165,8 +234,13 @@ def test_text_in_a_numeric_column_rejects_naming_line_and_column(token, row, scr
 
     lines = [f"{0.5 * k!r},{8.0 - 0.001 * k!r},0.37" for k in range(300)]
     lines[row] = f"{0.5 * row!r},{token},0.37"
-    _write(scratch, "discharge", "txt.csv", ("time_s,voltage_V,current_A\n" + "\n".join(lines) + "\n").encode(),
-           DISCHARGE_SIDECAR)
+    _write(
+        scratch,
+        "discharge",
+        "txt.csv",
+        ("time_s,voltage_V,current_A\n" + "\n".join(lines) + "\n").encode(),
+        DISCHARGE_SIDECAR,
+    )
     from fwav_ident.exceptions import LogRejected
     from fwav_ident.io.csvlog import read_csv_log
     from fwav_ident.io.sidecar import load_sidecar
@@ -179,15 +253,53 @@ def test_text_in_a_numeric_column_rejects_naming_line_and_column(token, row, scr
 
 
 # ---------------------------------------------------------------------------------- sidecar
-_KEYS = ["kind", "battery", "type", "cells_series", "capacity_mAh", "columns", "csv", "servo", "model",
-         "load", "name", "signals", "vehicle", "mass_kg", "use", "start_s", "end_s", "exclude", "reason",
-         "notes", "recorded", "encoder", "counts_per_rev", "unit", "scale", "delimiter", "names"]
-_SCALARS = st.one_of(st.none(), st.booleans(), st.integers(-2**70, 2**70), st.floats(),
-                     st.text(max_size=12), st.sampled_from(["discharge", "flight", "mA", "V", "2026-01-01"]))
-_YAML_DATA = st.recursive(_SCALARS, lambda inner: st.one_of(
-    st.lists(inner, max_size=4),
-    st.dictionaries(st.one_of(st.sampled_from(_KEYS), st.text(max_size=6), st.integers()), inner, max_size=5)),
-    max_leaves=25)
+_KEYS = [
+    "kind",
+    "battery",
+    "type",
+    "cells_series",
+    "capacity_mAh",
+    "columns",
+    "csv",
+    "servo",
+    "model",
+    "load",
+    "name",
+    "signals",
+    "vehicle",
+    "mass_kg",
+    "use",
+    "start_s",
+    "end_s",
+    "exclude",
+    "reason",
+    "notes",
+    "recorded",
+    "encoder",
+    "counts_per_rev",
+    "unit",
+    "scale",
+    "delimiter",
+    "names",
+]
+_SCALARS = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(2**70), 2**70),
+    st.floats(),
+    st.text(max_size=12),
+    st.sampled_from(["discharge", "flight", "mA", "V", "2026-01-01"]),
+)
+_YAML_DATA = st.recursive(
+    _SCALARS,
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=4),
+        st.dictionaries(
+            st.one_of(st.sampled_from(_KEYS), st.text(max_size=6), st.integers()), inner, max_size=5
+        ),
+    ),
+    max_leaves=25,
+)
 
 
 @given(kind_byte=st.integers(0, 4), data=_YAML_DATA, flow=st.booleans())
@@ -196,16 +308,37 @@ def test_generated_sidecars_only_ever_give_metadata_or_a_rejection(kind_byte, da
     check("sidecar", bytes([kind_byte]) + text.encode("utf-8", errors="surrogatepass"), scratch)
 
 
-@given(key=st.text(alphabet=string.ascii_lowercase + "_", min_size=1, max_size=12).filter(
-    lambda k: k not in {"kind", "battery", "columns", "csv", "use", "exclude", "notes", "recorded",
-                        "rig", "operator", "synthetic", "defaults", "ambient", "temperature_C"}))
+@given(
+    key=st.text(alphabet=string.ascii_lowercase + "_", min_size=1, max_size=12).filter(
+        lambda k: (
+            k
+            not in {
+                "kind",
+                "battery",
+                "columns",
+                "csv",
+                "use",
+                "exclude",
+                "notes",
+                "recorded",
+                "rig",
+                "operator",
+                "synthetic",
+                "defaults",
+                "ambient",
+                "temperature_C",
+            }
+        )
+    )
+)
 def test_a_misspelt_sidecar_key_is_always_rejected_naming_it(key, scratch):
     from fuzz_harness import DISCHARGE_SIDECAR, _write
     from fwav_ident.exceptions import LogRejected
     from fwav_ident.io.sidecar import load_sidecar, schema_for
 
     if key in schema_for("discharge").get("properties", {}) or not isinstance(
-            next(iter(yaml.safe_load(f"{key}: 1"))), str):
+        next(iter(yaml.safe_load(f"{key}: 1"))), str
+    ):
         return  # a real key, or a YAML scalar (true, null, ...) rather than a key name
     log = _write(scratch, "discharge", "k.csv", b"", DISCHARGE_SIDECAR + f"{key}: 1\n")
     with pytest.raises(LogRejected) as err:
@@ -217,12 +350,16 @@ def test_a_misspelt_sidecar_key_is_always_rejected_naming_it(key, scratch):
 # ----------------------------------------------------------------------------------- run ids
 _ID = re.compile(r"[A-Za-z0-9._-]+")
 _HASHED = re.compile(r".{1,40}_[0-9a-f]{8}")
-_NAMES = st.text(min_size=1, max_size=300).filter(lambda s: "/" not in s and "\x00" not in s
-                                                   and s not in (".", ".."))
+_NAMES = st.text(min_size=1, max_size=300).filter(
+    lambda s: "/" not in s and "\x00" not in s and s not in (".", "..")
+)
 
 
-@given(name=_NAMES, kind=st.sampled_from(["discharge", "dynamometer", "flight"]),
-       ext=st.sampled_from([".csv", ".tlog", ".bin", ".BIN", ".mcap"]))
+@given(
+    name=_NAMES,
+    kind=st.sampled_from(["discharge", "dynamometer", "flight"]),
+    ext=st.sampled_from([".csv", ".tlog", ".bin", ".BIN", ".mcap"]),
+)
 def test_a_run_id_only_holds_the_wildcard_characters(name, kind, ext):
     from fwav_ident.pipeline.discover import run_id_for
 
@@ -230,7 +367,7 @@ def test_a_run_id_only_holds_the_wildcard_characters(name, kind, ext):
     assert _ID.fullmatch(rid), (name, rid)
     assert rid == run_id_for(kind, Path(name + ext))  # deterministic
     if kind == "flight" and not _HASHED.fullmatch(rid):
-        assert rid.endswith("_" + ext[1:].lower())   # unless shortened with the hash (section 1)
+        assert rid.endswith("_" + ext[1:].lower())  # unless shortened with the hash (section 1)
 
 
 @example(name="电池放电试验数据二〇二六年十二月十七日第一回目")

@@ -45,6 +45,7 @@ def _running(rule: str):
     def ready(proj) -> bool:
         log = proj / "snakemake.out"
         return log.exists() and f"rule {rule}" in log.read_text(errors="replace")
+
     return ready
 
 
@@ -89,7 +90,7 @@ def test_killed_runs_recover_to_the_uninterrupted_results(reference, tmp_path):
         assert rp.digests(proj, ("results", "reports", "logs")) == frozen
     finally:
         with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGKILL)   # SIGKILL ends stopped processes too
+            os.killpg(proc.pid, signal.SIGKILL)  # SIGKILL ends stopped processes too
         proc.wait()
     cycles += 1
     assert rp.run(proj, "--unlock").returncode == 0
@@ -99,7 +100,9 @@ def test_killed_runs_recover_to_the_uninterrupted_results(reference, tmp_path):
     assert _compare(reference, proj) == []
     assert rp.raw_digests(proj) == before_raw
     assert cycles == 2
-    nothing = subprocess.run(rp.command("-n"), cwd=proj, capture_output=True, text=True, env=rp.env())
+    nothing = subprocess.run(
+        rp.command("-n"), cwd=proj, capture_output=True, text=True, env=rp.env()
+    )
     assert "Nothing to be done" in nothing.stdout + nothing.stderr
 
 

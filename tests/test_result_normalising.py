@@ -30,8 +30,11 @@ def test_figure_metadata_is_dropped_but_pixels_count(tmp_path):
 
 
 def test_time_fields_are_dropped_but_values_count(tmp_path):
-    base = {"parameters": {"K1": 0.012}, "statistics": {"time_to_cutoff_model_s": 280.5},
-            "provenance": {"created": "2026-12-17T21:00:00Z", "wall_time_s": 1.5}}
+    base = {
+        "parameters": {"K1": 0.012},
+        "statistics": {"time_to_cutoff_model_s": 280.5},
+        "provenance": {"created": "2026-12-17T21:00:00Z", "wall_time_s": 1.5},
+    }
     later = json.loads(json.dumps(base))
     later["provenance"].update(created="2026-12-18T08:00:00Z", wall_time_s=9.0)
     other = json.loads(json.dumps(base))
