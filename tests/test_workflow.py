@@ -2,7 +2,9 @@
 
 Checks the inventory, QC records and tables by parsed values, that a bad log is rejected without
 stopping the others, that `strict=true` turns a rejection into a failure, and that raw_data/ is
-byte-identical before and after the run.
+byte-identical before and after the run. The ingest run is shared: built once per session (shared
+by the pytest-xdist workers), each test works in its own copy (results and Snakemake's metadata
+included, so nothing is ingested twice).
 """
 
 from __future__ import annotations
@@ -58,12 +60,28 @@ def _run(proj: Path, *args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=900)
 
 
-def test_ingest_stage_rejects_the_bad_log_and_keeps_the_good_ones(tmp_path):
-    proj = _project(tmp_path)
-    before = _digests(proj / "raw_data")
-    res = _run(proj, "results/qc/inventory.tsv", "results/qc/summary.json")
-    assert res.returncode == 0, res.stderr[-4000:]
-    assert _digests(proj / "raw_data") == before
+def _ingested(tmp_path_factory, tmp_path: Path) -> tuple[Path, dict]:
+    """A copy (in ``tmp_path``) of the session's project whose logs are all ingested, with the
+    ingest run's exit status, output tail and raw_data/ digests from before it."""
+    import reduced_project as rp
+
+    def build(folder: Path) -> dict:
+        proj = _project(folder)
+        before = _digests(proj / "raw_data")
+        res = _run(proj, "results/qc/inventory.tsv", "results/qc/summary.json")
+        return {"returncode": res.returncode, "output": (res.stdout + res.stderr)[-6000:],
+                "before": before}
+
+    shared, out = rp.run_once(tmp_path_factory, "workflow-ingested", build)
+    proj = tmp_path / "proj"
+    shutil.copytree(shared / "proj", proj, symlinks=True)   # copy2: file times kept
+    return proj, out
+
+
+def test_ingest_stage_rejects_the_bad_log_and_keeps_the_good_ones(tmp_path_factory, tmp_path):
+    proj, out = _ingested(tmp_path_factory, tmp_path)
+    assert out["returncode"] == 0, out["output"]
+    assert _digests(proj / "raw_data") == out["before"]
 
     inv = pd.read_csv(proj / "results/qc/inventory.tsv", sep="\t", dtype=str, keep_default_na=False)
     assert list(inv.columns) == ["run_id", "kind", "path", "sha256", "status", "reason"]
@@ -84,7 +102,7 @@ def test_ingest_stage_rejects_the_bad_log_and_keeps_the_good_ones(tmp_path):
     assert len(empty) == 0 and list(empty.columns[:3]) == ["time_s", "voltage_V", "current_A"]
     summary = json.loads((proj / "results/qc/summary.json").read_text())
     assert summary["counts"]["rejected"] == 1
-    assert "1 of" in res.stdout + res.stderr and "bad_pack" in res.stdout + res.stderr
+    assert "1 of" in out["output"] and "bad_pack" in out["output"]
 
     # strict mode: the same rejection now fails the run
     (proj / "results/qc/summary.json").unlink()
@@ -93,8 +111,10 @@ def test_ingest_stage_rejects_the_bad_log_and_keeps_the_good_ones(tmp_path):
     assert "strict mode" in (proj / "logs/qc/summary.log").read_text()
 
 
-def test_fits_run_on_accepted_logs_and_a_new_log_reruns_only_its_dependants(tmp_path):
-    proj = _project(tmp_path)
+def test_fits_run_on_accepted_logs_and_a_new_log_reruns_only_its_dependants(tmp_path_factory,
+                                                                             tmp_path):
+    proj, out = _ingested(tmp_path_factory, tmp_path)
+    assert out["returncode"] == 0, out["output"]
     before = _digests(proj / "raw_data")
     loads = sorted({yaml.safe_load(p.read_text())["load"]["name"]
                     for p in (proj / "raw_data/driveline_sweep").glob("*.yaml")})
