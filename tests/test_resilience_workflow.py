@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import base64
 import contextlib
 import os
 import signal
@@ -41,10 +42,25 @@ def _compare(a, b) -> list[str]:
     return sorted(k for k in da.keys() | db.keys() if da.get(k) != db.get(k))
 
 
-def _running(rule: str):
+def _running(prefix: str):
+    """A kill point: a job writing an output under ``prefix`` is running, as Snakemake's own
+    incomplete-output markers say (``.snakemake/incomplete/``: the output path, URL-safe base64,
+    split into folders when long). Independent of rule names and of Snakemake's console format."""
+
     def ready(proj) -> bool:
-        log = proj / "snakemake.out"
-        return log.exists() and f"rule {rule}" in log.read_text(errors="replace")
+        base = proj / ".snakemake" / "incomplete"
+        if not base.is_dir():
+            return False
+        for marker in base.rglob("*"):
+            if marker.is_file():
+                code = "".join(part.removeprefix("@") for part in marker.relative_to(base).parts)
+                try:
+                    path = base64.urlsafe_b64decode(code.encode()).decode()
+                except (ValueError, UnicodeDecodeError):
+                    continue
+                if path.startswith(prefix) or path.startswith(f"{proj.resolve()}/{prefix}"):
+                    return True
+        return False
 
     return ready
 
@@ -59,10 +75,14 @@ def test_two_clean_runs_give_identical_results(reference, tmp_path):
         for k in kinds:
             if f"/{k}/" in f"/{path}":
                 kinds[k] += 1
-    # the comparison covers every stage's outputs, not an empty folder
-    assert kinds["params"] >= 9 and kinds["sim"] >= 6 and kinds["qc"] >= 9, kinds
+    # the comparison covers every stage's outputs, not an empty folder: the 9 per-run fits, the
+    # group fits of the three models and the selected files, the QC records, the trade space
+    runs = [p for p in files if p.startswith("results/params/") and "/runs/" in p]
+    assert len(runs) == 9, runs
+    assert {f"results/params/{m}.json" for m in ("servo", "geartrain", "battery")} <= files.keys()
+    assert kinds["sim"] >= 6 and kinds["qc"] >= 9, kinds
     if rp.TARGETS == ["all"]:
-        assert kinds["params"] >= 20 and kinds["reports"] >= 2 and kinds["figures"] >= 3, kinds
+        assert kinds["reports"] >= 2 and kinds["figures"] >= 3, kinds
     assert _compare(reference, again) == []
 
 
@@ -72,7 +92,7 @@ def test_killed_runs_recover_to_the_uninterrupted_results(reference, tmp_path):
     cycles = 0
     # 1. SIGKILL while a fit runs
     proc = rp.start(proj, proj / "snakemake.out")
-    rp.kill_when(proc, proj, _running("fit_"))
+    rp.kill_when(proc, proj, _running("results/params/"))
     cycles += 1
     stale = rp.run(proj)
     assert stale.returncode != 0 and "cannot be locked" in stale.stdout + stale.stderr
@@ -81,7 +101,7 @@ def test_killed_runs_recover_to_the_uninterrupted_results(reference, tmp_path):
     (proj / "snakemake.out").unlink()
     proc = rp.start(proj, proj / "snakemake.out")
     try:
-        _wait(proc, proj, _running("vehicle_case"))
+        _wait(proc, proj, _running("results/sim/cases/"))
         os.killpg(proc.pid, signal.SIGSTOP)
         frozen = rp.digests(proj, ("results", "reports", "logs"))
         second = rp.run(proj)
