@@ -223,7 +223,15 @@ def build(raw: Path, outside: Path) -> list[Case]:
         else ",".join([c if j != 1 else "-" + c for j, c in enumerate(base_lines[i].split(","))])
         for i in range(n)
     ]
-    csv("volts_negative", neg, "flagged", "a negative pack voltage throughout")
+    csv(
+        "volts_negative",
+        neg,
+        "flagged",
+        "a negative pack voltage throughout",
+        "accepted: the discharge kind shares the bench kinds' plausible voltage range [-60, 60] V "
+        "(config qc.plausible, the drive-line rig drives its motor bipolar), so a pack voltage "
+        "below 0 V throughout passes; a discharge-specific range [0, 60] V is missing",
+    )
     csv("one_column", [ln.split(",")[0] for ln in base_lines], "rejected", "only the time column")
     csv("no_header", base_lines[first:], "rejected", "no header row")
 
@@ -383,7 +391,7 @@ def build(raw: Path, outside: Path) -> list[Case]:
         p.write_text("\n".join(good) + "\n", encoding="utf-8")
         p.with_suffix(".yaml").write_text(base_side, encoding="utf-8")
         cases.append(Case(f"discharge/{stem}.csv", "accepted", f"name {stem!r}"))
-    for stem in ("a b", "a_b"):
+    for stem in ("pack a", "pack_a"):  # 3+ letters: not hashed (section 1), so they collide
         (d / f"{stem}.csv").write_text("\n".join(good) + "\n", encoding="utf-8")
         (d / f"{stem}.yaml").write_text(base_side, encoding="utf-8")
         cases.append(Case(f"discharge/{stem}.csv", "rejected", "two names with one run id"))
@@ -412,7 +420,13 @@ def build(raw: Path, outside: Path) -> list[Case]:
     (d / "loop.csv").symlink_to(d / "loop.csv")
     cases.append(Case("discharge/loop.csv", "ignored", "a link to itself"))
     (d / "devnull.csv").symlink_to("/dev/null")
-    cases.append(Case("discharge/devnull.csv", "ignored", "a link to a character device"))
+    cases.append(
+        Case(
+            "discharge/devnull.csv",
+            "rejected",
+            "a link to a character device outside raw_data/ (not read)",
+        )
+    )
     (d / "linked_out.csv").symlink_to(outside / "elsewhere.csv")
     (d / "linked_out.yaml").write_text(base_side, encoding="utf-8")
     cases.append(Case("discharge/linked_out.csv", "rejected", "a link to a CSV outside raw_data/"))

@@ -6,7 +6,7 @@ raw_data/ is never written.
 One snakemake run serves every per-case test (built once per session, shared by the xdist
 workers). Its targets are the inventory, the QC summary and the per-run fit of every accepted CSV
 log: a bad input costs only its ingest job. A case the current code still gets wrong would be a
-strict xfail naming the remaining defect (``Case.today``; none today). The inputs that once
+strict xfail naming the remaining defect (``Case.today``). The inputs that once
 stopped the whole workflow at DAG build (``DAG_KILLERS``) are corpus cases like the others.
 """
 
