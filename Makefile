@@ -7,7 +7,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: run test test-fast lint docs unlock browser examples bench clean fuzz slurm
+.PHONY: run test test-e2e test-fast lint docs unlock browser examples bench clean fuzz slurm
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -48,7 +48,13 @@ browser:
 	  else echo "install Chromium first: sudo $(BROWSER_INSTALL)"; exit 1; fi; }
 
 test: $(STAMP) browser
-	$(BIN)/python -m pytest -m "slow or not slow" -n 2
+	$(BIN)/python -m pytest -m "not e2e" -n 2
+
+# The end-to-end harnesses (docs/resilience.md): the malformed corpus through Snakemake, SIGKILL and
+# rerun, two clean runs compared. Each builds and runs a reduced project; together they take
+# longer than CI's time budget allows, so they run here and not in make test.
+test-e2e: $(STAMP)
+	$(BIN)/python -m pytest -m e2e -p no:xdist
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest

@@ -24,7 +24,7 @@ import pytest
 import malformed_corpus as mc
 from conftest import REPO
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.e2e]
 
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
 _LEAKS = ("root:x", "s3cr3t", "api_key", "/bin/bash")

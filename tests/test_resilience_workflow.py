@@ -22,7 +22,7 @@ import pytest
 
 import reduced_project as rp
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.e2e]
 
 
 @pytest.fixture(scope="module")
