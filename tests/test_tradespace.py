@@ -17,10 +17,11 @@ import yaml
 from conftest import REPO
 from dense_search import dense_search
 from fwav_ident.models.battery_mass import battery_mass
-from fwav_ident.simulation import published, tradespace
+from fwav_ident.simulation import tradespace
 from fwav_ident.simulation.mission import run_mission
 from fwav_ident.simulation.trim import trim
 from fwav_ident.simulation.trimtable import CurveTrimmer
+from fwav_ident.validation import published
 
 
 def load_yaml(name):

@@ -1,7 +1,8 @@
 # Validation: model against measurement or publication -> results/validation/<topic>...
 # One rule per topic, named validate_<topic>, script workflow/scripts/validate_<topic>.py, log
 # logs/validation/<topic>[/<wildcard>].log; logic in fwav_ident.pipeline.validate (I/O) and
-# fwav_ident.validation.<topic> (the comparison). Needs from common.smk: battery_group_files, DL_SIM.
+# fwav_ident.validation.<topic> (the comparison). Needs from common.smk: battery_group_files, DL_SIM; from
+# vehicle_common.smk: vehicle_cases, VEHICLE_PARAMS.
 
 
 rule validate_battery:
@@ -27,3 +28,19 @@ rule validate_driveline:
         "logs/validation/driveline.log",
     script:
         "../scripts/validate_driveline.py"
+
+
+rule validate_published:
+    input:
+        tradespace="results/sim/tradespace.csv",
+        sweep="results/sim/strouhal_sweep.csv",
+        bending="results/sim/bending.json",
+        bench="results/sim/bench.json",
+        cases=vehicle_cases(),
+        wings=VEHICLE_PARAMS["wings"],
+    output:
+        "results/validation/published_comparison.csv",
+    log:
+        "logs/validation/published.log",
+    script:
+        "../scripts/validate_published.py"

@@ -88,22 +88,6 @@ rule vehicle_bending:
         "../scripts/vehicle_bending.py"
 
 
-rule vehicle_published:
-    input:
-        tradespace="results/sim/tradespace.csv",
-        sweep="results/sim/strouhal_sweep.csv",
-        bending="results/sim/bending.json",
-        bench="results/sim/bench.json",
-        cases=vehicle_cases(),
-        wings=VEHICLE_PARAMS["wings"],
-    output:
-        "results/sim/published_comparison.csv",
-    log:
-        "logs/vehicle/published.log",
-    script:
-        "../scripts/vehicle_published.py"
-
-
 rule vehicle_figures:
     input:
         cases=vehicle_cases(),
@@ -122,6 +106,6 @@ rule vehicle_all:
     input:
         "results/sim/tradespace.csv",
         "results/sim/table2_initial_conditions.csv",
-        "results/sim/published_comparison.csv",
+        "results/validation/published_comparison.csv",
         "results/sim/bench.json",
         vehicle_figures(),

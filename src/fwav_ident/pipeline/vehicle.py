@@ -26,8 +26,10 @@ from fwav_ident.fitting.paramfile import (
     load_param_file,
     values,
 )
-from fwav_ident.simulation import published, tradespace
+from fwav_ident.progress import Progress, progress
+from fwav_ident.simulation import tradespace
 from fwav_ident.simulation.bandtable import BandwidthTable
+from fwav_ident.validation import published
 
 log = logging.getLogger(__name__)
 
@@ -130,19 +132,21 @@ def wing_cases(wing: str, table_path, servo_path, geartrain_path, battery_path, 
         raise ValueError(f"wing {wing}: outputs {sorted(by_name)} do not match the trade space's "
                          f"capacities and objectives (config/mission.yaml, mission.tradespace)")
     if ctx.mission.get("path", "fast") != "fast":
-        for q, o in want:
+        for q, o in progress(want, f"trade space wing {wing} (direct path)", unit="cases"):
             case(wing, q, o, table_path, servo_path, geartrain_path, battery_path, config,
                  by_name[f"{wing}_{q}_{o}.json"], wing_paths)
         return
     sur = tradespace.surrogate(ctx, load_table(table_path, ctx, wing))
     caps = sorted({q for q, _ in want})
     objs = [o for o in ts["objectives"] if any(o == w for _, w in want)]
+    bar = Progress(len(want), f"trade space wing {wing}", unit="cases")
     for rec in tradespace.wing_cases(ctx, wing, sur, caps, objs):
         rec["path"] = "fast"
         log.info("case %s %s mAh %s: max net lift %.3f N, discharge %.1f s, endurance %.1f s "
                  "(%s)", wing, rec["capacity_mAh"], rec["objective"], rec["max_net_lift_N"],
                  rec["discharge_time_s"], rec["endurance_s"], rec["end_reason"])
         _write_json(by_name[f"{wing}_{rec['capacity_mAh']}_{rec['objective']}.json"], rec)
+        bar.update()
 
 
 def _read_records(paths) -> list[dict[str, Any]]:
@@ -199,7 +203,7 @@ def bending(table_path, servo_path, geartrain_path, battery_path, config, out_pa
 
 def published_table(tradespace_csv, sweep_csv, bending_json, bench_json, case_paths, config,
                     out_csv, wing_paths=()) -> None:
-    """results/sim/published_comparison.csv."""
+    """results/validation/published_comparison.csv ([Roberts2019]'s numbers beside ours)."""
     ts = pd.read_csv(tradespace_csv)
     sweep = pd.read_csv(sweep_csv)
     bend = json.loads(Path(bending_json).read_text(encoding="utf-8"))["runs"]
