@@ -71,7 +71,7 @@ def test_every_writer_takes_the_path_first():
 #: Files that still write without fwav_ident.atomic: the ones being rewritten by other work now
 #: (moved to the atomic writers when that work lands), the docs generator (it rewrites tracked
 #: docs in place, not pipeline outputs) and the synthetic lab's README of the Enertech files.
-NOT_YET_ATOMIC = {"pipeline/vehicle.py", "pipeline/flight.py", "synth/flight.py", "docs_gen.py",
+NOT_YET_ATOMIC = {"synth/flight.py", "docs_gen.py",
                   "synth/enertech.py"}
 
 

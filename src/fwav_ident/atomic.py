@@ -21,7 +21,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["write_bytes", "write_text", "write_json", "write_csv", "write_parquet",
+__all__ = ["write_bytes", "write_text", "write_json", "write_csv", "write_parquet", "write_npz",
            "save_figure", "json_text", "FILE_MODE"]
 
 
@@ -92,6 +92,15 @@ def write_csv(path: str | os.PathLike, df, *, float_format: str | None = None) -
 def write_parquet(path: str | os.PathLike, df) -> Path:
     """Write a DataFrame as parquet (no index) atomically; returns the path."""
     return _replace_with(path, lambda tmp: df.to_parquet(tmp, index=False))
+
+
+def write_npz(path: str | os.PathLike, arrays) -> Path:
+    """Write named numpy arrays as an uncompressed ``.npz`` atomically; returns the path."""
+    import numpy as np
+
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    return write_bytes(path, buf.getvalue())
 
 
 def save_figure(path: str | os.PathLike, fig, *, dpi: int = 110, close: bool = True,

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from fwav_ident.fitting.paramfile import atomic_write_text, json_safe
+from fwav_ident import atomic
 from fwav_ident.signal.segments import SteadyBands
 from fwav_ident.validation import metrics
 from fwav_ident.validation.flight import PlungeOptions, analyse_flight
@@ -74,7 +74,7 @@ def _why(exc: BaseException) -> str:
 
 
 def _write_json(obj: dict, path: str | Path) -> None:
-    atomic_write_text(path, json.dumps(json_safe(obj), indent=2, allow_nan=False) + "\n")
+    atomic.write_json(path, obj)
 
 
 def semi_span(wing: str | None, cfg: dict, vehicle_cfg: dict | None = None) -> float | None:
@@ -439,10 +439,7 @@ def flight_figures(flight_path: str | Path, validation_path: str | Path, plunge_
             fig = make()
         except Exception as exc:  # confined to this log: a figure that says why it is empty
             fig = _failed_figure(f"{Path(path).stem} of {flight.get('run_id')}: {_why(exc)}")
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(path).with_name(f".{Path(path).name}.tmp.png")
-        fig.savefig(tmp, dpi=110)
-        tmp.replace(path)
+        atomic.save_figure(path, fig, dpi=110, bbox_inches=None)
 
 
 def _failed_figure(text: str):

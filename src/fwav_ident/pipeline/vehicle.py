@@ -7,11 +7,8 @@ physics is in :mod:`fwav_ident.simulation`; this module only reads and writes fi
 
 from __future__ import annotations
 
-import io
 import json
 import logging
-import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -19,10 +16,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from fwav_ident import atomic
 from fwav_ident.fitting.paramfile import (
-    atomic_write_text,
     constants,
-    json_safe,
     load_param_file,
     values,
 )
@@ -64,26 +60,15 @@ def load_context(servo_path, geartrain_path, battery_path, config: Mapping[str, 
 
 
 def _write_json(path, obj) -> None:
-    atomic_write_text(path, json.dumps(json_safe(obj), indent=1, allow_nan=False) + "\n")
+    atomic.write_json(path, obj)
 
 
 def _write_csv(path, df: pd.DataFrame) -> None:
-    buf = io.StringIO()
-    df.to_csv(buf, index=False, float_format="%.6g")
-    atomic_write_text(path, buf.getvalue())
+    atomic.write_csv(path, df, float_format="%.6g")
 
 
 def _write_npz(path, arrays: Mapping[str, np.ndarray]) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".npz")
-    os.close(fd)
-    try:
-        np.savez(tmp, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic.write_npz(path, arrays)
 
 
 def load_table(path, ctx: tradespace.Context, wing: str) -> BandwidthTable:
@@ -228,4 +213,4 @@ def figures(case_paths, tradespace_csv, sweep_csv, bending_json, out_dir) -> Non
     figs["fig15_discharge_time"] = plots.end_times(ts, "discharge_time_s", "Time to discharge [s]")
     figs["fig16_endurance"] = plots.end_times(ts, "endurance_s", "Flight endurance [s]")
     for name, fig in figs.items():
-        fig.savefig(out / f"{name}.png", dpi=120)
+        atomic.save_figure(out / f"{name}.png", fig, dpi=120, bbox_inches=None)
