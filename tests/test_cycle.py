@@ -103,7 +103,8 @@ def test_energy_balance_electrical_power_covers_the_shaft_power(nominal):
     # independent quadrature of the shaft power: the trapezoid rule over one period of
     # torque x stroke rate (the model takes the rectangle mean; both converge to the same integral)
     t = np.append(nominal.t_s, nominal.t_s[-1] + (nominal.t_s[1] - nominal.t_s[0]))
-    p = np.append(nominal.torque_Nm * nominal.phi_dot, nominal.torque_Nm[0] * nominal.phi_dot[0])
+    p = np.append(nominal.torque_Nm * nominal.phi_dot_rad_s,
+                  nominal.torque_Nm[0] * nominal.phi_dot_rad_s[0])
     shaft = nominal.info["n_servos"] * np.trapezoid(p, t) / (t[-1] - t[0])
     assert shaft == pytest.approx(nominal.mean_shaft_power_W, rel=1e-2)
 

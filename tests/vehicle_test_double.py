@@ -39,7 +39,7 @@ def fake_solve_cycle(airspeed_m_s, body_angle_rad, flap_frequency_Hz, amplitude_
         feasible=bool(feasible), converged=True, t_s=t, current_A=current,
         mean_current_A=float(np.mean(current)), mean_power_W=float(np.mean(current)) * voltage_V,
         torque_Nm=torque, phi_rad=phi_ach * np.sin(2 * np.pi * f * t),
-        tip_deflection_m=np.zeros(n), bending=None)
+        tip_deflection_m=np.zeros(n), bending_m=None)
 
 
 def fake_solver(K2, ripple=0.8, calls=None):

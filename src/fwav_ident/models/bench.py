@@ -148,11 +148,12 @@ def root_reaction(result: CycleResult, wing: Wing, mount_angle_rad: float,
     dy = wing.semispan_m / n_strips
     c = wing.chord(y)
     defo = result.info.get("deformation")
-    phi_ddot = result.info.get("phi_ddot")
+    phi_ddot = result.info.get("phi_ddot_rad_s2")
     if phi_ddot is None:
-        raise ValueError("root_reaction needs a CycleResult from solve_cycle (info['phi_ddot'])")
+        raise ValueError("root_reaction needs a CycleResult from solve_cycle "
+                         "(info['phi_ddot_rad_s2'])")
     fz = 2.0 * inertial_root_force(y, dy, wing.mass_per_span(y), wing.cg_offset_frac * c,
-                                   result.phi_rad, result.phi_dot, phi_ddot, defo)
+                                   result.phi_rad, result.phi_dot_rad_s, phi_ddot, defo)
     ca, sa = np.cos(mount_angle_rad), np.sin(mount_angle_rad)
     lift = result.lift_t_N + fz * ca
     thrust = result.thrust_t_N - fz * sa

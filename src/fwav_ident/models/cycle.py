@@ -132,9 +132,9 @@ class CycleResult:
     mean_power_W: float
     torque_Nm: np.ndarray
     phi_rad: np.ndarray
-    phi_dot: np.ndarray
+    phi_dot_rad_s: np.ndarray
     tip_deflection_m: np.ndarray | None
-    bending: np.ndarray | None
+    bending_m: np.ndarray | None
     net_thrust_N: float = 0.0
     lift_wings_N: float = 0.0
     lift_tail_N: float = 0.0
@@ -146,7 +146,7 @@ class CycleResult:
     thrust_t_N: np.ndarray | None = None
     twist_tip_rad: np.ndarray | None = None
     bending_y_m: np.ndarray | None = None
-    separation_min: float = 1.0
+    separation_min_fraction: float = 1.0
     saturated_fraction: float = 0.0
     mean_shaft_power_W: float = 0.0
     acceleration_power_W: np.ndarray | None = None
@@ -623,17 +623,17 @@ def _result(inp, wing, servo, geartrain, opt, U, state: _IterationState) -> Cycl
         achieved_amplitude_rad=amp, strouhal=st, feasible=feasible, converged=converged,
         t_s=t, current_A=current, mean_current_A=float(np.mean(current)),
         mean_power_W=v * float(np.mean(current)), torque_Nm=torque, phi_rad=phi,
-        phi_dot=phi_dot, tip_deflection_m=None if w_nodes is None else w_nodes[:, -1],
-        bending=w_nodes, net_thrust_N=thrust - drag, lift_wings_N=lift_w,
+        phi_dot_rad_s=phi_dot, tip_deflection_m=None if w_nodes is None else w_nodes[:, -1],
+        bending_m=w_nodes, net_thrust_N=thrust - drag, lift_wings_N=lift_w,
         lift_tail_N=float(lift_tail), achieved_frequency_Hz=f_eff,
         achieved_mean_angle_rad=mean_angle, torque_available_Nm=avail, servo_torque_Nm=tau_m,
         lift_t_N=forces["lift_t"], thrust_t_N=forces["thrust_t"],
         twist_tip_rad=defo.get("th_tip"), bending_y_m=defo.get("y_nodes"),
-        separation_min=float(np.min(forces["x"])),
+        separation_min_fraction=float(np.min(forces["x"])),
         saturated_fraction=float(np.mean(np.abs(tau_m) >= avail * (1 - 1e-9))),
         mean_shaft_power_W=float(opt["n_servos"] * np.mean(torque * phi_dot)),
         acceleration_power_W=np.asarray(p_acc, dtype=float), iterations=iterations,
         info={"stalled": stalled, "on_stop": on_stop, "stall_torque_Nm": tau_s, "structure": opt["structure"],
               "drive": opt["drive"], "mode": opt["mode"],
               "n_servos": int(opt["n_servos"]), "voltage_V": v, "deformation": defo,
-              "phi_ddot": phi_ddot})
+              "phi_ddot_rad_s2": phi_ddot})

@@ -475,6 +475,6 @@ def bending_cases(ctx: Context, evaluator, wing_name: str, capacity_mAh: float, 
                     "converged": r.converged,
                     "t_s": np.asarray(r.t_s), "y_m": None if r.bending_y_m is None
                     else np.asarray(r.bending_y_m),
-                    "bending_m": None if r.bending is None else np.asarray(r.bending),
+                    "bending_m": None if r.bending_m is None else np.asarray(r.bending_m),
                     "semispan_m": ctx.wing(wing_name).semispan_m})
     return out
