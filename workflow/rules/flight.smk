@@ -12,7 +12,7 @@ rule flight_analyse:
         flight=config.get("flight", {}),
         vehicle=config.get("vehicle", {}),
     log:
-        "logs/flight/{run_id}.analyse.log",
+        "logs/flight/analyse/{run_id}.log",
     benchmark:
         "benchmarks/results/flight/{run_id}.analyse.tsv"
     script:
@@ -29,7 +29,7 @@ rule flight_validate:
         flight=config.get("flight", {}),
         vehicle=config.get("vehicle", {}),
     log:
-        "logs/flight/{run_id}.validate.log",
+        "logs/flight/validate/{run_id}.log",
     benchmark:
         "benchmarks/results/flight/{run_id}.validate.tsv"
     script:
@@ -48,6 +48,6 @@ rule flight_figures:
                     caption="../report/flight_lift.rst", category="6 Flight validation",
                     subcategory="{run_id}"),
     log:
-        "logs/flight/{run_id}.figures.log",
+        "logs/flight/figures/{run_id}.log",
     script:
         "../scripts/flight_figures.py"

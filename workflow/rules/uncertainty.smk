@@ -23,7 +23,7 @@ rule uncertainty_group:
         "../scripts/uncertainty_group.py"
 
 
-rule identifiability:
+rule uncertainty_identifiability:
     input:
         identifiability_files(),
     output:
@@ -34,7 +34,7 @@ rule identifiability:
         "../scripts/uncertainty_collect.py"
 
 
-rule heldout:
+rule uncertainty_heldout:
     input:
         heldout_collect_inputs,
     output:
@@ -45,12 +45,12 @@ rule heldout:
         "../scripts/uncertainty_collect.py"
 
 
-rule parameter_distribution:
+rule uncertainty_distribution:
     input:
         distribution_inputs,
     output:
         "results/validation/parameter_distribution.csv",
     log:
-        "logs/uncertainty/parameter_distribution.log",
+        "logs/uncertainty/distribution.log",
     script:
         "../scripts/uncertainty_distribution.py"

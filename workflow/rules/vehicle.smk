@@ -9,11 +9,11 @@ rule vehicle_cycle_table:
     output:
         "results/sim/tables/{wing}.npz",
     log:
-        "logs/vehicle/table_{wing}.log",
+        "logs/vehicle/cycle_table/{wing}.log",
     benchmark:
         "benchmarks/results/vehicle/table_{wing}.tsv"
     script:
-        "../scripts/vehicle_table.py"
+        "../scripts/vehicle_cycle_table.py"
 
 
 # All cases of one wing in one job: the trim curves over the voltage are shared by its missions
@@ -27,7 +27,7 @@ rule vehicle_wing_cases:
     output:
         vehicle_wing_case_files("{wing}"),
     log:
-        "logs/vehicle/cases_{wing}.log",
+        "logs/vehicle/wing_cases/{wing}.log",
     benchmark:
         "benchmarks/results/vehicle/cases_{wing}.tsv"
     script:
@@ -43,7 +43,7 @@ rule vehicle_tradespace:
     log:
         "logs/vehicle/tradespace.log",
     script:
-        "../scripts/vehicle_collect.py"
+        "../scripts/vehicle_tradespace.py"
 
 
 rule vehicle_bench:
@@ -70,7 +70,7 @@ rule vehicle_strouhal_sweep:
     log:
         "logs/vehicle/strouhal_sweep.log",
     script:
-        "../scripts/vehicle_sweep.py"
+        "../scripts/vehicle_strouhal_sweep.py"
 
 
 rule vehicle_bending:
