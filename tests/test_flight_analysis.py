@@ -11,9 +11,14 @@ import pytest
 
 from conftest import REALDATA
 from fwav_ident.models.kinematics import strouhal_number
-from fwav_ident.pipeline.flight import analyse_flight_log, compare_cycle, validate_flight_log
+from fwav_ident.pipeline.flight import analyse_flight_log, validate_flight_log
 from fwav_ident.signal.segments import SteadyBands, find_steady_segments, fit_periodic
-from fwav_ident.validation.flight import PlungeOptions, analyse_flight, lift_from_climb
+from fwav_ident.validation.flight import (
+    PlungeOptions,
+    analyse_flight,
+    compare_cycle,
+    lift_from_climb,
+)
 
 TRUTH = {"f": 4.0, "amp_l": 0.40, "amp_r": 0.38, "mean": 0.05, "U": 5.0, "V": 7.4, "I": 3.4, "pitch": 0.35}
 TURN = (25.0, 31.0)  # s: a coordinated turn (bank 0.4 rad, heading rate 0.6 rad/s)

@@ -27,7 +27,7 @@ import pandas as pd
 from fwav_ident import atomic
 from fwav_ident.signal.segments import SteadyBands
 from fwav_ident.validation import metrics
-from fwav_ident.validation.flight import PlungeOptions, analyse_flight
+from fwav_ident.validation.flight import PlungeOptions, analyse_flight, compare_cycle
 
 #: Conditions a coupled-model run needs from a segment.
 CONDITIONS = ("voltage_V", "flap_frequency_Hz", "airspeed_m_s", "pitch_rad", "plunge_amplitude_rad")
@@ -234,25 +234,6 @@ def run_vehicle_model(conditions: dict, *, wing: str, servo: dict, geartrain: di
             "achieved_amplitude_rad": res.achieved_amplitude_rad,
             "strouhal": res.strouhal, "feasible": res.feasible, "converged": res.converged,
             "phase": (np.arange(n) / n).tolist(), "plunge_rad": np.asarray(res.phi_rad).tolist()}
-
-
-def _resample_cycle(phase: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
-    grid = np.linspace(0.0, 1.0, n, endpoint=False)
-    p = np.mod(phase, 1.0)
-    order = np.argsort(p)
-    return np.interp(grid, p[order], values[order], period=1.0)
-
-
-def compare_cycle(measured: dict, simulated: dict) -> dict:
-    """Measured vs simulated plunge over one cycle, phase-aligned, with metrics ([Roberts2019, Fig. 19])."""
-    m = np.asarray(measured["plunge_rad"], dtype=float)
-    n = m.size
-    s = _resample_cycle(np.asarray(simulated["phase"]), np.asarray(simulated["plunge_rad"]), n)
-    s_aligned, shift = metrics.align_cycle(m, s)
-    return {"phase": np.linspace(0.0, 1.0, n, endpoint=False).tolist(), "measured_rad": m.tolist(),
-            "simulated_rad": s_aligned.tolist(), "phase_shift_samples": shift,
-            "amplitude_measured_rad": float(0.5 * np.ptp(m)), "amplitude_simulated_rad": float(0.5 * np.ptp(s)),
-            "metrics": metrics.summary(m, s_aligned)}
 
 
 def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,

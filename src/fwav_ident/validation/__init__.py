@@ -7,9 +7,7 @@ out); :mod:`fwav_ident.pipeline.validate` reads the stage outputs, calls it and 
 - :mod:`~fwav_ident.validation.metrics`: measured-vs-predicted metrics the topics share;
 - :mod:`~fwav_ident.validation.battery`: the battery forms against each discharge log;
 - :mod:`~fwav_ident.validation.driveline`: [ISMA2018]'s claims beside our numbers;
-- :mod:`~fwav_ident.validation.flight`: what each steady flight segment measured;
+- :mod:`~fwav_ident.validation.flight`: what each steady flight segment measured, and the
+  phase-resolved plunge of the model against it (``compare_cycle``);
 - :mod:`~fwav_ident.validation.published`: [Roberts2019]'s numbers beside ours.
-
-Still in the stage layer: ``pipeline.flight.compare_cycle`` (the phase-resolved plunge
-comparison of one flight segment), next to move into :mod:`~fwav_ident.validation.flight`.
 """

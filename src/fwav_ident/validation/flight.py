@@ -26,6 +26,7 @@ from fwav_ident.signal.segments import (
     fit_periodic,
     split_signals,
 )
+from fwav_ident.validation import metrics
 
 #: Standard gravity. [m/s^2]
 G0 = 9.80665
@@ -268,3 +269,27 @@ def analyse_flight(table: pd.DataFrame, *, run_id: str, mass_kg: float, semi_spa
         "notes": notes,
     }
     return result, cycles
+
+
+def _resample_cycle(phase: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    grid = np.linspace(0.0, 1.0, n, endpoint=False)
+    p = np.mod(phase, 1.0)
+    order = np.argsort(p)
+    return np.interp(grid, p[order], values[order], period=1.0)
+
+
+def compare_cycle(measured: dict, simulated: dict) -> dict:
+    """Measured vs simulated plunge over one cycle, phase-aligned, with metrics.
+
+    ``measured["plunge_rad"]``: one ensemble-averaged cycle [rad]; ``simulated``: ``phase`` [-]
+    (fraction of the period) and ``plunge_rad`` [rad]. [Roberts2019, Fig. 19]
+    """
+    m = np.asarray(measured["plunge_rad"], dtype=float)
+    n = m.size
+    s = _resample_cycle(np.asarray(simulated["phase"]), np.asarray(simulated["plunge_rad"]), n)
+    s_aligned, shift = metrics.align_cycle(m, s)
+    return {"phase": np.linspace(0.0, 1.0, n, endpoint=False).tolist(), "measured_rad": m.tolist(),
+            "simulated_rad": s_aligned.tolist(), "phase_shift_samples": shift,
+            "amplitude_measured_rad": float(0.5 * np.ptp(m)),
+            "amplitude_simulated_rad": float(0.5 * np.ptp(s)),
+            "metrics": metrics.summary(m, s_aligned)}
