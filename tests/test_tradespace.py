@@ -48,9 +48,10 @@ def test_configs_validate_against_schema():
 
 @pytest.fixture(scope="module")
 def table_c(ctx):
-    table = tradespace.new_table(ctx, ctx.wing("C"))
-    table.fill(tradespace.nodes(ctx.grid), tradespace.voltage_range(ctx)[0] - ctx.voltage_step_V)
-    return table
+    # the within-bandwidth surrogate reads only each node's reference cycle and V_sat (the
+    # voltage nodes of a full fill below V_sat are never read: 228 s of set-up against 9 s)
+    assert tradespace.within_bandwidth(ctx)
+    return tradespace.build_table(ctx, "C")
 
 
 @pytest.fixture(scope="module")
@@ -155,24 +156,51 @@ def test_invariant_continuous_trim_no_worse_than_a_dense_search(ctx, surrogate_c
             assert r.flying and r.averages.mean_power_W <= best * 1.005, (v, w)
 
 
+@pytest.fixture(scope="module")
+def surrogate_shipped(ctx):
+    """Wing C's surrogate with the shipped method and node counts (config/mission.yaml) over the
+    reduced box: the fast path as the workflow runs it (the tests' reduced grid, linear with two
+    body-angle nodes, is a cheap stand-in whose steady-flight error is not the fast path's)."""
+    import dataclasses
+
+    shipped = load_yaml("mission.yaml")["mission"]["surrogate"]
+    sur = {**ctx.mission["surrogate"], "nodes": dict(shipped["nodes"]), "method": shipped["method"]}
+    c = dataclasses.replace(ctx, mission={**ctx.mission, "surrogate": sur})
+    return tradespace.surrogate(c, tradespace.build_table(c, "C"))
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "fast path not within 1 % of the direct trim: the first comparison that fails (wing C, "
-    "850 mAh, reduced box) gives lift 3.788 N on the surrogate against 4.150 N on direct "
-    "within-bandwidth solves (-8.7 %); not yet attributed (surrogate error near the V_sat edge of "
-    "the admissible set, or a local optimum the surrogate's trim misses); docs/decisions.md"))
-def test_fast_trim_matches_direct_trim(ctx, surrogate_c):
-    """The trim on the surrogate against the same trim on direct solves, full charge and a
-    saturated voltage: objective within 1 % (max_lift: lift; endurance: power)."""
+def test_fast_trim_matches_direct_trim(ctx, surrogate_shipped):
+    """The trim on the shipped surrogate against the same trim on direct solves, full charge and
+    a saturated voltage: the same flying status, objective within 1 % (max_lift: lift;
+    endurance: power)."""
     direct = tradespace.direct_points(ctx, "C")
     W = ctx.weight_N("C", 850)
     for v in (8.3, 6.9):
         for obj, name in (("max_lift", "lift_N"), ("endurance", "mean_power_W")):
             c = ctx.constraints(obj, W)
-            f = trim(surrogate_c, ctx.bounds, c, v, K2=ctx.K2)
+            f = trim(surrogate_shipped, ctx.bounds, c, v, K2=ctx.K2)
             d = trim(direct, ctx.bounds, c, v, K2=ctx.K2)
-            assert f.flying == d.flying
-            assert getattr(f.averages, name) == pytest.approx(getattr(d.averages, name), rel=0.01)
+            assert f.flying == d.flying, (v, obj, f.status, d.status)
+            assert getattr(f.averages, name) == pytest.approx(getattr(d.averages, name),
+                                                              rel=0.01), (v, obj)
+
+
+def test_reduced_surrogate_steady_flight_error_is_the_body_angle_interpolation(ctx, surrogate_c):
+    """Why the reduced grid's surrogate is not compared with the direct trim: at the direct
+    within-bandwidth max-lift trim of wing C at 8.3 V (direct T - D = 0) its linear interpolant,
+    with only the two body-angle nodes 0.2 and 0.5 rad, puts T - D more than 0.1 N low; the
+    airspeed, frequency and amplitude axes account for less than 0.01 N of it."""
+    x = np.array([8.709, 0.39483, 5.76571, 0.436])
+    direct = tradespace.direct_points(ctx, "C")
+    d, s = direct(x, 8.3), surrogate_c(x, 8.3)
+    assert abs(d["thrust_N"][0] - d["drag_N"][0]) < 0.01
+    assert s["thrust_N"][0] - s["drag_N"][0] < -0.1
+    X = np.array([[x[0], b, *x[2:]] for b in (0.2, 0.5)])
+    g = direct(X, 8.3)
+    w = (x[1] - 0.2) / 0.3
+    lin = (1 - w) * (g["thrust_N"][0] - g["drag_N"][0]) + w * (g["thrust_N"][1] - g["drag_N"][1])
+    assert lin < -0.1
 
 
 def test_weight_uses_battery_mass_law(ctx):
