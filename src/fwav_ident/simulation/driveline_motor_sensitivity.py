@@ -60,6 +60,13 @@ def limits(cfg: dict, p: dict) -> dict[str, Any]:
     }
 
 
+def _motor_args(p: dict) -> tuple:
+    """The motor-side form's parameters in the positional order of ``driveline_motor``'s
+    operating-point functions (``J_load, J_m, B_load, B_m, T_c, w_eps, B_aero, K_t, R``)."""
+    return tuple(p[k] for k in ("J_load", "J_m", "B_load", "B_m", "T_c", "w_eps", "B_aero",
+                                "K_t", "R"))
+
+
 def _axis(spec) -> np.ndarray:
     return np.linspace(spec["min"], spec["max"], int(spec["n"]))
 
@@ -71,17 +78,7 @@ def gear_table(p: dict, cfg: dict) -> pd.DataFrame:
     lim = limits(cfg, p)
     gears = np.asarray(cfg["gear_ratios"], dtype=float)
     v = cfg["sensitivity_velocity_m_s"]
-    args = (
-        p["J_load"],
-        p["J_m"],
-        p["B_load"],
-        p["B_m"],
-        p["T_c"],
-        p["w_eps"],
-        p["B_aero"],
-        p["K_t"],
-        p["R"],
-    )
+    args = _motor_args(p)
     f_ref = float(
         sm.natural_frequency(p["K_s"], sm.dm.total_inertia(p["N_ref"], p["J_load"], p["J_m"]))
     )
@@ -107,17 +104,7 @@ def spring_table(p: dict, cfg: dict) -> pd.DataFrame:
     N = float(cfg.get("spring_gear_ratio", p["N_ref"]))
     ks = p["K_s"] * _axis(cfg["spring_factor"])
     v = cfg["sensitivity_velocity_m_s"]
-    args = (
-        p["J_load"],
-        p["J_m"],
-        p["B_load"],
-        p["B_m"],
-        p["T_c"],
-        p["w_eps"],
-        p["B_aero"],
-        p["K_t"],
-        p["R"],
-    )
+    args = _motor_args(p)
     res = sm.at_resonance(N, ks, v, p["r_ac"], *args, **lim)
     J_s = float(sm.dm.total_inertia(N, p["J_load"], p["J_m"]))
     w_fix = 2 * np.pi * float(sm.natural_frequency(p["K_s"], J_s))
@@ -205,17 +192,7 @@ def sensitivity_motor(
     lim = limits(cfg, p)
     n_grid = _axis(cfg["grid"]["gear_ratio"])
     k_grid = p["K_s"] * _axis(cfg["grid"]["spring_factor"])
-    args = (
-        p["J_load"],
-        p["J_m"],
-        p["B_load"],
-        p["B_m"],
-        p["T_c"],
-        p["w_eps"],
-        p["B_aero"],
-        p["K_t"],
-        p["R"],
-    )
+    args = _motor_args(p)
     v = cfg["sensitivity_velocity_m_s"]
     grid = sm.at_resonance(n_grid[:, None], k_grid[None, :], v, p["r_ac"], *args, **lim)
     t_grid = time.perf_counter() - t1
