@@ -105,3 +105,23 @@ mission:
     capacity_mAh: 850
     strouhal: 0.32
     stiffness_factors: [1.0, 0.1]   # material EI and EI/10 ("section modulus" / 10)
+
+  # ---- one-at-a-time sensitivity of the published comparison (validation/sensitivity.py) ----
+  # The mechanism of every >10 % difference from [Roberts2019]: each parameter changed alone over
+  # its stated uncertainty (not toward the paper), on the trade space's fast path. Factors
+  # multiply the fitted/configured value; strouhal_floor and gk_k2 are absolute values.
+  sensitivity:
+    sweeps:
+      battery_k_m: [0.5, 1.5]         # pack mass law slope 0.055 g/mAh +-50 %
+      frame_weight: [0.8, 1.2]        # empty weight without wings +-20 %
+      battery_r0: [0.5, 4.0]          # fitted r0 of one pack; other packs' resistance unknown
+      strouhal_floor: [0.26, 0.28, 0.32]
+      GJ: [0.25, 0.5, 2.0]            # identified GJ x0.25..x2
+      gk_k2: [1.0, 3.0, 5.0]          # over its 1-5 range (docs/equations.md section 5.3)
+    lift_wings: [A, B, C]             # wings whose net lift / capacity rows are swept
+    endurance_wings: [C]              # endurance at the trade space's best capacity
+    dropoff_wing: B
+    dropoff_capacities_mAh: [800, 900]
+    curve_step_V: 0.1                 # max_lift trims over the voltage (trade space: 0.05 V)
+    start_s: 10.0                     # net-lift missions truncated: the net lift is largest at the start
+    strouhal_targets: {lo: 0.26, hi: 0.40, n: 8}

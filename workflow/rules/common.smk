@@ -353,4 +353,5 @@ def report_inputs(wildcards):
         "flight_figures": [f"results/figures/flight/{r}/{n}.png" for r in flights for n in ("plunge_cycle", "lift")],
         "config_files": sorted(str(p) for p in _Path("config").glob("*.yaml")),
         "uncertainty": uncertainty_targets() if "uncertainty_group" in _rule_names() else [],
+        "sensitivity": other["sensitivity"],
     }

@@ -30,9 +30,30 @@ rule validate_driveline:
         "../scripts/validate_driveline.py"
 
 
+# One-at-a-time sweeps of the comparison's quantities on the trade space's tables (fast path,
+# mission.sensitivity of config/mission.yaml): the mechanism column of published_comparison.csv.
+rule validate_sensitivity:
+    input:
+        **VEHICLE_PARAMS,
+        tables=expand("results/sim/tables/{wing}.npz", wing=_SENS_WINGS),
+        tradespace="results/sim/tradespace.csv",
+        configs=VEHICLE_CONFIGS,
+    output:
+        csv="results/validation/published_sensitivity.csv",
+        figure=report("results/validation/figures/published_sensitivity.png",
+                      caption="../report/sensitivity.rst", category="Validation"),
+    log:
+        "logs/validation/sensitivity.log",
+    benchmark:
+        "benchmarks/results/validation/sensitivity.tsv"
+    script:
+        "../scripts/validate_sensitivity.py"
+
+
 rule validate_published:
     input:
         tradespace="results/sim/tradespace.csv",
+        sensitivity="results/validation/published_sensitivity.csv",
         sweep="results/sim/strouhal_sweep.csv",
         bending="results/sim/bending.json",
         bench="results/sim/bench.json",

@@ -107,5 +107,7 @@ rule vehicle_all:
         "results/sim/tradespace.csv",
         "results/sim/table2_initial_conditions.csv",
         "results/validation/published_comparison.csv",
+        "results/validation/published_sensitivity.csv",
+        "results/validation/figures/published_sensitivity.png",
         "results/sim/bench.json",
         vehicle_figures(),

@@ -17,6 +17,9 @@ VEHICLE_CONFIGS = ["config/mission.yaml", "config/vehicle.yaml"]
 _TS = config["mission"]["tradespace"]
 _SWEEP_WING = config["mission"].get("strouhal_sweep", {}).get("wing", "C")
 _BEND_WING = config["mission"].get("bending", {}).get("wing", "C")
+_SENS = config["mission"].get("sensitivity", {})
+_SENS_WINGS = sorted({*_SENS.get("lift_wings", ["B", "C"]), *_SENS.get("endurance_wings", ["C"]),
+                      _SWEEP_WING} & set(_TS["wings"]))
 _FIG_NO = {"A": 9, "B": 10, "C": 11, "D": 12}
 
 

@@ -81,6 +81,7 @@ class ReportInputs:
     flight_figures: list[str] = field(default_factory=list)
     config_files: list[str] = field(default_factory=list)
     uncertainty: list[str] = field(default_factory=list)  # results/validation/identifiability.csv, ...
+    sensitivity: list[str] = field(default_factory=list)  # published_sensitivity.csv and its figure
 
     @classmethod
     def from_mapping(cls, mapping: dict[str, Any]) -> ReportInputs:
@@ -310,6 +311,45 @@ def _uncertainty(inputs: ReportInputs) -> dict:
                                at_bound)
 
 
+def _sensitivity(inputs: ReportInputs, store) -> dict:
+    """The sensitivity partial (``_sensitivity.html.j2``): the comparison rows beyond 10 % with
+    their mechanism, the swept range of each parameter per quantity, and the figure."""
+    from fwav_ident.report.captions import SENSITIVITY_CAPTION
+
+    csvs = [p for p in inputs.sensitivity if p.endswith(".csv") and Path(p).is_file()]
+    figs = [p for p in inputs.sensitivity if Path(p).suffix.lower() in ctx.FIGURE_EXTENSIONS
+            and Path(p).is_file()]
+    comparison = next((p for p in inputs.vehicle_tables
+                       if Path(p).name == "published_comparison.csv" and Path(p).is_file()), None)
+    if not csvs:
+        return {"produced": False}
+    import pandas as pd
+
+    sens = pd.read_csv(csvs[0])
+    ranges = []
+    for (item, quantity, parameter, method), g in sens.groupby(
+            ["item", "quantity", "parameter", "method"], sort=False):
+        base = g[g["is_baseline"].astype(bool)]["ours"]
+        vals = ", ".join(f"{v:g}: {ctx.fmt(o)}" for v, o in zip(g["value"], g["ours"], strict=True))
+        ranges.append({"item": item, "quantity": quantity, "unit": g["unit"].iloc[0],
+                       "parameter": parameter, "fixed": str(method).startswith("cycle of"),
+                       "baseline": ctx.fmt(base.iloc[0]) if len(base) else "–",
+                       "values": vals, "paper": ctx.fmt(g["paper"].iloc[0])})
+    flagged = []
+    if comparison:
+        comp = pd.read_csv(comparison)
+        if "mechanism" in comp.columns:
+            for _, r in comp.iterrows():
+                if str(r["mechanism"]) != "within 10 %":
+                    flagged.append({"item": r["item"], "quantity": r["quantity"],
+                                    "unit": r["unit"], "paper": ctx.fmt(r["paper"]),
+                                    "ours": ctx.fmt(r["ours"]), "ratio": ctx.fmt(r["ratio"]),
+                                    "mechanism": r["mechanism"]})
+    figures = [store.add(Path(p), "sensitivity", SENSITIVITY_CAPTION) for p in figs]
+    return {"produced": True, "flagged": flagged, "ranges": ranges, "figures": figures,
+            "source": csvs[0]}
+
+
 def _provenance(inputs: ReportInputs, inventory: dict | None, command: str) -> dict:
     configs = [{"path": p, "sha256": ctx.sha256_file(p)} for p in inputs.config_files if Path(p).is_file()]
     combined = hashlib.sha256("".join(c["sha256"] for c in configs).encode()).hexdigest() if configs else None
@@ -364,6 +404,7 @@ def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = No
         "downstream_failures": ctx.downstream_failures(inputs.flight + inputs.flight_validation,
                                                        inputs.run_params + inputs.params),
         "uncertainty": _uncertainty(inputs),
+        "sensitivity": _sensitivity(inputs, store),
         "provenance": _provenance(inputs, inventory, command),
         "counts": {"qc": len(qc), "params": sum(Path(p).is_file() for p in inputs.params),
                    "run_params": sum(Path(p).is_file() for p in inputs.run_params),
@@ -481,17 +522,20 @@ def classify_results(vehicle: list[str], driveline: list[str]) -> dict[str, list
     -------
     dict
         ``battery_validation`` (anything under ``results/validation/battery/``), and for each stage
+        ``sensitivity`` (``published_sensitivity.*``, shown by its own partial),
         ``<stage>_tables`` (CSV/JSON files under ``results/sim/``, not in ``cases/`` or ``tables/``,
         and directly in ``results/validation/``; summaries first, see :data:`TABLE_ORDER`) and ``<stage>_figures`` (PNG/SVG files or figure
         directories).
     """
-    out: dict[str, list[str]] = {"battery_validation": []}
+    out: dict[str, list[str]] = {"battery_validation": [], "sensitivity": []}
     for stage, paths in (("vehicle", vehicle), ("driveline", driveline)):
         tables, figures = [], []
         for p in dict.fromkeys(map(str, paths)):
             parts, suffix = Path(p).parts, Path(p).suffix.lower()
             if parts[:3] == ("results", "validation", "battery"):
                 out["battery_validation"].append(p)
+            elif Path(p).name.startswith("published_sensitivity"):
+                out["sensitivity"].append(p)  # its own partial, beside the published comparison
             elif suffix in ctx.FIGURE_EXTENSIONS or (not suffix and "figures" in parts):
                 figures.append(p)
             elif suffix in (".csv", ".json") and parts[:2] == ("results", "sim") \

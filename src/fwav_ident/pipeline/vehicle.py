@@ -187,15 +187,43 @@ def bending(table_path, servo_path, geartrain_path, battery_path, config, out_pa
 
 
 def published_table(tradespace_csv, sweep_csv, bending_json, bench_json, case_paths, config,
-                    out_csv, wing_paths=()) -> None:
-    """results/validation/published_comparison.csv ([Roberts2019]'s numbers beside ours)."""
+                    out_csv, wing_paths=(), sensitivity_csv=None) -> None:
+    """results/validation/published_comparison.csv ([Roberts2019]'s numbers beside ours); its
+    ``mechanism`` column from ``sensitivity_csv`` (:func:`published_sensitivity`)."""
     ts = pd.read_csv(tradespace_csv)
     sweep = pd.read_csv(sweep_csv)
     bend = json.loads(Path(bending_json).read_text(encoding="utf-8"))["runs"]
     bench_runs = json.loads(Path(bench_json).read_text(encoding="utf-8"))["runs"]
     weights = {(r["wing"], r["capacity_mAh"]): r["weight_N"] for r in _read_records(case_paths)}
     wings = wing_parameters(wing_paths, bool(config.get("allow_failed_fits", False)))
-    _write_csv(out_csv, published.comparison(ts, sweep, bend, bench_runs, weights, wings))
+    sens = pd.read_csv(sensitivity_csv) if sensitivity_csv else None
+    _write_csv(out_csv, published.comparison(ts, sweep, bend, bench_runs, weights, wings, sens))
+
+
+def published_sensitivity(table_paths, servo_path, geartrain_path, battery_path, tradespace_csv,
+                          config, out_csv, out_png, wing_paths=()) -> None:
+    """results/validation/published_sensitivity.csv and its figure: one-at-a-time sweeps of the
+    comparison's quantities (:mod:`fwav_ident.validation.sensitivity`) on the trade space's
+    tables (``table_paths``: ``results/sim/tables/<wing>.npz``)."""
+    import time
+
+    from fwav_ident.validation import sensitivity
+
+    cpu0 = time.process_time()
+    ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
+    evaluators = {Path(p).stem: tradespace.surrogate(ctx, load_table(p, ctx, Path(p).stem))
+                  for p in table_paths}
+    settings = dict(ctx.mission.get("sensitivity", {}))
+    paper = {published.KEYS[k]: v for k, v in published.PAPER.items()}
+    df = sensitivity.published_sensitivity(ctx, evaluators, pd.read_csv(tradespace_csv), settings,
+                                           paper, published.KEYS)
+    log.info("sensitivity: %d rows, %.1f s of CPU, %d cycles solved outside the tables",
+             len(df), time.process_time() - cpu0,
+             sum(int(getattr(e.table, "n_solves", 0)) for e in evaluators.values()))
+    _write_csv(out_csv, df)
+    from fwav_ident.plotting import sensitivity as plots
+
+    atomic.save_figure(out_png, plots.sensitivity_figure(df), dpi=120, bbox_inches=None)
 
 
 def figures(case_paths, tradespace_csv, sweep_csv, bending_json, out_dir) -> None:

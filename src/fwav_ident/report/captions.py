@@ -123,6 +123,16 @@ ZERO_ENDURANCE = ("{wings} at 0 s at every capacity: no trim holds the weight ev
                   "never flies with {it} - a result of the model, not missing data.")
 
 
+#: Caption of the one-at-a-time sensitivity figure (results/validation/figures/).
+SENSITIVITY_CAPTION = (
+    "One panel per compared quantity: each bar spans ours while one parameter alone takes its "
+    "swept values (numbers on the bar: the value), the black tick is our baseline and the red "
+    "dashed line [Roberts2019]'s number. Look for a bar that reaches the red line: that "
+    "parameter alone can explain the difference; a bar far shorter than the gap means the "
+    "difference lies elsewhere. Wing parameters (GJ, gk_k2, marked fixed point) are re-solved at "
+    "the baseline's trim point, not re-trimmed.")
+
+
 def _lookup(section: str, stem: str) -> str | None:
     if (section, stem) in CAPTIONS:
         return CAPTIONS[(section, stem)]
