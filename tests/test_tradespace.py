@@ -252,3 +252,50 @@ def test_identified_wing_parameters_reach_the_cycle(vehicle_ctx):
     assert ctx.wing_identified("C") and not ctx.wing_identified("A")
     assert "identified from its wing-bench logs" in published._twist(fitted)
     assert published._twist({}).startswith("wing_not_identified")
+
+
+@pytest.mark.slow
+def test_reduced_run_sensitivity_fills_the_mechanism_of_every_row_beyond_ten_percent(
+        ctx, surrogate_c, records):
+    """The shipped sensitivity on the reduced run (wing C, reduced table, two capacities, one
+    value per parameter): every comparison row beyond 10 % gets a mechanism, and the swept rows
+    name parameters with the sweep's own numbers."""
+    import dataclasses
+
+    from fwav_ident.validation import sensitivity
+
+    mission = {**ctx.mission, "tradespace": {**ctx.mission["tradespace"],
+                                             "capacities_mAh": [600, 1400]}}
+    small = dataclasses.replace(ctx, mission=mission)
+    settings = {**ctx.mission["sensitivity"], "curve_step_V": 0.3,
+                "strouhal_targets": {"lo": 0.28, "hi": 0.36, "n": 3},
+                "dropoff_capacities_mAh": [],
+                "sweeps": {"battery_k_m": [0.5], "frame_weight": [1.2], "strouhal_floor": [0.32],
+                           "GJ": [0.5], "gk_k2": [3.0]}}
+    ts = tradespace.collect(records)
+    paper = {published.KEYS[k]: v for k, v in published.PAPER.items()}
+    sens = sensitivity.published_sensitivity(small, {"C": surrogate_c}, ts, settings, paper,
+                                             published.KEYS)
+    assert list(sens.columns) == list(sensitivity.SENSITIVITY_COLUMNS)
+    assert set(sens["parameter"]) == {"battery_k_m", "frame_weight", "strouhal_floor", "GJ",
+                                      "gk_k2"}
+    net = sens[(sens["quantity"] == "wing C max net lift") & (sens["parameter"] == "frame_weight")]
+    # a heavier frame takes its extra weight off the net lift, one for one (same trims)
+    b, heavy = net[net["is_baseline"]]["ours"].iloc[0], net[~net["is_baseline"]]["ours"].iloc[0]
+    frame = float(ctx.vehicle["body"]["baseline_weight_N"]) - 2 * 9.80665 * ctx.wing("C").mass_kg
+    assert heavy == pytest.approx(b - 0.2 * frame, abs=1e-6)
+    sweep = pd.DataFrame({"strouhal": [0.3], "lift_N": [float(
+        sens[(sens["quantity"].str.startswith("wing C maximum lift")) & sens["is_baseline"]]
+        ["ours"].iloc[0])], "weight_N": [3.0]})
+    bending = [{"stiffness_factor": 1.0, "lift_N": 3.0}, {"stiffness_factor": 0.1, "lift_N": 3.0}]
+    weights = {(r["wing"], r["capacity_mAh"]): r["weight_N"] for r in records}
+    df = published.comparison(ts, sweep, bending, [], weights, sensitivity=sens)
+    off = (df["ratio"] - 1).abs() > 0.10
+    assert off.any()
+    assert df.loc[off, "mechanism"].str.len().min() > 10
+    assert (df.loc[off, "mechanism"] != "within 10 %").all()
+    swept = df[off & df["quantity"].isin({q for _, q in published.KEYS.values()})
+               & df["ours"].notna()]
+    for _, r in swept.iterrows():
+        if r["quantity"] in set(sens["quantity"]):
+            assert "->" in r["mechanism"] or "unchanged" in r["mechanism"], r["quantity"]

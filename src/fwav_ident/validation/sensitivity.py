@@ -30,12 +30,16 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import logging
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pandas as pd
+
+log = logging.getLogger(__name__)
 
 #: Columns of results/validation/published_sensitivity.csv (docs/data-contract.md section 5).
 SENSITIVITY_COLUMNS = ("item", "quantity", "unit", "parameter", "parameter_unit", "value",
@@ -364,7 +368,17 @@ def published_sensitivity(ctx, evaluators: Mapping[str, Any], ts: pd.DataFrame,
     frames = []
 
     # -- vehicle-level parameters: the trims of the wing's table, missions re-run --------------
-    curves = {w: lift_curve(ctx, w, evaluators[w], step) for w in {*lift_wings, *end_wings}}
+    cpu = time.process_time()
+
+    def lap(what):
+        nonlocal cpu
+        now = time.process_time()
+        log.info("sensitivity: %s, %.1f s of CPU", what, now - cpu)
+        cpu = now
+
+    curves = {w: lift_curve(ctx, w, evaluators[w], step)
+              for w in sorted({*lift_wings, *end_wings})}
+    lap(f"max_lift trims of wings {sorted(curves)}")
     end_caps = {}
     for w in end_wings:
         sub = ts[(ts["wing"] == w) & (ts["objective"] == "endurance")]
@@ -399,6 +413,7 @@ def published_sensitivity(ctx, evaluators: Mapping[str, Any], ts: pd.DataFrame,
         f"fast path: each wing's max_lift trims over the voltage ({step:g} V nodes) shared by "
         f"its capacities; missions truncated at {start_s:g} s for the net lift; endurance at "
         "the trade space's best capacity", paper))
+    lap("battery mass, frame weight and battery resistance sweeps")
 
     # -- the lower Strouhal bound: the Fig. 13 sweep, optimum over the targets above it --------
     # one sweep over every target (the trims do not depend on the bound); each bound picks the
@@ -416,6 +431,7 @@ def published_sensitivity(ctx, evaluators: Mapping[str, Any], ts: pd.DataFrame,
         f"fast path: max-lift trim at each of {len(targets)} Strouhal targets "
         f"{targets[0]:.2f}-{targets[-1]:.2f}, full charge, optimum over those above the bound",
         paper))
+    lap("Strouhal sweep")
 
     # -- wing parameters: the cycle of the baseline's trim point re-solved --------------------
     opt = (strouhal_optimum(sweep, float(ctx.mission.get("strouhal_bounds", (0.3, 0.4))[0]))
@@ -443,4 +459,5 @@ def published_sensitivity(ctx, evaluators: Mapping[str, Any], ts: pd.DataFrame,
             wing_eval, ctx, _sweeps(spec, ("GJ", "gk_k2")), w,
             f"cycle of the baseline's trim point re-solved with the wing parameter changed "
             f"(not re-trimmed; wing {w})", paper))
+    lap("wing parameters at fixed trim points")
     return pd.concat(frames, ignore_index=True)
