@@ -123,5 +123,6 @@ mission:
     dropoff_wing: B
     dropoff_capacities_mAh: [800, 900]
     curve_step_V: 0.1                 # max_lift trims over the voltage (trade space: 0.05 V)
+    endurance_step_V: 0.2             # endurance trims on every 2nd of those nodes
     start_s: 10.0                     # net-lift missions truncated: the net lift is largest at the start
     strouhal_targets: {lo: 0.26, hi: 0.40, n: 8}

@@ -336,7 +336,8 @@ def published_sensitivity(ctx, evaluators: Mapping[str, Any], ts: pd.DataFrame,
         results/sim/tradespace.csv (the capacity of each wing's best endurance, swept there).
     settings : dict
         ``mission.sensitivity`` of config/mission.yaml: ``sweeps`` ({parameter: values}),
-        ``lift_wings``, ``endurance_wings``, ``curve_step_V``, ``start_s``,
+        ``lift_wings``, ``endurance_wings``, ``curve_step_V``, ``endurance_step_V`` (a multiple
+        of ``curve_step_V``), ``start_s``,
         ``strouhal_targets`` ({lo, hi, n}), ``dropoff_capacities_mAh``.
     paper : dict
         ``{(item, quantity): published value}``.
@@ -386,6 +387,9 @@ def published_sensitivity(ctx, evaluators: Mapping[str, Any], ts: pd.DataFrame,
         if len(sub):
             end_caps[w] = int(sub.loc[sub["endurance_s"].idxmax(), "capacity_mAh"])
 
+    # the endurance trims on every k-th node of the max_lift curve (endurance_step_V)
+    stride = max(1, int(round(float(settings.get("endurance_step_V", step)) / step)))
+    end_curves = {w: (curves[w][0][::stride], curves[w][1][::stride]) for w in end_wings}
     end_cache: dict = {}
 
     def vehicle_eval(c, parameter, value):
@@ -405,14 +409,14 @@ def published_sensitivity(ctx, evaluators: Mapping[str, Any], ts: pd.DataFrame,
             out.append((*keys["weight_B_1300"], "N", c.weight_N("B", 1300)))
         for w, q in end_caps.items():
             out.append((*keys[f"endurance_{w}"], "s",
-                        endurance_at(c, w, evaluators[w], q, curves[w], end_cache)))
+                        endurance_at(c, w, evaluators[w], q, end_curves[w], end_cache)))
         return out
 
     frames.append(one_at_a_time(
         vehicle_eval, ctx, _sweeps(spec, ("battery_k_m", "frame_weight", "battery_r0")), "C",
         f"fast path: each wing's max_lift trims over the voltage ({step:g} V nodes) shared by "
         f"its capacities; missions truncated at {start_s:g} s for the net lift; endurance at "
-        "the trade space's best capacity", paper))
+        f"the trade space's best capacity ({step * stride:g} V nodes)", paper))
     lap("battery mass, frame weight and battery resistance sweeps")
 
     # -- the lower Strouhal bound: the Fig. 13 sweep, optimum over the targets above it --------
