@@ -16,9 +16,9 @@ over the pack voltage), so the whole table costs well under a minute:
   re-trimmed (its thrust no longer balances the drag exactly; the table records ``T - D``).
 
 The quantities are named exactly like the comparison's rows (``item``, ``quantity``), so
-:func:`mechanisms` joins the two tables. Nothing here is tuned toward the paper: the swept ranges
-are the stated uncertainty of each input (docs/mission.md, docs/vehicle-model.md), and every row
-is a prediction.
+:func:`fwav_ident.validation.published.mechanism` joins the two tables. Nothing here is
+tuned toward the paper: the swept ranges are the stated uncertainty of each input
+(docs/mission.md, docs/vehicle-model.md), and every row is a prediction.
 
 References
 ----------
@@ -218,8 +218,8 @@ def _curve_volts(ctx, step_V: float) -> np.ndarray:
 
 
 def lift_curve(ctx, wing: str, evaluator, step_V: float):
-    """The wing's ``max_lift`` trims over the voltage (:func:`~fwav_ident.simulation.trimtable.
-    solve_curve`) at nodes ``step_V`` apart: ``(volts, trims)``."""
+    """The wing's ``max_lift`` trims over the voltage at nodes ``step_V`` apart (``solve_curve``
+    of :mod:`fwav_ident.simulation.trimtable`): ``(volts, trims)``."""
     from fwav_ident.simulation import tradespace
     from fwav_ident.simulation.trimtable import solve_curve
 
@@ -342,9 +342,10 @@ def published_sensitivity(ctx, evaluators: Mapping[str, Any], ts: pd.DataFrame,
     paper : dict
         ``{(item, quantity): published value}``.
     keys : dict
-        ``{name: (item, quantity)}`` of the comparison rows (:data:`fwav_ident.validation.
-        published.KEYS`), with names ``net_<w>``, ``capacity_<w>``, ``endurance_<w>``,
-        ``lift_weight_B``, ``weight_B_1300``, ``dropoff_<q>``, ``strouhal_opt``, ``lift_opt``.
+        ``{name: (item, quantity)}`` of the comparison rows
+        (:data:`fwav_ident.validation.published.KEYS`), with names ``net_<w>``,
+        ``capacity_<w>``, ``endurance_<w>``, ``lift_weight_B``, ``weight_B_1300``,
+        ``dropoff_<q>``, ``strouhal_opt``, ``lift_opt``.
 
     Returns
     -------
