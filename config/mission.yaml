@@ -119,7 +119,7 @@ mission:
       GJ: [0.25, 0.5, 2.0]            # identified GJ x0.25..x2
       gk_k2: [1.0, 3.0, 5.0]          # over its 1-5 range (docs/equations.md section 5.3)
     lift_wings: [A, B, C]             # wings whose net lift / capacity rows are swept
-    endurance_wings: [C]              # endurance at the trade space's best capacity
+    endurance_wings: [B, C]           # endurance at the trade space's best capacity
     dropoff_wing: B
     dropoff_capacities_mAh: [800, 900]
     curve_step_V: 0.1                 # max_lift trims over the voltage (trade space: 0.05 V)
