@@ -45,6 +45,18 @@ uncertainty:
   method: sobol
   n_draws: 64
   heldout: {enabled: true, wing: true, max_nfev: 6, linearised: [wing]}
+  # Sampled propagation through the vehicle model's fast path (docs/uncertainty.md,
+  # "Propagation"): draws_wing_servo outer draws (wing, servo, geartrain: one cycle table and
+  # trim curves each, one Snakemake job per wing x outer draw) x draws_battery inner draws
+  # (battery: missions only). The full design is 8 x 8 = n_draws over the whole trade space
+  # (make bench: benchmarks/bench_uncertainty.py --full); the shipped run is reduced to keep CI
+  # cheap: 2 x 8 draws of the max_lift cases (their missions give all three outputs).
+  propagation:
+    enabled: true
+    draws_wing_servo: 2
+    draws_battery: 8
+    objectives: [max_lift]
+    bootstrap: 999
 
 # Fit options per model (schemas/fit_<model>.json).
 fit:

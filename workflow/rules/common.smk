@@ -298,10 +298,24 @@ def distribution_inputs(wildcards):
                     if w in WING_GROUPS]
 
 
+def propagation_files():
+    """Draw tables of the sampled propagation: one per wing x outer draw."""
+    p = (config.get("uncertainty") or {}).get("propagation") or {}
+    wings = p.get("wings", config["mission"]["tradespace"]["wings"])
+    return [f"results/sim/uncertainty/draws/{w}_{m}.csv" for w in wings
+            for m in range(int(p.get("draws_wing_servo", 8)))]
+
+
+def propagation_enabled():
+    p = (config.get("uncertainty") or {}).get("propagation") or {}
+    return bool(p.get("enabled", True)) and bool(propagation_files())
+
+
 def uncertainty_targets():
+    prop = (["results/sim/tradespace_uncertainty.csv"] if propagation_enabled() else [])
     return (["results/validation/identifiability.csv",
              "results/validation/parameter_distribution.csv"]
-            + [f"results/validation/heldout_{m}.csv" for m in uncertainty_models()])
+            + [f"results/validation/heldout_{m}.csv" for m in uncertainty_models()] + prop)
 
 
 # ---- report stage: constants and input functions (rules in report.smk) ----

@@ -54,3 +54,38 @@ rule uncertainty_distribution:
         "logs/uncertainty/distribution.log",
     script:
         "../scripts/uncertainty_distribution.py"
+
+
+# Sampled propagation through the vehicle model's fast path (docs/uncertainty.md,
+# "Propagation"): one job per wing x outer (wing, servo, geartrain) draw, each with its own cycle
+# table and trim curves and the missions of every inner (battery) draw; then the per-case bands.
+rule uncertainty_propagation:
+    input:
+        **VEHICLE_PARAMS,
+        params=distribution_inputs,
+        configs=VEHICLE_CONFIGS,
+    output:
+        "results/sim/uncertainty/draws/{wing}_{m}.csv",
+    wildcard_constraints:
+        m=r"\d+",
+    log:
+        "logs/uncertainty/propagation/{wing}_{m}.log",
+    benchmark:
+        "benchmarks/results/uncertainty/propagation/{wing}_{m}.tsv"
+    script:
+        "../scripts/uncertainty_propagation.py"
+
+
+rule uncertainty_tradespace:
+    input:
+        draws=propagation_files(),
+        tradespace="results/sim/tradespace.csv",
+    output:
+        csv="results/sim/tradespace_uncertainty.csv",
+        optimum="results/sim/tradespace_uncertainty_optimum.csv",
+        endurance="results/sim/figures/uncertainty_endurance.png",
+        lift="results/sim/figures/uncertainty_net_lift.png",
+    log:
+        "logs/uncertainty/tradespace.log",
+    script:
+        "../scripts/uncertainty_tradespace.py"

@@ -35,7 +35,9 @@ def uncertainty_options(config: dict[str, Any]) -> dict[str, Any]:
     u = dict(config.get("uncertainty") or {})
     held = {"enabled": True, "wing": True, "max_nfev": DEFAULT_MAX_NFEV, "linearised": ["wing"],
             **(u.get("heldout") or {})}
-    return {"seed": DEFAULT_SEED, "method": "sobol", "n_draws": 64, **u, "heldout": held}
+    prop = {"enabled": True, "bootstrap": 999, **(u.get("propagation") or {})}
+    return {"seed": DEFAULT_SEED, "method": "sobol", "n_draws": 64, **u, "heldout": held,
+            "propagation": prop}
 
 
 def _problems(model: str, runs, files: list[dict], config: dict[str, Any]) -> list:
@@ -146,16 +148,14 @@ def collect_heldout(csv_paths: list[str], out_csv: str):
     return df
 
 
-def distribution_table(param_paths: list[str], config: dict[str, Any], out_csv: str):
-    """How each parameter of the selected files is drawn; ``parameter_distribution.csv``.
+def load_blocks(param_paths: list[str], config: dict[str, Any]) -> tuple[list, list[dict]]:
+    """The blocks of the selected parameter files, and a ``refused`` note per unusable file.
 
-    Wings listed in config ``models.wing`` without a file are drawn from the prior over the
-    ``fit.wing`` bounds (block note ``wing_not_identified``).
+    Wings listed in config ``models.wing`` without a file get the prior over the ``fit.wing``
+    bounds (block note ``wing_not_identified``).
     """
-    import pandas as pd
-
     from fwav_ident.fitting.wing import DEFAULT_OPTIONS as WING_OPTIONS
-    from fwav_ident.uncertainty.distribution import block_from_paramfile, prior_block, summary_rows
+    from fwav_ident.uncertainty.distribution import block_from_paramfile, prior_block
 
     blocks, notes = [], []
     seen_wings = set()
@@ -181,6 +181,20 @@ def distribution_table(param_paths: list[str], config: dict[str, Any], out_csv: 
                                    "gk_k2": tuple(bounds["gk_k2"])},
                                   "wing_not_identified: log-uniform prior over the fit.wing "
                                   "bounds"))
+    return blocks, notes
+
+
+def distribution_table(param_paths: list[str], config: dict[str, Any], out_csv: str):
+    """How each parameter of the selected files is drawn; ``parameter_distribution.csv``.
+
+    Wings listed in config ``models.wing`` without a file are drawn from the prior over the
+    ``fit.wing`` bounds (block note ``wing_not_identified``).
+    """
+    import pandas as pd
+
+    from fwav_ident.uncertainty.distribution import summary_rows
+
+    blocks, notes = load_blocks(param_paths, config)
     rows = summary_rows(blocks) + notes
     for b in blocks:
         for n in b.notes:

@@ -1,0 +1,211 @@
+"""Workflow stage of the sampled propagation (docs/uncertainty.md, "Propagation").
+
+- :func:`propagation_job`: one outer draw of one wing (rule ``uncertainty_propagation``): its
+  cycle table and trim curves, then the missions of every inner draw and case,
+  ``results/sim/uncertainty/draws/<wing>_<m>.csv`` (one row per case and draw);
+- :func:`collect`: the per-case statistics with bootstrap confidence intervals of the quantiles
+  (``results/sim/tradespace_uncertainty.csv``), the capacity optimum's spread
+  (``results/sim/tradespace_uncertainty_optimum.csv``) and the figures (rule
+  ``uncertainty_tradespace``).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from fwav_ident.fitting.paramfile import atomic_write_text
+
+log = logging.getLogger(__name__)
+
+#: Outputs summarised per case (``flies`` as the probability ``p_flies``).
+SUMMARISED = ("max_net_lift_N", "discharge_time_s", "endurance_s")
+#: Statistics per output; ``q05_lo``/``q05_hi`` and ``q95_lo``/``q95_hi`` are the bootstrap 95 %
+#: confidence interval of the quantile.
+STATS = ("mean", "std", "q05", "q05_lo", "q05_hi", "q95", "q95_lo", "q95_hi")
+#: Columns of results/sim/tradespace_uncertainty.csv (docs/data-contract.md section 5), in order.
+UNCERTAINTY_COLUMNS = (("wing", "capacity_mAh", "objective", "n_draws")
+                       + tuple(f"{o}_{s}" for o in SUMMARISED for s in STATS)
+                       + ("p_flies", "p_flies_lo", "p_flies_hi"))
+#: Fraction of the draws in which a capacity must be optimal to be in the optimum's spread.
+OPTIMUM_FRACTION = 0.10
+
+
+def _write_csv(path, df: pd.DataFrame) -> None:
+    atomic_write_text(path, df.to_csv(index=False, float_format="%.6g", lineterminator="\n"))
+
+
+def propagation_job(wing: str, m: int, servo_path, geartrain_path, battery_path, wing_paths,
+                    param_paths, config: Mapping[str, Any], out_csv) -> pd.DataFrame:
+    """Outer draw ``m`` of wing ``wing``: every case of the design for its inner draws."""
+    from fwav_ident.pipeline.uncertainty import load_blocks, uncertainty_options
+    from fwav_ident.pipeline.vehicle import load_context
+    from fwav_ident.uncertainty.propagation import Design, nested_draws, propagate_outer
+    from fwav_ident.uncertainty.sampler import JointSampler
+
+    t0 = time.process_time()
+    ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
+    blocks, notes = load_blocks(list(param_paths), dict(config))
+    for n in notes:
+        log.warning("parameter file not drawn: %s", n["detail"])
+    opts = uncertainty_options(dict(config))
+    design = Design.from_config(config)
+    if not 0 <= int(m) < design.draws_wing_servo:
+        raise ValueError(f"outer draw {m} of wing {wing}: expected 0..{design.draws_wing_servo - 1}"
+                         " (config uncertainty.propagation.draws_wing_servo)")
+    sampler = JointSampler(blocks, seed=int(opts["seed"]), method=str(opts["method"]))
+    outer, inner = nested_draws(sampler, wing, design)
+    rows = propagate_outer(ctx, wing, outer[int(m)], inner, design, int(m))
+    df = pd.DataFrame(rows)
+    _write_csv(out_csv, df)
+    log.info("wing %s outer draw %d: %d inner draws x %d cases, %.1f s CPU", wing, m,
+             design.draws_battery, len(design.capacities) * len(design.objectives),
+             time.process_time() - t0)
+    return df
+
+
+def bootstrap_quantile_ci(x: np.ndarray, q: float, *, n_resamples: int, seed: int,
+                          level: float = 0.95) -> tuple[float, float]:
+    """Percentile bootstrap confidence interval of the ``q`` quantile of ``x`` (seeded resample
+    of the draws with replacement). A constant sample gives a zero-width interval."""
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, x.size, size=(int(n_resamples), x.size))
+    qs = np.quantile(x[idx], q, axis=1)
+    a = 0.5 * (1 - level)
+    return float(np.quantile(qs, a)), float(np.quantile(qs, 1 - a))
+
+
+def summarise(draws: pd.DataFrame, *, n_resamples: int = 999, seed: int = 0) -> pd.DataFrame:
+    """Per case: mean, standard deviation, 5 % and 95 % quantiles of :data:`SUMMARISED` with
+    bootstrap confidence intervals of the quantiles, and the probability to fly (with its
+    bootstrap interval). Columns :data:`UNCERTAINTY_COLUMNS`."""
+    rows = []
+    for (wing, q, obj), g in draws.groupby(["wing", "capacity_mAh", "objective"], sort=True):
+        r: dict[str, Any] = {"wing": wing, "capacity_mAh": int(q), "objective": obj,
+                             "n_draws": int(len(g))}
+        for o in SUMMARISED:
+            x = g[o].to_numpy(dtype=float)
+            f = x[np.isfinite(x)]
+            r[f"{o}_mean"] = float(np.mean(f)) if f.size else np.nan
+            r[f"{o}_std"] = float(np.std(f, ddof=1)) if f.size > 1 else 0.0 if f.size else np.nan
+            for name, p in (("q05", 0.05), ("q95", 0.95)):
+                r[f"{o}_{name}"] = float(np.quantile(f, p)) if f.size else np.nan
+                r[f"{o}_{name}_lo"], r[f"{o}_{name}_hi"] = bootstrap_quantile_ci(
+                    f, p, n_resamples=n_resamples, seed=seed)
+        fl = g["flies"].to_numpy(dtype=float)
+        r["p_flies"] = float(np.mean(fl))
+        rng = np.random.default_rng(seed)
+        means = fl[rng.integers(0, fl.size, size=(int(n_resamples), fl.size))].mean(axis=1)
+        r["p_flies_lo"], r["p_flies_hi"] = (float(np.quantile(means, 0.025)),
+                                            float(np.quantile(means, 0.975)))
+        rows.append(r)
+    return pd.DataFrame(rows, columns=list(UNCERTAINTY_COLUMNS))
+
+
+def capacity_optimum(draws: pd.DataFrame, output: str = "endurance_s",
+                     fraction: float = OPTIMUM_FRACTION) -> pd.DataFrame:
+    """Per wing and objective, how often each capacity maximises ``output`` over the draws.
+
+    Rows ``wing, objective, capacity_mAh, fraction_optimal, in_spread`` (``in_spread``: optimal in
+    at least ``fraction`` of the draws). Draws in which no capacity flies (``output`` not > 0)
+    count as ``capacity_mAh`` 0 (``none flies``).
+    """
+    rows = []
+    for (wing, obj), g in draws.groupby(["wing", "objective"], sort=True):
+        best = []
+        for _, d in g.groupby("draw"):
+            v = d[output].to_numpy(dtype=float)
+            ok = np.isfinite(v) & (v > 0)
+            best.append(int(d["capacity_mAh"].to_numpy()[np.argmax(np.where(ok, v, -np.inf))])
+                        if ok.any() else 0)
+        caps, counts = np.unique(best, return_counts=True)
+        for c, n in zip(caps, counts, strict=True):
+            f = n / len(best)
+            rows.append({"wing": wing, "objective": obj, "capacity_mAh": int(c),
+                         "fraction_optimal": float(f), "in_spread": bool(f >= fraction),
+                         "n_draws": len(best)})
+    return pd.DataFrame(rows, columns=["wing", "objective", "capacity_mAh", "fraction_optimal",
+                                       "in_spread", "n_draws"])
+
+
+def figure_endurance_band(summary: pd.DataFrame, out_png, nominal: pd.DataFrame | None = None,
+                          objective: str = "max_lift") -> None:
+    """Endurance vs capacity per wing with the 90 % band (5-95 % quantiles) of the draws."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fwav_ident.atomic import save_figure
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    s = summary[summary["objective"] == objective]
+    for wing, g in s.groupby("wing"):
+        g = g.sort_values("capacity_mAh")
+        line, = ax.plot(g["capacity_mAh"], g["endurance_s_mean"], marker="o", ms=3,
+                        label=f"wing {wing} (mean)")
+        ax.fill_between(g["capacity_mAh"], g["endurance_s_q05"], g["endurance_s_q95"],
+                        color=line.get_color(), alpha=0.25, lw=0)
+        if nominal is not None:
+            n = nominal[(nominal["wing"] == wing) & (nominal["objective"] == objective)]
+            ax.plot(n["capacity_mAh"], n["endurance_s"], ls=":", color=line.get_color())
+    ax.set_xlabel("rated capacity [mA h]")
+    ax.set_ylabel("endurance [s]")
+    ax.set_title(f"Endurance ({objective} trims), 90 % band of the parameter draws")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(out_png, fig)
+
+
+def figure_lift_band(summary: pd.DataFrame, out_png, objective: str = "max_lift") -> None:
+    """Maximum net lift over the discharge vs capacity per wing with the 90 % band."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fwav_ident.atomic import save_figure
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    s = summary[summary["objective"] == objective]
+    for wing, g in s.groupby("wing"):
+        g = g.sort_values("capacity_mAh")
+        line, = ax.plot(g["capacity_mAh"], g["max_net_lift_N_mean"], marker="o", ms=3,
+                        label=f"wing {wing}")
+        ax.fill_between(g["capacity_mAh"], g["max_net_lift_N_q05"], g["max_net_lift_N_q95"],
+                        color=line.get_color(), alpha=0.25, lw=0)
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("rated capacity [mA h]")
+    ax.set_ylabel("max net lift over the discharge [N]")
+    ax.set_title("Net lift (L - W), 90 % band of the parameter draws")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(out_png, fig)
+
+
+def collect(draw_csvs: Sequence[str], config: Mapping[str, Any], out_csv, optimum_csv,
+            figure_endurance, figure_lift, tradespace_csv=None) -> pd.DataFrame:
+    """Summaries, capacity optimum and figures of all propagation jobs."""
+    from fwav_ident.pipeline.uncertainty import uncertainty_options
+
+    opts = uncertainty_options(dict(config))
+    n_boot = int((opts.get("propagation") or {}).get("bootstrap", 999))
+    draws = pd.concat([pd.read_csv(p) for p in draw_csvs], ignore_index=True)
+    summary = summarise(draws, n_resamples=n_boot, seed=int(opts["seed"]))
+    _write_csv(out_csv, summary)
+    _write_csv(optimum_csv, capacity_optimum(draws))
+    nominal = pd.read_csv(tradespace_csv) if tradespace_csv else None
+    figure_endurance_band(summary, figure_endurance, nominal,
+                          objective="endurance" if "endurance" in set(summary["objective"])
+                          else "max_lift")
+    figure_lift_band(summary, figure_lift)
+    return summary

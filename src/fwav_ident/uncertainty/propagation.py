@@ -1,0 +1,334 @@
+"""Propagation of the joint parameter distribution through the vehicle model's fast path.
+
+Two ways that check each other (docs/uncertainty.md, "Propagation"):
+
+- **sampling**: a nested design of ``M`` outer draws (the wing, servo and geartrain blocks: they
+  change the flapping cycle, so each outer draw builds its own cycle table and trim curves) times
+  ``K`` inner draws (the battery block: it changes only the mission's discharge, so the ``K``
+  inner draws of one outer draw run their missions on that draw's curves);
+- **linearised**: finite-difference sensitivities of each output to each drawn parameter on the
+  same fast path, combined with the covariance, ``var = g^T C g``.
+
+The geartrain is an outer block, not an inner one: its acceleration power ``P_acc/V`` is part of
+the pack current of every cycle, which the table's exact region and the endurance trims carry.
+The battery's ``K2`` enters the missions of the inner draws through the capacity scaling
+``K1*Q**(-K2)`` exactly; the cycle moment ``<sign(i)|i|**K2>`` stays at the table's (the outer
+draw's, i.e. the fitted) ``K2``: a relative error of the rate term of about
+``|dK2 * ln(i)|``, below 1e-3 for the fitted ``K2``'s spread.
+
+Everything here is pure computation on loaded parameters and configuration;
+:mod:`fwav_ident.pipeline.uncertainty` does the file I/O.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from fwav_ident.simulation import tradespace
+from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve, voltage_nodes
+from fwav_ident.uncertainty.distribution import Block
+from fwav_ident.uncertainty.sampler import JointSampler
+
+#: Scalar outputs of one case per draw (``flies``: the vehicle holds its weight at some step).
+OUTPUTS = ("max_net_lift_N", "discharge_time_s", "endurance_s", "flies")
+#: The trim at full charge (the mission's first step) per draw.
+TRIM_OUTPUTS = ("trim_lift_N", "trim_mean_current_A", "trim_airspeed_m_s",
+                "trim_flap_frequency_Hz", "trim_amplitude_rad")
+_TRIM_FIELDS = {"trim_lift_N": "lift_N", "trim_mean_current_A": "mean_current_A",
+                "trim_airspeed_m_s": "airspeed_m_s", "trim_flap_frequency_Hz": "flap_frequency_Hz",
+                "trim_amplitude_rad": "amplitude_rad"}
+#: Blocks of the outer draws besides the wing's (``wing/<w>``).
+OUTER_BLOCKS = ("servo", "geartrain")
+#: Blocks of the inner draws.
+INNER_BLOCKS = ("battery",)
+
+
+def outer_keys(wing: str) -> list[str]:
+    """Block keys of an outer draw of wing ``wing``."""
+    return [*OUTER_BLOCKS, f"wing/{wing}"]
+
+
+def context_with(ctx: tradespace.Context, draw: Mapping[str, Mapping[str, float]],
+                 wing: str) -> tradespace.Context:
+    """``ctx`` with the parameter values of ``draw`` (``{block key: {parameter: value}}``).
+
+    Only parameters the context already holds are replaced (derived ones the model recomputes
+    are not in it); the wing's ``GJ_Nm2`` and ``gk_k2`` come from block ``wing/<wing>``.
+    """
+    def merged(base: Mapping[str, float], key: str) -> dict[str, float]:
+        new = draw.get(key) or {}
+        return {k: float(new.get(k, v)) for k, v in base.items()}
+
+    wings = {k: dict(v) for k, v in ctx.wing_params.items()}
+    wd = draw.get(f"wing/{wing}")
+    if wd:
+        wings[wing] = {**wings.get(wing, {}),
+                       **{k: float(wd[k]) for k in ("GJ_Nm2", "gk_k2") if k in wd}}
+    return dataclasses.replace(ctx, servo=merged(ctx.servo, "servo"),
+                               geartrain=merged(ctx.geartrain, "geartrain"),
+                               battery=merged(ctx.battery, "battery"), wing_params=wings)
+
+
+def _no_verify(ctx: tradespace.Context) -> tradespace.Context:
+    """The context without the direct verification solves (they measure the interpolation, they
+    do not change the mission)."""
+    m = dict(ctx.mission)
+    m["surrogate"] = {**dict(m.get("surrogate", {})), "verify": False}
+    return dataclasses.replace(ctx, mission=m)
+
+
+@dataclass
+class OuterModel:
+    """The fast path of one outer draw of one wing: its trim curves over the voltage.
+
+    Attributes
+    ----------
+    ctx : Context
+        The context with the outer draw's values (battery at its fitted values).
+    wing : str
+    volts : numpy.ndarray
+        Descending voltage nodes of the curves. [V]
+    curves : dict
+        ``{("max_lift", None): [...], ("endurance", capacity): [...]}`` of trims.
+    cycle_solves : int
+        Cycle solves of the table.
+    """
+
+    ctx: tradespace.Context
+    wing: str
+    volts: np.ndarray
+    curves: dict
+    cycle_solves: int
+
+
+def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
+                objectives: Sequence[str], v_top: float | None = None) -> OuterModel:
+    """Cycle table, surrogate and trim curves of one outer draw (``ctx`` carries its values).
+
+    ``v_top`` [V] raises the top voltage node above the context's full-charge open-circuit voltage
+    (the inner draws' packs may start higher); the nodes keep the trade space's step
+    ``mission.trim_curve.voltage_step_V`` and reach one step below the cutoff.
+    """
+    table = tradespace.build_table(ctx, wing)
+    sur = tradespace.surrogate(ctx, table)
+    lo, hi = tradespace.voltage_range(ctx)
+    step = float(ctx.mission.get("trim_curve", {}).get("voltage_step_V", 0.05))
+    hi = max(hi, float(v_top)) if v_top is not None else hi
+    volts = voltage_nodes(hi, lo - step, step)
+    c = ctx.constraints("max_lift", ctx.weight_N(wing, tradespace.REFERENCE_CAPACITY_mAh))
+    lift = solve_curve(sur, ctx.bounds, c, volts, K2=ctx.K2)
+    curves: dict = {("max_lift", None): lift}
+    if "endurance" in objectives:
+        for q in capacities:
+            c = ctx.constraints("endurance", ctx.weight_N(wing, q))
+            curves[("endurance", int(q))] = solve_curve(sur, ctx.bounds, c, volts, K2=ctx.K2,
+                                                        lift_curve=lift)
+    return OuterModel(ctx=ctx, wing=wing, volts=volts, curves=curves,
+                      cycle_solves=int(table.n_solves))
+
+
+def run_inner(outer: OuterModel, battery: Mapping[str, float], capacity_mAh: int,
+              objective: str) -> dict[str, float]:
+    """One case's outputs (:data:`OUTPUTS`, :data:`TRIM_OUTPUTS`) for one inner (battery) draw
+    on an outer draw's curves; missions without the direct verification solves."""
+    ctx = _no_verify(dataclasses.replace(
+        outer.ctx, battery={k: float(battery.get(k, v)) for k, v in outer.ctx.battery.items()}))
+    c = ctx.constraints(objective, ctx.weight_N(outer.wing, capacity_mAh))
+    curve = outer.curves[(objective, None if objective == "max_lift" else int(capacity_mAh))]
+    rec = tradespace.run_case(ctx, outer.wing, int(capacity_mAh), objective,
+                              trimmer=CurveTrimmer(outer.volts, curve, c))
+    t = rec.get("initial_trim") or {}
+    out = {k: float(rec[k]) for k in OUTPUTS if k != "flies"}
+    out["endurance_s"] = interpolated_endurance(rec["history"], out["discharge_time_s"],
+                                                ctx.settings().dt_s)
+    out["flies"] = float(np.isfinite(out["endurance_s"]) and out["endurance_s"] > 0)
+    out.update({k: float(t.get(f, np.nan)) for k, f in _TRIM_FIELDS.items()})
+    return out
+
+
+def interpolated_endurance(history: Mapping[str, Sequence], discharge_time_s: float,
+                           dt_s: float) -> float:
+    """Flight endurance resolved inside a step: :func:`~fwav_ident.simulation.mission.flying_time`
+    with the step at which the vehicle loses (or gains) its weight credited up to the zero
+    crossing of the net lift ``L - W``, interpolated linearly between the two steps. [s]
+
+    The trade space's ``endurance_s`` counts whole steps (``dt_s``, 2 s); a parameter change that
+    moves the crossing by less than a step would not move it, so its band would be falsely zero.
+    Only flips of ``flying`` with a sign change of the net lift are interpolated (a flip for
+    another reason, e.g. the trim's status, stays on the step).
+    """
+    from fwav_ident.simulation.mission import flying_time
+
+    base = flying_time(history, discharge_time_s, dt_s)
+    fly = np.asarray(history["flying"], dtype=bool)
+    net = np.asarray(history["net_lift_N"], dtype=float)
+    for k in range(len(fly) - 1):
+        a, b = net[k], net[k + 1]
+        if fly[k] == fly[k + 1] or not (np.isfinite(a) and np.isfinite(b)) or a == b:
+            continue
+        frac = a / (a - b)
+        if fly[k] and a >= 0.0 > b:           # loses the weight inside step k
+            base -= (1.0 - frac) * dt_s
+        elif fly[k + 1] and a < 0.0 <= b:     # gains it inside step k
+            base += (1.0 - frac) * dt_s
+    return float(base)
+
+
+def full_charge_voltage(ctx: tradespace.Context, batteries: Iterable[Mapping[str, float]]) -> float:
+    """Highest full-charge open-circuit pack voltage over some battery draws. [V]"""
+    return max(tradespace.voltage_range(dataclasses.replace(
+        ctx, battery={k: float(b.get(k, v)) for k, v in ctx.battery.items()}))[1]
+        for b in batteries)
+
+
+@dataclass(frozen=True)
+class Design:
+    """A nested design: ``draws_wing_servo`` outer x ``draws_battery`` inner draws of the cases
+    ``capacities`` x ``objectives`` of the wings ``wings``."""
+
+    draws_wing_servo: int
+    draws_battery: int
+    wings: tuple[str, ...]
+    capacities: tuple[int, ...]
+    objectives: tuple[str, ...]
+
+    @property
+    def n_draws(self) -> int:
+        return self.draws_wing_servo * self.draws_battery
+
+    @classmethod
+    def from_config(cls, config: Mapping[str, Any]) -> Design:
+        """From config ``uncertainty.propagation`` over the trade space's cases
+        (``mission.tradespace``); ``n_draws`` = outer x inner."""
+        u = dict(config.get("uncertainty") or {})
+        p = dict(u.get("propagation") or {})
+        ts = dict((config.get("mission") or {}).get("tradespace") or {})
+        m = int(p.get("draws_wing_servo", 8))
+        k = int(p.get("draws_battery", max(1, int(u.get("n_draws", 64)) // max(m, 1))))
+        if m < 1 or k < 1:
+            raise ValueError(f"uncertainty.propagation: draws_wing_servo ({m}) and draws_battery "
+                             f"({k}) must be >= 1")
+        return cls(m, k, tuple(str(w) for w in p.get("wings", ts.get("wings", ()))),
+                   tuple(int(q) for q in p.get("capacities_mAh", ts.get("capacities_mAh", ()))),
+                   tuple(str(o) for o in p.get("objectives", ts.get("objectives", ()))))
+
+
+def nested_draws(sampler: JointSampler, wing: str, design: Design,
+                 ) -> tuple[list[dict], list[dict]]:
+    """The outer (wing, servo, geartrain) and inner (battery) draws of ``wing``.
+
+    Both come from the sampler's one unit cube (rows ``0..M-1`` and ``0..K-1``, disjoint
+    columns), so draw ``(m, k)`` is the same for every job that asks for it.
+    """
+    keys = {b.key for b in sampler.blocks}
+    outer = sampler.draws(design.draws_wing_servo, only=[k for k in outer_keys(wing) if k in keys])
+    inner = sampler.draws(design.draws_battery, only=[k for k in INNER_BLOCKS if k in keys])
+    return outer, inner
+
+
+def propagate_outer(ctx: tradespace.Context, wing: str, outer_draw: Mapping, inner: list[Mapping],
+                    design: Design, m: int) -> list[dict[str, Any]]:
+    """Rows ``{wing, capacity_mAh, objective, draw, outer, inner, outputs...}`` of one outer draw
+    ``m`` and all its inner draws, every case of the design."""
+    octx = context_with(ctx, outer_draw, wing)
+    batteries = [d.get("battery", {}) for d in inner]
+    model = build_outer(octx, wing, design.capacities, design.objectives,
+                        v_top=full_charge_voltage(octx, batteries))
+    rows = []
+    for k, b in enumerate(batteries):
+        for q in design.capacities:
+            for obj in design.objectives:
+                rows.append({"wing": wing, "capacity_mAh": int(q), "objective": obj,
+                             "draw": m * design.draws_battery + k, "outer": m, "inner": k,
+                             **run_inner(model, b, q, obj)})
+    return rows
+
+
+# ---- linearised propagation ---------------------------------------------------------------
+
+def parameter_moments(blocks: Iterable[Block]) -> tuple[list[tuple[str, str]], np.ndarray,
+                                                         np.ndarray]:
+    """Drawn parameters ``(block key, name)``, their means and their covariance.
+
+    Normal parts keep their covariance; profile- and prior-drawn parameters enter with their own
+    variance, uncorrelated (the linearisation sees their spread, not their shape).
+    """
+    labels: list[tuple[str, str]] = []
+    means: list[float] = []
+    blocks_cov = []
+    for b in blocks:
+        names = list(b.drawn)
+        cov = np.zeros((len(names), len(names)))
+        mu = np.array([float(b.values.get(n, np.nan)) for n in names])
+        idx = {n: i for i, n in enumerate(names)}
+        for i, n in enumerate(b.normal):
+            for j, n2 in enumerate(b.normal):
+                cov[idx[n], idx[n2]] = b.cov[i, j]
+            mu[idx[n]] = b.mean[i]
+        for n, prof in b.profiles.items():
+            mean, sd = prof.moments()
+            mu[idx[n]], cov[idx[n], idx[n]] = mean, sd * sd
+        for n, pr in b.priors.items():
+            u = np.linspace(0.0005, 0.9995, 1000)
+            x = pr.inverse_cdf(u)
+            mu[idx[n]], cov[idx[n], idx[n]] = float(np.mean(x)), float(np.var(x))
+        labels += [(b.key, n) for n in names]
+        means += list(mu)
+        blocks_cov.append(cov)
+    full = np.zeros((len(labels), len(labels)))
+    s = 0
+    for c in blocks_cov:
+        full[s:s + len(c), s:s + len(c)] = c
+        s += len(c)
+    return labels, np.array(means), full
+
+
+def linearised(evaluate: Callable[[dict], Mapping[str, float]], blocks: Sequence[Block],
+               outputs: Sequence[str], step_sd: float = 1.0) -> dict[str, Any]:
+    """Linearised standard deviation of each output: ``sqrt(g^T C g)``.
+
+    ``g`` are central differences of ``evaluate(draw)`` (``{block key: {parameter: value}}``,
+    every parameter present) at the means, with a step of ``step_sd`` standard deviations of each
+    parameter (parameters with zero variance are skipped: zero sensitivity weight), ``C`` the
+    covariance of :func:`parameter_moments`.
+
+    Returns
+    -------
+    dict
+        ``mean`` (outputs at the means), ``std``, ``gradient`` ``{output: {(block, name): dO/dp}}``,
+        ``contribution`` ``{output: {(block, name): (g_i sd_i)**2}}`` and ``n_evaluations``.
+    """
+    labels, mu, cov = parameter_moments(blocks)
+    base = {b.key: dict(b.values) for b in blocks}
+    for (key, name), v in zip(labels, mu, strict=True):
+        base[key][name] = float(v)
+
+    def at(shift: Mapping[tuple[str, str], float]) -> Mapping[str, float]:
+        d = {k: dict(v) for k, v in base.items()}
+        for (key, name), dv in shift.items():
+            d[key][name] += dv
+        return evaluate(d)
+
+    f0 = at({})
+    sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    grad = {o: np.zeros(len(labels)) for o in outputs}
+    n_eval = 1
+    for i, lab in enumerate(labels):
+        if sd[i] <= 0:
+            continue
+        h = step_sd * sd[i]
+        fp, fm = at({lab: h}), at({lab: -h})
+        n_eval += 2
+        for o in outputs:
+            grad[o][i] = (float(fp[o]) - float(fm[o])) / (2 * h)
+    std = {o: float(np.sqrt(max(grad[o] @ cov @ grad[o], 0.0))) for o in outputs}
+    return {"mean": {o: float(f0[o]) for o in outputs}, "std": std,
+            "gradient": {o: dict(zip(labels, grad[o], strict=True)) for o in outputs},
+            "contribution": {o: dict(zip(labels, (grad[o] * sd) ** 2, strict=True))
+                             for o in outputs},
+            "n_evaluations": n_eval}

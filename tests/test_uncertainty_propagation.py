@@ -1,0 +1,169 @@
+"""Propagation of the parameter distribution: nested draws, statistics, linearised vs sampled."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fwav_ident.pipeline.propagation import (
+    UNCERTAINTY_COLUMNS,
+    bootstrap_quantile_ci,
+    capacity_optimum,
+    summarise,
+)
+from fwav_ident.uncertainty.distribution import Block
+from fwav_ident.uncertainty.propagation import (
+    Design,
+    context_with,
+    interpolated_endurance,
+    linearised,
+    nested_draws,
+    parameter_moments,
+)
+from fwav_ident.uncertainty.sampler import JointSampler
+
+
+def normal_block(key, names, mean, sd, corr=None):
+    sd = np.asarray(sd, dtype=float)
+    corr = np.eye(len(names)) if corr is None else np.asarray(corr, dtype=float)
+    return Block(key, key.split("/")[0], "g", "f", dict(zip(names, mean, strict=True)),
+                 normal=list(names), mean=np.asarray(mean, dtype=float),
+                 cov=corr * np.outer(sd, sd))
+
+
+def blocks(sd_scale=1.0):
+    return [normal_block("servo", ["a1", "i0"], [0.42, 0.35], [0.004 * sd_scale, 0.003 * sd_scale]),
+            normal_block("geartrain", ["p0"], [0.6], [0.01 * sd_scale]),
+            normal_block("wing/B", ["GJ_Nm2", "gk_k2"], [0.15, 2.5], [0.003 * sd_scale,
+                                                                    0.05 * sd_scale],
+                         corr=[[1.0, 0.5], [0.5, 1.0]]),
+            normal_block("battery", ["K1", "r0"], [0.0123, 0.008], [2e-4 * sd_scale,
+                                                                   1e-4 * sd_scale])]
+
+
+DESIGN = Design(4, 8, ("B",), (400, 900), ("max_lift",))
+
+
+def test_nested_draws_reproducible_and_split_by_block():
+    s1, s2 = JointSampler(blocks(), seed=7), JointSampler(blocks(), seed=7)
+    o1, i1 = nested_draws(s1, "B", DESIGN)
+    o2, i2 = nested_draws(s2, "B", DESIGN)
+    assert o1 == o2 and i1 == i2
+    assert len(o1) == 4 and len(i1) == 8
+    # outer draws vary the wing, servo and geartrain only; inner draws the battery only
+    assert len({d["wing/B"]["GJ_Nm2"] for d in o1}) == 4
+    assert {d["battery"]["K1"] for d in o1} == {0.0123}
+    assert len({d["battery"]["K1"] for d in i1}) == 8
+    assert {d["servo"]["a1"] for d in i1} == {0.42}
+    o3, _ = nested_draws(JointSampler(blocks(), seed=8), "B", DESIGN)
+    assert o3 != o1
+
+
+def test_zero_covariance_gives_zero_width_band():
+    """A synthetic case whose parameters are known exactly: every draw equal, a zero-width band
+    and zero-width confidence intervals."""
+    outer, inner = nested_draws(JointSampler(blocks(0.0), seed=1), "B", DESIGN)
+    assert all(d == outer[0] for d in outer) and all(d == inner[0] for d in inner)
+
+    def f(d):  # any deterministic function of the draw
+        return 100.0 * d["wing/B"]["GJ_Nm2"] + 1e4 * d["battery"]["K1"]
+
+    rows = [{"wing": "B", "capacity_mAh": 400, "objective": "max_lift", "draw": m * 8 + k,
+             "max_net_lift_N": f({**o, "battery": i["battery"]}),
+             "discharge_time_s": 400.0, "endurance_s": 380.0, "flies": 1.0}
+            for m, o in enumerate(outer) for k, i in enumerate(inner)]
+    s = summarise(pd.DataFrame(rows), n_resamples=200, seed=3)
+    assert list(s.columns) == list(UNCERTAINTY_COLUMNS)
+    r = s.iloc[0]
+    for o in ("max_net_lift_N", "discharge_time_s", "endurance_s"):
+        assert r[f"{o}_std"] == 0.0
+        assert r[f"{o}_q05"] == r[f"{o}_q95"] == r[f"{o}_mean"]
+        assert r[f"{o}_q05_lo"] == r[f"{o}_q05_hi"] == r[f"{o}_q95_hi"]
+    assert r["p_flies"] == r["p_flies_lo"] == r["p_flies_hi"] == 1.0
+
+
+def test_bootstrap_interval_covers_the_quantile_and_is_seeded():
+    x = np.random.default_rng(0).normal(size=64)
+    lo, hi = bootstrap_quantile_ci(x, 0.95, n_resamples=500, seed=11)
+    assert lo < np.quantile(x, 0.95) <= hi
+    assert (lo, hi) == bootstrap_quantile_ci(x, 0.95, n_resamples=500, seed=11)
+    # 64 draws put few samples in a tail: the interval of q95 is wider than that of the median
+    mlo, mhi = bootstrap_quantile_ci(x, 0.5, n_resamples=500, seed=11)
+    assert hi - lo > mhi - mlo
+
+
+def test_linearised_agrees_with_sampling_on_a_linear_output_and_not_at_an_edge():
+    """Linearised vs sampled standard deviation: equal (within 25 %) on an output linear in the
+    parameters, far apart on one at a feasibility edge (``max(0, .)``), where the sampled band is
+    the one to report."""
+    bl = blocks()
+    g = {("wing/B", "GJ_Nm2"): 300.0, ("wing/B", "gk_k2"): 8.0, ("servo", "a1"): -50.0,
+         ("battery", "K1"): 2000.0}
+
+    def lin(d):
+        return sum(c * d[k][n] for (k, n), c in g.items())
+
+    lin0 = lin({b.key: dict(b.values) for b in bl})
+
+    def outputs(d):
+        x = lin(d) - lin0
+        return {"far": x, "edge": max(0.0, x + 0.1)}   # the edge sits 0.1 below the mean
+
+    res = linearised(outputs, bl, ["far", "edge"], step_sd=0.01)
+    labels, _, cov = parameter_moments(bl)
+    gv = np.array([g.get(lab, 0.0) for lab in labels])
+    exact = float(np.sqrt(gv @ cov @ gv))
+    assert res["std"]["far"] == pytest.approx(exact, rel=1e-9)
+    draws = JointSampler(bl, seed=20190101).draws(64)
+    y = np.array([[outputs(d)["far"], outputs(d)["edge"]] for d in draws])
+    sampled = y.std(axis=0, ddof=1)
+    assert abs(res["std"]["far"] / sampled[0] - 1) < 0.25
+    # at the mean the edge output is on its sloped side: the linearisation sees the full slope,
+    # the draws see a kink (a part of them sits at zero)
+    assert abs(res["std"]["edge"] / sampled[1] - 1) > 0.25
+    assert np.mean(y[:, 1] == 0.0) > 0.25
+    assert res["std"]["edge"] == pytest.approx(res["std"]["far"], rel=1e-9)
+
+
+def test_interpolated_endurance_resolves_the_crossing_inside_a_step():
+    h = {"t_s": [0.0, 2.0, 4.0, 6.0], "flying": [True, True, False, False],
+         "net_lift_N": [0.3, 0.1, -0.3, -0.5]}
+    # flying_time counts steps 0 and 1 (4 s); the net lift crosses zero a quarter into step 1
+    assert interpolated_endurance(h, 8.0, 2.0) == pytest.approx(2.5)
+    h2 = {**h, "flying": [False, True, True, True], "net_lift_N": [-0.1, 0.3, 0.2, 0.1]}
+    assert interpolated_endurance(h2, 8.0, 2.0) == pytest.approx(6.0 + 1.5)
+
+
+def test_capacity_optimum_spread():
+    rows = []
+    for draw in range(10):
+        best = 900 if draw < 7 else 1000
+        for q in (800, 900, 1000):
+            rows.append({"wing": "C", "objective": "max_lift", "draw": draw, "capacity_mAh": q,
+                         "endurance_s": 100.0 + (q == best)})
+    opt = capacity_optimum(pd.DataFrame(rows))
+    got = dict(zip(opt["capacity_mAh"], opt["fraction_optimal"], strict=True))
+    assert got == {900: 0.7, 1000: 0.3}
+    assert set(opt.loc[opt["in_spread"], "capacity_mAh"]) == {900, 1000}
+
+
+def test_context_with_replaces_drawn_values(vehicle_ctx):
+    d = {"servo": {"a1": 0.5, "not_a_servo_parameter": 1.0}, "wing/C": {"GJ_Nm2": 0.2},
+         "battery": {"K1": 0.02}}
+    c = context_with(vehicle_ctx, d, "C")
+    assert c.servo["a1"] == 0.5 and "not_a_servo_parameter" not in c.servo
+    assert c.battery["K1"] == 0.02 and c.battery["K2"] == vehicle_ctx.battery["K2"]
+    assert c.wing("C").GJ_Nm2 == 0.2
+    assert vehicle_ctx.wing("C").GJ_Nm2 != 0.2          # the original is unchanged
+
+
+def test_design_from_config_defaults_to_the_trade_space():
+    cfg = {"uncertainty": {"n_draws": 64, "propagation": {"draws_wing_servo": 8}},
+           "mission": {"tradespace": {"wings": ["A", "B"], "capacities_mAh": [400, 500],
+                                      "objectives": ["max_lift", "endurance"]}}}
+    d = Design.from_config(cfg)
+    assert (d.draws_wing_servo, d.draws_battery, d.n_draws) == (8, 8, 64)
+    assert d.wings == ("A", "B") and d.capacities == (400, 500)
+    with pytest.raises(ValueError, match="draws_wing_servo"):
+        Design.from_config({**cfg, "uncertainty": {"propagation": {"draws_wing_servo": 0}}})

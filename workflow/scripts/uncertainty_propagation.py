@@ -1,0 +1,8 @@
+from fwav_ident.pipeline.joblog import job_log
+from fwav_ident.pipeline.propagation import propagation_job
+
+with job_log(snakemake.log[0]):
+    propagation_job(snakemake.wildcards.wing, int(snakemake.wildcards.m), snakemake.input.servo,
+                    snakemake.input.geartrain, snakemake.input.battery,
+                    list(snakemake.input.get("wings", [])), list(snakemake.input.params),
+                    snakemake.config, snakemake.output[0])
