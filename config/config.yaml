@@ -50,13 +50,22 @@ uncertainty:
   # trim curves each, one Snakemake job per wing x outer draw) x draws_battery inner draws
   # (battery: missions only). The full design is 8 x 8 = n_draws over the whole trade space
   # (make bench: benchmarks/bench_uncertainty.py --full); the shipped run is reduced to keep CI
-  # cheap: 2 x 8 draws of the max_lift cases (their missions give all three outputs).
+  # cheap: 2 x 8 draws of wing C's max_lift cases (their missions give all three outputs),
+  # 2 jobs, about 70 s of CPU (all four wings: 8 jobs, 306 s).
   propagation:
     enabled: true
     draws_wing_servo: 2
     draws_battery: 8
+    wings: [C]
     objectives: [max_lift]
     bootstrap: 999
+  # Variance attribution (grouped Sobol' indices of a linearised surrogate of one case per wing,
+  # docs/uncertainty.md section 5): 12 cycle tables per wing, so off in the shipped run
+  # (benchmarks/bench_uncertainty.py --attribution prints its budget).
+  attribution:
+    enabled: false
+    capacity_mAh: 900
+    n_base: 1024
 
 # Fit options per model (schemas/fit_<model>.json).
 fit:

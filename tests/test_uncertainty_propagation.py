@@ -167,3 +167,26 @@ def test_design_from_config_defaults_to_the_trade_space():
     assert d.wings == ("A", "B") and d.capacities == (400, 500)
     with pytest.raises(ValueError, match="draws_wing_servo"):
         Design.from_config({**cfg, "uncertainty": {"propagation": {"draws_wing_servo": 0}}})
+
+
+def test_grouped_sobol_of_a_linear_output_matches_its_variance_shares():
+    """Known answer: on y = g . p the grouped first-order and total indices are the groups'
+    variance shares; correlations inside a block are kept."""
+    from fwav_ident.uncertainty.attribution import grouped_sobol
+
+    bl = blocks()
+    labels, _, cov = parameter_moments(bl)
+    g = {("wing/B", "GJ_Nm2"): 300.0, ("wing/B", "gk_k2"): 8.0, ("servo", "a1"): -50.0,
+         ("servo", "i0"): 40.0, ("geartrain", "p0"): 10.0, ("battery", "K1"): 2000.0}
+    rows = {r["group"]: r for r in grouped_sobol(g, labels, cov, n=2048, seed=5)}
+    assert set(rows) == {"servo", "geartrain", "wing", "battery"}
+    assert sum(r["share"] for r in rows.values()) == pytest.approx(1.0)
+    wing = rows["wing"]
+    gw = np.array([300.0, 8.0])
+    cw = np.array([[0.003**2, 0.5 * 0.003 * 0.05], [0.5 * 0.003 * 0.05, 0.05**2]])
+    assert wing["share"] * wing["variance"] == pytest.approx(gw @ cw @ gw)
+    for r in rows.values():
+        assert abs(r["S1"] - r["share"]) < max(0.05, 2 * r["S1_conf"])
+        assert abs(r["ST"] - r["share"]) < max(0.05, 2 * r["ST_conf"])
+    # the largest share is the wing's here: the measurement that would narrow y most
+    assert max(rows.values(), key=lambda r: r["ST"])["group"] == "wing"

@@ -311,8 +311,19 @@ def propagation_enabled():
     return bool(p.get("enabled", True)) and bool(propagation_files())
 
 
+def attribution_files():
+    """Per-wing attribution tables (config uncertainty.attribution.wings, default the trade
+    space's wings)."""
+    a = (config.get("uncertainty") or {}).get("attribution") or {}
+    wings = a.get("wings", config["mission"]["tradespace"]["wings"])
+    return [f"results/validation/variance_attribution/{w}.csv" for w in wings]
+
+
 def uncertainty_targets():
     prop = (["results/sim/tradespace_uncertainty.csv"] if propagation_enabled() else [])
+    a = (config.get("uncertainty") or {}).get("attribution") or {}
+    if a.get("enabled", False) and attribution_files():
+        prop.append("results/validation/variance_attribution.csv")
     return (["results/validation/identifiability.csv",
              "results/validation/parameter_distribution.csv"]
             + [f"results/validation/heldout_{m}.csv" for m in uncertainty_models()] + prop)

@@ -89,3 +89,33 @@ rule uncertainty_tradespace:
         "logs/uncertainty/tradespace.log",
     script:
         "../scripts/uncertainty_tradespace.py"
+
+
+# Variance attribution (docs/uncertainty.md section 5): grouped Sobol' indices of a linearised
+# surrogate of each wing's representative case; one job per wing (one cycle table per outer
+# parameter). Off in the shipped config (uncertainty.attribution.enabled): its cost.
+rule uncertainty_attribution_wing:
+    input:
+        **VEHICLE_PARAMS,
+        params=distribution_inputs,
+        configs=VEHICLE_CONFIGS,
+    output:
+        "results/validation/variance_attribution/{wing}.csv",
+    log:
+        "logs/uncertainty/attribution/{wing}.log",
+    benchmark:
+        "benchmarks/results/uncertainty/attribution/{wing}.tsv"
+    script:
+        "../scripts/uncertainty_attribution.py"
+
+
+rule uncertainty_attribution:
+    input:
+        attribution_files(),
+    output:
+        csv="results/validation/variance_attribution.csv",
+        figure="results/validation/figures/variance_attribution.png",
+    log:
+        "logs/uncertainty/attribution.log",
+    script:
+        "../scripts/uncertainty_attribution_collect.py"

@@ -209,3 +209,99 @@ def collect(draw_csvs: Sequence[str], config: Mapping[str, Any], out_csv, optimu
                           else "max_lift")
     figure_lift_band(summary, figure_lift)
     return summary
+
+
+# ---- variance attribution (docs/uncertainty.md section 5) -----------------------------------
+
+#: Columns of results/validation/variance_attribution.csv.
+ATTRIBUTION_COLUMNS = ("wing", "capacity_mAh", "objective", "output", "group", "S1", "S1_conf",
+                       "ST", "ST_conf", "share", "mean", "linearised_sd", "n_outer_models")
+#: Outputs attributed.
+ATTRIBUTED = ("endurance_s", "max_net_lift_N")
+
+
+def attribution_case(config: Mapping[str, Any], wing: str) -> tuple[int, str]:
+    """The representative case of a wing: ``uncertainty.attribution.cases.<wing>`` or
+    ``uncertainty.attribution.capacity_mAh`` (default 900) with the ``max_lift`` objective."""
+    a = dict((config.get("uncertainty") or {}).get("attribution") or {})
+    c = (a.get("cases") or {}).get(wing)
+    if c:
+        return int(c[0]), str(c[1]) if len(c) > 1 else "max_lift"
+    return int(a.get("capacity_mAh", 900)), "max_lift"
+
+
+def attribution_job(wing: str, servo_path, geartrain_path, battery_path, wing_paths, param_paths,
+                    config: Mapping[str, Any], out_csv) -> pd.DataFrame:
+    """Linearised sensitivities of one wing's representative case on the fast path and the
+    grouped Sobol' indices of its linear surrogate (:mod:`fwav_ident.uncertainty.attribution`)."""
+    from fwav_ident.pipeline.uncertainty import load_blocks, uncertainty_options
+    from fwav_ident.pipeline.vehicle import load_context
+    from fwav_ident.uncertainty.attribution import fast_path_evaluator, grouped_sobol
+    from fwav_ident.uncertainty.propagation import (
+        OUTER_BLOCKS,
+        linearised,
+        outer_keys,
+        parameter_moments,
+    )
+
+    t0 = time.process_time()
+    ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
+    blocks, _ = load_blocks(list(param_paths), dict(config))
+    blocks = [b for b in blocks if b.key in (*outer_keys(wing), "battery")]
+    opts = uncertainty_options(dict(config))
+    a = dict((config.get("uncertainty") or {}).get("attribution") or {})
+    q, obj = attribution_case(config, wing)
+    evaluate = fast_path_evaluator(ctx, wing, [(q, obj)])
+    names = [f"{q}_{obj}:{o}" for o in ATTRIBUTED]
+    lin = linearised(evaluate, blocks, names, forward=(*OUTER_BLOCKS, f"wing/{wing}"))
+    labels, _, cov = parameter_moments(blocks)
+    rows = []
+    for o, name in zip(ATTRIBUTED, names, strict=True):
+        for r in grouped_sobol(lin["gradient"][name], labels, cov, n=int(a.get("n_base", 1024)),
+                               seed=int(opts["seed"])):
+            rows.append({"wing": wing, "capacity_mAh": q, "objective": obj, "output": o, **r,
+                         "mean": lin["mean"][name], "linearised_sd": lin["std"][name],
+                         "n_outer_models": evaluate.n_outer})
+    df = pd.DataFrame(rows, columns=list(ATTRIBUTION_COLUMNS) + ["variance"])
+    _write_csv(out_csv, df)
+    log.info("wing %s %d mAh %s: %d fast-path evaluations (%d outer models), %.1f s CPU", wing,
+             q, obj, lin["n_evaluations"], evaluate.n_outer, time.process_time() - t0)
+    return df
+
+
+def figure_attribution(df: pd.DataFrame, out_png) -> None:
+    """Bar figure of the grouped total indices per wing and output."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fwav_ident.atomic import save_figure
+    from fwav_ident.uncertainty.attribution import GROUPS
+
+    outputs = list(dict.fromkeys(df["output"])) or list(ATTRIBUTED)
+    fig, axes = plt.subplots(1, len(outputs), figsize=(4.2 * len(outputs), 3.6), squeeze=False)
+    wings = sorted(set(df["wing"]))
+    width = 0.8 / max(len(GROUPS), 1)
+    for ax, o in zip(axes[0], outputs, strict=True):
+        d = df[df["output"] == o]
+        for j, G in enumerate(GROUPS):
+            vals = [float(d[(d["wing"] == w) & (d["group"] == G)]["ST"].sum()) for w in wings]
+            errs = [float(d[(d["wing"] == w) & (d["group"] == G)]["ST_conf"].sum())
+                    for w in wings]
+            ax.bar(np.arange(len(wings)) + (j - 1.5) * width, vals, width, yerr=errs, label=G)
+        ax.set_xticks(np.arange(len(wings)), [f"wing {w}" for w in wings])
+        ax.set_ylim(0, 1.1)
+        ax.set_ylabel("total Sobol' index [-]")
+        ax.set_title(o)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(out_png, fig)
+
+
+def collect_attribution(csvs: Sequence[str], out_csv, out_png) -> pd.DataFrame:
+    """``results/validation/variance_attribution.csv`` and its bar figure."""
+    df = pd.concat([pd.read_csv(p) for p in csvs], ignore_index=True)
+    _write_csv(out_csv, df)
+    figure_attribution(df, out_png)
+    return df

@@ -289,13 +289,16 @@ def parameter_moments(blocks: Iterable[Block]) -> tuple[list[tuple[str, str]], n
 
 
 def linearised(evaluate: Callable[[dict], Mapping[str, float]], blocks: Sequence[Block],
-               outputs: Sequence[str], step_sd: float = 1.0) -> dict[str, Any]:
+               outputs: Sequence[str], step_sd: float = 1.0,
+               forward: Iterable[str] = ()) -> dict[str, Any]:
     """Linearised standard deviation of each output: ``sqrt(g^T C g)``.
 
     ``g`` are central differences of ``evaluate(draw)`` (``{block key: {parameter: value}}``,
     every parameter present) at the means, with a step of ``step_sd`` standard deviations of each
     parameter (parameters with zero variance are skipped: zero sensitivity weight), ``C`` the
-    covariance of :func:`parameter_moments`.
+    covariance of :func:`parameter_moments`. Parameters of the blocks listed in ``forward`` take
+    a forward difference instead (one evaluation instead of two: for the outer blocks of the fast
+    path, each evaluation is a cycle table and its trim curves).
 
     Returns
     -------
@@ -318,14 +321,16 @@ def linearised(evaluate: Callable[[dict], Mapping[str, float]], blocks: Sequence
     sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     grad = {o: np.zeros(len(labels)) for o in outputs}
     n_eval = 1
+    fwd = set(forward)
     for i, lab in enumerate(labels):
         if sd[i] <= 0:
             continue
         h = step_sd * sd[i]
-        fp, fm = at({lab: h}), at({lab: -h})
-        n_eval += 2
+        fp = at({lab: h})
+        fm, span = (f0, h) if lab[0] in fwd else (at({lab: -h}), 2 * h)
+        n_eval += 1 if lab[0] in fwd else 2
         for o in outputs:
-            grad[o][i] = (float(fp[o]) - float(fm[o])) / (2 * h)
+            grad[o][i] = (float(fp[o]) - float(fm[o])) / span
     std = {o: float(np.sqrt(max(grad[o] @ cov @ grad[o], 0.0))) for o in outputs}
     return {"mean": {o: float(f0[o]) for o in outputs}, "std": std,
             "gradient": {o: dict(zip(labels, grad[o], strict=True)) for o in outputs},
