@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -190,3 +192,60 @@ def test_grouped_sobol_of_a_linear_output_matches_its_variance_shares():
         assert abs(r["ST"] - r["share"]) < max(0.05, 2 * r["ST_conf"])
     # the largest share is the wing's here: the measurement that would narrow y most
     assert max(rows.values(), key=lambda r: r["ST"])["group"] == "wing"
+
+
+def test_collect_and_report_section_show_bands_optimum_and_attribution(tmp_path, monkeypatch):
+    """The collect step writes the contract's columns and figures; the report's uncertainty
+    section renders the bands, the capacity optimum's spread, the attribution table and the
+    three figures."""
+    from fwav_ident.pipeline.propagation import (
+        ATTRIBUTION_COLUMNS,
+        collect,
+        collect_attribution,
+    )
+    from fwav_ident.pipeline.report import build_report
+    from test_report import FIXED_INFO, fabricate_results, section, tables_of
+
+    monkeypatch.chdir(tmp_path)
+    inputs = fabricate_results(tmp_path)
+    rng = np.random.default_rng(0)
+    rows = [{"wing": "C", "capacity_mAh": q, "objective": "max_lift", "draw": d, "outer": d // 4,
+             "inner": d % 4, "max_net_lift_N": 1.0 - q / 2000 + 0.01 * rng.normal(),
+             "discharge_time_s": q * 1.1, "endurance_s": q * (1.2 - q / 1000) + rng.normal(),
+             "flies": 1.0} for q in (800, 900, 1000) for d in range(16)]
+    sim = Path("results/sim")
+    (sim / "uncertainty/draws").mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_csv(sim / "uncertainty/draws/C_0.csv", index=False)
+    out = sim / "tradespace_uncertainty.csv"
+    summary = collect([str(sim / "uncertainty/draws/C_0.csv")], {"uncertainty": {"seed": 1}},
+                      out, sim / "tradespace_uncertainty_optimum.csv",
+                      sim / "figures/uncertainty_endurance.png",
+                      sim / "figures/uncertainty_net_lift.png")
+    assert list(pd.read_csv(out).columns) == list(UNCERTAINTY_COLUMNS)
+    assert len(summary) == 3 and (summary["n_draws"] == 16).all()
+    v = Path("results/validation")
+    (v / "variance_attribution").mkdir(parents=True, exist_ok=True)
+    att = pd.DataFrame([{"wing": "C", "capacity_mAh": 900, "objective": "max_lift",
+                         "output": o, "group": g, "S1": s, "S1_conf": 0.02, "ST": s,
+                         "ST_conf": 0.02, "share": s, "mean": 1.0, "linearised_sd": 0.1,
+                         "n_outer_models": 12, "variance": 0.01}
+                        for o in ("endurance_s", "max_net_lift_N")
+                        for g, s in (("wing", 0.7), ("servo", 0.2), ("battery", 0.1))])
+    att.to_csv(v / "variance_attribution/C.csv", index=False)
+    collect_attribution([str(v / "variance_attribution/C.csv")], v / "variance_attribution.csv",
+                        v / "figures/variance_attribution.png")
+    assert list(pd.read_csv(v / "variance_attribution.csv").columns)[:len(ATTRIBUTION_COLUMNS)] \
+        == list(ATTRIBUTION_COLUMNS)
+    inputs.uncertainty = [str(out), str(v / "variance_attribution.csv")]
+    html = build_report(inputs, tmp_path / "out", info=FIXED_INFO).read_text(encoding="utf-8")
+    sec = section(html, "uncertainty")
+    tables = {t["attrs"].get("id"): t for t in tables_of(sec)}
+    bands = tables["bands-table"]["rows"]
+    assert len(bands) == 4 and bands[1][:4] == ["C", "800", "max_lift", "16"]
+    assert tables["optimum-table"]["rows"][1][:3] == ["C", "max_lift", "800"]
+    att_rows = tables["attribution-table"]["rows"][1:]
+    assert len(att_rows) == 6 and att_rows[0][3] == "wing"
+    for name in ("uncertainty_endurance.png", "uncertainty_net_lift.png",
+                 "variance_attribution.png"):
+        assert name in sec
+    assert "which measurement would narrow" in sec

@@ -290,7 +290,7 @@ def _flight_model(v: dict | None) -> dict | None:
                         for k in ("lift", "current", "plunge_amplitude") if k in summ]}
 
 
-def _uncertainty(inputs: ReportInputs) -> dict:
+def _uncertainty(inputs: ReportInputs, store=None) -> dict:
     """The "Uncertainty and identifiability" section (fwav_ident.report.uncertainty)."""
     from fwav_ident.report.uncertainty import uncertainty_context
 
@@ -306,8 +306,18 @@ def _uncertainty(inputs: ReportInputs) -> dict:
             if f.get("code") == "at_bound" and f.get("parameter"):
                 at_bound.append((str(d.get("model")), str(d.get("group")), str(d.get("form")),
                                  str(f["parameter"])))
-    return uncertainty_context([p for p in inputs.uncertainty if Path(p).is_file()], selected,
-                               at_bound)
+    out = uncertainty_context([p for p in inputs.uncertainty if Path(p).is_file()], selected,
+                              at_bound)
+    prop = out["propagation"]
+    if store is not None:
+        from fwav_ident.report.captions import figure_caption
+
+        prop["figures"] = [store.add(Path(f), "uncertainty", figure_caption(
+            "uncertainty", f, "Bands of the parameter draws (docs/uncertainty.md).")) for f in
+            prop["figures"]]
+    else:
+        prop["figures"] = []
+    return out
 
 
 def _provenance(inputs: ReportInputs, inventory: dict | None, command: str) -> dict:
@@ -363,7 +373,7 @@ def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = No
         "flight": _flight(inputs, qc, store),
         "downstream_failures": ctx.downstream_failures(inputs.flight + inputs.flight_validation,
                                                        inputs.run_params + inputs.params),
-        "uncertainty": _uncertainty(inputs),
+        "uncertainty": _uncertainty(inputs, store),
         "provenance": _provenance(inputs, inventory, command),
         "counts": {"qc": len(qc), "params": sum(Path(p).is_file() for p in inputs.params),
                    "run_params": sum(Path(p).is_file() for p in inputs.run_params),

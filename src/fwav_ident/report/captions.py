@@ -115,6 +115,20 @@ CAPTIONS: dict[tuple[str, str], str] = {
         "Flight endurance (time during which a trim holds the weight) against rated capacity, one "
         "line per wing ([Roberts2019, Fig. 16]). Look at the capacity of each wing's maximum: "
         "beyond it the battery's weight costs more flight time than its charge adds."),
+    # --- uncertainty (docs/uncertainty.md sections 4 and 5)
+    ("uncertainty", "uncertainty_endurance"): (
+        "Flight endurance against rated capacity with the 90 % band (5-95 % quantiles) of the "
+        "parameter draws, the nominal trade space dotted. Look at the band's width against the "
+        "distance between capacities: where bands of neighbouring capacities overlap, the fits "
+        "cannot tell which pack flies longer."),
+    ("uncertainty", "uncertainty_net_lift"): (
+        "Maximum net lift (lift minus weight) over the discharge against rated capacity, 90 % band "
+        "of the parameter draws. Look at where a band reaches zero: there the vehicle flies in "
+        "some draws only, and the sampled band, not the linearised one, is the prediction."),
+    ("uncertainty", "variance_attribution"): (
+        "Grouped total Sobol' index of each sub-model's parameters (servo, geartrain, battery, "
+        "wing) for one case per wing, on a linearised surrogate of the fast path. Look at the "
+        "tallest bar: its sub-model's measurement would narrow the prediction most."),
 }
 
 #: Sentence added to Fig. 16's caption, per wing at zero endurance at every capacity.

@@ -149,6 +149,62 @@ def _heldout_detail(heldout: list[dict]) -> list[dict]:
     return out
 
 
+#: Figures of the propagation and the attribution, beside the tables they plot.
+PROPAGATION_FIGURES = {
+    "tradespace_uncertainty.csv": ("results/sim/figures/uncertainty_endurance.png",
+                                   "results/sim/figures/uncertainty_net_lift.png"),
+    "variance_attribution.csv": ("results/validation/figures/variance_attribution.png",),
+}
+
+
+def _band(r: dict, o: str, digits: int = 4) -> dict:
+    return {"mean": fmt(_num(r.get(f"{o}_mean")), digits),
+            "std": fmt(_num(r.get(f"{o}_std")), 2),
+            "q05": fmt(_num(r.get(f"{o}_q05")), digits),
+            "q95": fmt(_num(r.get(f"{o}_q95")), digits),
+            "q05_ci": f"{fmt(_num(r.get(f'{o}_q05_lo')), digits)}-"
+                      f"{fmt(_num(r.get(f'{o}_q05_hi')), digits)}",
+            "q95_ci": f"{fmt(_num(r.get(f'{o}_q95_lo')), digits)}-"
+                      f"{fmt(_num(r.get(f'{o}_q95_hi')), digits)}"}
+
+
+def propagation_context(paths: list[str]) -> dict[str, Any]:
+    """Bands per case (``tradespace_uncertainty.csv``), the capacity optimum's spread
+    (``tradespace_uncertainty_optimum.csv`` beside it) and the variance attribution
+    (``variance_attribution.csv``); each part empty when its file is absent."""
+    names = {Path(p).name: p for p in paths}
+    bands = []
+    optimum = []
+    if "tradespace_uncertainty.csv" in names:
+        p = Path(names["tradespace_uncertainty.csv"])
+        for r in _read_csv(p):
+            bands.append({"wing": r["wing"], "capacity": r["capacity_mAh"],
+                          "objective": r["objective"], "n": r["n_draws"],
+                          "lift": _band(r, "max_net_lift_N"),
+                          "endurance": _band(r, "endurance_s", 5),
+                          "p_flies": fmt(_num(r.get("p_flies")), 3),
+                          "p_flies_ci": f"{fmt(_num(r.get('p_flies_lo')), 2)}-"
+                                        f"{fmt(_num(r.get('p_flies_hi')), 2)}"})
+        for r in _read_csv(p.with_name("tradespace_uncertainty_optimum.csv")):
+            if _is_true(r.get("in_spread")):
+                optimum.append({"wing": r["wing"], "objective": r["objective"],
+                                "capacity": r["capacity_mAh"] if r["capacity_mAh"] != "0"
+                                else "none flies",
+                                "fraction": fmt(_num(r.get("fraction_optimal")), 2),
+                                "n": r.get("n_draws", "")})
+    attribution = [{"wing": r["wing"], "case": f"{r['capacity_mAh']} mAh {r['objective']}",
+                    "output": r["output"], "group": r["group"],
+                    "S1": fmt(_num(r.get("S1")), 2), "S1_conf": fmt(_num(r.get("S1_conf")), 1),
+                    "ST": fmt(_num(r.get("ST")), 2), "ST_conf": fmt(_num(r.get("ST_conf")), 1),
+                    "share": fmt(_num(r.get("share")), 2),
+                    "sd": fmt(_num(r.get("linearised_sd")), 2)}
+                   for r in (_read_csv(names["variance_attribution.csv"])
+                             if "variance_attribution.csv" in names else [])]
+    figures = [f for n, figs in PROPAGATION_FIGURES.items() if n in names for f in figs
+               if Path(f).is_file()]
+    return {"bands": bands, "optimum": optimum, "attribution": attribution, "figures": figures}
+
+
 def uncertainty_context(paths: list[str], selected: dict[str, str],
                         at_bound: list[tuple[str, str, str, str]] | None = None) -> dict[str, Any]:
     """The section's context from ``results/validation/identifiability.csv``,
@@ -186,4 +242,5 @@ def uncertainty_context(paths: list[str], selected: dict[str, str],
         "notes": [f"{r['block']}: {r['detail']}" for r in dist if r["method"] == "note"],
         "bound_notes": bound_notes,
         "missing": missing,
+        "propagation": propagation_context(paths),
     }
