@@ -8,7 +8,8 @@ only the nominal side), and the sampled band is the one reported.
 The draws here are of the battery block only (relative standard deviations of a few per cent,
 wider than the shipped fit's so that the spread is well above the solvers' tolerances), so every
 draw runs on one cycle table per wing: the outer blocks are held, which is the nested design with
-one outer draw.
+one outer draw. The near-edge pack is the lightest (25 mA h steps) with which the nominal model
+does not fly.
 """
 
 from __future__ import annotations
@@ -34,42 +35,45 @@ def battery_block(values):
                  mean=np.array([values[n] for n in names]), cov=np.diag(sd**2))
 
 
-def compare(ctx, wing, capacity, n=32):
+def compare(ctx, wing, capacity, n=32, evaluate=None):
     block = battery_block(ctx.battery)
-    evaluate = fast_path_evaluator(ctx, wing, [(capacity, "max_lift")])
+    evaluate = evaluate or fast_path_evaluator(ctx, wing, [(capacity, "max_lift")])
     key = f"{capacity}_max_lift:endurance_s"
-    lin = linearised(evaluate, [block], [key])
+    case = [(capacity, "max_lift")]
+    lin = linearised(lambda d: evaluate(d, only=case), [block], [key])
     draws = JointSampler([block], seed=20190101).draws(n)
-    out = [evaluate(d) for d in draws]
+    out = [evaluate(d, only=case) for d in draws]
     y = np.array([o[key] for o in out])
     flies = np.array([o[f"{capacity}_max_lift:flies"] for o in out])
     assert evaluate.n_outer == 1                     # one table for every battery draw
-    return lin["std"][key], float(np.std(y, ddof=1)), y, flies, evaluate
+    return lin["std"][key], float(np.std(y, ddof=1)), y, flies
 
 
-def heaviest_that_flies(ctx, wing):
-    """Capacity whose weight equals the full-charge max-lift of the wing's curve. [mA h]"""
-    from fwav_ident.simulation import tradespace
-    from fwav_ident.uncertainty.propagation import build_outer
-
-    om = build_outer(ctx, wing, [], ["max_lift"])
-    lift = om.curves[("max_lift", None)][0].averages.lift_N
-    w1, w2 = ctx.weight_N(wing, 1000), ctx.weight_N(wing, 2000)
-    assert tradespace.within_bandwidth(ctx)
-    return 1000 + (lift - w1) / (w2 - w1) * 1000
+def lightest_that_does_not_fly(ctx, wing):
+    """The lightest pack (25 mA h steps) with which the nominal model does not fly, and the
+    evaluator that found it (its nominal cycle table serves the draws). [mA h]"""
+    evaluate = fast_path_evaluator(ctx, wing, [(1000, "max_lift")])
+    nominal = {"battery": dict(ctx.battery)}
+    q = 1000
+    while evaluate(nominal, only=[(q, "max_lift")])[f"{q}_max_lift:flies"] > 0:
+        q += 100
+        assert q < 6000, "no capacity too heavy to fly"
+    q -= 100
+    while evaluate(nominal, only=[(q, "max_lift")])[f"{q}_max_lift:flies"] > 0:
+        q += 25
+    return q, evaluate
 
 
 def test_far_from_an_edge_linearised_and_sampled_agree(vehicle_ctx):
-    lin, sampled, y, flies, _ = compare(vehicle_ctx, "B", 400)
+    lin, sampled, y, flies = compare(vehicle_ctx, "B", 400)
     assert flies.all()
     assert sampled > 1.0                             # a spread well above a step's resolution
     assert abs(lin / sampled - 1) < 0.25, (lin, sampled)
 
 
 def test_near_the_heaviest_that_flies_they_disagree_and_the_sampled_band_is_reported(vehicle_ctx):
-    q_edge = heaviest_that_flies(vehicle_ctx, "C")
-    q = int(round(q_edge - 100))
-    lin, sampled, y, flies, _ = compare(vehicle_ctx, "C", q)
+    q, evaluate = lightest_that_does_not_fly(vehicle_ctx, "C")
+    lin, sampled, y, flies = compare(vehicle_ctx, "C", q, evaluate=evaluate)
     assert 0.0 < flies.mean() < 0.5, flies.mean()    # the nominal pack does not fly, some draws do
     assert sampled > 0.0 and abs(lin / sampled - 1) > 0.25, (lin, sampled)
     import pandas as pd

@@ -49,14 +49,17 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
     (cost: one table and the curves); one that changes only the battery runs the missions on the
     last outer model built for the same outer values (the nominal one, in a finite-difference
     sweep). The curves' top node sits ``v_margin_V`` above the nominal full-charge voltage.
-    ``evaluate.n_outer`` counts the outer models built.
+    ``evaluate(draw, only=[...])`` runs a subset of the cases (capacities of ``max_lift``
+    cases outside ``cases`` work too: one curve serves them all). ``evaluate.n_outer`` counts
+    the outer models built.
     """
     caps = sorted({int(q) for q, o in cases if o == "endurance"})
     objs = sorted({o for _, o in cases})
     v_top = tradespace.voltage_range(ctx)[1] + float(v_margin_V)
     cache: dict = {}
 
-    def evaluate(draw: Mapping[str, Mapping[str, float]]) -> dict[str, float]:
+    def evaluate(draw: Mapping[str, Mapping[str, float]],
+                 only: Sequence[tuple[int, str]] | None = None) -> dict[str, float]:
         keys = [k for k in outer_keys(wing) if k in draw]
         okey = tuple((k, n, float(v)) for k in keys for n, v in sorted(draw[k].items()))
         om = cache.get(okey)
@@ -68,7 +71,7 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
             cache[okey] = om
             evaluate.n_outer += 1
         out = {}
-        for q, obj in cases:
+        for q, obj in cases if only is None else only:
             r = run_inner(om, draw.get("battery") or {}, int(q), obj)
             out.update({f"{int(q)}_{obj}:{k}": v for k, v in r.items()})
         return out
