@@ -157,7 +157,8 @@ def figure_endurance_band(summary: pd.DataFrame, out_png, nominal: pd.DataFrame 
                         color=line.get_color(), alpha=0.25, lw=0)
         if nominal is not None:
             n = nominal[(nominal["wing"] == wing) & (nominal["objective"] == objective)]
-            ax.plot(n["capacity_mAh"], n["endurance_s"], ls=":", color=line.get_color())
+            ax.plot(n["capacity_mAh"], n["endurance_s"], ls=":", color=line.get_color(),
+                    label=f"wing {wing}, trade space (whole steps)")
     ax.set_xlabel("rated capacity [mA h]")
     ax.set_ylabel("endurance [s]")
     ax.set_title(f"Endurance ({objective} trims), 90 % band of the parameter draws")
