@@ -249,3 +249,18 @@ def test_collect_and_report_section_show_bands_optimum_and_attribution(tmp_path,
                  "variance_attribution.png"):
         assert name in sec
     assert "which measurement would narrow" in sec
+
+
+def test_linearised_step_per_block():
+    """A step per block: a kink within one standard deviation of a parameter is seen by a full
+    step and not by a quarter step."""
+    bl = blocks()
+
+    def f(d):
+        x = (d["battery"]["K1"] - 0.0123) / 2e-4          # in standard deviations
+        return {"y": x + (5.0 * (x - 0.5) if x > 0.5 else 0.0)}
+
+    full = linearised(f, bl, ["y"])["std"]["y"]
+    quarter = linearised(f, bl, ["y"], step_sd={"battery": 0.25})["std"]["y"]
+    assert quarter == pytest.approx(1.0, rel=1e-9)
+    assert full > 2.0

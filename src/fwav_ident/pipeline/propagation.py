@@ -254,7 +254,11 @@ def attribution_job(wing: str, servo_path, geartrain_path, battery_path, wing_pa
     q, obj = attribution_case(config, wing)
     evaluate = fast_path_evaluator(ctx, wing, [(q, obj)])
     names = [f"{q}_{obj}:{o}" for o in ATTRIBUTED]
-    lin = linearised(evaluate, blocks, names, forward=(*OUTER_BLOCKS, f"wing/{wing}"))
+    # steps: one standard deviation for the outer blocks (smaller ones would measure the cycle
+    # solver's tolerance), a quarter for the battery (missions only; on the shipped fits a full
+    # one crosses a kink of the endurance in ocv_c2 and overstates its slope 20x)
+    lin = linearised(evaluate, blocks, names, forward=(*OUTER_BLOCKS, f"wing/{wing}"),
+                     step_sd={"battery": float(a.get("battery_step_sd", 0.25))})
     labels, _, cov = parameter_moments(blocks)
     rows = []
     for o, name in zip(ATTRIBUTED, names, strict=True):

@@ -289,14 +289,15 @@ def parameter_moments(blocks: Iterable[Block]) -> tuple[list[tuple[str, str]], n
 
 
 def linearised(evaluate: Callable[[dict], Mapping[str, float]], blocks: Sequence[Block],
-               outputs: Sequence[str], step_sd: float = 1.0,
+               outputs: Sequence[str], step_sd: float | Mapping[str, float] = 1.0,
                forward: Iterable[str] = ()) -> dict[str, Any]:
     """Linearised standard deviation of each output: ``sqrt(g^T C g)``.
 
     ``g`` are central differences of ``evaluate(draw)`` (``{block key: {parameter: value}}``,
     every parameter present) at the means, with a step of ``step_sd`` standard deviations of each
     parameter (parameters with zero variance are skipped: zero sensitivity weight), ``C`` the
-    covariance of :func:`parameter_moments`. Parameters of the blocks listed in ``forward`` take
+    covariance of :func:`parameter_moments`; ``step_sd`` may be a mapping ``{block key: step}``
+    (missing blocks: 1). Parameters of the blocks listed in ``forward`` take
     a forward difference instead (one evaluation instead of two: for the outer blocks of the fast
     path, each evaluation is a cycle table and its trim curves).
 
@@ -325,7 +326,8 @@ def linearised(evaluate: Callable[[dict], Mapping[str, float]], blocks: Sequence
     for i, lab in enumerate(labels):
         if sd[i] <= 0:
             continue
-        h = step_sd * sd[i]
+        h = (float(step_sd.get(lab[0], 1.0)) if isinstance(step_sd, Mapping)
+             else float(step_sd)) * sd[i]
         fp = at({lab: h})
         fm, span = (f0, h) if lab[0] in fwd else (at({lab: -h}), 2 * h)
         n_eval += 1 if lab[0] in fwd else 2
