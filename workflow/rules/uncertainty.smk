@@ -54,3 +54,68 @@ rule uncertainty_distribution:
         "logs/uncertainty/distribution.log",
     script:
         "../scripts/uncertainty_distribution.py"
+
+
+# Sampled propagation through the vehicle model's fast path (docs/uncertainty.md,
+# "Propagation"): one job per wing x outer (wing, servo, geartrain) draw, each with its own cycle
+# table and trim curves and the missions of every inner (battery) draw; then the per-case bands.
+rule uncertainty_propagation:
+    input:
+        **VEHICLE_PARAMS,
+        params=distribution_inputs,
+        configs=VEHICLE_CONFIGS,
+    output:
+        "results/sim/uncertainty/draws/{wing}_{m}.csv",
+    wildcard_constraints:
+        m=r"\d+",
+    log:
+        "logs/uncertainty/propagation/{wing}_{m}.log",
+    benchmark:
+        "benchmarks/results/uncertainty/propagation/{wing}_{m}.tsv"
+    script:
+        "../scripts/uncertainty_propagation.py"
+
+
+rule uncertainty_tradespace:
+    input:
+        draws=propagation_files(),
+        tradespace="results/sim/tradespace.csv",
+    output:
+        csv="results/sim/tradespace_uncertainty.csv",
+        optimum="results/sim/tradespace_uncertainty_optimum.csv",
+        endurance="results/sim/figures/uncertainty_endurance.png",
+        lift="results/sim/figures/uncertainty_net_lift.png",
+    log:
+        "logs/uncertainty/tradespace.log",
+    script:
+        "../scripts/uncertainty_tradespace.py"
+
+
+# Variance attribution (docs/uncertainty.md section 5): grouped Sobol' indices of a linearised
+# surrogate of each wing's representative case; one job per wing (one cycle table per outer
+# parameter). Off in the shipped config (uncertainty.attribution.enabled): its cost.
+rule uncertainty_attribution_wing:
+    input:
+        **VEHICLE_PARAMS,
+        params=distribution_inputs,
+        configs=VEHICLE_CONFIGS,
+    output:
+        "results/validation/variance_attribution/{wing}.csv",
+    log:
+        "logs/uncertainty/attribution/{wing}.log",
+    benchmark:
+        "benchmarks/results/uncertainty/attribution/{wing}.tsv"
+    script:
+        "../scripts/uncertainty_attribution.py"
+
+
+rule uncertainty_attribution:
+    input:
+        attribution_files(),
+    output:
+        csv="results/validation/variance_attribution.csv",
+        figure="results/validation/figures/variance_attribution.png",
+    log:
+        "logs/uncertainty/attribution.log",
+    script:
+        "../scripts/uncertainty_attribution_collect.py"
