@@ -60,18 +60,14 @@ def test_grid_and_nodes_are_reproduced_exactly(vehicle_ctx):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "stated error not met by the within-bandwidth cubic surrogate: lift 0.54 % at the worst of the "
-    "200 points (0.5 % stated; feasibility agrees at all 200, the bandwidth margin within 1 %); "
-    "the saturating table's RegularGridInterpolator cubic met it at 0.27 % on the same nodes. "
-    "Not yet attributed to the B-spline's natural end condition or to the wider unsaturated "
-    "region (docs/decisions.md, closing note)"))
 def test_surrogate_within_stated_error_at_200_random_points(vehicle_ctx):
     """200 random points inside the reduced box at the full-charge voltage: cubic interpolation
-    on 7 x 4 x 4 x 4 nodes of the within-bandwidth table (exact unsaturated cycles and their
-    saturation voltages) against each point's own cycle. Thrust crosses zero along the steady-flight
-    manifold, so its error is normalised by the lift: that is the error of the force balance
-    ``T = D`` and ``L`` the trim solves (relative to the drag it is printed by the benchmark)."""
+    (not-a-knot ends) on 7 x 4 x 4 x 4 nodes of the within-bandwidth table (exact unsaturated
+    cycles and their saturation voltages) against each point's own cycle. Thrust crosses zero
+    along the steady-flight manifold, so its error is normalised by the lift: that is the error
+    of the force balance ``T = D`` and ``L`` the trim solves (relative to the drag it is printed
+    by the benchmark). Measured: lift 0.27 %, thrust/lift 0.20 %, current 0.21 % at the worst
+    point; natural end conditions gave 0.54 % in lift, from the 4-node body-angle axis."""
     ctx = _ctx(vehicle_ctx, {"airspeed_m_s": 7, "body_angle_rad": 4, "flap_frequency_Hz": 4,
                              "amplitude_rad": 4}, "cubic")
     table = _references(ctx)

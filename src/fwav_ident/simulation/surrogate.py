@@ -6,7 +6,7 @@ every voltage above its saturation voltage ``V_sat`` (the unsaturated cycle does
 the voltage; the current is recomputed from the stored arrays), voltage nodes below it. At a
 mission voltage the :class:`Surrogate` takes the node values at that voltage from the table (one
 vectorised batch) and interpolates every average in the four trim variables (multilinear by
-default, or a tensor-product ``cubic`` B-spline through the nodes with natural end conditions,
+default, or a tensor-product ``cubic`` B-spline through the nodes with not-a-knot end conditions,
 evaluated by :func:`scipy.ndimage.map_coordinates` on coefficients computed once per voltage).
 A trim-space point is feasible only where every node of its interpolation cell (the 16 corners)
 is converged and feasible; the smooth actuator margin
@@ -262,20 +262,48 @@ class DirectWithinBandwidth:
         return out
 
 
-#: Nodes added at each end of every axis before the cubic B-spline prefilter.
+#: Coefficients outside the grid kept on each side of every axis (``c_{-1}`` and zero padding)
+#: for :func:`scipy.ndimage.map_coordinates`; the node ``k`` sits at coefficient index
+#: ``k + _PAD``.
 _PAD = 3
+
+
+def _axis_matrix(n: int) -> np.ndarray:
+    """Node values -> uniform cubic B-spline coefficients ``c_{-1} .. c_n`` of one axis.
+
+    Returns an ``(n + 2, n)`` matrix. Rows: the spline passes through the ``n`` nodes
+    (``(c_{k-1} + 4 c_k + c_{k+1})/6 = y_k``) and is *not-a-knot* at both ends: its third
+    derivative is continuous at the second and at the last-but-one node (one cubic across the
+    two end cells), the end condition of :func:`scipy.interpolate.make_interp_spline`. On 4 nodes
+    that is the one cubic through them. The natural end condition (no curvature at the ends) this
+    replaces put the worst of the tests' 200 points at 0.54 % in lift, at the low-airspeed end
+    (docs/mission.md, "Fast path").
+    """
+    a = np.zeros((n + 2, n + 2))
+    r = np.zeros((n + 2, n))
+    for k in range(n):
+        a[k, k:k + 3] = (1 / 6, 4 / 6, 1 / 6)
+        r[k, k] = 1.0
+    if n >= 4:
+        a[n, 0:5] = (-1, 4, -6, 4, -1)
+        a[n + 1, n - 3:n + 2] = (-1, 4, -6, 4, -1)
+    else:   # too few nodes for not-a-knot: natural ends (y'' = 0)
+        a[n, 0:3] = (1, -2, 1)
+        a[n + 1, n - 1:n + 2] = (1, -2, 1)
+    return np.linalg.solve(a, r)
 
 
 def _spline_coefficients(arr: np.ndarray) -> np.ndarray:
     """Cubic B-spline coefficients of node values ``arr`` (4 grid axes + a field axis).
 
-    Each grid axis is first extended by :data:`_PAD` nodes of odd reflection about its end node
-    (``y(-k) = 2 y(0) - y(k)``, which continues a linear trend and leaves no curvature at the end:
-    a natural-spline end condition); the interpolant then passes through every node.
+    Tensor product of :func:`_axis_matrix` along every grid axis (the interpolant passes through
+    every node, not-a-knot at every end), padded with zeros to :data:`_PAD` coefficients beyond
+    the end nodes (those carry zero weight inside the grid).
     """
-    ext = np.pad(arr, [(_PAD, _PAD)] * 4 + [(0, 0)], mode="reflect", reflect_type="odd")
-    return np.stack([ndimage.spline_filter(ext[..., k], order=3, mode="mirror")
-                     for k in range(ext.shape[-1])], -1)
+    c = arr
+    for ax in range(4):
+        c = np.moveaxis(np.tensordot(_axis_matrix(arr.shape[ax]), c, axes=([1], [ax])), 0, ax)
+    return np.pad(c, [(_PAD - 1, _PAD - 1)] * 4 + [(0, 0)], mode="constant")
 
 
 #: The 16 corners of a cell of the 4-D grid (offsets 0/1 per axis).
