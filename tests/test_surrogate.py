@@ -13,6 +13,7 @@ import pytest
 from fwav_ident.simulation import tradespace
 from fwav_ident.simulation.bandtable import BandwidthTable
 from fwav_ident.simulation.surrogate import Grid, Surrogate
+from fwav_ident.simulation.trim import REDUCED_SURROGATE_STATED
 
 #: Stated error of the surrogate (docs/mission.md): lift and thrust (normalised by the lift) 0.5 %,
 #: current 1 %.
@@ -68,8 +69,8 @@ def test_surrogate_within_stated_error_at_200_random_points(vehicle_ctx):
     of the force balance ``T = D`` and ``L`` the trim solves (relative to the drag it is printed
     by the benchmark). Measured: lift 0.27 %, thrust/lift 0.20 %, current 0.21 % at the worst
     point; natural end conditions gave 0.54 % in lift, from the 4-node body-angle axis."""
-    ctx = _ctx(vehicle_ctx, {"airspeed_m_s": 7, "body_angle_rad": 4, "flap_frequency_Hz": 4,
-                             "amplitude_rad": 4}, "cubic")
+    ctx = _ctx(vehicle_ctx, REDUCED_SURROGATE_STATED["nodes"], REDUCED_SURROGATE_STATED["method"])
+    assert ctx.grid.shape == (7, 4, 4, 4)
     table = _references(ctx)
     sur = tradespace.surrogate(ctx, table)
     direct = tradespace.direct_points(ctx, "C")

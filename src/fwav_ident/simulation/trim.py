@@ -76,8 +76,20 @@ REDUCED_TRIM = {
     "search": {"starts": {"body_angle_rad": 2, "flap_frequency_Hz": 2, "amplitude_rad": 2},
                "airspeed_scan": 7, "n_starts": 2},
 }
+#: The tests' cheap stand-in grid (84 nodes, one table in about 7 s of CPU): it does NOT meet the
+#: surrogate's stated error. With two body-angle nodes its steady-flight balance is 0.14 N off at
+#: the direct max-lift trim of wing C (the lift 8.7 % low at the trim), so the tests that compare
+#: the fast trim with the direct one use the shipped grid or :data:`REDUCED_SURROGATE_STATED`.
+#: The smallest cubic grid of the reduced box that meets the stated error found so far is
+#: 7 x 4 x 4 x 4 (448 nodes, about 38 s of CPU per table); 4 x 4 x 4 x 4 misses it (thrust/lift
+#: 0.82 %), so the invariant tests keep the stand-in (docs/mission.md, "Stated error").
 REDUCED_SURROGATE = {"nodes": {"airspeed_m_s": 7, "body_angle_rad": 2, "flap_frequency_Hz": 3,
                                "amplitude_rad": 2}, "method": "linear"}
+#: Cubic grid of the reduced box that meets the stated error (tests/test_surrogate.py: lift
+#: 0.27 %, thrust/lift 0.20 %, current 0.21 % at the worst of 200 random points).
+REDUCED_SURROGATE_STATED = {"nodes": {"airspeed_m_s": 7, "body_angle_rad": 4,
+                                      "flap_frequency_Hz": 4, "amplitude_rad": 4},
+                            "method": "cubic"}
 
 
 @dataclass(frozen=True)
