@@ -7,7 +7,7 @@ the voltage; the current is recomputed from the stored arrays), voltage nodes be
 mission voltage the :class:`Surrogate` takes the node values at that voltage from the table (one
 vectorised batch) and interpolates every average in the four trim variables (multilinear by
 default, or a tensor-product ``cubic`` B-spline through the nodes with not-a-knot end conditions,
-evaluated by :func:`scipy.ndimage.map_coordinates` on coefficients computed once per voltage).
+evaluated on coefficients computed once per voltage).
 A trim-space point is feasible only where every node of its interpolation cell (the 16 corners)
 is converged and feasible; the smooth actuator margin
 (:func:`~fwav_ident.simulation.cyclecache.actuator_margin`) is computed from the interpolated
@@ -28,7 +28,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from fwav_ident.models.servo import stall_torque
 from fwav_ident.simulation.bandtable import BandwidthTable
@@ -193,14 +192,12 @@ class Surrogate:
         idx, loc = self._cells(X)
         corner = idx[:, None, :] + _CORNERS[None, :, :]            # (n, 16, 4)
         c = tuple(corner[..., d] for d in range(4))
-        w = np.prod(np.where(_CORNERS[None, :, :] == 1, loc[:, None, :], 1 - loc[:, None, :]), -1)
         if cubic is None:
+            w = np.prod(np.where(_CORNERS[None, :, :] == 1, loc[:, None, :],
+                                 1 - loc[:, None, :]), -1)
             y = np.einsum("nk,nkf->nf", w, arr[c])
         else:
-            u = (np.clip(X, self._lo, self._hi) - self._lo) / self._h + _PAD
-            y = np.stack([ndimage.map_coordinates(cubic[..., k], u.T, order=3, mode="mirror",
-                                                  prefilter=False)
-                          for k in range(cubic.shape[-1])], -1)
+            y = _spline_values(cubic, idx, loc)
         out = {name: y[:, n] for n, name in enumerate(NUMERIC_FIELDS)}
         if self.within_bandwidth:
             # the servo must follow its command at this voltage: V >= V_sat(x)
@@ -262,12 +259,6 @@ class DirectWithinBandwidth:
         return out
 
 
-#: Coefficients outside the grid kept on each side of every axis (``c_{-1}`` and zero padding)
-#: for :func:`scipy.ndimage.map_coordinates`; the node ``k`` sits at coefficient index
-#: ``k + _PAD``.
-_PAD = 3
-
-
 def _axis_matrix(n: int) -> np.ndarray:
     """Node values -> uniform cubic B-spline coefficients ``c_{-1} .. c_n`` of one axis.
 
@@ -297,14 +288,38 @@ def _spline_coefficients(arr: np.ndarray) -> np.ndarray:
     """Cubic B-spline coefficients of node values ``arr`` (4 grid axes + a field axis).
 
     Tensor product of :func:`_axis_matrix` along every grid axis (the interpolant passes through
-    every node, not-a-knot at every end), padded with zeros to :data:`_PAD` coefficients beyond
-    the end nodes (those carry zero weight inside the grid).
+    every node, not-a-knot at every end): shape ``(n_0 + 2, ..., n_3 + 2, fields)``, coefficient
+    ``c_{-1}`` of each axis at index 0.
     """
     c = arr
     for ax in range(4):
         c = np.moveaxis(np.tensordot(_axis_matrix(arr.shape[ax]), c, axes=([1], [ax])), 0, ax)
-    return np.pad(c, [(_PAD - 1, _PAD - 1)] * 4 + [(0, 0)], mode="constant")
+    return np.ascontiguousarray(c)
+
+
+def _spline_values(coef: np.ndarray, idx: np.ndarray, loc: np.ndarray) -> np.ndarray:
+    """The cubic B-spline of coefficients ``coef`` (:func:`_spline_coefficients`) at points in
+    cells ``idx`` (lower node, ``(n, 4)``) with local coordinates ``loc`` in [0, 1].
+
+    Each point takes the 4 x 4 x 4 x 4 coefficients ``c_{i-1} .. c_{i+2}`` around its cell with
+    the uniform cubic B-spline weights, every field in one gather (what
+    :func:`scipy.ndimage.map_coordinates` with ``order=3, prefilter=False`` computes field by
+    field; one call here instead of one per field).
+    """
+    t = loc
+    t2, t3 = t * t, t * t * t
+    w = np.stack([(1 - t) ** 3, 3 * t3 - 6 * t2 + 4, -3 * t3 + 3 * t2 + 3 * t + 1, t3],
+                 -1) / 6.0                                          # (n, 4 axes, 4)
+    W = (w[:, 0, :, None, None, None] * w[:, 1, None, :, None, None]
+         * w[:, 2, None, None, :, None] * w[:, 3, None, None, None, :]).reshape(len(t), -1)
+    shape = coef.shape[:4]
+    strides = np.array([int(np.prod(shape[d + 1:])) for d in range(4)])
+    base = idx @ strides                                            # c_{i-1} at index i
+    flat = coef.reshape(-1, coef.shape[-1])
+    return np.einsum("nk,nkf->nf", W, flat[base[:, None] + (_OFFSETS @ strides)[None, :]])
 
 
 #: The 16 corners of a cell of the 4-D grid (offsets 0/1 per axis).
 _CORNERS = np.array(list(itertools.product((0, 1), repeat=4)), dtype=int)
+#: The 256 coefficient offsets of a cell's cubic B-spline (0..3 per axis, C order).
+_OFFSETS = np.array(list(itertools.product(range(4), repeat=4)), dtype=int)
