@@ -23,6 +23,7 @@ docs/mission.md ("Fast path"); design.md "Two time scales".
 
 from __future__ import annotations
 
+import functools
 import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -146,8 +147,13 @@ class Surrogate:
             # infeasible nodes keep finite values (their cells are masked by ``ok``)
             arr = np.where(np.isfinite(arr), arr, 0.0)
             okg = ok.reshape(self.grid.shape)
+            # a cell is feasible where all 16 of its corners are
+            cell = np.ones(tuple(n - 1 for n in self.grid.shape), dtype=bool)
+            for k in _CORNERS:
+                cell &= okg[tuple(slice(o, o + n - 1) for o, n in zip(k, self.grid.shape,
+                                                                        strict=True))]
             cubic = _spline_coefficients(arr) if self.method == "cubic" else None
-            self._interp = (arr, okg, cubic)
+            self._interp = (arr, cell, cubic)
             self._v = v
         return self._interp
 
@@ -188,11 +194,11 @@ class Surrogate:
         self.n_calls += 1
         v = float(voltage_V)
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        arr, okg, cubic = self._at_voltage(v)
+        arr, cell, cubic = self._at_voltage(v)
         idx, loc = self._cells(X)
-        corner = idx[:, None, :] + _CORNERS[None, :, :]            # (n, 16, 4)
-        c = tuple(corner[..., d] for d in range(4))
         if cubic is None:
+            corner = idx[:, None, :] + _CORNERS[None, :, :]        # (n, 16, 4)
+            c = tuple(corner[..., d] for d in range(4))
             w = np.prod(np.where(_CORNERS[None, :, :] == 1, loc[:, None, :],
                                  1 - loc[:, None, :]), -1)
             y = np.einsum("nk,nkf->nf", w, arr[c])
@@ -203,7 +209,7 @@ class Surrogate:
             # the servo must follow its command at this voltage: V >= V_sat(x)
             out["bandwidth_margin"] = (v - y[:, len(NUMERIC_FIELDS)]) / v
         inside = np.all((X >= self._lo - 1e-12) & (X <= self._hi + 1e-12), axis=1)
-        out["ok"] = np.all(okg[c], axis=1) & inside
+        out["ok"] = cell[idx[:, 0], idx[:, 1], idx[:, 2], idx[:, 3]] & inside
         ts = float(stall_torque(v, self.a0, self.a1))
         m = actuator_margin(out["achieved_amplitude_rad"], X[:, 3], out["torque_peak_Nm"], ts,
                             self.min_ratio)
@@ -306,17 +312,28 @@ def _spline_values(coef: np.ndarray, idx: np.ndarray, loc: np.ndarray) -> np.nda
     :func:`scipy.ndimage.map_coordinates` with ``order=3, prefilter=False`` computes field by
     field; one call here instead of one per field).
     """
+    strides, off = _gather_layout(coef.shape[:4])
     t = loc
-    t2, t3 = t * t, t * t * t
-    w = np.stack([(1 - t) ** 3, 3 * t3 - 6 * t2 + 4, -3 * t3 + 3 * t2 + 3 * t + 1, t3],
-                 -1) / 6.0                                          # (n, 4 axes, 4)
+    t2 = t * t
+    t3 = t2 * t
+    w = np.empty(t.shape + (4,))
+    w[..., 0] = (1 - t) ** 3
+    w[..., 1] = 3 * t3 - 6 * t2 + 4
+    w[..., 2] = -3 * t3 + 3 * t2 + 3 * t + 1
+    w[..., 3] = t3
+    w /= 6.0                                                        # (n, 4 axes, 4)
     W = (w[:, 0, :, None, None, None] * w[:, 1, None, :, None, None]
-         * w[:, 2, None, None, :, None] * w[:, 3, None, None, None, :]).reshape(len(t), -1)
-    shape = coef.shape[:4]
-    strides = np.array([int(np.prod(shape[d + 1:])) for d in range(4)])
-    base = idx @ strides                                            # c_{i-1} at index i
+         * w[:, 2, None, None, :, None] * w[:, 3, None, None, None, :]).reshape(len(t), 1, -1)
     flat = coef.reshape(-1, coef.shape[-1])
-    return np.einsum("nk,nkf->nf", W, flat[base[:, None] + (_OFFSETS @ strides)[None, :]])
+    rows = flat[(idx @ strides)[:, None] + off[None, :]]            # c_{i-1} at index i
+    return np.matmul(W, rows)[:, 0, :]
+
+
+@functools.lru_cache(maxsize=16)
+def _gather_layout(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Flat strides of a coefficient array of grid shape ``shape`` and its 256 cell offsets."""
+    strides = np.array([int(np.prod(shape[d + 1:])) for d in range(4)])
+    return strides, _OFFSETS @ strides
 
 
 #: The 16 corners of a cell of the 4-D grid (offsets 0/1 per axis).
