@@ -6,8 +6,8 @@ every voltage above its saturation voltage ``V_sat`` (the unsaturated cycle does
 the voltage; the current is recomputed from the stored arrays), voltage nodes below it. At a
 mission voltage the :class:`Surrogate` takes the node values at that voltage from the table (one
 vectorised batch) and interpolates every average in the four trim variables (multilinear by
-default, or a tensor-product ``cubic`` B-spline through the nodes with natural end conditions,
-evaluated by :func:`scipy.ndimage.map_coordinates` on coefficients computed once per voltage).
+default, or a tensor-product ``cubic`` B-spline through the nodes with not-a-knot end conditions,
+evaluated on coefficients computed once per voltage).
 A trim-space point is feasible only where every node of its interpolation cell (the 16 corners)
 is converged and feasible; the smooth actuator margin
 (:func:`~fwav_ident.simulation.cyclecache.actuator_margin`) is computed from the interpolated
@@ -23,12 +23,12 @@ docs/mission.md ("Fast path"); design.md "Two time scales".
 
 from __future__ import annotations
 
+import functools
 import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from fwav_ident.models.servo import stall_torque
 from fwav_ident.simulation.bandtable import BandwidthTable
@@ -147,8 +147,13 @@ class Surrogate:
             # infeasible nodes keep finite values (their cells are masked by ``ok``)
             arr = np.where(np.isfinite(arr), arr, 0.0)
             okg = ok.reshape(self.grid.shape)
+            # a cell is feasible where all 16 of its corners are
+            cell = np.ones(tuple(n - 1 for n in self.grid.shape), dtype=bool)
+            for k in _CORNERS:
+                cell &= okg[tuple(slice(o, o + n - 1) for o, n in zip(k, self.grid.shape,
+                                                                        strict=True))]
             cubic = _spline_coefficients(arr) if self.method == "cubic" else None
-            self._interp = (arr, okg, cubic)
+            self._interp = (arr, cell, cubic)
             self._v = v
         return self._interp
 
@@ -189,24 +194,22 @@ class Surrogate:
         self.n_calls += 1
         v = float(voltage_V)
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        arr, okg, cubic = self._at_voltage(v)
+        arr, cell, cubic = self._at_voltage(v)
         idx, loc = self._cells(X)
-        corner = idx[:, None, :] + _CORNERS[None, :, :]            # (n, 16, 4)
-        c = tuple(corner[..., d] for d in range(4))
-        w = np.prod(np.where(_CORNERS[None, :, :] == 1, loc[:, None, :], 1 - loc[:, None, :]), -1)
         if cubic is None:
+            corner = idx[:, None, :] + _CORNERS[None, :, :]        # (n, 16, 4)
+            c = tuple(corner[..., d] for d in range(4))
+            w = np.prod(np.where(_CORNERS[None, :, :] == 1, loc[:, None, :],
+                                 1 - loc[:, None, :]), -1)
             y = np.einsum("nk,nkf->nf", w, arr[c])
         else:
-            u = (np.clip(X, self._lo, self._hi) - self._lo) / self._h + _PAD
-            y = np.stack([ndimage.map_coordinates(cubic[..., k], u.T, order=3, mode="mirror",
-                                                  prefilter=False)
-                          for k in range(cubic.shape[-1])], -1)
+            y = _spline_values(cubic, idx, loc)
         out = {name: y[:, n] for n, name in enumerate(NUMERIC_FIELDS)}
         if self.within_bandwidth:
             # the servo must follow its command at this voltage: V >= V_sat(x)
             out["bandwidth_margin"] = (v - y[:, len(NUMERIC_FIELDS)]) / v
         inside = np.all((X >= self._lo - 1e-12) & (X <= self._hi + 1e-12), axis=1)
-        out["ok"] = np.all(okg[c], axis=1) & inside
+        out["ok"] = cell[idx[:, 0], idx[:, 1], idx[:, 2], idx[:, 3]] & inside
         ts = float(stall_torque(v, self.a0, self.a1))
         m = actuator_margin(out["achieved_amplitude_rad"], X[:, 3], out["torque_peak_Nm"], ts,
                             self.min_ratio)
@@ -262,21 +265,78 @@ class DirectWithinBandwidth:
         return out
 
 
-#: Nodes added at each end of every axis before the cubic B-spline prefilter.
-_PAD = 3
+def _axis_matrix(n: int) -> np.ndarray:
+    """Node values -> uniform cubic B-spline coefficients ``c_{-1} .. c_n`` of one axis.
+
+    Returns an ``(n + 2, n)`` matrix. Rows: the spline passes through the ``n`` nodes
+    (``(c_{k-1} + 4 c_k + c_{k+1})/6 = y_k``) and is *not-a-knot* at both ends: its third
+    derivative is continuous at the second and at the last-but-one node (one cubic across the
+    two end cells), the end condition of :func:`scipy.interpolate.make_interp_spline`. On 4 nodes
+    that is the one cubic through them. The natural end condition (no curvature at the ends) this
+    replaces put the worst of the tests' 200 points at 0.54 % in lift, at the low-airspeed end
+    (docs/mission.md, "Fast path").
+    """
+    a = np.zeros((n + 2, n + 2))
+    r = np.zeros((n + 2, n))
+    for k in range(n):
+        a[k, k:k + 3] = (1 / 6, 4 / 6, 1 / 6)
+        r[k, k] = 1.0
+    if n >= 4:
+        a[n, 0:5] = (-1, 4, -6, 4, -1)
+        a[n + 1, n - 3:n + 2] = (-1, 4, -6, 4, -1)
+    else:   # too few nodes for not-a-knot: natural ends (y'' = 0)
+        a[n, 0:3] = (1, -2, 1)
+        a[n + 1, n - 1:n + 2] = (1, -2, 1)
+    return np.linalg.solve(a, r)
 
 
 def _spline_coefficients(arr: np.ndarray) -> np.ndarray:
     """Cubic B-spline coefficients of node values ``arr`` (4 grid axes + a field axis).
 
-    Each grid axis is first extended by :data:`_PAD` nodes of odd reflection about its end node
-    (``y(-k) = 2 y(0) - y(k)``, which continues a linear trend and leaves no curvature at the end:
-    a natural-spline end condition); the interpolant then passes through every node.
+    Tensor product of :func:`_axis_matrix` along every grid axis (the interpolant passes through
+    every node, not-a-knot at every end): shape ``(n_0 + 2, ..., n_3 + 2, fields)``, coefficient
+    ``c_{-1}`` of each axis at index 0.
     """
-    ext = np.pad(arr, [(_PAD, _PAD)] * 4 + [(0, 0)], mode="reflect", reflect_type="odd")
-    return np.stack([ndimage.spline_filter(ext[..., k], order=3, mode="mirror")
-                     for k in range(ext.shape[-1])], -1)
+    c = arr
+    for ax in range(4):
+        c = np.moveaxis(np.tensordot(_axis_matrix(arr.shape[ax]), c, axes=([1], [ax])), 0, ax)
+    return np.ascontiguousarray(c)
+
+
+def _spline_values(coef: np.ndarray, idx: np.ndarray, loc: np.ndarray) -> np.ndarray:
+    """The cubic B-spline of coefficients ``coef`` (:func:`_spline_coefficients`) at points in
+    cells ``idx`` (lower node, ``(n, 4)``) with local coordinates ``loc`` in [0, 1].
+
+    Each point takes the 4 x 4 x 4 x 4 coefficients ``c_{i-1} .. c_{i+2}`` around its cell with
+    the uniform cubic B-spline weights, every field in one gather (what
+    :func:`scipy.ndimage.map_coordinates` with ``order=3, prefilter=False`` computes field by
+    field; one call here instead of one per field).
+    """
+    strides, off = _gather_layout(coef.shape[:4])
+    t = loc
+    t2 = t * t
+    t3 = t2 * t
+    w = np.empty(t.shape + (4,))
+    w[..., 0] = (1 - t) ** 3
+    w[..., 1] = 3 * t3 - 6 * t2 + 4
+    w[..., 2] = -3 * t3 + 3 * t2 + 3 * t + 1
+    w[..., 3] = t3
+    w /= 6.0                                                        # (n, 4 axes, 4)
+    W = (w[:, 0, :, None, None, None] * w[:, 1, None, :, None, None]
+         * w[:, 2, None, None, :, None] * w[:, 3, None, None, None, :]).reshape(len(t), 1, -1)
+    flat = coef.reshape(-1, coef.shape[-1])
+    rows = flat[(idx @ strides)[:, None] + off[None, :]]            # c_{i-1} at index i
+    return np.matmul(W, rows)[:, 0, :]
+
+
+@functools.lru_cache(maxsize=16)
+def _gather_layout(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Flat strides of a coefficient array of grid shape ``shape`` and its 256 cell offsets."""
+    strides = np.array([int(np.prod(shape[d + 1:])) for d in range(4)])
+    return strides, _OFFSETS @ strides
 
 
 #: The 16 corners of a cell of the 4-D grid (offsets 0/1 per axis).
 _CORNERS = np.array(list(itertools.product((0, 1), repeat=4)), dtype=int)
+#: The 256 coefficient offsets of a cell's cubic B-spline (0..3 per axis, C order).
+_OFFSETS = np.array(list(itertools.product(range(4), repeat=4)), dtype=int)
