@@ -1,4 +1,4 @@
-"""Calibration / prediction split of the flight validation (pipeline/flight_calibration.py)."""
+"""Calibration / prediction split of the flight validation (validation/flight_calibration.py)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fwav_ident.pipeline import flight_calibration as fc
 from fwav_ident.pipeline.flight import validate_flight_log
+from fwav_ident.validation import flight_calibration as fc
 
 GJ_TRUE = 0.15
 

@@ -154,8 +154,8 @@ def empty_weight(wing_mass_kg, baseline_weight_N, baseline_wing_mass_kg, gravity
 
 def __getattr__(name: str):
     # The config readers moved to fwav_ident.vehicle_config; still importable from here until the
-    # modules being rewritten now (pipeline.wing, pipeline.flight, synth.wing_bench,
-    # simulation.tradespace) import them from their new home.
+    # last two callers being rewritten now (simulation.tradespace, uncertainty.problems) import
+    # them from their new home. Nothing else may use this.
     if name in ("wing_from_config", "empty_weight_N"):
         from fwav_ident import vehicle_config
 

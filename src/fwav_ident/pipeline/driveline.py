@@ -18,13 +18,6 @@ import pandas as pd
 
 from fwav_ident.atomic import save_figure, write_csv, write_json
 from fwav_ident.fitting.paramfile import load_param_file
-from fwav_ident.models.driveline import (
-    damping_ratio,
-    equivalent_damping,
-    harmonic_response,
-    peak_frequency,
-    peak_frequency_linear,
-)
 from fwav_ident.signal.sinefit import dwell_sine_fits
 from fwav_ident.simulation import driveline as sim
 from fwav_ident.simulation.driveline_sensitivity import limits, sensitivity_default
@@ -44,8 +37,6 @@ def _load(path, config) -> dict:
 def _frequencies(cfg) -> np.ndarray:
     f = cfg["frequency_Hz"]
     return np.linspace(f["min"], f["max"], int(f["n"]))
-
-
 
 
 # ----------------------------------------------------------------------- frequency response
@@ -75,20 +66,6 @@ def _measured_points(d: dict, files: dict[str, tuple[str, str]]) -> pd.DataFrame
         columns=["run_id", "frequency_Hz", "current_amplitude_A", "amplitude_rad", "near_limit"])
 
 
-def resonance_summary(p: dict, current_amplitude: float, f_grid) -> dict[str, Any]:
-    """Natural and peak frequency of a load, and the peak shift against the damping ratio."""
-    f_peak = peak_frequency(current_amplitude, p["J_s"], p["B_l"], p["B_aero"], p["K_s"], p["N"], p["K_t"])
-    amp_pk, _ = harmonic_response(2 * np.pi * f_peak, current_amplitude, p["J_s"], p["B_l"],
-                                  p["B_aero"], p["K_s"], p["N"], p["K_t"])
-    b_eq = equivalent_damping(2 * np.pi * f_peak, amp_pk, p["B_l"], p["B_aero"])
-    zeta = float(damping_ratio(b_eq, p["K_s"], p["J_s"]))
-    return {"load": p["group"], "load_type": p.get("load_type"), "f0_Hz": p["f0_Hz"],
-            "current_amplitude_A": current_amplitude, "f_peak_Hz": f_peak,
-            "peak_amplitude_rad": float(amp_pk), "zeta_at_peak": zeta,
-            "f_peak_predicted_Hz": float(peak_frequency_linear(p["K_s"], p["J_s"], b_eq)),
-            "peak_below_f0": bool(f_peak < p["f0_Hz"])}
-
-
 def frequency_response(param_paths: list[str], qc_paths: list[str], table_paths: list[str],
                        out_points: str, out_summary: str, out_figure: str,
                        config: dict[str, Any]) -> None:
@@ -109,15 +86,13 @@ def frequency_response(param_paths: list[str], qc_paths: list[str], table_paths:
             continue
         p = sim.drive_parameters(d)
         pts = _measured_points(d, files)
-        amp, lag = harmonic_response(2 * np.pi * pts["frequency_Hz"].to_numpy(dtype=float),
-                                     pts["current_amplitude_A"].to_numpy(dtype=float), p["J_s"],
-                                     p["B_l"], p["B_aero"], p["K_s"], p["N"], p["K_t"])
+        amp, lag = sim.load_response(p, pts["frequency_Hz"].to_numpy(dtype=float),
+                                     pts["current_amplitude_A"].to_numpy(dtype=float))
         pts = pts.assign(load=p["group"], model_amplitude_rad=amp, model_phase_lag_rad=lag)
         i_full = float(pts["current_amplitude_A"].max()) if len(pts) else 0.1
         f = _frequencies(cfg)
-        curve, _ = harmonic_response(2 * np.pi * f, i_full, p["J_s"], p["B_l"], p["B_aero"],
-                                     p["K_s"], p["N"], p["K_t"])
-        summ = resonance_summary(p, i_full, f)
+        curve, _ = sim.load_response(p, f, i_full)
+        summ = sim.resonance_summary(p, i_full)
         rows.append(summ)
         pts_all.append(pts)
         loads.append({"name": p["group"], "load_type": p.get("load_type"), "points": pts,

@@ -6,8 +6,10 @@ Two functions with explicit paths, called by ``workflow/scripts/flight_*.py``:
   (docs/data-contract.md section 5, "Flight segments file"), with the measured one-cycle plunge waveform
   of each segment under ``cycles``.
 - :func:`validate_flight_log`: that file + fitted servo/geartrain parameter files -> the coupled
-  model (``models.cycle.solve_cycle``) at each segment's measured battery voltage, flap
-  frequency, airspeed and pitch -> ``results/validation/flight/<run_id>.json``: measured vs
+  model (:func:`fwav_ident.simulation.flight_conditions.run_vehicle_model`) at each segment's
+  measured battery voltage, flap frequency, airspeed and pitch, with the wing calibrated or
+  predicted as :mod:`fwav_ident.validation.flight_calibration` decides ->
+  ``results/validation/flight/<run_id>.json``: measured vs
   simulated plunge over one cycle ([Roberts2019, Fig. 19]) and measured vs predicted lift per segment
   ([Roberts2019, Table 3]).
 
@@ -26,11 +28,9 @@ import pandas as pd
 
 from fwav_ident import atomic
 from fwav_ident.signal.segments import SteadyBands
+from fwav_ident.simulation.flight_conditions import run_vehicle_model, segment_conditions
 from fwav_ident.validation import metrics
 from fwav_ident.validation.flight import PlungeOptions, analyse_flight, compare_cycle
-
-#: Conditions a coupled-model run needs from a segment.
-CONDITIONS = ("voltage_V", "flap_frequency_Hz", "airspeed_m_s", "pitch_rad", "plunge_amplitude_rad")
 
 
 def load_flight_config(path: str | Path) -> dict[str, Any]:
@@ -154,86 +154,13 @@ def analyse_flight_log(table_path: str | Path, qc_path: str | Path, config: dict
 
 
 # --------------------------------------------------------------------------------------------------
-# Coupled vehicle model at the measured conditions
+# Coupled vehicle model at the measured conditions (the physics: simulation.flight_conditions)
 # --------------------------------------------------------------------------------------------------
 
 
 def _skip(flight: dict, reason: str, **extra) -> dict:
     return {"run_id": flight.get("run_id"), "status": "skipped", "reason": reason,
             "segments": [], "cycle": None, "lift_metrics": None, **extra}
-
-
-def segment_conditions(seg: dict) -> tuple[dict | None, list[str]]:
-    """The conditions a coupled-model run takes from a segment, and the names of those missing."""
-    missing = [k for k in CONDITIONS if seg.get(k) is None]
-    return (None if missing else {k: float(seg[k]) for k in CONDITIONS}), missing
-
-
-def run_vehicle_model(conditions: dict, *, wing: str, servo: dict, geartrain: dict,
-                      vehicle_cfg: dict, options: dict,
-                      wing_params: dict[str, float] | None = None) -> dict:
-    """One converged flapping cycle of the coupled model at a segment's measured conditions.
-
-    Parameters
-    ----------
-    conditions : dict
-        ``voltage_V, flap_frequency_Hz, airspeed_m_s, pitch_rad, plunge_amplitude_rad`` and
-        optionally ``plunge_mean_rad``, ``climb_m_s`` (from the segment). [SI]
-    wing : str
-        Wing name (sidecar ``vehicle.wing``), built from ``vehicle.wings.<wing>``.
-    servo, geartrain : dict
-        Parameter files (contract shape) of the fitted servo and geartrain.
-    vehicle_cfg : dict
-        ``config/vehicle.yaml`` (wing geometry, aero constants, cycle solver options).
-    options : dict
-        ``flight.validation``: ``commanded_amplitude_rad`` (default: the measured amplitude) and
-        ``cycle`` (solver option overrides).
-    wing_params : dict, optional
-        ``GJ_Nm2``, ``EI_Nm2``, ``gk_k2`` replacing the config values of the wing (identified
-        or flight-calibrated, :mod:`fwav_ident.pipeline.flight_calibration`).
-
-    Returns
-    -------
-    dict
-        ``lift_N`` (cycle mean, wings and tail), ``power_W``, ``current_A`` (mean pack
-        current), ``achieved_amplitude_rad``,
-        ``strouhal``, ``feasible``, ``converged``, ``phase`` and ``plunge_rad`` (one cycle).
-
-    Notes
-    -----
-    The body angle the model needs is relative to the flight velocity: the measured pitch minus
-    the flight-path angle, ``theta_a = pitch - atan2(climb, U)``. The servo is commanded at the
-    measured frequency and (unless configured) the measured amplitude, so a model whose servo
-    cannot deliver that amplitude at the measured voltage shows it as a smaller simulated
-    amplitude ([Roberts2019, Fig. 19]: "flapping bandwidth").
-    """
-    from fwav_ident.fitting.paramfile import values
-    from fwav_ident.models.cycle import CycleInput, cycle_options_from_config, solve_cycle
-    from fwav_ident.models.wing import wing_from_config
-
-    climb = conditions.get("climb_m_s") or 0.0
-    commanded = options.get("commanded_amplitude_rad") or conditions["plunge_amplitude_rad"]
-    inp = CycleInput(
-        airspeed_m_s=conditions["airspeed_m_s"],
-        body_angle_rad=conditions["pitch_rad"] - float(np.arctan2(climb, conditions["airspeed_m_s"])),
-        flap_frequency_Hz=conditions["flap_frequency_Hz"], amplitude_rad=float(commanded),
-        voltage_V=conditions["voltage_V"], mean_angle_rad=conditions.get("plunge_mean_rad") or 0.0,
-    )
-    from dataclasses import replace
-
-    w = wing_from_config(str(wing), vehicle_cfg)
-    wp = dict(wing_params or {})
-    w = replace(w, GJ_Nm2=float(wp.get("GJ_Nm2", w.GJ_Nm2)),
-                EI_root_Nm2=float(wp.get("EI_Nm2", w.EI_root_Nm2)))
-    cyc = cycle_options_from_config(vehicle_cfg, **dict(options.get("cycle") or {}))
-    if "gk_k2" in wp:
-        cyc["aero"] = {**cyc["aero"], "gk_k2": float(wp["gk_k2"])}
-    res = solve_cycle(inp, w, values(servo), values(geartrain), cyc)
-    n = len(res.phi_rad)
-    return {"lift_N": res.lift_N, "power_W": res.mean_power_W, "current_A": res.mean_current_A,
-            "achieved_amplitude_rad": res.achieved_amplitude_rad,
-            "strouhal": res.strouhal, "feasible": res.feasible, "converged": res.converged,
-            "phase": (np.arange(n) / n).tolist(), "plunge_rad": np.asarray(res.phi_rad).tolist()}
 
 
 def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,
@@ -259,12 +186,13 @@ def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,
     simulate : callable, optional
         ``simulate(conditions, wing=, servo=, geartrain=, vehicle_cfg=, options=, wing_params=)
         -> {"lift_N", "power_W", "current_A", "phase", "plunge_rad", ...}``; default
-        :func:`run_vehicle_model` (tests may inject a stand-in).
+        :func:`fwav_ident.simulation.flight_conditions.run_vehicle_model` (tests may
+        inject a stand-in).
     wing_paths : list of path, optional
         Identified wing files ``results/params/wing/<wing>.json``; the one whose group is the
         flown wing sets its parameters (basis ``identified``). Without it the wing is calibrated
         on the log's first cruise segments or keeps its config values
-        (:mod:`fwav_ident.pipeline.flight_calibration`).
+        (:mod:`fwav_ident.validation.flight_calibration`).
 
     Returns
     -------
@@ -323,7 +251,7 @@ def _identified_wing(wing: str, paths, loader, allow: bool) -> tuple[dict | None
 
 def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate, vehicle_cfg,
                       wing_paths=()) -> dict:
-    from fwav_ident.pipeline import flight_calibration as fc
+    from fwav_ident.validation import flight_calibration as fc
 
     allow = bool(vcfg.get("allow_failed_fits", False))
     servo, why_s = _load_params(servo_path, allow, loader)

@@ -16,9 +16,9 @@ from fwav_ident.exceptions import FitError
 from fwav_ident.fitting.paramfile import RunData, failed, write_param_file
 from fwav_ident.fitting.wing import FORM, UNITS, fit_wing
 from fwav_ident.models.cycle import cycle_options_from_config
-from fwav_ident.models.wing import wing_from_config
 from fwav_ident.pipeline.fit import _finish, config_sha256, load_runs
 from fwav_ident.signal.dwells import DwellRecord, dwell_records
+from fwav_ident.vehicle_config import wing_from_config
 
 
 def run_dwells(run: RunData) -> list[DwellRecord]:

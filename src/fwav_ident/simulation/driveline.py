@@ -26,9 +26,13 @@ from fwav_ident.models.driveline import (
     aero_damping,
     current_for_amplitude,
     cycle_powers,
+    damping_ratio,
+    equivalent_damping,
     first_harmonic,
     harmonic_response,
     natural_frequency,
+    peak_frequency,
+    peak_frequency_linear,
     steady_cycle,
 )
 
@@ -311,3 +315,58 @@ def drive_parameters(d: dict) -> dict:
     out["group"] = d.get("group")
     out["f0_Hz"] = float(natural_frequency(c["K_s"], p["J_s"]))
     return out
+
+
+def resonance_summary(p: dict, current_amplitude: float) -> dict:
+    """Natural and peak frequency of a load, and the peak shift against the damping ratio.
+
+    Parameters
+    ----------
+    p : dict
+        Drive parameters of one load (:func:`drive_parameters`): ``J_s`` [kg m^2], ``B_l``
+        [N m s/rad], ``B_aero`` [N m s^2/rad^2], ``K_s`` [N m/rad], ``N`` [-], ``K_t`` [N m/A],
+        ``f0_Hz`` [Hz], ``group``, ``load_type``.
+    current_amplitude : float
+        Current amplitude of the sweep the peak is sought at. [A]
+
+    Returns
+    -------
+    dict
+        ``f_peak_Hz`` [Hz] (model peak at that current), ``peak_amplitude_rad`` [rad],
+        ``zeta_at_peak`` [-] (damping ratio of the equivalent linear damping at the peak),
+        ``f_peak_predicted_Hz`` [Hz] (the linear prediction ``f0 sqrt(1 - 2 zeta**2)``),
+        ``peak_below_f0`` and the load's name, type, ``f0_Hz`` and the current.
+    """
+    f_peak = peak_frequency(current_amplitude, p["J_s"], p["B_l"], p["B_aero"], p["K_s"], p["N"], p["K_t"])
+    amp_pk, _ = harmonic_response(2 * np.pi * f_peak, current_amplitude, p["J_s"], p["B_l"],
+                                  p["B_aero"], p["K_s"], p["N"], p["K_t"])
+    b_eq = equivalent_damping(2 * np.pi * f_peak, amp_pk, p["B_l"], p["B_aero"])
+    zeta = float(damping_ratio(b_eq, p["K_s"], p["J_s"]))
+    return {"load": p["group"], "load_type": p.get("load_type"), "f0_Hz": p["f0_Hz"],
+            "current_amplitude_A": current_amplitude, "f_peak_Hz": f_peak,
+            "peak_amplitude_rad": float(amp_pk), "zeta_at_peak": zeta,
+            "f_peak_predicted_Hz": float(peak_frequency_linear(p["K_s"], p["J_s"], b_eq)),
+            "peak_below_f0": bool(f_peak < p["f0_Hz"])}
+
+
+def load_response(p: dict, frequency_Hz, current_amplitude):
+    """Steady harmonic response of one load to a sinusoidal current (first harmonic).
+
+    Parameters
+    ----------
+    p : dict
+        Drive parameters of the load (:func:`drive_parameters`).
+    frequency_Hz : array_like
+        Excitation frequency. [Hz]
+    current_amplitude : array_like
+        Current amplitude, broadcast against ``frequency_Hz``. [A]
+
+    Returns
+    -------
+    amplitude_rad, phase_lag_rad : ndarray
+        Output amplitude [rad] and its lag behind the current [rad]
+        (:func:`fwav_ident.models.driveline.harmonic_response`).
+    """
+    omega = 2 * np.pi * np.asarray(frequency_Hz, dtype=float)
+    return harmonic_response(omega, current_amplitude, p["J_s"], p["B_l"], p["B_aero"], p["K_s"],
+                             p["N"], p["K_t"])

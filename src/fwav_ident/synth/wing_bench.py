@@ -48,8 +48,9 @@ import pandas as pd
 
 from fwav_ident.models.bench import single_blas_thread, solve_prescribed
 from fwav_ident.models.cycle import cycle_options_from_config
-from fwav_ident.models.wing import Wing, wing_from_config
+from fwav_ident.models.wing import Wing
 from fwav_ident.synth.csvwrite import write_log
+from fwav_ident.vehicle_config import wing_from_config
 
 GENERATOR = "fwav_ident.synth.wing_bench"
 SERVO_MODEL = "example-futaba-s9352hv"
