@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -68,28 +69,54 @@ def test_every_writer_takes_the_path_first():
         assert first == "path", name
 
 
-#: Files that still write without fwav_ident.atomic: the ones being rewritten by other work now
-#: (moved to the atomic writers when that work lands), the docs generator (it rewrites tracked
-#: docs in place, not pipeline outputs) and the synthetic lab's README of the Enertech files.
-NOT_YET_ATOMIC = {"synth/flight.py", "docs_gen.py",
-                  "synth/enertech.py"}
+#: Files that write past the atomic writers on purpose, with the reason. A job's log is streamed
+#: while the job runs (a person follows it with ``tail -f``); it is not an output a reader waits on.
+STREAMED = {"pipeline/joblog.py": "the job's log, written while the job runs"}
+
+#: What writes a file without the atomic writers: savers and replacers, text/bytes writers, file
+#: copies and ``open`` in a write or append mode.
+WRITES = re.compile(r"\.savefig\(|\.to_parquet\(|os\.replace\(|np\.savez\(|shutil\.copy|"
+                    r"(?<!atomic)\.write_text\(|(?<!atomic)\.write_bytes\(|"
+                    r"\bopen\([^)]*[\"'][wax]b?\+?[\"']")
+
+
+def _offenders(root, skip) -> list[str]:
+    offenders = []
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root).as_posix()
+        if rel in skip:
+            continue
+        for i, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            if WRITES.search(line) and not line.lstrip().startswith("#"):
+                offenders.append(f"{rel}:{i}: {line.strip()}")
+    return offenders
 
 
 def test_no_module_writes_outputs_past_the_atomic_writers():
-    import re
     from pathlib import Path
 
     import fwav_ident
 
     root = Path(fwav_ident.__file__).parent
-    pattern = re.compile(r"\.savefig\(|\.to_parquet\(|os\.replace\(|np\.savez\(|\.write_text\(|"
-                         r"\.write_bytes\(")
-    offenders = []
-    for path in sorted(root.rglob("*.py")):
-        rel = path.relative_to(root).as_posix()
-        if rel == "atomic.py" or rel in NOT_YET_ATOMIC:
-            continue
-        for i, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
-            if pattern.search(line) and not line.lstrip().startswith("#"):
-                offenders.append(f"{rel}:{i}: {line.strip()}")
-    assert offenders == []
+    assert _offenders(root, {"atomic.py", *STREAMED}) == []
+
+
+def test_the_scan_sees_each_kind_of_direct_write(tmp_path):
+    lines = ['p.write_text("x")', 'fig.savefig(p)', 'shutil.copyfile(a, b)',
+             'with open(p, "w") as fh:', "with path.open('wb') as fh:", 'open(p, "a+")']
+    (tmp_path / "m.py").write_text("\n".join(lines) + '\nopen(p, "rb")\n# p.write_text("x")\n')
+    found = _offenders(tmp_path, set())
+    assert [f.split(": ", 1)[1] for f in found] == lines
+
+
+def test_a_streamed_binary_writer_replaces_only_on_success(tmp_path):
+    target = tmp_path / "log.bin"
+    target.write_bytes(b"old")
+    with pytest.raises(RuntimeError), atomic.open_binary(target) as fh:
+        fh.write(b"half")
+        raise RuntimeError("writer failed")
+    assert target.read_bytes() == b"old" and _leftovers(tmp_path) == []
+    with atomic.open_binary(target) as fh:
+        fh.write(b"new")
+    assert target.read_bytes() == b"new" and _leftovers(tmp_path) == []
+    assert (target.stat().st_mode & 0o777) == atomic.FILE_MODE

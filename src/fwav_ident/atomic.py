@@ -13,16 +13,17 @@ figures in the format of the path's suffix.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 __all__ = ["write_bytes", "write_text", "write_json", "write_csv", "write_parquet", "write_npz",
-           "save_figure", "json_text", "FILE_MODE"]
+           "save_figure", "open_binary", "json_text", "FILE_MODE"]
 
 
 def _umask_mode() -> int:
@@ -50,6 +51,27 @@ def _replace_with(path: str | os.PathLike, write: Callable[[str], None]) -> Path
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+@contextlib.contextmanager
+def open_binary(path: str | os.PathLike) -> Iterator[io.BufferedWriter]:
+    """A binary file handle for a writer that streams (a log writer, a container format).
+
+    The handle writes to a temporary file beside ``path``, renamed into place when the ``with``
+    block ends without an error; on an error the temporary is removed and the old file kept.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
+                               suffix=f".tmp{path.suffix}")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            yield fh
+        os.chmod(tmp, FILE_MODE)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def write_bytes(path: str | os.PathLike, data: bytes) -> Path:

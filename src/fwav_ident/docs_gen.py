@@ -33,6 +33,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from fwav_ident import atomic
+
 BLOCK = re.compile(r"(?P<begin><!-- BEGIN GENERATED: (?P<spec>[^>]*?) -->)\n(?P<body>.*?)"
                    r"(?P<end><!-- END GENERATED: (?P=spec) -->)", re.S)
 
@@ -267,7 +269,7 @@ def run(paths: Iterable[Path], check: bool) -> list[str]:
             if check:
                 problems.extend(f"{path}: generated block '{s}' is stale" for s in stale or ["?"])
             else:
-                path.write_text(new, encoding="utf-8")
+                atomic.write_text(path, new)
     return problems
 
 

@@ -8,6 +8,8 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from fwav_ident.atomic import open_binary
+
 #: A message: (log time [s], JSON object, or raw bytes written verbatim).
 Message = tuple[float, Mapping[str, Any] | bytes]
 
@@ -38,7 +40,7 @@ def write_mcap_json(path: Path | str, channels: Mapping[str, Iterable[Message]],
 
     path = Path(path)
     streams = []
-    with path.open("wb") as fh:
+    with open_binary(path) as fh:
         try:
             import zstandard  # noqa: F401
             compression = CompressionType.ZSTD

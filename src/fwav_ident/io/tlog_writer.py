@@ -11,6 +11,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from fwav_ident.atomic import open_binary
 from fwav_ident.io.flight_common import import_mavutil
 
 #: A record: (host time [s since epoch], message type such as "ATTITUDE", field values).
@@ -42,7 +43,7 @@ def write_tlog(path: Path | str, records: Iterable[Record], *, system_id: int = 
     classes: dict[str, type] = {}
     pack_time = struct.Struct(">Q").pack
     path = Path(path)
-    with path.open("wb") as fh:
+    with open_binary(path) as fh:
         for host_s, mtype, fields in records:
             cls = classes.get(mtype)
             if cls is None:

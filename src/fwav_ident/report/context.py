@@ -11,10 +11,10 @@ import hashlib
 import json
 import math
 import re
-import shutil
 from pathlib import Path
 from typing import Any
 
+from fwav_ident import atomic
 from fwav_ident.plotting.report_style import STATUS_COLOURS, load_colour, wing_colour
 
 MODEL_ORDER = ("servo", "geartrain", "battery", "driveline", "wing")
@@ -208,8 +208,7 @@ class FigureStore:
             rel = rel.replace(".", "_1.", 1)
         self._used.add(rel)
         dest = self.out_dir / rel
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(path, dest)
+        atomic.write_bytes(dest, Path(path).read_bytes())
         return {"src": rel, "caption": caption, "name": path.name, "source": str(path)}
 
 

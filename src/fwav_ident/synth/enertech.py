@@ -15,12 +15,12 @@ no ``synthetic`` key.
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from fwav_ident import atomic
 from fwav_ident.synth.csvwrite import write_log
 
 BATTERY_TYPE = "enertech-pouch-2280"
@@ -120,9 +120,9 @@ def convert_enertech(realdata_dir, out_dir):
         csv, _ = write_log(out / f"{BATTERY_TYPE}_{label}.csv", df, side, comments,
                            float_format="%.10g")
         written.append(csv)
-    shutil.copyfile(src / "LICENSE.pybamm", out / "LICENSE.pybamm")
+    atomic.write_bytes(out / "LICENSE.pybamm", (src / "LICENSE.pybamm").read_bytes())
     original = (src / "README.enertech.md").read_text(encoding="utf-8")
     quoted = "\n".join(f"> {line}".rstrip() for line in original.splitlines())
-    (out / "README.enertech.md").write_text(
-        README + "\n## PyBaMM's README of the source files\n\n" + quoted + "\n", encoding="utf-8")
+    atomic.write_text(out / "README.enertech.md",
+                      README + "\n## PyBaMM's README of the source files\n\n" + quoted + "\n")
     return written

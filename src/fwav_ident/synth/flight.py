@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from fwav_ident import atomic
 from fwav_ident.io.mcap_writer import write_mcap_json
 from fwav_ident.io.tlog_writer import write_tlog
 
@@ -374,4 +375,4 @@ def _write_sidecar(path: Path, profile: FlightProfile, seed: int) -> None:
         "synthetic": {"generator": "fwav_ident.synth.flight", "seed": int(seed),
                       "truth": truth},
     }
-    path.write_text(yaml.safe_dump(meta, sort_keys=False), encoding="utf-8")
+    atomic.write_text(path, yaml.safe_dump(meta, sort_keys=False))
