@@ -65,6 +65,15 @@ def test_acceleration_power_recovered(fitted, truth):
     check_prediction(fitted, truth)
 
 
+def test_progress_lines_count_sweeps_and_the_joint_fit(run, capsys):
+    capsys.readouterr()
+    fit_geartrain([run, run], {})
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].startswith("fit geartrain (2 sweeps: smoothing, joint fit): 0/3 steps done")
+    assert "3/3 steps done, elapsed" in err[-1] and err[-1].endswith(f"({FORM})")
+    assert "remaining ~" not in err[-1]
+
+
 def test_cost_went_down(fitted):
     s = fitted["statistics"]
     assert s["cost_final"] < 0.9 * s["cost_initial"]

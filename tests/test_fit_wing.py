@@ -38,10 +38,16 @@ def reduced():
     return _records("B", (0.0, 4.0, 7.0), [(3.5, 0.45), (5.0, 0.35)], seed=11)
 
 
-def test_reduced_design_recovers_gj_and_gk_k2_without_flag(reduced):
+def test_reduced_design_recovers_gj_and_gk_k2_without_flag(reduced, capsys):
     truth, recs = reduced
     wing = wing_from_config("B", CFG)       # starts from config: GJ 0.05, gk_k2 1.0
+    capsys.readouterr()
     out = fit_wing(recs, wing, cycle_options_from_config(CFG), options=FIT_COARSE)
+    # one-line progress in the job's log: start, then the last step with elapsed time (fit,
+    # 2 cost profiles, predictions: no coarse stage, this fit's cycle is coarser than it)
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("fit wing B")]
+    assert lines[0].startswith("fit wing B (") and ": 0/4 steps done, elapsed" in lines[0]
+    assert ": 4/4 steps done, elapsed" in lines[-1] and lines[-1].endswith("(predictions)")
     p = out["parameters"]
     assert p["GJ_Nm2"]["value"] == pytest.approx(truth["GJ_Nm2"], rel=0.05)
     assert p["gk_k2"]["value"] == pytest.approx(truth["gk_k2"], rel=0.15)

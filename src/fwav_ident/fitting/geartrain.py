@@ -32,6 +32,7 @@ from fwav_ident.exceptions import FitError
 from fwav_ident.fitting import paramfile
 from fwav_ident.fitting.options import check_options as _check_options
 from fwav_ident.models import geartrain
+from fwav_ident.progress import Progress
 from fwav_ident.signal.savgol import default_window, savgol_derivative
 
 FORM = "quadratic-acceleration"
@@ -246,8 +247,16 @@ def fit_geartrain(runs: list[paramfile.RunData], options: dict[str, Any] | None 
     opts = check_options(options)
     if not runs:
         raise FitError("fit_geartrain: no runs given")
-    sweeps = [prepare(run, opts) for run in runs]
-    result, facts, resid = fit_core(sweeps, opts)
+    plural = "s" if len(runs) != 1 else ""
+    bar = Progress(len(runs) + 1, f"fit geartrain ({len(runs)} sweep{plural}: smoothing, joint fit)",
+                   unit="steps")
+    with bar:
+        sweeps = []
+        for run in runs:
+            sweeps.append(prepare(run, opts))
+            bar.update(note=f"smoothed {run.run_id}")
+        result, facts, resid = fit_core(sweeps, opts)
+        bar.update(note=FORM)
     processing = [{"run_id": s.run_id, "window_samples": s.window,
                    "window_s": s.window * float(np.median(np.diff(s.time))),
                    "f_max_Hz": s.f_max_Hz, "polyorder": opts["polyorder"], "mode": opts["mode"],

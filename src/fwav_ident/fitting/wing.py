@@ -42,6 +42,7 @@ from fwav_ident.exceptions import FitError
 from fwav_ident.fitting.paramfile import constant_entry, from_lmfit
 from fwav_ident.models.bench import single_blas_thread, solve_prescribed
 from fwav_ident.models.wing import Wing
+from fwav_ident.progress import Progress
 from fwav_ident.signal.dwells import DwellRecord
 
 FORM = "torsion-gk"
@@ -338,82 +339,96 @@ def _fit_wing(dwells, wing, cycle_options, prior, options, start_values=None, wa
     warm = {} if warm is None else warm
     model = _Model(fitted, wing, cycle_options, opts, warm.setdefault("fit", {}))
     vary = {"GJ_Nm2": True, "gk_k2": True, "EI_Nm2": bool(opts["fit_EI"])}
-    start, cmodel, cresult = {**prior, **(start_values or {})}, None, None
+    start = {**prior, **(start_values or {})}
     copts = {**opts, **(opts.get("coarse") or {})}
-    if opts.get("coarse") and (int(copts["n_strips"]) * int(copts["n_steps"])
-                               < int(opts["n_strips"]) * int(opts["n_steps"])):
-        # start stage on a coarser cycle, from the config values
-        cmodel = _Model(fitted, wing, cycle_options, copts, warm.setdefault("coarse", {}))
-        cresult = _minimise(cmodel, start, vary, copts)
-        start = {**prior, **cresult.params.valuesdict()}
-    cjac = None if cresult is None or opts["fit_jacobian"] != "coarse" else _jacobian_columns(
-        cresult)
-    result = _minimise(model, start, vary, opts if cresult is None else
-                       {**opts, "max_nfev": opts["max_nfev_refine"]}, cjac)
-    best = result.params.valuesdict()
-    if cmodel is not None and opts["profile_model"] == "coarse":
-        pmodel, pbest, presult, popts = cmodel, start, cresult, copts
-    else:
-        pmodel, pbest, presult, popts = model, best, result, opts
-    jac = _jacobian_columns(presult)
-    profiles = {n: cost_profile(pmodel, pbest, n, vary, popts, pmodel.residual(pbest), jac)
-                for n in PARAMETERS if vary[n]}
-    flat = [n for n, pr in profiles.items() if pr["flat"]]
-    for n in flat:
-        pr = profiles[n]
-        flags.append({"parameter": n, "code": "flat_profile",
-                      "message": f"cost profile of {n} rises by {pr['rise_low']:.3g} / "
-                                 f"{pr['rise_high']:.3g} (scaled chi^2) at a factor "
-                                 f"{opts['profile_factor']:g} below / above the optimum "
-                                 f"{pbest[n]:.4g} (< {opts['flat_delta_chi2']:g}): not identified "
-                                 f"by these dwells; held at its config value {prior[n]:.4g}"})
-    if flat:
-        vary_held = {n: vary[n] and n not in flat for n in PARAMETERS}
-        start = {**best, **{n: prior[n] for n in flat}}
-        if any(vary_held.values()):
-            result = _minimise(model, start, vary_held, opts)
-        else:
-            result = _minimise(model, start, {**vary_held, "GJ_Nm2": True}, opts)
-            result.params["GJ_Nm2"].set(value=prior["GJ_Nm2"], vary=False)
+    coarse = bool(opts.get("coarse")) and (int(copts["n_strips"]) * int(copts["n_steps"])
+                                           < int(opts["n_strips"]) * int(opts["n_steps"]))
+    # steps: [coarse fit], fit, one cost profile per varied parameter, predictions
+    bar = Progress(int(coarse) + 2 + sum(vary.values()),
+                   f"fit wing {getattr(wing, 'name', '') or '?'} ({len(fitted)} dwells)",
+                   unit="steps")
+    with bar:   # prints "stopped" with the reason when a stage raises
+        cmodel = cresult = None
+        if coarse:
+            # start stage on a coarser cycle, from the config values
+            cmodel = _Model(fitted, wing, cycle_options, copts, warm.setdefault("coarse", {}))
+            cresult = _minimise(cmodel, start, vary, copts)
+            start = {**prior, **cresult.params.valuesdict()}
+            bar.update(note="coarse fit")
+        cjac = None if cresult is None or opts["fit_jacobian"] != "coarse" else _jacobian_columns(
+            cresult)
+        result = _minimise(model, start, vary, opts if cresult is None else
+                           {**opts, "max_nfev": opts["max_nfev_refine"]}, cjac)
         best = result.params.valuesdict()
-    pred_fit = model.predict(best)
-    pred_still = model.predict(best, predicted) if predicted else []
-    r_phys = np.concatenate([[m["lift_N"] - d.lift_N for d, m in zip(fitted, pred_fit,
-                                                                       strict=True)],
-                             [m["thrust_N"] - d.thrust_N for d, m in zip(fitted, pred_fit,
-                                                                           strict=True)]])
-    c = wing
-    constants = {
-        "wing_name": constant_entry(getattr(c, "name", ""), "-"),
-        "semispan_m": constant_entry(c.semispan_m, "m"),
-        "root_chord_m": constant_entry(c.root_chord_m, "m"),
-        "tip_chord_m": constant_entry(c.tip_chord_m, "m"),
-        "mass_kg": constant_entry(c.mass_kg, "kg"),
-        "elastic_axis_frac": constant_entry(c.elastic_axis_frac, "-"),
-        "cg_offset_frac": constant_entry(c.cg_offset_frac, "-"),
-        "n_strips": constant_entry(int(opts["n_strips"]), "-"),
-        "n_steps": constant_entry(int(opts["n_steps"]), "-"),
-    }
-    n_unconv = sum(not m["converged"] for m in pred_fit + pred_still)
-    if n_unconv:
-        flags.append({"parameter": None, "code": "cycle_not_converged",
-                      "message": f"{n_unconv} dwell cycle(s) did not converge at the optimum"})
-    if not predicted and not any(f["code"] == "still_air_only" for f in flags):
-        flags.append({"parameter": None, "code": "no_still_air_check",
-                      "message": "no still-air dwell to predict beside the fit"})
-    d = from_lmfit("wing", FORM, result, UNITS, residual=r_phys, constants=constants,
-                   extra_flags=flags,
-                   extra_statistics={"n_dwells_fitted": len(fitted),
-                                     "n_dwells_predicted": len(predicted),
-                                     "chi2": float(np.sum(result.residual**2)),
-                                     "redchi": float(result.redchi),
-                                     "model_evaluations": model.nfev,
-                                     "model_evaluations_coarse": 0 if cmodel is None
-                                     else cmodel.nfev,
-                                     "profile_cycle": {k: int(popts[k]) for k in
-                                                       ("n_strips", "n_steps")},
-                                     "rmse_units": "N (cycle-mean lift and thrust)"})
-    d["profiles"] = profiles
-    d["dwells"] = _dwell_table(fitted, pred_fit, "calibration") + _dwell_table(
-        predicted, pred_still, "prediction")
-    return d
+        bar.update(note="fit")
+        if cmodel is not None and opts["profile_model"] == "coarse":
+            pmodel, pbest, presult, popts = cmodel, start, cresult, copts
+        else:
+            pmodel, pbest, presult, popts = model, best, result, opts
+        jac = _jacobian_columns(presult)
+        r_pbest = pmodel.residual(pbest)
+        profiles = {}
+        for n in (n for n in PARAMETERS if vary[n]):
+            profiles[n] = cost_profile(pmodel, pbest, n, vary, popts, r_pbest, jac)
+            bar.update(note=f"cost profile of {n}")
+        flat = [n for n, pr in profiles.items() if pr["flat"]]
+        for n in flat:
+            pr = profiles[n]
+            flags.append({"parameter": n, "code": "flat_profile",
+                          "message": f"cost profile of {n} rises by {pr['rise_low']:.3g} / "
+                                     f"{pr['rise_high']:.3g} (scaled chi^2) at a factor "
+                                     f"{opts['profile_factor']:g} below / above the optimum "
+                                     f"{pbest[n]:.4g} (< {opts['flat_delta_chi2']:g}): not "
+                                     "identified by these dwells; held at its config value "
+                                     f"{prior[n]:.4g}"})
+        if flat:
+            vary_held = {n: vary[n] and n not in flat for n in PARAMETERS}
+            start = {**best, **{n: prior[n] for n in flat}}
+            if any(vary_held.values()):
+                result = _minimise(model, start, vary_held, opts)
+            else:
+                result = _minimise(model, start, {**vary_held, "GJ_Nm2": True}, opts)
+                result.params["GJ_Nm2"].set(value=prior["GJ_Nm2"], vary=False)
+            best = result.params.valuesdict()
+        pred_fit = model.predict(best)
+        pred_still = model.predict(best, predicted) if predicted else []
+        r_phys = np.concatenate([[m["lift_N"] - d.lift_N for d, m in zip(fitted, pred_fit,
+                                                                           strict=True)],
+                                 [m["thrust_N"] - d.thrust_N for d, m in zip(fitted, pred_fit,
+                                                                               strict=True)]])
+        c = wing
+        constants = {
+            "wing_name": constant_entry(getattr(c, "name", ""), "-"),
+            "semispan_m": constant_entry(c.semispan_m, "m"),
+            "root_chord_m": constant_entry(c.root_chord_m, "m"),
+            "tip_chord_m": constant_entry(c.tip_chord_m, "m"),
+            "mass_kg": constant_entry(c.mass_kg, "kg"),
+            "elastic_axis_frac": constant_entry(c.elastic_axis_frac, "-"),
+            "cg_offset_frac": constant_entry(c.cg_offset_frac, "-"),
+            "n_strips": constant_entry(int(opts["n_strips"]), "-"),
+            "n_steps": constant_entry(int(opts["n_steps"]), "-"),
+        }
+        n_unconv = sum(not m["converged"] for m in pred_fit + pred_still)
+        if n_unconv:
+            flags.append({"parameter": None, "code": "cycle_not_converged",
+                          "message": f"{n_unconv} dwell cycle(s) did not converge at the optimum"})
+        if not predicted and not any(f["code"] == "still_air_only" for f in flags):
+            flags.append({"parameter": None, "code": "no_still_air_check",
+                          "message": "no still-air dwell to predict beside the fit"})
+        d = from_lmfit("wing", FORM, result, UNITS, residual=r_phys, constants=constants,
+                       extra_flags=flags,
+                       extra_statistics={"n_dwells_fitted": len(fitted),
+                                         "n_dwells_predicted": len(predicted),
+                                         "chi2": float(np.sum(result.residual**2)),
+                                         "redchi": float(result.redchi),
+                                         "model_evaluations": model.nfev,
+                                         "model_evaluations_coarse": 0 if cmodel is None
+                                         else cmodel.nfev,
+                                         "profile_cycle": {k: int(popts[k]) for k in
+                                                           ("n_strips", "n_steps")},
+                                         "rmse_units": "N (cycle-mean lift and thrust)"})
+        d["profiles"] = profiles
+        d["dwells"] = _dwell_table(fitted, pred_fit, "calibration") + _dwell_table(
+            predicted, pred_still, "prediction")
+        bar.update(note="refit of held parameters and predictions" if flat else "predictions")
+        return d

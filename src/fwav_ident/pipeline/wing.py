@@ -17,6 +17,7 @@ from fwav_ident.fitting.paramfile import RunData, failed, write_param_file
 from fwav_ident.fitting.wing import FORM, UNITS, fit_wing
 from fwav_ident.models.cycle import cycle_options_from_config
 from fwav_ident.pipeline.fit import _finish, config_sha256, load_runs
+from fwav_ident.progress import progress
 from fwav_ident.signal.dwells import DwellRecord, dwell_records
 from fwav_ident.vehicle_config import wing_from_config
 
@@ -125,7 +126,7 @@ def write_run_fits(records: list[dict], runs: list[RunData], per_run: dict, join
     out.mkdir(parents=True, exist_ok=True)
     by_id = {r.run_id: r for r in runs}
     written = []
-    for rec in records:
+    for rec in progress(records, f"fit wing {joint.get('group', '?')}: per-run fits", unit="logs"):
         rid = rec["run_id"]
         run = by_id.get(rid)
         try:
