@@ -262,12 +262,12 @@ def test_other_stages_results_are_sorted_into_sections():
 
     out = classify_results(
         ["results/validation/published_comparison.csv", "results/sim/tradespace.csv", "results/sim/cases/A_400_max_lift.json",
-         "results/sim/figures/fig09_net_lift_wingA.png", "results/validation/battery/enertech.json"],
+         "results/figures/vehicle/fig09_net_lift_wingA.png", "results/validation/battery/enertech.json"],
         ["results/sim/driveline/power_curves.csv", "results/validation/driveline_conclusions.csv",
          "results/figures/driveline/power.png"])
     assert out["vehicle_tables"] == ["results/sim/tradespace.csv",
                                      "results/validation/published_comparison.csv"]
-    assert out["vehicle_figures"] == ["results/sim/figures/fig09_net_lift_wingA.png"]
+    assert out["vehicle_figures"] == ["results/figures/vehicle/fig09_net_lift_wingA.png"]
     assert out["driveline_tables"] == ["results/validation/driveline_conclusions.csv",
                                        "results/sim/driveline/power_curves.csv"]
     assert out["driveline_figures"] == ["results/figures/driveline/power.png"]

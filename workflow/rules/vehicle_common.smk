@@ -37,8 +37,8 @@ def vehicle_wing_case_files(wing):
 
 
 def vehicle_figures():
-    figs = [f"results/sim/figures/fig{_FIG_NO.get(w, 0):02d}_net_lift_wing{w}.png"
+    figs = [f"results/figures/vehicle/fig{_FIG_NO.get(w, 0):02d}_net_lift_wing{w}.png"
             for w in _TS["wings"] if "max_lift" in _TS["objectives"]]
-    return figs + [f"results/sim/figures/{n}.png" for n in
+    return figs + [f"results/figures/vehicle/{n}.png" for n in
                    ("fig13_lift_vs_strouhal_wingC", "fig14_bending_wingC",
                     "fig15_discharge_time", "fig16_endurance")]

@@ -30,6 +30,7 @@ from fwav_ident.io.flight_common import (
     import_dfreader,
     override_missing,
     parse_overrides,
+    plan_sources,
     to_canonical,
     warn,
 )
@@ -180,19 +181,15 @@ def _instance_field(fmt) -> str | None:
 
 def _plan(overrides: Mapping[str, Override], present: list[str], path: Path,
           problems: list[Problem]) -> dict[str, tuple[Source, ...]]:
-    plans = dict(DEFAULT_SOURCES)
-    for signal, ov in overrides.items():
-        default = " or ".join(s.describe() for s in DEFAULT_SOURCES[signal])
+    def resolve(ov: Override) -> tuple[Source | None, str]:
         mf = ov.message_field()
         if mf is None:
-            problems.append(override_missing(path, ov, default, "a DataFlash log has no topics"))
-            continue
+            return None, "a DataFlash log has no topics"
         if mf[0] not in present:
-            problems.append(override_missing(path, ov, default, f"no {mf[0]} messages"))
-            continue
-        plans[signal] = (Source(mf[0], mf[1], None, ov.instance if ov.instance is not None else 0),
-                         *DEFAULT_SOURCES[signal])
-    return plans
+            return None, f"no {mf[0]} messages"
+        return Source(mf[0], mf[1], None, ov.instance if ov.instance is not None else 0), ""
+
+    return plan_sources(overrides, DEFAULT_SOURCES, path, problems, resolve)
 
 
 def _collect(reader, wanted: set[str]) -> dict[str, list]:

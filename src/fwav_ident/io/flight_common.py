@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -203,6 +203,41 @@ def override_missing(path: Path, ov: Override, default: str, why: str) -> Proble
     return warn(path, "override_source_missing",
                 f"sidecar signals.{ov.key}: {ov.describe()} not in this log ({why}); "
                 f"using the default source {default} for {ov.signal}", key=f"signals.{ov.key}")
+
+
+def plan_sources(overrides: Mapping[str, Override], defaults: Mapping[str, tuple],
+                 path: Path, problems: list[Problem],
+                 resolve: Callable[[Override], tuple[Any | None, str]]) -> dict[str, tuple]:
+    """Candidate sources per signal: a usable override first, then the format's defaults.
+
+    Parameters
+    ----------
+    overrides : mapping
+        The sidecar's ``signals`` overrides (:func:`parse_overrides`).
+    defaults : mapping
+        ``{signal: (source, ...)}``, the reader's default candidates in order.
+    path : Path
+        The log (named in the warnings).
+    problems : list of Problem
+        Receives an ``override_source_missing`` warning per override this log cannot serve.
+    resolve : callable
+        ``resolve(override) -> (source, why)``: the reader's source for the override, or
+        ``(None, why)`` naming what this log lacks.
+
+    Returns
+    -------
+    dict
+        ``{signal: (source, ...)}`` for every signal of ``defaults``.
+    """
+    plans = dict(defaults)
+    for signal, ov in overrides.items():
+        src, why = resolve(ov)
+        if src is None:
+            default = " or ".join(d.describe() for d in defaults[signal])
+            problems.append(override_missing(path, ov, default, why))
+            continue
+        plans[signal] = (src, *defaults[signal])
+    return plans
 
 
 # --------------------------------------------------------------------------- units

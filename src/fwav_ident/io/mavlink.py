@@ -30,6 +30,7 @@ from fwav_ident.io.flight_common import (
     import_mavutil,
     override_missing,
     parse_overrides,
+    plan_sources,
     to_canonical,
     warn,
 )
@@ -260,24 +261,19 @@ def _collect(log, reader_kind: str, wanted: set[str]):
 def _plan(overrides: Mapping[str, Override], present: list[str] | None, path: Path,
           problems: list[Problem]) -> dict[str, tuple[Source, ...]]:
     """Candidate sources per signal: a usable override first, then the defaults."""
-    plans = dict(DEFAULT_SOURCES)
-    for signal, ov in overrides.items():
-        default = " or ".join(s.describe() for s in DEFAULT_SOURCES[signal])
+    def resolve(ov: Override) -> tuple[Source | None, str]:
         mf = ov.message_field()
         if mf is None:
-            problems.append(override_missing(path, ov, default, "a tlog has no topics"))
-            continue
+            return None, "a tlog has no topics"
         msg, fld = mf
         if present is not None and msg not in present:
-            problems.append(override_missing(path, ov, default, f"no {msg} messages"))
-            continue
+            return None, f"no {msg} messages"
         if msg in _NAMED:
-            src = Source(msg, "value", unit=ov.unit, name=fld)
-        else:
-            src = Source(msg, fld, unit=ov.unit,
-                         instance=ov.instance if msg == "BATTERY_STATUS" else None)
-        plans[signal] = (src, *DEFAULT_SOURCES[signal])
-    return plans
+            return Source(msg, "value", unit=ov.unit, name=fld), ""
+        return Source(msg, fld, unit=ov.unit,
+                      instance=ov.instance if msg == "BATTERY_STATUS" else None), ""
+
+    return plan_sources(overrides, DEFAULT_SOURCES, path, problems, resolve)
 
 
 def _estimate_clock(msgs: Mapping[str, list], path: Path, problems: list[Problem]) -> dict[str, Any]:

@@ -25,6 +25,7 @@ from fwav_ident.io.flight_common import (
     finish,
     override_missing,
     parse_overrides,
+    plan_sources,
     to_canonical,
     warn,
 )
@@ -167,19 +168,15 @@ def _scan(path: Path):
 
 def _plan(overrides: Mapping[str, Override], topics: Mapping[str, tuple[str, str]], path: Path,
           problems: list[Problem]) -> dict[str, tuple[Source, ...]]:
-    plans = dict(DEFAULT_SOURCES)
-    for signal, ov in overrides.items():
-        default = " or ".join(s.describe() for s in DEFAULT_SOURCES[signal])
+    def resolve(ov: Override) -> tuple[Source | None, str]:
         if ov.topic is None:
-            problems.append(override_missing(path, ov, default, "an MCAP log has topics, not "
-                                             "MESSAGE.field sources"))
-            continue
+            return None, "an MCAP log has topics, not MESSAGE.field sources"
         if ov.topic not in topics:
-            problems.append(override_missing(path, ov, default, f"no topic {ov.topic}"))
-            continue
+            return None, f"no topic {ov.topic}"
         enc = "ros2" if topics[ov.topic][0] == "cdr" else "json"
-        plans[signal] = (Source(ov.topic, ov.field or "", ov.unit, enc), *DEFAULT_SOURCES[signal])
-    return plans
+        return Source(ov.topic, ov.field or "", ov.unit, enc), ""
+
+    return plan_sources(overrides, DEFAULT_SOURCES, path, problems, resolve)
 
 
 def _applies(src: Source, topics: Mapping[str, tuple[str, str]], default: bool) -> bool:
