@@ -4,6 +4,7 @@ simulation/driveline_motor_sensitivity.py, the conclusions rows)."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 
 import numpy as np
 import pytest
@@ -64,15 +65,7 @@ def test_at_resonance_the_loss_components_add_up_to_the_input_power():
         p["K_s"],
         3.0,
         p["r_ac"],
-        p["J_load"],
-        p["J_m"],
-        p["B_load"],
-        p["B_m"],
-        p["T_c"],
-        p["w_eps"],
-        p["B_aero"],
-        p["K_t"],
-        p["R"],
+        sm.MotorDrive.from_parameters(p),
     )
     total = op["P_copper"] + op["P_motor_mech"] + op["P_load"] + op["P_aero"]
     np.testing.assert_allclose(total, op["P_el"], rtol=1e-12)
@@ -83,14 +76,11 @@ def test_at_resonance_the_loss_components_add_up_to_the_input_power():
 
 def test_motor_losses_give_an_interior_gear_ratio_optimum_and_none_without_them():
     p = sm.motor_parameters(_paramfile())
-    args = (3.0, p["r_ac"], p["K_s"], p["J_load"], p["J_m"], p["B_load"])
-    n_opt, _ = sm.unconstrained_optimum(
-        1.0, 80.0, *args, p["B_m"], p["T_c"], p["w_eps"], p["B_aero"], p["K_t"], p["R"]
-    )
+    drive = sm.MotorDrive.from_parameters(p)
+    n_opt, _ = sm.unconstrained_optimum(1.0, 80.0, 3.0, p["r_ac"], p["K_s"], drive)
     assert 1.0 < n_opt < 80.0
-    n_none, _ = sm.unconstrained_optimum(
-        1.0, 80.0, *args, 0.0, 0.0, p["w_eps"], p["B_aero"], p["K_t"], p["R"]
-    )
+    load_only = dataclasses.replace(drive, B_m=0.0, T_c=0.0)
+    n_none, _ = sm.unconstrained_optimum(1.0, 80.0, 3.0, p["r_ac"], p["K_s"], load_only)
     assert np.isnan(
         n_none
     )  # load-side losses only: the efficiency rises up to the end of the range
@@ -104,15 +94,7 @@ def test_at_resonance_and_fixed_velocity_the_efficiency_does_not_depend_on_the_s
         ks,
         3.0,
         p["r_ac"],
-        p["J_load"],
-        p["J_m"],
-        p["B_load"],
-        p["B_m"],
-        p["T_c"],
-        p["w_eps"],
-        p["B_aero"],
-        p["K_t"],
-        p["R"],
+        sm.MotorDrive.from_parameters(p),
     )
     np.testing.assert_allclose(op["efficiency"], op["efficiency"][0], rtol=1e-12)
     assert np.ptp(op["amplitude_rad"]) > 0.1  # the spring moves the stroke (feasibility)
@@ -126,15 +108,7 @@ def test_supply_voltage_binds_when_low_and_each_limit_is_named():
         p["K_s"],
         3.0,
         p["r_ac"],
-        p["J_load"],
-        p["J_m"],
-        p["B_load"],
-        p["B_m"],
-        p["T_c"],
-        p["w_eps"],
-        p["B_aero"],
-        p["K_t"],
-        p["R"],
+        sm.MotorDrive.from_parameters(p),
     )
     op = sm.at_resonance(
         *common,

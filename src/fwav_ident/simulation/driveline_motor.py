@@ -25,6 +25,8 @@ docs/model-forms.md section 7.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, fields
+
 import numpy as np
 
 from fwav_ident.models import driveline_motor as dm
@@ -33,21 +35,55 @@ from fwav_ident.models.driveline import aero_damping, natural_frequency
 LIMITS = ("current", "stroke", "voltage", "band")
 
 
+@dataclass(frozen=True)
+class MotorDrive:
+    """The identified motor-side drive line of one load, as the operating-point functions take it.
+
+    Attributes
+    ----------
+    J_load, J_m : float
+        Load-side inertia and rotor inertia. [kg m^2]
+    B_load, B_m : float
+        Load-side and motor-side viscous damping. [N m s/rad]
+    T_c : float
+        Motor-side Coulomb friction torque. [N m]
+    w_eps : float
+        Smoothing speed of the Coulomb term. [rad/s]
+    B_aero : float
+        Quadratic aerodynamic damping of the wings. [N m s^2/rad^2]
+    K_t : float
+        Torque constant. [N m/A]
+    R : float
+        Terminal resistance. [ohm]
+    """
+
+    J_load: float
+    J_m: float
+    B_load: float
+    B_m: float
+    T_c: float
+    w_eps: float
+    B_aero: float
+    K_t: float
+    R: float
+
+    @classmethod
+    def from_parameters(cls, p: dict) -> MotorDrive:
+        """From the flat values of :func:`motor_parameters` (extra keys are ignored)."""
+        return cls(**{f.name: float(p[f.name]) for f in fields(cls)})
+
+    def total_inertia(self, N):
+        """``J_s = J_load + N**2 J_m`` at gear ratio ``N``. [kg m^2]"""
+        return dm.total_inertia(N, self.J_load, self.J_m)
+
+
 def operating_point(
     omega,
     velocity_amplitude,
     r_ac,
     N,
     K_s,
-    J_load,
-    J_m,
-    B_load,
-    B_m,
-    T_c,
-    w_eps,
-    B_aero,
-    K_t,
-    R,
+    drive: MotorDrive,
     *,
     current_limit_A=np.inf,
     stroke_limit_rad=np.pi / 2,
@@ -67,10 +103,9 @@ def operating_point(
     N, K_s : array_like
         Gear ratio [-] and spring stiffness [N m/rad] (broadcast, e.g. ``N[:, None]``,
         ``K_s[None, :]`` for a grid).
-    J_load, J_m, B_load, B_m, T_c, w_eps, B_aero : array_like
-        Identified parameters and the smoothing speed (docs/model-forms.md section 7). [SI]
-    K_t, R : array_like
-        Torque constant [N m/A] and terminal resistance [ohm].
+    drive : MotorDrive
+        Identified parameters, the smoothing speed, torque constant and resistance
+        (docs/model-forms.md section 7).
     current_limit_A, stroke_limit_rad, supply_voltage_V : float, optional
         Current amplitude [A], stroke amplitude [rad] and supply voltage [V] limits.
     f_band_Hz : (float, float), optional
@@ -84,15 +119,17 @@ def operating_point(
         ``ratio_<limit>`` for each of :data:`LIMITS` [-], ``binding_limit`` (name of the largest
         ratio), ``feasible`` (every ratio <= 1).
     """
+    d = drive
     w = np.asarray(omega, dtype=float)
     n = np.asarray(N, dtype=float)
-    J_s = dm.total_inertia(n, J_load, J_m)
+    J_s = d.total_inertia(n)
     phi = np.asarray(velocity_amplitude, dtype=float) / (w * np.asarray(r_ac, dtype=float))
-    cur = dm.current_for_amplitude(w, phi, J_s, B_load, B_m, T_c, w_eps, B_aero, K_s, n, K_t)
-    Q = dm.damping_force_amplitude(w, phi, n, B_load, B_m, T_c, w_eps, B_aero)
+    losses = (d.B_load, d.B_m, d.T_c, d.w_eps, d.B_aero)
+    cur = dm.current_for_amplitude(w, phi, J_s, *losses, K_s, n, d.K_t)
+    Q = dm.damping_force_amplitude(w, phi, n, *losses)
     lag = np.arctan2(Q, phi * (np.asarray(K_s, dtype=float) - J_s * w**2))
-    volt = dm.voltage_amplitude(w, phi, lag, cur, n, K_t, R)
-    out = dm.cycle_powers(w, phi, cur, n, B_load, B_m, T_c, w_eps, B_aero, R)
+    volt = dm.voltage_amplitude(w, phi, lag, cur, n, d.K_t, d.R)
+    out = dm.cycle_powers(w, phi, cur, n, *losses, d.R)
     f = w / (2 * np.pi)
     f0 = natural_frequency(K_s, J_s)
     ratios = {
@@ -120,14 +157,12 @@ def operating_point(
     return out
 
 
-def at_resonance(
-    N, K_s, velocity_amplitude, r_ac, J_load, J_m, B_load, B_m, T_c, w_eps, B_aero, K_t, R, **limits
-):
+def at_resonance(N, K_s, velocity_amplitude, r_ac, drive: MotorDrive, **limits):
     """:func:`operating_point` at the adapted natural frequency ``sqrt(K_s/J_s(N))/(2 pi)``.
 
     Parameters
     ----------
-    N, K_s, velocity_amplitude, r_ac, J_load, J_m, B_load, B_m, T_c, w_eps, B_aero, K_t, R :
+    N, K_s, velocity_amplitude, r_ac, drive :
         As in :func:`operating_point`.
     **limits
         ``current_limit_A, stroke_limit_rad, supply_voltage_V, f_band_Hz``.
@@ -137,25 +172,8 @@ def at_resonance(
     dict of numpy.ndarray
         As :func:`operating_point`.
     """
-    J_s = dm.total_inertia(N, J_load, J_m)
-    omega = 2 * np.pi * natural_frequency(K_s, J_s)
-    return operating_point(
-        omega,
-        velocity_amplitude,
-        r_ac,
-        N,
-        K_s,
-        J_load,
-        J_m,
-        B_load,
-        B_m,
-        T_c,
-        w_eps,
-        B_aero,
-        K_t,
-        R,
-        **limits,
-    )
+    omega = 2 * np.pi * natural_frequency(K_s, drive.total_inertia(N))
+    return operating_point(omega, velocity_amplitude, r_ac, N, K_s, drive, **limits)
 
 
 def adapted_spring(N, J_load, J_m, frequency_Hz):
@@ -189,24 +207,8 @@ def best_feasible(x, efficiency, feasible):
     return float(np.asarray(x)[k]), float(eff[k])
 
 
-def unconstrained_optimum(
-    N_min,
-    N_max,
-    velocity_amplitude,
-    r_ac,
-    K_s,
-    J_load,
-    J_m,
-    B_load,
-    B_m,
-    T_c,
-    w_eps,
-    B_aero,
-    K_t,
-    R,
-    *,
-    n=4001,
-):
+def unconstrained_optimum(N_min, N_max, velocity_amplitude, r_ac, K_s, drive: MotorDrive, *,
+                          n=4001):
     """Gear ratio of the highest efficiency at resonance with no limit applied (grid search). [-]
 
     Returns
@@ -215,9 +217,7 @@ def unconstrained_optimum(
         Optimum ``N`` (NaN if it sits at an end of ``[N_min, N_max]``) and its efficiency.
     """
     Ns = np.linspace(N_min, N_max, n)
-    op = at_resonance(
-        Ns, K_s, velocity_amplitude, r_ac, J_load, J_m, B_load, B_m, T_c, w_eps, B_aero, K_t, R
-    )
+    op = at_resonance(Ns, K_s, velocity_amplitude, r_ac, drive)
     k = int(np.argmax(op["efficiency"]))
     if k in (0, n - 1):
         return float("nan"), float(op["efficiency"][k])

@@ -60,13 +60,6 @@ def limits(cfg: dict, p: dict) -> dict[str, Any]:
     }
 
 
-def _motor_args(p: dict) -> tuple:
-    """The motor-side form's parameters in the positional order of ``driveline_motor``'s
-    operating-point functions (``J_load, J_m, B_load, B_m, T_c, w_eps, B_aero, K_t, R``)."""
-    return tuple(p[k] for k in ("J_load", "J_m", "B_load", "B_m", "T_c", "w_eps", "B_aero",
-                                "K_t", "R"))
-
-
 def _axis(spec) -> np.ndarray:
     return np.linspace(spec["min"], spec["max"], int(spec["n"]))
 
@@ -78,7 +71,7 @@ def gear_table(p: dict, cfg: dict) -> pd.DataFrame:
     lim = limits(cfg, p)
     gears = np.asarray(cfg["gear_ratios"], dtype=float)
     v = cfg["sensitivity_velocity_m_s"]
-    args = _motor_args(p)
+    drive = sm.MotorDrive.from_parameters(p)
     f_ref = float(
         sm.natural_frequency(p["K_s"], sm.dm.total_inertia(p["N_ref"], p["J_load"], p["J_m"]))
     )
@@ -88,7 +81,7 @@ def gear_table(p: dict, cfg: dict) -> pd.DataFrame:
     }
     frames = []
     for case, ks in springs.items():
-        op = sm.at_resonance(gears, ks, v, p["r_ac"], *args, **lim)
+        op = sm.at_resonance(gears, ks, v, p["r_ac"], drive, **lim)
         frames.append(
             pd.DataFrame(
                 {"spring_case": case, "gear_ratio": gears, "spring_Nm_per_rad": ks, **_columns(op)}
@@ -104,11 +97,11 @@ def spring_table(p: dict, cfg: dict) -> pd.DataFrame:
     N = float(cfg.get("spring_gear_ratio", p["N_ref"]))
     ks = p["K_s"] * _axis(cfg["spring_factor"])
     v = cfg["sensitivity_velocity_m_s"]
-    args = _motor_args(p)
-    res = sm.at_resonance(N, ks, v, p["r_ac"], *args, **lim)
+    drive = sm.MotorDrive.from_parameters(p)
+    res = sm.at_resonance(N, ks, v, p["r_ac"], drive, **lim)
     J_s = float(sm.dm.total_inertia(N, p["J_load"], p["J_m"]))
     w_fix = 2 * np.pi * float(sm.natural_frequency(p["K_s"], J_s))
-    fix = sm.operating_point(w_fix, v, p["r_ac"], N, ks, *args, **lim)
+    fix = sm.operating_point(w_fix, v, p["r_ac"], N, ks, drive, **lim)
     return pd.concat(
         [
             pd.DataFrame(
@@ -192,9 +185,9 @@ def sensitivity_motor(
     lim = limits(cfg, p)
     n_grid = _axis(cfg["grid"]["gear_ratio"])
     k_grid = p["K_s"] * _axis(cfg["grid"]["spring_factor"])
-    args = _motor_args(p)
+    drive = sm.MotorDrive.from_parameters(p)
     v = cfg["sensitivity_velocity_m_s"]
-    grid = sm.at_resonance(n_grid[:, None], k_grid[None, :], v, p["r_ac"], *args, **lim)
+    grid = sm.at_resonance(n_grid[:, None], k_grid[None, :], v, p["r_ac"], drive, **lim)
     t_grid = time.perf_counter() - t1
     gdf = pd.DataFrame(
         {
@@ -206,7 +199,7 @@ def sensitivity_motor(
     ij = np.unravel_index(
         np.argmax(np.where(grid["feasible"], grid["efficiency"], -np.inf)), grid["efficiency"].shape
     )
-    n_opt, e_opt = sm.unconstrained_optimum(1.0, 80.0, v, p["r_ac"], p["K_s"], *args)
+    n_opt, e_opt = sm.unconstrained_optimum(1.0, 80.0, v, p["r_ac"], p["K_s"], drive)
     spring_res = spring[spring["case"] == "adapted resonance"]
     feas_s = spring_res["feasible"].astype(bool)
     summary = {
