@@ -253,7 +253,8 @@ def fit_driveline(runs: list[RunData], options: dict[str, Any] | None = None) ->
         If no usable dwells exist or the sidecars lack a drive-line constant.
     """
     opts = {**DEFAULT_OPTIONS, **(options or {})}
-    bar = Progress(len(runs) + 2, f"fit driveline ({len(runs)} sweeps: dwell fits, 2 forms)",
+    plural = "s" if len(runs) != 1 else ""
+    bar = Progress(len(runs) + 2, f"fit driveline ({len(runs)} sweep{plural}: dwell fits, 2 forms)",
                    unit="steps")
     points = sweep_points(runs, opts, bar=bar)
     result, mask = fit_points(points, opts)
