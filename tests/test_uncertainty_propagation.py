@@ -219,8 +219,8 @@ def test_collect_and_report_section_show_bands_optimum_and_attribution(tmp_path,
     out = sim / "tradespace_uncertainty.csv"
     summary = collect([str(sim / "uncertainty/draws/C_0.csv")], {"uncertainty": {"seed": 1}},
                       out, sim / "tradespace_uncertainty_optimum.csv",
-                      sim / "figures/uncertainty_endurance.png",
-                      sim / "figures/uncertainty_net_lift.png")
+                      Path("results/figures/uncertainty/endurance_bands.png"),
+                      Path("results/figures/uncertainty/net_lift_bands.png"))
     assert list(pd.read_csv(out).columns) == list(UNCERTAINTY_COLUMNS)
     assert len(summary) == 3 and (summary["n_draws"] == 16).all()
     v = Path("results/validation")
@@ -233,7 +233,7 @@ def test_collect_and_report_section_show_bands_optimum_and_attribution(tmp_path,
                         for g, s in (("wing", 0.7), ("servo", 0.2), ("battery", 0.1))])
     att.to_csv(v / "variance_attribution/C.csv", index=False)
     collect_attribution([str(v / "variance_attribution/C.csv")], v / "variance_attribution.csv",
-                        v / "figures/variance_attribution.png")
+                        Path("results/figures/uncertainty/variance_attribution.png"))
     assert list(pd.read_csv(v / "variance_attribution.csv").columns)[:len(ATTRIBUTION_COLUMNS)] \
         == list(ATTRIBUTION_COLUMNS)
     inputs.uncertainty = [str(out), str(v / "variance_attribution.csv")]
@@ -245,7 +245,7 @@ def test_collect_and_report_section_show_bands_optimum_and_attribution(tmp_path,
     assert tables["optimum-table"]["rows"][1][:3] == ["C", "max_lift", "800"]
     att_rows = tables["attribution-table"]["rows"][1:]
     assert len(att_rows) == 6 and att_rows[0][3] == "wing"
-    for name in ("uncertainty_endurance.png", "uncertainty_net_lift.png",
+    for name in ("endurance_bands.png", "net_lift_bands.png",
                  "variance_attribution.png"):
         assert name in sec
     assert "which measurement would narrow" in sec

@@ -83,8 +83,8 @@ rule uncertainty_tradespace:
     output:
         csv="results/sim/tradespace_uncertainty.csv",
         optimum="results/sim/tradespace_uncertainty_optimum.csv",
-        endurance="results/sim/figures/uncertainty_endurance.png",
-        lift="results/sim/figures/uncertainty_net_lift.png",
+        endurance="results/figures/uncertainty/endurance_bands.png",
+        lift="results/figures/uncertainty/net_lift_bands.png",
     log:
         "logs/uncertainty/tradespace.log",
     script:
@@ -114,7 +114,7 @@ rule uncertainty_attribution:
         attribution_files(),
     output:
         csv="results/validation/variance_attribution.csv",
-        figure="results/validation/figures/variance_attribution.png",
+        figure="results/figures/uncertainty/variance_attribution.png",
     log:
         "logs/uncertainty/attribution.log",
     script:

@@ -40,7 +40,7 @@ rule validate_sensitivity:
         configs=VEHICLE_CONFIGS,
     output:
         csv="results/validation/published_sensitivity.csv",
-        figure=report("results/validation/figures/published_sensitivity.png",
+        figure=report("results/figures/validation/published_sensitivity.png",
                       caption="../report/sensitivity.rst", category="Validation"),
     log:
         "logs/validation/sensitivity.log",

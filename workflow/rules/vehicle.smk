@@ -108,6 +108,6 @@ rule vehicle_all:
         "results/sim/table2_initial_conditions.csv",
         "results/validation/published_comparison.csv",
         "results/validation/published_sensitivity.csv",
-        "results/validation/figures/published_sensitivity.png",
+        "results/figures/validation/published_sensitivity.png",
         "results/sim/bench.json",
         vehicle_figures(),

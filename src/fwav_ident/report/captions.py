@@ -116,12 +116,12 @@ CAPTIONS: dict[tuple[str, str], str] = {
         "line per wing ([Roberts2019, Fig. 16]). Look at the capacity of each wing's maximum: "
         "beyond it the battery's weight costs more flight time than its charge adds."),
     # --- uncertainty (docs/uncertainty.md sections 4 and 5)
-    ("uncertainty", "uncertainty_endurance"): (
+    ("uncertainty", "endurance_bands"): (
         "Flight endurance against rated capacity with the 90 % band (5-95 % quantiles) of the "
         "parameter draws, the nominal trade space dotted. Look at the band's width against the "
         "distance between capacities: where bands of neighbouring capacities overlap, the fits "
         "cannot tell which pack flies longer."),
-    ("uncertainty", "uncertainty_net_lift"): (
+    ("uncertainty", "net_lift_bands"): (
         "Maximum net lift (lift minus weight) over the discharge against rated capacity, 90 % band "
         "of the parameter draws. Look at where a band reaches zero: there the vehicle flies in "
         "some draws only, and the sampled band, not the linearised one, is the prediction."),
@@ -137,7 +137,7 @@ ZERO_ENDURANCE = ("{wings} at 0 s at every capacity: no trim holds the weight ev
                   "never flies with {it} - a result of the model, not missing data.")
 
 
-#: Caption of the one-at-a-time sensitivity figure (results/validation/figures/).
+#: Caption of the one-at-a-time sensitivity figure (results/figures/validation/).
 SENSITIVITY_CAPTION = (
     "One panel per compared quantity: each bar spans ours while one parameter alone takes its "
     "swept values (numbers on the bar: the value), the black tick is our baseline and the red "
