@@ -71,7 +71,7 @@ qc:
                    flight: 1.0}
   # Plausible range [min, max] of every canonical column, in its canonical unit. Sources:
   # voltage: packs up to 12 cells at 4.35 V (52 V), either sign on a bench (the drive-line rig
-  # drives its motor with a bipolar voltage; a flight log's pack is positive); current: hobby
+  # drives its motor with a bipolar voltage; a discharge or flight log's pack is positive); current: hobby
   # packs and bench supplies stay under 200 A; torque: micro servos stall below 5 N m (Futaba
   # S9352HV: 1.0 N m), bounds 50 N m;
   # speed: servo outputs turn below 100 rad/s, bounds 2000 rad/s; angle: unwrapped multi-turn
@@ -87,7 +87,10 @@ qc:
                          drive_frequency_Hz: [0, 2000], saturated: [0, 1]}
     geartrain_sweep: *bench
     driveline_sweep: *bench
-    discharge: *bench
+    # discharge: the bench ranges, but a pack's terminal voltage is never negative while it is
+    # discharged (a discharge test ends at its cut-off, 3 V per cell, config/mission.yaml; below
+    # 0 V the leads are swapped or the column is not the pack voltage), so [0, 60] V.
+    discharge: {<<: *bench, voltage_V: [0, 60]}
     flight: {time_s: [-1.0e+10, 1.0e+10], voltage_V: [-1, 60], current_A: [-200, 200],
              roll_rad: [-50, 50], pitch_rad: [-50, 50], yaw_rad: [-50, 50], heading_rad: [-50, 50],
              altitude_m: [-1000, 20000], airspeed_m_s: [-200, 200], climb_m_s: [-200, 200],

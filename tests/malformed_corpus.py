@@ -227,10 +227,7 @@ def build(raw: Path, outside: Path) -> list[Case]:
         "volts_negative",
         neg,
         "flagged",
-        "a negative pack voltage throughout",
-        "accepted: the discharge kind shares the bench kinds' plausible voltage range [-60, 60] V "
-        "(config qc.plausible, the drive-line rig drives its motor bipolar), so a pack voltage "
-        "below 0 V throughout passes; a discharge-specific range [0, 60] V is missing",
+        "a negative pack voltage throughout (config qc.plausible.discharge.voltage_V: [0, 60])",
     )
     csv("one_column", [ln.split(",")[0] for ln in base_lines], "rejected", "only the time column")
     csv("no_header", base_lines[first:], "rejected", "no header row")

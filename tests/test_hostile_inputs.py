@@ -273,6 +273,27 @@ def test_non_physical_magnitudes_are_rejected_by_the_configured_ranges(tmp_path,
     assert "qc.plausible.discharge.voltage_V" in p["message"]
 
 
+def test_a_negative_pack_voltage_rejects_a_discharge_log_but_not_a_bench_log(tmp_path, rng):
+    """Discharge has its own voltage range [0, 60] V (a pack is never negative while discharged);
+    the bench kinds keep the bipolar [-60, 60] V of the drive-line rig."""
+    ranges = _qc_config()["plausible"]
+    assert ranges["discharge"]["voltage_V"] == [0, 60]
+    assert ranges["driveline_sweep"]["voltage_V"] == [-60, 60]
+    cols = discharge_columns(rng, 2000, 100.0)
+    cols["voltage_V"] = -cols["voltage_V"]  # swapped leads: negative throughout
+    log = write_csv(tmp_path / "raw_data" / "discharge" / "log.csv", cols)
+    write_yaml(log.with_suffix(".yaml"), DISCHARGE_META)
+    rec = _ingest(tmp_path, log, limits=_qc_config())
+    assert rec["status"] == "rejected" and _codes(rec) == ["implausible_value"]
+    p = rec["problems"][-1]
+    assert p["where"]["column"] == "voltage_V" and "2000 of 2000" in p["message"]
+    assert "[0, 60]" in p["message"] and "qc.plausible.discharge.voltage_V" in p["message"]
+    cols["voltage_V"] = -cols["voltage_V"]
+    good = write_csv(tmp_path / "raw_data" / "discharge" / "good.csv", cols)
+    write_yaml(good.with_suffix(".yaml"), DISCHARGE_META)
+    assert _ingest(tmp_path, good, limits=_qc_config())["status"] == "accepted"
+
+
 def test_every_canonical_column_of_every_kind_has_a_plausible_range():
     from fwav_ident.nomenclature import FLIGHT_SIGNALS, columns_for_kind
 

@@ -11,6 +11,19 @@ from functools import lru_cache
 
 import numpy as np
 
+#: Exact ``(unit, target) -> factor`` of the spellings the shipped logs and sidecars use, so a job
+#: that meets only these never builds the pint registry (about 1-3 s of CPU per process: pint's
+#: import and its definition files). Every entry equals pint's own answer bit for bit
+#: (tests/test_io_units.py); any other pair goes through pint.
+_EXACT: dict[tuple[str, str], float] = {
+    **{(u, u): 1.0 for u in ("s", "V", "A", "N*m", "rad/s", "rad", "Hz", "N", "m/s", "m")},
+    ("ms", "s"): 1e-3, ("us", "s"): 1e-6, ("min", "s"): 60.0,
+    ("mA", "A"): 1e-3, ("mV", "V"): 1e-3, ("mN*m", "N*m"): 1e-3, ("mN", "N"): 1e-3,
+    ("deg", "rad"): np.pi / 180.0, ("mrad", "rad"): 1e-3,
+    ("rpm", "rad/s"): 2.0 * np.pi / 60.0, ("deg/s", "rad/s"): np.pi / 180.0,
+    ("kHz", "Hz"): 1e3, ("mm", "m"): 1e-3, ("cm", "m"): 1e-2,
+}
+
 
 class UnitProblem(ValueError):
     """``code`` is ``unknown_unit`` or ``wrong_dimension``; the message says what was expected."""
@@ -39,6 +52,8 @@ def factor_offset(unit: str, target: str) -> tuple[float, float]:
     UnitProblem
         If ``unit`` is not known to pint, or has another dimension than ``target``.
     """
+    if (unit, target) in _EXACT:
+        return _EXACT[(unit, target)], 0.0
     import pint
 
     ureg = registry()
