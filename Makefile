@@ -15,6 +15,12 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# The package's bytecode, compiled ahead (incremental: only changed sources). pip compiles the
+# dependencies at install but not an editable package's own sources, and with PYTHONDONTWRITEBYTECODE
+# set (common in CI and containers) nothing caches them: every workflow job (~160 per run) and every
+# test process would compile the ~120 modules it imports again (0.3-1.5 s of CPU each).
+BYTECODE := $(BIN)/python -m compileall -q src >/dev/null
+
 # `make run` shows progress and the verdict only: the profile sets `quiet: rules`, and this filter
 # drops Snakemake's banner, job-stats table, timestamps and per-job scheduling lines (errors, warnings
 # and the "N of M steps done" lines pass). Each job's detail is in its log under logs/. The last
@@ -23,6 +29,7 @@ $(STAMP): pyproject.toml
 SHELL := /bin/bash
 QUIET := grep --line-buffered -vE '^(\[[A-Z][a-z]{2} .*[0-9]{4}\]|Select jobs to execute\.\.\.|Execute [0-9]+ jobs\.\.\.|Finished jobid: .*|SNAKEMAKE|=+|  (Date|Workflow ID|Platform|Host|User|Snakemake version|Python version|Command|Snakefile|Base directory|Run directory|Working directory|Config file\(s\)|Config MD5): .*|Using (shell|profiles|workflow specific profile).*|Assuming unrestricted shared filesystem usage\.|Building DAG of jobs\.\.\.|Provided cores: [0-9]+|Rules claiming more threads will be scaled down\.|Job stats:|job +count|-+ +-+|[a-z][a-z_0-9]* +[0-9]+|)$$'
 run: $(STAMP)
+	@$(BYTECODE)
 	@set -o pipefail; $(BIN)/snakemake --profile profiles/default 2>&1 | { $(QUIET) || true; }; \
 	rc=$$?; $(BIN)/fwav-ident status --brief; exit $$rc
 
@@ -48,15 +55,18 @@ browser:
 	  else echo "install Chromium first: sudo $(BROWSER_INSTALL)"; exit 1; fi; }
 
 test: $(STAMP) browser
+	@$(BYTECODE)
 	$(BIN)/python -m pytest -m "not e2e" -n 2
 
 # The end-to-end harnesses (docs/resilience.md): the malformed corpus through Snakemake, SIGKILL and
 # rerun, two clean runs compared. Each builds and runs a reduced project; together they take
 # longer than CI's time budget allows, so they run here and not in make test.
 test-e2e: $(STAMP)
+	@$(BYTECODE)
 	$(BIN)/python -m pytest -m e2e -p no:xdist
 
 test-fast: $(STAMP)
+	@$(BYTECODE)
 	$(BIN)/python -m pytest
 
 # `snakemake --lint` asks for a conda environment or container per rule: every rule runs in the
