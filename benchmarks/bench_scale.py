@@ -8,10 +8,14 @@ stub), and times ``snakemake -n`` (parse + DAG + dry-run job list) on it.
     .venv/bin/python benchmarks/bench_scale.py                  # DAG build at 20/320/500 logs
     .venv/bin/python benchmarks/bench_scale.py --sizes 20 --noop  # + dry run with nothing to do
     .venv/bin/python benchmarks/bench_scale.py --sizes 500 --run  # + end-to-end run (long)
+    .venv/bin/python benchmarks/bench_scale.py --startup --sizes   # per-job start-up only
 
 ``--noop`` first marks every output up to date (:func:`mark_done`) and then times a dry run
-with nothing to do. ``--run`` runs the whole workflow (``--cores 2``) and prints its wall time,
-the peak resident memory of the process tree (``ru_maxrss`` of the children) and jobs per second.
+with nothing to do. ``--startup`` prints the CPU time a workflow job spends before its own
+work (Python, Snakemake's script preamble, the package's entry module) per entry module, and one
+whole ingest of a shipped CSV log. ``--run`` runs the whole workflow (``--cores 2``) and prints
+its wall time, the peak resident memory of the process tree (``ru_maxrss`` of the children)
+and jobs per second.
 """
 
 from __future__ import annotations
@@ -134,6 +138,49 @@ def _floor(root: Path) -> tuple[float, float]:
     return best
 
 
+#: Workflow entry modules (workflow/scripts/ imports one each) and the rules that use them.
+ENTRY_MODULES = {
+    "fwav_ident.pipeline.ingest": "ingest (one job per log)",
+    "fwav_ident.pipeline.fit": "fit_run, fit_group_*, fit_figures, fit_select",
+    "fwav_ident.pipeline.wing": "fit_wing_*",
+    "fwav_ident.pipeline.flight": "flight_*",
+    "fwav_ident.pipeline.vehicle": "vehicle_*",
+    "fwav_ident.pipeline.driveline": "driveline_*",
+    "fwav_ident.pipeline.uncertainty": "uncertainty_*",
+    "fwav_ident.pipeline.validate": "validate_*",
+    "fwav_ident.pipeline.report": "report",
+}
+
+
+def _cpu_of(code: str, repeat: int = 3) -> float:
+    """Least CPU time [s] (user + system) of a fresh ``python -c code`` over ``repeat`` runs."""
+    best = float("inf")
+    for _ in range(repeat):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        subprocess.run([sys.executable, "-c", code], cwd=REPO, check=True, capture_output=True)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        best = min(best, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime))
+    return best
+
+
+def startup() -> None:
+    """Print the start-up CPU time of a workflow job per entry module, and one CSV ingest."""
+    print(f"{'CPU s':>7}  job start-up (least of 3; PYTHONDONTWRITEBYTECODE="
+          f"{os.environ.get('PYTHONDONTWRITEBYTECODE', '')!r})")
+    print(f"{_cpu_of('pass'):>7.2f}  bare Python")
+    print(f"{_cpu_of('import snakemake.script'):>7.2f}  + Snakemake's script preamble")
+    for mod, rules in ENTRY_MODULES.items():
+        print(f"{_cpu_of(f'import snakemake.script, {mod}'):>7.2f}  + {mod} ({rules})")
+    log = "raw_data/discharge/example-turnigy-2s-370_flap-2.0A.csv"
+    with tempfile.TemporaryDirectory() as tmp:
+        code = ("import snakemake.script, yaml\n"
+                "from fwav_ident.pipeline.ingest import ingest_log\n"
+                "qc = yaml.safe_load(open('config/config.yaml'))['qc']\n"
+                f"ingest_log({log!r}, 'discharge', 'x', {{}}, {tmp + '/t.parquet'!r}, "
+                f"{tmp + '/q.json'!r}, limits=qc)\n")
+        print(f"{_cpu_of(code):>7.2f}  one whole ingest job's Python work ({log})")
+
+
 def _jobs(res: subprocess.CompletedProcess) -> int:
     m = re.search(r"^total\s+(\d+)", res.stdout + res.stderr, re.M)
     return int(m.group(1)) if m else 0
@@ -143,11 +190,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--sizes", type=int, nargs="+", default=[20, 320, 500])
+    ap.add_argument("--sizes", type=int, nargs="*", default=[20, 320, 500])
     ap.add_argument("--noop", action="store_true", help="also time a dry run with nothing to do")
     ap.add_argument("--run", action="store_true", help="also run the workflow end to end (long)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary projects")
+    ap.add_argument("--startup", action="store_true", help="also print per-job start-up CPU time")
     args = ap.parse_args()
+    if args.startup:
+        startup()
+    if not args.sizes:
+        return
     root = Path(tempfile.mkdtemp(prefix="fwav-scale-"))
     try:
         print(
