@@ -5,6 +5,7 @@ synthetic lab's servo, geartrain and battery; the ``vehicle_ctx`` fixture of tes
 from __future__ import annotations
 
 import copy
+import io
 import dataclasses
 
 import numpy as np
@@ -40,7 +41,9 @@ def test_grid_and_nodes_are_reproduced_exactly(vehicle_ctx):
     assert grid.shape == (2, 2, 2, 2) and grid.size == 16
     with pytest.raises(ValueError, match="ascending"):
         Grid(((1.0, 0.5), (0, 1), (0, 1), (0, 1)), {})
-    table = _references(ctx)
+    log = io.StringIO()
+    table = tradespace.build_table(ctx, "C", stream=log)  # the workflow's table, with progress
+    assert "cycle table wing C" in log.getvalue() and "16/16 cycles" in log.getvalue()
     sur = tradespace.surrogate(ctx, table)
     v = table.reference_V
     X = np.array([[grid.point(k)[n] for n in ("airspeed_m_s", "body_angle_rad",

@@ -150,14 +150,3 @@ def empty_weight(wing_mass_kg, baseline_weight_N, baseline_wing_mass_kg, gravity
     """
     g = gravity_m_s2
     return baseline_weight_N - 2.0 * g * baseline_wing_mass_kg + 2.0 * g * np.asarray(wing_mass_kg)
-
-
-def __getattr__(name: str):
-    # The config readers moved to fwav_ident.vehicle_config; still importable from here until the
-    # last two callers being rewritten now (simulation.tradespace, uncertainty.problems) import
-    # them from their new home. Nothing else may use this.
-    if name in ("wing_from_config", "empty_weight_N"):
-        from fwav_ident import vehicle_config
-
-        return getattr(vehicle_config, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -31,7 +31,8 @@ import pandas as pd
 from fwav_ident.models import battery
 from fwav_ident.models.battery_mass import battery_weight
 from fwav_ident.models.cycle import CycleInput, cycle_options_from_config, solve_cycle
-from fwav_ident.models.wing import Wing, empty_weight_N, wing_from_config
+from fwav_ident.models.wing import Wing
+from fwav_ident.progress import progress
 from fwav_ident.simulation.bandtable import BandwidthTable
 from fwav_ident.simulation.cyclecache import (
     CycleAverages,
@@ -42,6 +43,7 @@ from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_miss
 from fwav_ident.simulation.surrogate import DirectWithinBandwidth, Grid, Surrogate
 from fwav_ident.simulation.trim import TrimBounds, TrimConstraints, trim
 from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve, voltage_nodes
+from fwav_ident.vehicle_config import empty_weight_N, wing_from_config
 
 #: Columns of results/sim/tradespace.csv (docs/data-contract.md section 5), in order.
 TRADESPACE_COLUMNS = ("wing", "capacity_mAh", "objective", "max_net_lift_N", "discharge_time_s",
@@ -207,12 +209,15 @@ def nodes(grid: Grid) -> list[tuple[tuple[int, ...], dict[str, float]]]:
     return [(k, grid.point(k)) for k in grid.keys]
 
 
-def build_table(ctx: Context, wing_name: str) -> BandwidthTable:
+def build_table(ctx: Context, wing_name: str, *, stream=None) -> BandwidthTable:
     """The fast path's table of one wing: its reference cycles (within-bandwidth trims), or
-    filled down to one node step below the cutoff (saturating trims)."""
+    filled down to one node step below the cutoff (saturating trims). A one-line progress of
+    the reference cycles goes to ``stream`` (default: standard error, i.e. the job's log)."""
     table = new_table(ctx, ctx.wing(wing_name))
     if within_bandwidth(ctx):
-        for key, point in nodes(ctx.grid):
+        points = list(nodes(ctx.grid))
+        for key, point in progress(points, f"cycle table wing {wing_name}", unit="cycles",
+                                   stream=stream):
             table.entry(key, point)
     else:
         table.fill(nodes(ctx.grid), voltage_range(ctx)[0] - ctx.voltage_step_V)

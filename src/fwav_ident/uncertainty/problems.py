@@ -293,8 +293,8 @@ def wing_problem(runs: list[RunData], d: dict[str, Any], vehicle_cfg: dict[str, 
     """
     from fwav_ident.fitting import wing as fw
     from fwav_ident.models.cycle import cycle_options_from_config
-    from fwav_ident.models.wing import wing_from_config
     from fwav_ident.pipeline.wing import run_dwells
+    from fwav_ident.vehicle_config import wing_from_config
 
     opts = {**fw.DEFAULT_OPTIONS, **(options or {})}
     opts["bounds"] = {**fw.DEFAULT_OPTIONS["bounds"], **(options or {}).get("bounds", {})}

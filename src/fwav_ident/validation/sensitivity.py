@@ -116,7 +116,7 @@ def perturb(ctx, parameter: str, value: float, wing: str):
         return dataclasses.replace(ctx, mission=mission)
     if parameter == "frame_weight":
         # the baseline weight includes the pair of baseline wings: only the frame part scales
-        from fwav_ident.models.wing import wing_from_config
+        from fwav_ident.vehicle_config import wing_from_config
 
         vehicle = copy.deepcopy(dict(ctx.vehicle))
         body = vehicle["body"]
