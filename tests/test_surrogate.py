@@ -5,8 +5,8 @@ synthetic lab's servo, geartrain and battery; the ``vehicle_ctx`` fixture of tes
 from __future__ import annotations
 
 import copy
-import io
 import dataclasses
+import io
 
 import numpy as np
 import pytest

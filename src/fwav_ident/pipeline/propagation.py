@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from fwav_ident.fitting.paramfile import atomic_write_text
+from fwav_ident.atomic import write_text as atomic_write_text
+from fwav_ident.plotting import uncertainty as plots
 
 log = logging.getLogger(__name__)
 
@@ -137,62 +138,6 @@ def capacity_optimum(draws: pd.DataFrame, output: str = "endurance_s",
                                        "in_spread", "n_draws"])
 
 
-def figure_endurance_band(summary: pd.DataFrame, out_png, nominal: pd.DataFrame | None = None,
-                          objective: str = "max_lift") -> None:
-    """Endurance vs capacity per wing with the 90 % band (5-95 % quantiles) of the draws."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from fwav_ident.atomic import save_figure
-
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    s = summary[summary["objective"] == objective]
-    for wing, g in s.groupby("wing"):
-        g = g.sort_values("capacity_mAh")
-        line, = ax.plot(g["capacity_mAh"], g["endurance_s_mean"], marker="o", ms=3,
-                        label=f"wing {wing} (mean)")
-        ax.fill_between(g["capacity_mAh"], g["endurance_s_q05"], g["endurance_s_q95"],
-                        color=line.get_color(), alpha=0.25, lw=0)
-        if nominal is not None:
-            n = nominal[(nominal["wing"] == wing) & (nominal["objective"] == objective)]
-            ax.plot(n["capacity_mAh"], n["endurance_s"], ls=":", color=line.get_color(),
-                    label=f"wing {wing}, trade space (whole steps)")
-    ax.set_xlabel("rated capacity [mA h]")
-    ax.set_ylabel("endurance [s]")
-    ax.set_title(f"Endurance ({objective} trims), 90 % band of the parameter draws")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    save_figure(out_png, fig)
-
-
-def figure_lift_band(summary: pd.DataFrame, out_png, objective: str = "max_lift") -> None:
-    """Maximum net lift over the discharge vs capacity per wing with the 90 % band."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from fwav_ident.atomic import save_figure
-
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    s = summary[summary["objective"] == objective]
-    for wing, g in s.groupby("wing"):
-        g = g.sort_values("capacity_mAh")
-        line, = ax.plot(g["capacity_mAh"], g["max_net_lift_N_mean"], marker="o", ms=3,
-                        label=f"wing {wing}")
-        ax.fill_between(g["capacity_mAh"], g["max_net_lift_N_q05"], g["max_net_lift_N_q95"],
-                        color=line.get_color(), alpha=0.25, lw=0)
-    ax.axhline(0.0, color="k", lw=0.6)
-    ax.set_xlabel("rated capacity [mA h]")
-    ax.set_ylabel("max net lift over the discharge [N]")
-    ax.set_title("Net lift (L - W), 90 % band of the parameter draws")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    save_figure(out_png, fig)
-
-
 def collect(draw_csvs: Sequence[str], config: Mapping[str, Any], out_csv, optimum_csv,
             figure_endurance, figure_lift, tradespace_csv=None) -> pd.DataFrame:
     """Summaries, capacity optimum and figures of all propagation jobs."""
@@ -205,10 +150,10 @@ def collect(draw_csvs: Sequence[str], config: Mapping[str, Any], out_csv, optimu
     _write_csv(out_csv, summary)
     _write_csv(optimum_csv, capacity_optimum(draws))
     nominal = pd.read_csv(tradespace_csv) if tradespace_csv else None
-    figure_endurance_band(summary, figure_endurance, nominal,
-                          objective="endurance" if "endurance" in set(summary["objective"])
-                          else "max_lift")
-    figure_lift_band(summary, figure_lift)
+    plots.endurance_band(summary, figure_endurance, nominal,
+                         objective="endurance" if "endurance" in set(summary["objective"])
+                         else "max_lift")
+    plots.lift_band(summary, figure_lift)
     return summary
 
 
@@ -274,39 +219,9 @@ def attribution_job(wing: str, servo_path, geartrain_path, battery_path, wing_pa
     return df
 
 
-def figure_attribution(df: pd.DataFrame, out_png) -> None:
-    """Bar figure of the grouped total indices per wing and output."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from fwav_ident.atomic import save_figure
-    from fwav_ident.uncertainty.attribution import GROUPS
-
-    outputs = list(dict.fromkeys(df["output"])) or list(ATTRIBUTED)
-    fig, axes = plt.subplots(1, len(outputs), figsize=(4.2 * len(outputs), 3.6), squeeze=False)
-    wings = sorted(set(df["wing"]))
-    width = 0.8 / max(len(GROUPS), 1)
-    for ax, o in zip(axes[0], outputs, strict=True):
-        d = df[df["output"] == o]
-        for j, G in enumerate(GROUPS):
-            vals = [float(d[(d["wing"] == w) & (d["group"] == G)]["ST"].sum()) for w in wings]
-            errs = [float(d[(d["wing"] == w) & (d["group"] == G)]["ST_conf"].sum())
-                    for w in wings]
-            ax.bar(np.arange(len(wings)) + (j - 1.5) * width, vals, width, yerr=errs, label=G)
-        ax.set_xticks(np.arange(len(wings)), [f"wing {w}" for w in wings])
-        ax.set_ylim(0, 1.1)
-        ax.set_ylabel("total Sobol' index [-]")
-        ax.set_title(o)
-    axes[0][0].legend(fontsize=8)
-    fig.tight_layout()
-    save_figure(out_png, fig)
-
-
 def collect_attribution(csvs: Sequence[str], out_csv, out_png) -> pd.DataFrame:
     """``results/validation/variance_attribution.csv`` and its bar figure."""
     df = pd.concat([pd.read_csv(p) for p in csvs], ignore_index=True)
     _write_csv(out_csv, df)
-    figure_attribution(df, out_png)
+    plots.attribution_bars(df, out_png)
     return df
