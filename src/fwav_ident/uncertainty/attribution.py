@@ -2,7 +2,7 @@
 
 Grouped Sobol' indices (first-order and total, SALib's Saltelli design and estimators) of an
 output over the groups servo, geartrain, battery and wing, computed on a **linearised surrogate**
-of the fast path: ``y = y0 + g . (p - mu)``, ``g`` the finite-difference sensitivities of
+of the fast path: ``y = y0 + g @ (p - mu)``, ``g`` the finite-difference sensitivities of
 :func:`~fwav_ident.uncertainty.propagation.linearised` evaluated on the fast path by
 :func:`fast_path_evaluator`. The draws of SALib are of independent standard normals ``z`` per
 block, mapped to the parameters by the block's covariance square root (``p = mu + L z``), so the
@@ -91,7 +91,7 @@ def _block_sqrt(cov: np.ndarray, labels: Sequence[tuple[str, str]]):
 
 def grouped_sobol(gradient: Mapping[tuple[str, str], float], labels: Sequence[tuple[str, str]],
                   cov: np.ndarray, *, n: int = 1024, seed: int = 0) -> list[dict[str, Any]]:
-    """Grouped Sobol' indices of the linear surrogate ``y = g . (p - mu)``.
+    """Grouped Sobol' indices of the linear surrogate ``y = g @ (p - mu)``.
 
     Parameters
     ----------
