@@ -45,6 +45,10 @@ from fwav_ident.simulation.trim import TrimBounds, TrimConstraints, trim
 from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve, voltage_nodes
 from fwav_ident.vehicle_config import empty_weight_N, wing_from_config
 
+#: Pack mass law when config ``mission.battery_mass`` omits a constant (docs/equations.md
+#: section 3.5): ``m_0`` [kg] and ``k_m`` [kg/(mA h)].
+BATTERY_MASS_DEFAULTS = {"m_0_kg": 0.002, "k_m_kg_per_mAh": 5.5e-5}
+
 #: Columns of results/sim/tradespace.csv (docs/data-contract.md section 5), in order.
 TRADESPACE_COLUMNS = ("wing", "capacity_mAh", "objective", "max_net_lift_N", "discharge_time_s",
                       "endurance_s", "strouhal_min", "strouhal_max", "wing_basis")
@@ -116,8 +120,9 @@ class Context:
         """Vehicle weight with the wing and the modelled battery. [N]"""
         m = self.mission.get("battery_mass", {})
         g = float(self.vehicle.get("body", {}).get("gravity_m_s2", 9.80665))
-        wb = battery_weight(capacity_mAh, gravity=g, m_0=float(m.get("m_0_kg", 0.002)),
-                            k_m=float(m.get("k_m_kg_per_mAh", 5.5e-5)))
+        d = BATTERY_MASS_DEFAULTS
+        wb = battery_weight(capacity_mAh, gravity=g, m_0=float(m.get("m_0_kg", d["m_0_kg"])),
+                            k_m=float(m.get("k_m_kg_per_mAh", d["k_m_kg_per_mAh"])))
         return float(empty_weight_N(self.wing(wing_name), dict(self.vehicle)) + wb)
 
     def pack(self, capacity_mAh: float) -> BatterySpec:
@@ -229,6 +234,15 @@ def surrogate(ctx: Context, table: BandwidthTable) -> Surrogate:
     return Surrogate(table, ctx.grid, ctx.servo, ctx.min_ratio,
                      str(ctx.mission["surrogate"].get("method", "linear")),
                      within_bandwidth=within_bandwidth(ctx))
+
+
+def without_verification(ctx: Context) -> Context:
+    """``ctx`` with the missions' direct verification solves off (``mission.surrogate.verify``):
+    for runs that read differences between missions (sensitivity, parameter draws); the trade
+    space itself verifies."""
+    m = dict(ctx.mission)
+    m["surrogate"] = {**dict(m.get("surrogate", {})), "verify": False}
+    return dataclasses.replace(ctx, mission=m)
 
 
 def direct_points(ctx: Context, wing_name: str):

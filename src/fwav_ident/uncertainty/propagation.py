@@ -74,14 +74,6 @@ def context_with(ctx: tradespace.Context, draw: Mapping[str, Mapping[str, float]
                                battery=merged(ctx.battery, "battery"), wing_params=wings)
 
 
-def _no_verify(ctx: tradespace.Context) -> tradespace.Context:
-    """The context without the direct verification solves (they measure the interpolation, they
-    do not change the mission)."""
-    m = dict(ctx.mission)
-    m["surrogate"] = {**dict(m.get("surrogate", {})), "verify": False}
-    return dataclasses.replace(ctx, mission=m)
-
-
 @dataclass
 class OuterModel:
     """The fast path of one outer draw of one wing: its trim curves over the voltage.
@@ -136,8 +128,8 @@ def run_inner(outer: OuterModel, battery: Mapping[str, float], capacity_mAh: int
               objective: str) -> dict[str, float]:
     """One case's outputs (:data:`OUTPUTS`, :data:`TRIM_OUTPUTS`) for one inner (battery) draw
     on an outer draw's curves; missions without the direct verification solves."""
-    ctx = _no_verify(dataclasses.replace(
-        outer.ctx, battery={k: float(battery.get(k, v)) for k, v in outer.ctx.battery.items()}))
+    ctx = tradespace.without_verification(context_with(outer.ctx, {"battery": battery},
+                                                       outer.wing))
     c = ctx.constraints(objective, ctx.weight_N(outer.wing, capacity_mAh))
     curve = outer.curves[(objective, None if objective == "max_lift" else int(capacity_mAh))]
     rec = tradespace.run_case(ctx, outer.wing, int(capacity_mAh), objective,
@@ -181,9 +173,8 @@ def interpolated_endurance(history: Mapping[str, Sequence], discharge_time_s: fl
 
 def full_charge_voltage(ctx: tradespace.Context, batteries: Iterable[Mapping[str, float]]) -> float:
     """Highest full-charge open-circuit pack voltage over some battery draws. [V]"""
-    return max(tradespace.voltage_range(dataclasses.replace(
-        ctx, battery={k: float(b.get(k, v)) for k, v in ctx.battery.items()}))[1]
-        for b in batteries)
+    return max(tradespace.voltage_range(context_with(ctx, {"battery": b}, ""))[1]
+               for b in batteries)
 
 
 @dataclass(frozen=True)
@@ -280,11 +271,9 @@ def parameter_moments(blocks: Iterable[Block]) -> tuple[list[tuple[str, str]], n
         labels += [(b.key, n) for n in names]
         means += list(mu)
         blocks_cov.append(cov)
-    full = np.zeros((len(labels), len(labels)))
-    s = 0
-    for c in blocks_cov:
-        full[s:s + len(c), s:s + len(c)] = c
-        s += len(c)
+    from scipy.linalg import block_diag
+
+    full = block_diag(*blocks_cov) if blocks_cov else np.zeros((0, 0))
     return labels, np.array(means), full
 
 

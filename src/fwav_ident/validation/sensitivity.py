@@ -110,9 +110,12 @@ def perturb(ctx, parameter: str, value: float, wing: str):
     """
     v = float(value)
     if parameter == "battery_k_m":
+        from fwav_ident.simulation.tradespace import BATTERY_MASS_DEFAULTS
+
         mission = copy.deepcopy(dict(ctx.mission))
         m = mission.setdefault("battery_mass", {})
-        m["k_m_kg_per_mAh"] = float(m.get("k_m_kg_per_mAh", 5.5e-5)) * v
+        k_m = m.get("k_m_kg_per_mAh", BATTERY_MASS_DEFAULTS["k_m_kg_per_mAh"])
+        m["k_m_kg_per_mAh"] = float(k_m) * v
         return dataclasses.replace(ctx, mission=mission)
     if parameter == "frame_weight":
         # the baseline weight includes the pair of baseline wings: only the frame part scales
@@ -201,14 +204,6 @@ def one_at_a_time(evaluate: Evaluate, ctx, sweeps: Iterable[Sweep], wing: str,
 # The evaluators of the shipped table (fast path)
 # ---------------------------------------------------------------------------------------------
 
-def _no_verify(ctx):
-    """The context with the missions' direct verification solves off (the sensitivity reads
-    differences; the trade space itself verifies)."""
-    mission = copy.deepcopy(dict(ctx.mission))
-    mission.setdefault("surrogate", {})["verify"] = False
-    return dataclasses.replace(ctx, mission=mission)
-
-
 def _curve_volts(ctx, step_V: float) -> np.ndarray:
     from fwav_ident.simulation import tradespace
     from fwav_ident.simulation.trimtable import voltage_nodes
@@ -246,7 +241,7 @@ def capacity_scan(ctx, wing: str, curve, capacities: Sequence[int], start_s: flo
     from fwav_ident.simulation import tradespace
     from fwav_ident.simulation.trimtable import CurveTrimmer
 
-    ctx = _no_verify(ctx)
+    ctx = tradespace.without_verification(ctx)
     volts, trims = curve
     net, first, drop = {}, {}, {}
     for q in capacities:
@@ -277,7 +272,7 @@ def endurance_at(ctx, wing: str, evaluator, capacity_mAh: int, curve, cache=None
     from fwav_ident.simulation import tradespace
     from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve
 
-    ctx = _no_verify(ctx)
+    ctx = tradespace.without_verification(ctx)
     volts, lift = curve
     weight = ctx.weight_N(wing, capacity_mAh)
     c = ctx.constraints("endurance", weight)
