@@ -36,32 +36,24 @@ Results of a run: benchmarks/results/bench_mission_paths.txt.
 from __future__ import annotations
 
 import argparse
-import copy
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from fwav_ident.simulation import tradespace
-from fwav_ident.simulation.trim import REDUCED_SURROGATE_STATED, REDUCED_TRIM
+from fwav_ident.simulation.trim import REDUCED_SURROGATE_STATED
 from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve, voltage_nodes
-from fwav_ident.synth.discharge import TRUTH as BATTERY
-from fwav_ident.synth.dynamometer import TRUTH as SERVO
-from fwav_ident.synth.geartrain import TRUTH as GEARTRAIN
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "benchmarks"))
+import bench_vehicle  # noqa: E402  (its context(): the same lab and config)
 
 
 def context(box: str) -> tradespace.Context:
-    vehicle = yaml.safe_load((REPO / "config/vehicle.yaml").read_text())["vehicle"]
-    mission = copy.deepcopy(yaml.safe_load((REPO / "config/mission.yaml").read_text())["mission"])
-    if box == "reduced":
-        mission["trim"] = copy.deepcopy(REDUCED_TRIM)
-        mission["surrogate"].update(copy.deepcopy(REDUCED_SURROGATE_STATED))
-    return tradespace.Context(servo=SERVO, geartrain=GEARTRAIN, battery=BATTERY, n_s=2,
-                              vehicle=vehicle, mission=mission)
+    """:func:`bench_vehicle.context` with the cubic grid that meets the stated error."""
+    return bench_vehicle.context(box, REDUCED_SURROGATE_STATED)
 
 
 class _Clock:

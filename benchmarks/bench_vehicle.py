@@ -56,12 +56,14 @@ sys.path.insert(0, str(REPO / "tests"))
 from dense_search import dense_search  # noqa: E402  (the tests' invariant (d) helper)
 
 
-def context(box: str) -> tradespace.Context:
+def context(box: str, reduced_surrogate=REDUCED_SURROGATE) -> tradespace.Context:
+    """The synthetic lab's truths with the shipped config; ``box="reduced"``: the tests' reduced
+    trim box with ``reduced_surrogate``'s grid."""
     vehicle = yaml.safe_load((REPO / "config/vehicle.yaml").read_text())["vehicle"]
     mission = copy.deepcopy(yaml.safe_load((REPO / "config/mission.yaml").read_text())["mission"])
     if box == "reduced":
         mission["trim"] = copy.deepcopy(REDUCED_TRIM)
-        mission["surrogate"].update(copy.deepcopy(REDUCED_SURROGATE))
+        mission["surrogate"].update(copy.deepcopy(reduced_surrogate))
     return tradespace.Context(servo=SERVO, geartrain=GEARTRAIN, battery=BATTERY, n_s=2,
                               vehicle=vehicle, mission=mission)
 
