@@ -145,3 +145,24 @@ def test_report_shows_the_sensitivity_beside_the_comparison(tmp_path):
     assert "reaches the paper at x0.264" in html
     assert "sensitivity-ranges" in html and 'src="figures/sensitivity/' in html
     assert dataclasses.fields(ReportInputs)[-1].name == "sensitivity"
+
+
+def test_the_hill_climb_finds_the_capacity_of_max_endurance_and_says_when_it_is_at_the_edge():
+    caps = list(range(400, 1900, 100))
+    calls = []
+
+    def peaked(q):                      # one maximum at 1300 mAh
+        calls.append(q)
+        return 1000.0 - (q - 1300) ** 2 / 1e3
+
+    r = sensitivity.best_endurance(peaked, caps, start_mAh=1700)
+    assert (r["capacity_mAh"], r["at_edge"]) == (1300, False)
+    assert r["endurance_s"] == pytest.approx(1000.0)
+    # a move of 4 grid steps costs about 4 + 3 runs, not the 15 of a full scan, none repeated
+    assert len(calls) == len(set(calls)) <= 8
+    rising = sensitivity.best_endurance(lambda q: float(q), caps, start_mAh=1000)
+    assert (rising["capacity_mAh"], rising["at_edge"]) == (1800, True)
+    # the middle capacity when the start is not on the grid; nothing flies -> NaN
+    assert sensitivity.best_endurance(peaked, caps, start_mAh=1234)["capacity_mAh"] == 1300
+    none = sensitivity.best_endurance(lambda q: np.nan, caps, start_mAh=900)
+    assert np.isnan(none["capacity_mAh"]) and none["endurance_s"] == 0.0

@@ -28,9 +28,11 @@ KEYS = {
     "net_B": (9, "wing B max instantaneous net lift"),
     "capacity_B": (9, "wing B capacity of max net lift"),
     "endurance_B": (10, "wing B max endurance"),
+    "end_capacity_B": (10, "wing B capacity of max endurance"),
     "net_C": (11, "wing C max net lift"),
     "capacity_C": (11, "wing C capacity of max net lift"),
     "endurance_C": (11, "wing C max endurance"),
+    "end_capacity_C": (11, "wing C capacity of max endurance"),
     "strouhal_opt": (13, "wing C Strouhal of maximum lift (full charge)"),
     "lift_opt": (13, "wing C maximum lift vs experimental 3.39 N"),
     "lift_weight_B": (21, "wing B simulated max lift incl. weight"),
@@ -41,9 +43,9 @@ KEYS = {
 
 #: Published values of the rows of :data:`KEYS` ([Roberts2019]; docs/equations.md section 11).
 PAPER = {"net_A": np.nan, "net_B": 0.32, "capacity_B": 1300, "endurance_B": 777.3, "net_C": 0.15,
-         "capacity_C": 1000, "endurance_C": 280.3, "strouhal_opt": 0.320, "lift_opt": 3.39,
-         "lift_weight_B": 3.922, "weight_B_1300": 3.602, "dropoff_800": 858.0,
-         "dropoff_900": 933.0}
+         "capacity_C": 1000, "endurance_C": 280.3, "end_capacity_B": 1400, "end_capacity_C": 1300,
+         "strouhal_opt": 0.320, "lift_opt": 3.39, "lift_weight_B": 3.922, "weight_B_1300": 3.602,
+         "dropoff_800": 858.0, "dropoff_900": 933.0}
 
 _GEOMETRY = ("wings A-D are our documented choice ([Roberts2019, Table 1] not recovered, config/vehicle.yaml), "
              "so absolute lift and the capacity optimum move with span and chord")
@@ -134,13 +136,13 @@ def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str,
     rows.append(_row(*KEYS["capacity_B"], "mAh", PAPER["capacity_B"], cap_b, f"{_CAPACITY}; {_MASS}"))
     end_b, cap_eb = _best(ts, "B", "endurance", "endurance_s")
     rows.append(_row(*KEYS["endurance_B"], "s", PAPER["endurance_B"], end_b, f"{_FITS}; {_ST}"))
-    rows.append(_row(10, "wing B capacity of max endurance", "mAh", 1400, cap_eb, _MASS))
+    rows.append(_row(*KEYS["end_capacity_B"], "mAh", PAPER["end_capacity_B"], cap_eb, _MASS))
     lift_c, cap_c = _best(ts, "C", "max_lift", "max_net_lift_N")
     rows.append(_row(*KEYS["net_C"], "N", PAPER["net_C"], lift_c, _GEOMETRY))
     rows.append(_row(*KEYS["capacity_C"], "mAh", PAPER["capacity_C"], cap_c, f"{_CAPACITY}; {_MASS}"))
     end_c, cap_ec = _best(ts, "C", "endurance", "endurance_s")
     rows.append(_row(*KEYS["endurance_C"], "s", PAPER["endurance_C"], end_c, f"{_FITS}; {_ST}"))
-    rows.append(_row(11, "wing C capacity of max endurance", "mAh", 1300, cap_ec, _MASS))
+    rows.append(_row(*KEYS["end_capacity_C"], "mAh", PAPER["end_capacity_C"], cap_ec, _MASS))
     ok = sweep.dropna(subset=["lift_N"])
     if len(ok):
         k = ok["lift_N"].idxmax()
@@ -194,6 +196,10 @@ SETTLE = {
                   "several capacities at the flight current)",
     "capacity_C": "settle: pack mass and loaded-voltage sag vs capacity (discharge logs of "
                   "several capacities at the flight current)",
+    "end_capacity_B": "settle: weighed packs of several capacities and their discharge at the "
+                      "flight current (the pack mass law and the sag decide the optimum)",
+    "end_capacity_C": "settle: weighed packs of several capacities and their discharge at the "
+                      "flight current (the pack mass law and the sag decide the optimum)",
     "endurance_C": "settle: wing C's lift at the flight point (wing-bench or tethered-flight "
                    "lift vs voltage at 4-5 Hz, 50 deg) and the vehicle's measured weight",
 }
@@ -202,7 +208,7 @@ _WITHIN = "within 10 %"
 
 
 def _fmt(x: float) -> str:
-    return "nan" if not np.isfinite(x) else f"{x:.3g}"
+    return "nan" if not np.isfinite(x) else f"{x:.4g}"
 
 
 def _crossing(g: pd.DataFrame, paper: float) -> float | None:

@@ -285,6 +285,61 @@ def endurance_at(ctx, wing: str, evaluator, capacity_mAh: int, curve, cache=None
     return float(rec["endurance_s"])
 
 
+def best_endurance(endurance: Callable[[int], float], capacities: Sequence[int],
+                   start_mAh: int | None = None) -> dict[str, Any]:
+    """The capacity of maximum endurance by a hill climb over the sorted ``capacities``.
+
+    Starting at ``start_mAh`` (the baseline's best capacity; the middle one if None), the climb
+    moves to the better neighbour while one is better, so a one-at-a-time change that moves the
+    optimum by ``k`` grid steps costs about ``k + 3`` endurance runs instead of a full scan. It
+    finds the global maximum where the endurance is unimodal over the capacities (one maximum:
+    more charge against more weight) and a local one otherwise; the scan of the baseline in
+    ``tradespace.csv`` shows which.
+
+    Parameters
+    ----------
+    endurance : callable
+        ``endurance(capacity_mAh) -> endurance [s]`` (NaN or 0 where the case does not fly).
+    capacities : sequence of int
+        The trade space's capacities. [mA h]
+    start_mAh : int, optional
+        Where the climb starts. [mA h]
+
+    Returns
+    -------
+    dict
+        ``capacity_mAh`` (NaN if no capacity flies), ``endurance_s``, ``at_edge`` (the maximum is
+        the smallest or largest capacity: the optimum may lie beyond the grid) and ``evaluated``
+        ({capacity: endurance}).
+    """
+    caps = sorted({int(q) for q in capacities})
+    if not caps:
+        raise ValueError("best_endurance: no capacities")
+    memo: dict[int, float] = {}
+
+    def value(i: int) -> float:
+        q = caps[i]
+        if q not in memo:
+            e = float(endurance(q))
+            memo[q] = e if np.isfinite(e) else 0.0
+        return memo[q]
+
+    i = caps.index(int(start_mAh)) if start_mAh is not None and int(start_mAh) in caps \
+        else len(caps) // 2
+    while True:
+        nbrs = [j for j in (i - 1, i + 1) if 0 <= j < len(caps)]
+        j = max(nbrs, key=value) if nbrs else i
+        if nbrs and value(j) > value(i):
+            i = j
+        else:
+            break
+    best = value(i)
+    if best <= 0:
+        return {"capacity_mAh": np.nan, "endurance_s": 0.0, "at_edge": False, "evaluated": memo}
+    return {"capacity_mAh": float(caps[i]), "endurance_s": best,
+            "at_edge": i in (0, len(caps) - 1), "evaluated": dict(memo)}
+
+
 def strouhal_optimum(sweep: pd.DataFrame, floor: float) -> dict[str, Any]:
     """Maximum lift of a Strouhal sweep (:func:`fwav_ident.simulation.tradespace.strouhal_sweep`)
     over its targets at or above the lower Strouhal bound ``floor``.
@@ -404,15 +459,20 @@ def published_sensitivity(ctx, evaluators: Mapping[str, Any], ts: pd.DataFrame,
         if "weight_B_1300" in keys:
             out.append((*keys["weight_B_1300"], "N", c.weight_N("B", 1300)))
         for w, q in end_caps.items():
-            out.append((*keys[f"endurance_{w}"], "s",
-                        endurance_at(c, w, evaluators[w], q, end_curves[w], end_cache)))
+            b = best_endurance(lambda cap, c=c, w=w: endurance_at(c, w, evaluators[w], cap,
+                                                                   end_curves[w], end_cache),
+                               caps, q)
+            out.append((*keys[f"endurance_{w}"], "s", b["endurance_s"]))
+            if f"end_capacity_{w}" in keys:
+                out.append((*keys[f"end_capacity_{w}"], "mAh", b["capacity_mAh"]))
         return out
 
     frames.append(one_at_a_time(
         vehicle_eval, ctx, _sweeps(spec, ("battery_k_m", "frame_weight", "battery_r0")), "C",
         f"fast path: each wing's max_lift trims over the voltage ({step:g} V nodes) shared by "
-        f"its capacities; missions truncated at {start_s:g} s for the net lift; endurance at "
-        f"the trade space's best capacity ({step * stride:g} V nodes)", paper))
+        f"its capacities; missions truncated at {start_s:g} s for the net lift; max endurance "
+        f"and its capacity by a hill climb over the capacities from the trade space's best "
+        f"({step * stride:g} V nodes)", paper))
     lap("battery mass, frame weight and battery resistance sweeps")
 
     # -- the lower Strouhal bound: the Fig. 13 sweep, optimum over the targets above it --------
