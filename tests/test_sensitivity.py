@@ -166,3 +166,10 @@ def test_the_hill_climb_finds_the_capacity_of_max_endurance_and_says_when_it_is_
     assert sensitivity.best_endurance(peaked, caps, start_mAh=1234)["capacity_mAh"] == 1300
     none = sensitivity.best_endurance(lambda q: np.nan, caps, start_mAh=900)
     assert np.isnan(none["capacity_mAh"]) and none["endurance_s"] == 0.0
+
+
+def test_a_best_capacity_on_the_edge_of_the_grid_says_the_optimum_may_lie_beyond_it():
+    ts = pd.DataFrame({"capacity_mAh": [400, 1000, 1800]})
+    assert "largest capacity of the trade space" in published._edge(ts, 1800.0)
+    assert "smallest capacity" in published._edge(ts, 400.0)
+    assert published._edge(ts, 1000.0) == "" and published._edge(ts, np.nan) == ""

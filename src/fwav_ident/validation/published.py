@@ -89,6 +89,15 @@ def _best(ts: pd.DataFrame, wing: str, objective: str, column: str):
     return float(sub.loc[k, column]), float(sub.loc[k, "capacity_mAh"])
 
 
+def _edge(ts: pd.DataFrame, capacity: float) -> str:
+    """The assumption's note when a best capacity is the grid's smallest or largest."""
+    caps = pd.to_numeric(ts["capacity_mAh"], errors="coerce").dropna()
+    if not np.isfinite(capacity) or caps.empty or capacity not in (caps.min(), caps.max()):
+        return ""
+    return (f"; {capacity:.0f} mAh is the {'largest' if capacity == caps.max() else 'smallest'} "
+            f"capacity of the trade space: the optimum may lie beyond it")
+
+
 def _at(ts, wing, objective, capacity, column):
     sub = ts[(ts["wing"] == wing) & (ts["objective"] == objective) & (ts["capacity_mAh"] == capacity)]
     return float(sub[column].iloc[0]) if len(sub) else np.nan
@@ -133,16 +142,20 @@ def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str,
                      lift_a, _GEOMETRY))
     lift_b, cap_b = _best(ts, "B", "max_lift", "max_net_lift_N")
     rows.append(_row(*KEYS["net_B"], "N", PAPER["net_B"], lift_b, f"{_GEOMETRY}; {_FITS}"))
-    rows.append(_row(*KEYS["capacity_B"], "mAh", PAPER["capacity_B"], cap_b, f"{_CAPACITY}; {_MASS}"))
+    rows.append(_row(*KEYS["capacity_B"], "mAh", PAPER["capacity_B"], cap_b,
+                     f"{_CAPACITY}; {_MASS}{_edge(ts, cap_b)}"))
     end_b, cap_eb = _best(ts, "B", "endurance", "endurance_s")
     rows.append(_row(*KEYS["endurance_B"], "s", PAPER["endurance_B"], end_b, f"{_FITS}; {_ST}"))
-    rows.append(_row(*KEYS["end_capacity_B"], "mAh", PAPER["end_capacity_B"], cap_eb, _MASS))
+    rows.append(_row(*KEYS["end_capacity_B"], "mAh", PAPER["end_capacity_B"], cap_eb,
+                     _MASS + _edge(ts, cap_eb)))
     lift_c, cap_c = _best(ts, "C", "max_lift", "max_net_lift_N")
     rows.append(_row(*KEYS["net_C"], "N", PAPER["net_C"], lift_c, _GEOMETRY))
-    rows.append(_row(*KEYS["capacity_C"], "mAh", PAPER["capacity_C"], cap_c, f"{_CAPACITY}; {_MASS}"))
+    rows.append(_row(*KEYS["capacity_C"], "mAh", PAPER["capacity_C"], cap_c,
+                     f"{_CAPACITY}; {_MASS}{_edge(ts, cap_c)}"))
     end_c, cap_ec = _best(ts, "C", "endurance", "endurance_s")
     rows.append(_row(*KEYS["endurance_C"], "s", PAPER["endurance_C"], end_c, f"{_FITS}; {_ST}"))
-    rows.append(_row(*KEYS["end_capacity_C"], "mAh", PAPER["end_capacity_C"], cap_ec, _MASS))
+    rows.append(_row(*KEYS["end_capacity_C"], "mAh", PAPER["end_capacity_C"], cap_ec,
+                     _MASS + _edge(ts, cap_ec)))
     ok = sweep.dropna(subset=["lift_N"])
     if len(ok):
         k = ok["lift_N"].idxmax()
