@@ -119,10 +119,13 @@ mission:
       GJ: [0.25, 0.5, 2.0]            # identified GJ x0.25..x2
       gk_k2: [1.0, 3.0, 5.0]          # over its 1-5 range (docs/equations.md section 5.3)
     lift_wings: [A, B, C]             # wings whose net lift / capacity rows are swept
-    endurance_wings: [B, C]           # endurance at the trade space's best capacity
+    endurance_wings: [B, C]           # max endurance and its capacity (a hill climb over the capacities)
     dropoff_wing: B
     dropoff_capacities_mAh: [800, 900]
-    curve_step_V: 0.1                 # max_lift trims over the voltage (trade space: 0.05 V)
-    endurance_step_V: 0.2             # endurance trims on every 2nd of those nodes
+    # the trade space's own 0.05 V trim nodes, so each sweep's baseline is the trade space's number
+    # (at 0.2 V nodes the endurance near the weight margin moved by up to 19 %: wing B 1224 s
+    # against 1506 s, and the capacity of max endurance with it)
+    curve_step_V: 0.05                # max_lift trims over the voltage
+    endurance_step_V: 0.05            # endurance trims (a multiple of curve_step_V)
     start_s: 10.0                     # net-lift missions truncated: the net lift is largest at the start
     strouhal_targets: {lo: 0.26, hi: 0.40, n: 8}
