@@ -42,6 +42,15 @@ flight:
       GJ_bounds_Nm2: [0.01, 1.0]
       xatol_rel: 0.002            # on log(GJ)
       max_evaluations: 25
+    # Predicted band of each prediction segment (docs/flight-validation.md, "Predicted band"):
+    # `draws` seeded draws (seed and method of config `uncertainty`) of the servo, geartrain and
+    # flown-wing parameters through the coupled model at the segment's measured conditions;
+    # mean, std and the central `level` band of lift, pack current, power and plunge amplitude,
+    # and whether the measurement lies inside it. 32 draws x 2 segments: about 6 s CPU per log.
+    band:
+      enabled: true
+      draws: 32
+      level: 0.90
     # Verdict of each prediction segment: |predicted - measured| / measured within these.
     tolerance:
       lift_rel: 0.10              # lift from climb and weight

@@ -252,6 +252,7 @@ def flight_targets():
     targets = []
     for r in runs_of("flight"):
         targets += [f"results/flight/{r}.json", f"results/validation/flight/{r}.json",
+                    f"results/validation/flight_bands/{r}.csv",
                     f"results/figures/flight/{r}/plunge_cycle.png",
                     f"results/figures/flight/{r}/lift.png"]
     return targets

@@ -24,10 +24,16 @@ rule flight_validate:
         unpack(flight_params),
         flight="results/flight/{run_id}.json",
     output:
-        "results/validation/flight/{run_id}.json",
+        json="results/validation/flight/{run_id}.json",
+        bands="results/validation/flight_bands/{run_id}.csv",
     params:
         flight=config.get("flight", {}),
         vehicle=config.get("vehicle", {}),
+        # the predicted band draws with the propagation's seed and method, and a wing without
+        # identification from the fit.wing bounds (docs/flight-validation.md, "Predicted band")
+        uncertainty={k: v for k, v in (config.get("uncertainty") or {}).items()
+                     if k in ("seed", "method")},
+        fit_wing=(config.get("fit") or {}).get("wing") or {},
     log:
         "logs/flight/validate/{run_id}.log",
     benchmark:

@@ -166,7 +166,8 @@ def _skip(flight: dict, reason: str, **extra) -> dict:
 def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,
                         geartrain_path: str | Path | None, config: dict[str, Any], out: str | Path,
                         *, vehicle_cfg: dict | None = None, simulate=run_vehicle_model,
-                        wing_paths: list[str | Path] | None = None) -> dict:
+                        wing_paths: list[str | Path] | None = None, band: dict | None = None,
+                        bands_csv: str | Path | None = None) -> dict:
     """Run the coupled model at each segment's measured conditions and compare (Fig. 19, Table 3).
 
     Parameters
@@ -193,6 +194,13 @@ def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,
         flown wing sets its parameters (basis ``identified``). Without it the wing is calibrated
         on the log's first cruise segments or keeps its config values
         (:mod:`fwav_ident.validation.flight_calibration`).
+    band : dict, optional
+        Options of the predicted band (:func:`fwav_ident.pipeline.flight_band.band_options`):
+        the joint parameter distribution through the model at every prediction segment, per
+        row under ``band`` and summarised under the file's ``band``. None: no band.
+    bands_csv : path, optional
+        ``results/validation/flight_bands/<run_id>.csv``, written (header only without a band)
+        when given.
 
     Returns
     -------
@@ -215,11 +223,16 @@ def validate_flight_log(flight_path: str | Path, servo_path: str | Path | None,
     else:
         try:
             result = _compare_segments(flight, servo_path, geartrain_path, vcfg, load_param_file, simulate,
-                                       vehicle_cfg, wing_paths or [])
+                                       vehicle_cfg, wing_paths or [], band)
         except Exception as exc:  # confined to this log: the file says why, the report lists it
             reason = f"flight validation failed: {_why(exc)}"
             result = _skip(flight, reason, failed={"stage": "flight_validate", "reason": reason})
     _write_json(result, out)
+    if bands_csv is not None:
+        from fwav_ident.pipeline.flight_band import write_band_csv
+
+        write_band_csv(bands_csv, str(result.get("run_id")), result.get("segments") or [],
+                       result.get("band"))
     return result
 
 
@@ -250,7 +263,7 @@ def _identified_wing(wing: str, paths, loader, allow: bool) -> tuple[dict | None
 
 
 def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate, vehicle_cfg,
-                      wing_paths=()) -> dict:
+                      wing_paths=(), band=None) -> dict:
     from fwav_ident.validation import flight_calibration as fc
 
     allow = bool(vcfg.get("allow_failed_fits", False))
@@ -268,10 +281,10 @@ def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate
     basis = fc.wing_basis(wing_params, len(usable), cal_cfg)
     roles = dict(zip(usable, fc.segment_roles(len(usable), basis, cal_cfg), strict=True))
 
-    def run(idx, params):
+    def run(idx, params, servo=servo, geartrain=gear):
         seg = segs[idx]
         extra = {k: seg[k] for k in ("plunge_mean_rad", "climb_m_s") if seg.get(k) is not None}
-        return simulate({**conds[idx][0], **extra}, wing=wing, servo=servo, geartrain=gear,
+        return simulate({**conds[idx][0], **extra}, wing=wing, servo=servo, geartrain=geartrain,
                         vehicle_cfg=vehicle_cfg, options=vcfg, wing_params=params)
 
     calibration = None
@@ -318,6 +331,11 @@ def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate
         if first_cycle is None and side is not None and row["role"] == "prediction":
             first_cycle = {"segment": idx, **compare_cycle(side, sim)}
         rows.append(row)
+    band_info = None
+    if band is not None and (basis != "flight_calibrated" or "GJ_Nm2" in (calibration or {})):
+        band_info = _band(band, servo, gear, wing, basis, wing_file, wing_params, rows, run,
+                          calibration, segs, cal_cfg, loader, allow,
+                          vcfg.get("commanded_amplitude_rad"))
     done = [r for r in rows if r["status"] == "compared"]
     # the wing's validation: prediction segments only (a calibration segment cannot validate)
     lm = [(r["lift_measured_N"], r["lift_predicted_N"]) for r in done
@@ -329,7 +347,28 @@ def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate
             "wing_params_file": wing_file, "calibration": calibration,
             "params": {"servo": str(servo_path), "geartrain": str(geartrain_path)},
             "segments": rows, "cycle": first_cycle, "verdict": fc.summary(done, tol),
+            "band": band_info,
             "lift_metrics": metrics.error_summary(*zip(*lm, strict=True)) if lm else None}
+
+
+def _band(opts, servo, gear, wing, basis, wing_file, wing_params, rows, run, calibration, segs,
+          cal_cfg, loader, allow, commanded) -> dict:
+    """The predicted band (:func:`fwav_ident.pipeline.flight_band.predicted_band`); a failure
+    is confined to the band (the file says why, the comparison stands)."""
+    from fwav_ident.pipeline.flight_band import predicted_band
+
+    try:
+        cal = None
+        if basis == "flight_calibrated":
+            idx = list(calibration["segments"])
+            cal = {"segments": idx, "lift": [segs[i].get("lift_N") for i in idx],
+                   "current": [segs[i].get("current_A") for i in idx], "config": cal_cfg}
+        wfile = loader(wing_file, allow_failed=allow) if wing_file else None
+        return predicted_band(opts, servo=servo, geartrain=gear, wing=str(wing), basis=basis,
+                              wing_file=wfile, wing_params=wing_params or {}, rows=rows, run=run,
+                              calibration=cal, amplitude_commanded_as_measured=not commanded)
+    except Exception as exc:  # the band is extra: its failure never hides the comparison
+        return {"failed": f"predicted band failed: {_why(exc)}"}
 
 
 def flight_figures(flight_path: str | Path, validation_path: str | Path, plunge_png: str | Path,

@@ -55,9 +55,10 @@ FLIGHT_CAPTIONS = {
     "plunge_cycle": "Plunge angle over one flapping cycle of flight {run} ([Roberts2019, Fig. 19] analogue): measured "
                     "(harmonic fit of the first steady segment) against the coupled model at the same voltage, "
                     "frequency, airspeed and pitch. Look at the peak-to-peak amplitude and the downstroke rate.",
-    "lift": "Cycle-mean lift per steady segment of flight {run} ([Roberts2019, Table 3] analogue): estimated from mass "
-            "and climb rate (circles) against the coupled model (squares); dotted: the weight. Look at the gap "
-            "between circles and squares.",
+    "lift": "Cycle-mean lift (left) and mean pack current (right) per steady segment of flight {run} "
+            "([Roberts2019, Table 3] analogue): estimated from mass and climb rate, or measured (circles), against "
+            "the coupled model (squares) and, beside them, its 90 % band over the parameter draws (diamonds with "
+            "bars); dotted: the weight. Look at whether each circle lies within its bar.",
 }
 
 
@@ -269,7 +270,8 @@ def _flight_model(v: dict | None) -> dict | None:
                      "amp_m": ctx.fmt(r.get("plunge_amplitude_measured_rad")),
                      "amp_p": ctx.fmt(r.get("plunge_amplitude_simulated_rad")),
                      "amp_e": pct(r.get("plunge_amplitude_error_rel")),
-                     "amp_v": verdict.get("plunge_amplitude", "–")})
+                     "amp_v": verdict.get("plunge_amplitude", "–"),
+                     **_band_cells(r.get("band") or {})})
     summ = v.get("verdict") or {}
     tol = summ.get("tolerance") or {}
     cal = v.get("calibration") or {}
@@ -285,10 +287,37 @@ def _flight_model(v: dict | None) -> dict | None:
     return {"rows": rows, "basis": v.get("wing_basis"),
             "basis_text": _BASIS_TEXT.get(v.get("wing_basis"), v.get("wing_basis") or "–"),
             "wing_params": ", ".join(f"{k} = {ctx.fmt(x)}" for k, x in wp.items()),
-            "calibration": cal_text,
+            "calibration": cal_text, "band": _band_text(v.get("band"), rows),
             "tolerance": {k.replace("_rel", ""): f"{100 * float(x):g} %" for k, x in tol.items()},
             "summary": [{"name": k.replace("_", " "), **summ[k]}
                         for k in ("lift", "current", "plunge_amplitude") if k in summ]}
+
+
+def _band_cells(band: dict) -> dict:
+    """Band and inside/outside cells of lift and current (docs/flight-validation.md)."""
+    out = {}
+    for key, q in (("lift", "lift"), ("cur", "current")):
+        b = band.get(q) or {}
+        ok = b.get("inside_band")
+        out[f"{key}_band"] = (f"{ctx.fmt(b['band_lo'])} – {ctx.fmt(b['band_hi'])}"
+                              if b.get("n") else "–")
+        out[f"{key}_in"] = "–" if ok is None else ("inside" if ok else "outside")
+    return out
+
+
+def _band_text(band: dict | None, rows: list[dict]) -> str:
+    """One sentence on the predicted band: draws, level, what is drawn, how many inside."""
+    if not band:
+        return "No predicted band (flight.validation.band off, or written before bands)."
+    if band.get("failed"):
+        return band["failed"]
+    cells = [r[k] for r in rows for k in ("lift_in", "cur_in") if r.get(k) != "–"]
+    return (f"Predicted {100 * band['level']:.0f} % band: {band['draws']} seeded draws "
+            f"({band['method']}, seed {band['seed']}) of {', '.join(band['drawn_blocks']) or 'no block'}"
+            f" through the coupled model at each prediction segment's measured conditions "
+            f"({band['n_failed']} failed); {cells.count('inside')} of {len(cells)} measured lift and "
+            "current values lie inside their band. The band carries the identified parameters' "
+            "uncertainty only, not the measurement's nor the model's discretisation.")
 
 
 def _uncertainty(inputs: ReportInputs, store=None) -> dict:
