@@ -82,3 +82,46 @@ def test_report_in_headless_chromium(browser, tmp_path):
     page.close()
     assert shot.stat().st_size > 10_000
     shutil.copyfile(index, ARTIFACTS / "report.html")
+
+
+def test_uncertainty_section_and_flight_band_in_headless_chromium(browser, tmp_path, monkeypatch):
+    """The "Uncertainty and identifiability" section with the trade space's bands and the
+    attribution table, the Fisher check beside a fit and the flight table's predicted band,
+    rendered by the browser: every table present, every figure decoded, no console error."""
+    from test_report_uncertainty import flight_with_band, uncertainty_inputs
+
+    monkeypatch.chdir(tmp_path)             # the band figures are found under results/ (cwd)
+    inputs = fabricate_results(tmp_path)
+    inputs.uncertainty = uncertainty_inputs(tmp_path)
+    flight_with_band(tmp_path, inputs)
+    index = build_report(inputs, tmp_path / "reports" / "validation", info=FIXED_INFO)
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    errors = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(index.as_uri(), wait_until="load")
+    for sid in ("submodels", "flight-section"):                # a reader opens the two sections
+        page.locator(f"details#{sid} > summary").click()
+    page.evaluate("() => Promise.all(Array.from(document.images).map(i => i.decode().catch(() => null)))")
+    sec = page.locator("section#uncertainty")
+    assert sec.locator("#uncertainty-propagation").is_visible()
+    assert sec.locator("#bands-table tbody tr").count() == 2           # 800 and 900 mAh
+    assert sec.locator("#optimum-table tbody tr").count() >= 1
+    att = sec.locator("#attribution-table tbody tr")
+    assert att.count() == 4 and att.first.is_visible()
+    assert "wing" in att.first.inner_text()
+    widths = page.evaluate("() => Array.from(document.querySelectorAll('section#uncertainty img'))"
+                           ".map(i => i.naturalWidth)")
+    assert len(widths) == 3 and min(widths) > 0                          # the three band figures
+    fisher = page.locator(".fisher-check[data-identifiable='false']")
+    assert fisher.count() == 1 and fisher.first.is_visible()
+    assert "second C-rate" in fisher.first.inner_text()
+    flight = page.locator("table.flight-model[data-model-run='f1_tlog']")
+    assert flight.is_visible()
+    head = flight.locator("thead").inner_text()
+    assert "lift band [N]" in head and "current in band" in head
+    assert set(flight.locator("tbody td.band-inside, tbody td.band-outside").all_inner_texts()) \
+        <= {"inside", "outside"}
+    assert flight.locator("tbody td.band-inside, tbody td.band-outside").count() == 4
+    assert errors == []
+    page.close()

@@ -25,6 +25,7 @@ from fwav_ident.report import context as ctx
 from fwav_ident.report import verdicts
 from fwav_ident.report.captions import figure_caption
 from fwav_ident.report.params import param_view, run_fit_row
+from fwav_ident.report.uncertainty import fisher_by_fit
 
 PACKAGES = ("fwav-ident", "numpy", "scipy", "pandas", "lmfit", "matplotlib", "snakemake", "pymavlink",
             "mcap", "pint", "pyarrow", "jinja2")
@@ -138,6 +139,9 @@ def _submodels(inputs: ReportInputs, qc: dict, store: ctx.FigureStore) -> list[d
         if d:
             selected[d.get("model", Path(p).stem)] = (d.get("group"), d.get("form"))
     views = [v for v in (param_view(p, qc, selected_groups=selected) for p in sorted(inputs.params)) if v]
+    fisher = fisher_by_fit([p for p in inputs.uncertainty if Path(p).name == "identifiability.csv"])
+    for v in views:
+        v["fisher"] = fisher.get((v["model"], str(v["group"]), v["form"]))
     runs = [r for r in (run_fit_row(p) for p in sorted(inputs.run_params)) if r]
     figures = ctx.expand_figures(inputs.fit_figures)
     sections = []

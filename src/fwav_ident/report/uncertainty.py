@@ -71,6 +71,17 @@ def _fisher_rows(path: str | None) -> list[dict]:
     return out
 
 
+def fisher_by_fit(paths: list[str]) -> dict[tuple[str, str, str], dict]:
+    """The Fisher-check row of every fit, ``{(model, group, form): row}``, from
+    ``results/validation/identifiability.csv``: what the report shows beside each fit."""
+    out = {}
+    for p in paths:
+        if Path(p).is_file():
+            for r in _fisher_rows(p):
+                out[(r["model"], str(r["group"]), r["form"])] = r
+    return out
+
+
 def _comparison(heldout: list[dict], selected: dict[str, str]) -> tuple[list[dict], list[str]]:
     """Per form: AIC, BIC, mean held-out vs in-sample RMSE; and one sentence per group."""
     groups: dict[tuple, dict] = {}
