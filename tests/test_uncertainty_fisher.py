@@ -90,10 +90,13 @@ def test_fisher_matches_a_linear_least_squares_problem():
 
 @pytest.mark.parametrize("flag,text", [("single_voltage", "second supply voltage"),
                                        ("not_identified", "second gear ratio"),
-                                       ("still_air_only", "tunnel dwells")])
+                                       ("still_air_only", "tunnel dwells"),
+                                       ("single_rate", "second C-rate (at least 1.5x apart "
+                                        "from the present one) to separate the rate terms "
+                                        "(K2 is held: single_rate)")])
 def test_suggestions_follow_the_design_flags(flag, text):
     model = {"single_voltage": "servo", "not_identified": "driveline",
-             "still_air_only": "wing"}[flag]
+             "still_air_only": "wing", "single_rate": "battery"}[flag]
     pr = problems.FitProblem(model, "f", "g", ["r"], {"a": 1.0}, ["a"], ["a"], {},
                           lambda v, i: np.array([v["a"] - 1.0, 0.0]), lambda v, r: {}, "-",
                           flags=[{"code": flag, "parameter": None}])

@@ -20,8 +20,10 @@ A :class:`Block` is built from one parameter file (``results/params/<model>.json
 - a wing without an identification is a :func:`prior_block`: log-uniform over its bounds.
 
 Blocks are independent of each other: the servo, geartrain, battery, drive line and wing are
-fitted on different logs. (A wing calibrated on flight segments would not be; the wing fits of
-this project use wing-bench logs only, docs/uncertainty.md.)
+fitted on different logs. (A wing calibrated on flight segments would not be: it writes no
+parameter file, so the propagation draws it from its prior, and the flight validation's band
+re-calibrates it in every servo draw, :mod:`fwav_ident.validation.flight_band`;
+docs/uncertainty.md section 1.)
 """
 
 from __future__ import annotations
