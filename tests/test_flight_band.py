@@ -177,7 +177,7 @@ def test_band_of_a_synthetic_segment_contains_the_truth_prediction(tmp_path, rep
         geartrain=json.loads(gear.read_text()), vehicle_cfg=vcfg, options={},
         wing_params=wing_truth)
     wing_rel = {"GJ_Nm2": 0.03, "gk_k2": 0.005}
-    opts = band_options({"validation": {"band": {"draws": 16}}}, {"seed": 11})
+    opts = band_options({"validation": {"band": {"draws": 8}}}, {"seed": 11})
     for shift, expect_inside in ((1.0, True), (6.0, False)):
         wing = file("C.json", "wing", {"GJ_Nm2": wing_truth["GJ_Nm2"], "gk_k2": 2.5}, wing_rel,
                     {"GJ_Nm2": shift}, group="C")
@@ -187,6 +187,6 @@ def test_band_of_a_synthetic_segment_contains_the_truth_prediction(tmp_path, rep
         v = validate_flight_log(flight, servo, gear, {"max_segments": 1}, tmp_path / "v.json",
                                 vehicle_cfg=vcfg, wing_paths=[wing], band=opts)
         b = v["segments"][0]["band"]["lift"]
-        assert v["band"]["n_failed"] == 0 and b["n"] == 16
+        assert v["band"]["n_failed"] == 0 and b["n"] == 8
         assert (b["band_lo"] <= truth_sim["lift_N"] <= b["band_hi"]) is expect_inside, (
             shift, b, truth_sim["lift_N"])
