@@ -28,9 +28,9 @@ def _write_csv(path: Path, rows: list[dict]) -> str:
     return str(path)
 
 
-def uncertainty_inputs(root: Path) -> list[str]:
-    """identifiability.csv (the battery's one-rate design flagged), the trade space with bands
-    and the variance attribution, as the workflow writes them."""
+def uncertainty_inputs(root: Path, propagation: bool = True) -> list[str]:
+    """identifiability.csv (the battery's one-rate design flagged) and, with ``propagation``, the
+    trade space with bands and the variance attribution, as the workflow writes them."""
     from fwav_ident.pipeline.propagation import collect, collect_attribution
 
     v, sim = root / "results" / "validation", root / "results" / "sim"
@@ -43,6 +43,8 @@ def uncertainty_inputs(root: Path) -> list[str]:
          "n_parameters": 6, "rank": 6, "condition": 2.9e3, "identifiable": True,
          "weak_combination": "", "relative_sd": "", "parameters": "a0 k_tau",
          "suggested_test": "", "note": ""}])
+    if not propagation:
+        return [ident]
     rng = np.random.default_rng(0)
     draws = sim / "uncertainty" / "draws" / "C_0.csv"
     draws.parent.mkdir(parents=True, exist_ok=True)
@@ -96,7 +98,7 @@ def flight_with_band(root: Path, inputs) -> None:
 
 def test_fisher_check_is_shown_beside_each_fit(tmp_path):
     inputs = fabricate_results(tmp_path)
-    inputs.uncertainty = uncertainty_inputs(tmp_path)
+    inputs.uncertainty = uncertainty_inputs(tmp_path, propagation=False)
     html = build_report(inputs, tmp_path / "out", info=FIXED_INFO).read_text(encoding="utf-8")
     fits = section(html, "battery")
     start = fits.index('id="battery-example-2s-370-rate-kernel"')
