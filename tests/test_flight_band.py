@@ -190,3 +190,24 @@ def test_band_of_a_synthetic_segment_contains_the_truth_prediction(tmp_path, rep
         assert v["band"]["n_failed"] == 0 and b["n"] == 8
         assert (b["band_lo"] <= truth_sim["lift_N"] <= b["band_hi"]) is expect_inside, (
             shift, b, truth_sim["lift_N"])
+
+
+def test_lift_figure_draws_the_band_beside_each_measured_point(tmp_path):
+    from fwav_ident.plotting.flight_figures import lift_figure
+
+    v = _validate(tmp_path, 0.05)
+    flight = json.loads((tmp_path / "flight.json").read_text())
+    fig = lift_figure(v, flight)
+    lift_ax, current_ax = fig.axes[:2]
+    for ax, q in ((lift_ax, "lift"), (current_ax, "current")):
+        bars = [c for c in ax.containers if type(c).__name__ == "ErrorbarContainer"]
+        assert len(bars) == 1
+        x, y = bars[0].lines[0].get_data()
+        assert list(x) == pytest.approx([0.18, 1.18])      # beside segments 0 and 1
+        assert list(y) == pytest.approx([r["band"][q]["mean"] for r in v["segments"]])
+    # without a band (a validation written before bands): no error bars, the points remain
+    for r in v["segments"]:
+        r.pop("band")
+    fig = lift_figure(v, flight)
+    assert not [c for c in fig.axes[0].containers if type(c).__name__ == "ErrorbarContainer"]
+    assert len(fig.axes[0].lines) >= 2
