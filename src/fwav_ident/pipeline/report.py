@@ -25,7 +25,7 @@ from fwav_ident.report import context as ctx
 from fwav_ident.report import verdicts
 from fwav_ident.report.captions import figure_caption
 from fwav_ident.report.params import param_view, run_fit_row
-from fwav_ident.report.uncertainty import fisher_by_fit
+from fwav_ident.report.uncertainty import fisher_by_fit, flight_band_cells, flight_band_text
 
 PACKAGES = ("fwav-ident", "numpy", "scipy", "pandas", "lmfit", "matplotlib", "snakemake", "pymavlink",
             "mcap", "pint", "pyarrow", "jinja2")
@@ -275,7 +275,7 @@ def _flight_model(v: dict | None) -> dict | None:
                      "amp_p": ctx.fmt(r.get("plunge_amplitude_simulated_rad")),
                      "amp_e": pct(r.get("plunge_amplitude_error_rel")),
                      "amp_v": verdict.get("plunge_amplitude", "–"),
-                     **_band_cells(r.get("band") or {})})
+                     **flight_band_cells(r.get("band") or {})})
     summ = v.get("verdict") or {}
     tol = summ.get("tolerance") or {}
     cal = v.get("calibration") or {}
@@ -291,37 +291,10 @@ def _flight_model(v: dict | None) -> dict | None:
     return {"rows": rows, "basis": v.get("wing_basis"),
             "basis_text": _BASIS_TEXT.get(v.get("wing_basis"), v.get("wing_basis") or "–"),
             "wing_params": ", ".join(f"{k} = {ctx.fmt(x)}" for k, x in wp.items()),
-            "calibration": cal_text, "band": _band_text(v.get("band"), rows),
+            "calibration": cal_text, "band": flight_band_text(v.get("band"), rows),
             "tolerance": {k.replace("_rel", ""): f"{100 * float(x):g} %" for k, x in tol.items()},
             "summary": [{"name": k.replace("_", " "), **summ[k]}
                         for k in ("lift", "current", "plunge_amplitude") if k in summ]}
-
-
-def _band_cells(band: dict) -> dict:
-    """Band and inside/outside cells of lift and current (docs/flight-validation.md)."""
-    out = {}
-    for key, q in (("lift", "lift"), ("cur", "current")):
-        b = band.get(q) or {}
-        ok = b.get("inside_band")
-        out[f"{key}_band"] = (f"{ctx.fmt(b['band_lo'])} – {ctx.fmt(b['band_hi'])}"
-                              if b.get("n") else "–")
-        out[f"{key}_in"] = "–" if ok is None else ("inside" if ok else "outside")
-    return out
-
-
-def _band_text(band: dict | None, rows: list[dict]) -> str:
-    """One sentence on the predicted band: draws, level, what is drawn, how many inside."""
-    if not band:
-        return "No predicted band (flight.validation.band off, or written before bands)."
-    if band.get("failed"):
-        return band["failed"]
-    cells = [r[k] for r in rows for k in ("lift_in", "cur_in") if r.get(k) != "–"]
-    return (f"Predicted {100 * band['level']:.0f} % band: {band['draws']} seeded draws "
-            f"({band['method']}, seed {band['seed']}) of {', '.join(band['drawn_blocks']) or 'no block'}"
-            f" through the coupled model at each prediction segment's measured conditions "
-            f"({band['n_failed']} failed); {cells.count('inside')} of {len(cells)} measured lift and "
-            "current values lie inside their band. The band carries the identified parameters' "
-            "uncertainty only, not the measurement's nor the model's discretisation.")
 
 
 def _uncertainty(inputs: ReportInputs, store=None) -> dict:

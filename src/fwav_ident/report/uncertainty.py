@@ -82,6 +82,34 @@ def fisher_by_fit(paths: list[str]) -> dict[tuple[str, str, str], dict]:
     return out
 
 
+def flight_band_cells(band: dict) -> dict:
+    """Band and inside/outside cells of lift and current (docs/flight-validation.md)."""
+    out = {}
+    for key, q in (("lift", "lift"), ("cur", "current")):
+        b = band.get(q) or {}
+        ok = b.get("inside_band")
+        out[f"{key}_band"] = (f"{fmt(b['band_lo'])} – {fmt(b['band_hi'])}"
+                              if b.get("n") else "–")
+        out[f"{key}_in"] = "–" if ok is None else ("inside" if ok else "outside")
+    return out
+
+
+def flight_band_text(band: dict | None, rows: list[dict]) -> str:
+    """One sentence on the predicted band: draws, level, what is drawn, how many inside."""
+    if not band:
+        return "No predicted band (flight.validation.band off, or written before bands)."
+    if band.get("failed"):
+        return band["failed"]
+    cells = [r[k] for r in rows for k in ("lift_in", "cur_in") if r.get(k) != "–"]
+    drawn = ", ".join(band["drawn_blocks"]) or "no block"
+    return (f"Predicted {100 * band['level']:.0f} % band: {band['draws']} seeded draws "
+            f"({band['method']}, seed {band['seed']}) of {drawn} through the coupled model at "
+            f"each prediction segment's measured conditions ({band['n_failed']} failed); "
+            f"{cells.count('inside')} of {len(cells)} measured lift and current values lie inside "
+            "their band. The band carries the identified parameters' uncertainty only, not the "
+            "measurement's nor the model's discretisation.")
+
+
 def _comparison(heldout: list[dict], selected: dict[str, str]) -> tuple[list[dict], list[str]]:
     """Per form: AIC, BIC, mean held-out vs in-sample RMSE; and one sentence per group."""
     groups: dict[tuple, dict] = {}
