@@ -35,8 +35,16 @@ def browser():
         b.close()
 
 
-def test_report_in_headless_chromium(browser, tmp_path):
+def test_report_in_headless_chromium(browser, tmp_path, monkeypatch):
+    """The fabricated report with the uncertainty results (the section's bands, optimum and
+    attribution tables and figures, the Fisher line beside a fit, the flight table's predicted
+    band): every figure decodes, every link resolves, no console error, the tables render."""
+    from test_report_uncertainty import flight_with_band, uncertainty_inputs
+
+    monkeypatch.chdir(tmp_path)             # the band figures are found under results/ (cwd)
     inputs = fabricate_results(tmp_path)
+    inputs.uncertainty = uncertainty_inputs(tmp_path)
+    flight_with_band(tmp_path, inputs)
     index = build_report(inputs, tmp_path / "reports" / "validation", info=FIXED_INFO)
     page = browser.new_page(viewport={"width": 1280, "height": 900})
     console_errors, page_errors, failed = [], [], []
@@ -44,6 +52,8 @@ def test_report_in_headless_chromium(browser, tmp_path):
     page.on("pageerror", lambda e: page_errors.append(str(e)))
     page.on("requestfailed", lambda r: failed.append(r.url))
     page.goto(index.as_uri(), wait_until="load")
+    for sid in ("submodels", "flight-section"):                # a reader opens the two sections
+        page.locator(f"details#{sid} > summary").click()
     page.evaluate("() => Promise.all(Array.from(document.images).map(i => i.decode().catch(() => null)))")
 
     images = page.evaluate("() => Array.from(document.images).map(i => [i.getAttribute('src'), i.naturalWidth])")
@@ -75,6 +85,8 @@ def test_report_in_headless_chromium(browser, tmp_path):
     colour = page.eval_on_selector(".group.failed h3", "e => getComputedStyle(e).color")
     assert colour == "rgb(207, 34, 46)"  # shown in red
 
+    _uncertainty_and_flight_band(page)
+
     assert console_errors == [] and page_errors == [] and failed == []
     ARTIFACTS.mkdir(exist_ok=True)
     shot = ARTIFACTS / "report.png"
@@ -84,25 +96,8 @@ def test_report_in_headless_chromium(browser, tmp_path):
     shutil.copyfile(index, ARTIFACTS / "report.html")
 
 
-def test_uncertainty_section_and_flight_band_in_headless_chromium(browser, tmp_path, monkeypatch):
-    """The "Uncertainty and identifiability" section with the trade space's bands and the
-    attribution table, the Fisher check beside a fit and the flight table's predicted band,
-    rendered by the browser: every table present, every figure decoded, no console error."""
-    from test_report_uncertainty import flight_with_band, uncertainty_inputs
 
-    monkeypatch.chdir(tmp_path)             # the band figures are found under results/ (cwd)
-    inputs = fabricate_results(tmp_path)
-    inputs.uncertainty = uncertainty_inputs(tmp_path)
-    flight_with_band(tmp_path, inputs)
-    index = build_report(inputs, tmp_path / "reports" / "validation", info=FIXED_INFO)
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors = []
-    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.goto(index.as_uri(), wait_until="load")
-    for sid in ("submodels", "flight-section"):                # a reader opens the two sections
-        page.locator(f"details#{sid} > summary").click()
-    page.evaluate("() => Promise.all(Array.from(document.images).map(i => i.decode().catch(() => null)))")
+def _uncertainty_and_flight_band(page):
     sec = page.locator("section#uncertainty")
     assert sec.locator("#uncertainty-propagation").is_visible()
     assert sec.locator("#bands-table tbody tr").count() == 2           # 800 and 900 mAh
@@ -120,8 +115,5 @@ def test_uncertainty_section_and_flight_band_in_headless_chromium(browser, tmp_p
     assert flight.is_visible()
     head = flight.locator("thead").inner_text()
     assert "lift band [N]" in head and "current in band" in head
-    assert set(flight.locator("tbody td.band-inside, tbody td.band-outside").all_inner_texts()) \
-        <= {"inside", "outside"}
-    assert flight.locator("tbody td.band-inside, tbody td.band-outside").count() == 4
-    assert errors == []
-    page.close()
+    cells = flight.locator("tbody td.band-inside, tbody td.band-outside")
+    assert cells.count() == 4 and set(cells.all_inner_texts()) <= {"inside", "outside"}
