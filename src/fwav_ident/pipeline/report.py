@@ -25,6 +25,7 @@ from fwav_ident.report import context as ctx
 from fwav_ident.report import verdicts
 from fwav_ident.report.captions import figure_caption
 from fwav_ident.report.params import param_view, run_fit_row
+from fwav_ident.report.uncertainty import fisher_by_fit, flight_band_cells, flight_band_text
 
 PACKAGES = ("fwav-ident", "numpy", "scipy", "pandas", "lmfit", "matplotlib", "snakemake", "pymavlink",
             "mcap", "pint", "pyarrow", "jinja2")
@@ -55,9 +56,10 @@ FLIGHT_CAPTIONS = {
     "plunge_cycle": "Plunge angle over one flapping cycle of flight {run} ([Roberts2019, Fig. 19] analogue): measured "
                     "(harmonic fit of the first steady segment) against the coupled model at the same voltage, "
                     "frequency, airspeed and pitch. Look at the peak-to-peak amplitude and the downstroke rate.",
-    "lift": "Cycle-mean lift per steady segment of flight {run} ([Roberts2019, Table 3] analogue): estimated from mass "
-            "and climb rate (circles) against the coupled model (squares); dotted: the weight. Look at the gap "
-            "between circles and squares.",
+    "lift": "Cycle-mean lift (left) and mean pack current (right) per steady segment of flight {run} "
+            "([Roberts2019, Table 3] analogue): estimated from mass and climb rate, or measured (circles), against "
+            "the coupled model (squares) and, beside them, its 90 % band over the parameter draws (diamonds with "
+            "bars); dotted: the weight. Look at whether each circle lies within its bar.",
 }
 
 
@@ -137,6 +139,9 @@ def _submodels(inputs: ReportInputs, qc: dict, store: ctx.FigureStore) -> list[d
         if d:
             selected[d.get("model", Path(p).stem)] = (d.get("group"), d.get("form"))
     views = [v for v in (param_view(p, qc, selected_groups=selected) for p in sorted(inputs.params)) if v]
+    fisher = fisher_by_fit([p for p in inputs.uncertainty if Path(p).name == "identifiability.csv"])
+    for v in views:
+        v["fisher"] = fisher.get((v["model"], str(v["group"]), v["form"]))
     runs = [r for r in (run_fit_row(p) for p in sorted(inputs.run_params)) if r]
     figures = ctx.expand_figures(inputs.fit_figures)
     sections = []
@@ -269,7 +274,8 @@ def _flight_model(v: dict | None) -> dict | None:
                      "amp_m": ctx.fmt(r.get("plunge_amplitude_measured_rad")),
                      "amp_p": ctx.fmt(r.get("plunge_amplitude_simulated_rad")),
                      "amp_e": pct(r.get("plunge_amplitude_error_rel")),
-                     "amp_v": verdict.get("plunge_amplitude", "–")})
+                     "amp_v": verdict.get("plunge_amplitude", "–"),
+                     **flight_band_cells(r.get("band") or {})})
     summ = v.get("verdict") or {}
     tol = summ.get("tolerance") or {}
     cal = v.get("calibration") or {}
@@ -285,7 +291,7 @@ def _flight_model(v: dict | None) -> dict | None:
     return {"rows": rows, "basis": v.get("wing_basis"),
             "basis_text": _BASIS_TEXT.get(v.get("wing_basis"), v.get("wing_basis") or "–"),
             "wing_params": ", ".join(f"{k} = {ctx.fmt(x)}" for k, x in wp.items()),
-            "calibration": cal_text,
+            "calibration": cal_text, "band": flight_band_text(v.get("band"), rows),
             "tolerance": {k.replace("_rel", ""): f"{100 * float(x):g} %" for k, x in tol.items()},
             "summary": [{"name": k.replace("_", " "), **summ[k]}
                         for k in ("lift", "current", "plunge_amplitude") if k in summ]}
