@@ -25,8 +25,8 @@ def case(lift, weight, *, wing="C", capacity=800, objective="max_lift", active=A
     dl[0] = 0.001 if verify is None else verify
     return {"wing": wing, "capacity_mAh": capacity, "objective": objective,
             "history": {"t_s": list(2.0 * np.arange(n)), "voltage_V": list(volt),
-                        "lift_N": list(lift), "flying": list(flying), "status": status,
-                        "active": active, "verified": list(ver), "verify_lift_rel": list(dl),
+                        "lift_N": list(lift), "flying": flying.tolist(), "status": status,
+                        "active": active, "verified": ver.tolist(), "verify_lift_rel": list(dl),
                         "verify_current_rel": list(dl)}}
 
 
@@ -95,3 +95,37 @@ def test_endurance_has_no_best_lift_row_and_empty_input_is_an_error():
         invariants.check_cases([])
     with pytest.raises(ValueError, match="unknown keys"):
         invariants.check_cases([case([3.3], 3.0)], {"lift_rise": 0.1})
+
+
+def test_stage_writes_the_table_and_the_report_shows_it_with_summary_checks(tmp_path):
+    import json
+    import re
+
+    from fwav_ident.pipeline.report import build_report
+    from fwav_ident.pipeline.validate import tradespace_invariants
+    from test_report import FIXED_INFO, fabricate_results
+
+    paths = []
+    for r in (case(np.linspace(3.6, 3.0, 50), 3.2),
+              case([3.5, 3.5, 3.3, 3.3], 3.0, capacity=1800)):  # one lift jump
+        p = tmp_path / "cases" / f"{r['wing']}_{r['capacity_mAh']}_{r['objective']}.json"
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(json.dumps(r, default=float), encoding="utf-8")
+        paths.append(str(p))
+    inputs = fabricate_results(tmp_path)
+    out = tmp_path / "results" / "validation" / "tradespace_invariants.csv"
+    df = tradespace_invariants(paths, str(out))
+    assert out.is_file() and list(df.columns) == list(invariants.COLUMNS)
+    inputs.vehicle_tables.append(str(out))
+    html = build_report(inputs, tmp_path / "rep", info=FIXED_INFO).read_text()
+    part = html[html.index('id="tradespace-invariants"'):]
+    assert "1 / 52" in part  # the jump: 1 violation over 49 + 3 step pairs of the two cases
+    summary = re.search(r'<section id="summary">(.*?)</section>', html, re.S).group(1)
+    rows = re.findall(r'<tr class="verdict-(\w+)">(.*?)</tr>', summary, re.S)
+    jump = [v for v, text in rows if "step-to-step lift change" in text]
+    assert jump == ["fail"]
+    assert html.count('data-source="' + str(out)) == 0  # not repeated as a plain vehicle table
+    bad = tmp_path / "cases" / "broken.json"
+    bad.write_text("{}", encoding="utf-8")
+    with pytest.raises(ValueError, match="broken.json.*without"):
+        tradespace_invariants([str(bad)], str(out))

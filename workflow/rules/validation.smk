@@ -65,3 +65,16 @@ rule validate_published:
         "logs/validation/published.log",
     script:
         "../scripts/validate_published.py"
+
+
+# The trade space's invariants on the run's own mission histories (validation/invariants.py,
+# docs/mission.md "Invariants on the shipped run"): reads the case files only, about 4 s.
+rule validate_invariants:
+    input:
+        cases=vehicle_cases(),
+    output:
+        "results/validation/tradespace_invariants.csv",
+    log:
+        "logs/validation/invariants.log",
+    script:
+        "../scripts/validate_invariants.py"

@@ -109,5 +109,6 @@ rule vehicle_all:
         "results/validation/published_comparison.csv",
         "results/validation/published_sensitivity.csv",
         "results/figures/validation/published_sensitivity.png",
+        "results/validation/tradespace_invariants.csv",
         "results/sim/bench.json",
         vehicle_figures(),

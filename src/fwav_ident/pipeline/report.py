@@ -22,6 +22,7 @@ from typing import Any
 
 from fwav_ident.atomic import write_json, write_text
 from fwav_ident.report import context as ctx
+from fwav_ident.report import invariants as report_invariants
 from fwav_ident.report import verdicts
 from fwav_ident.report.captions import figure_caption
 from fwav_ident.report.params import param_view, run_fit_row
@@ -380,7 +381,8 @@ def summary_checks(inputs: ReportInputs, config: dict | None = None) -> dict[str
     checks = (verdicts.battery_checks(inputs.battery_validation, tol)
               + verdicts.flight_checks(validations, tol, sources)
               + verdicts.table_checks(inputs.driveline_tables + inputs.vehicle_tables, tol,
-                                      None if claim_tol is None else float(claim_tol)))
+                                      None if claim_tol is None else float(claim_tol))
+              + report_invariants.checks(inputs.vehicle_tables))
     order = {verdicts.FAIL: 0, verdicts.WARN: 1, verdicts.PASS: 2, verdicts.NA: 3}
     checks.sort(key=lambda c: order[c["verdict"]])
     return {"rows": checks, "counts": verdicts.summarise(checks), "tolerances": tol}
@@ -405,8 +407,10 @@ def build_context(inputs: ReportInputs, out_dir: Path, *, info: dict | None = No
         "flagged_fits": flagged_fits(submodels),
         "submodels": submodels,
         "realdata": _realdata(inputs, qc, submodels, store),
-        "vehicle": _tables_and_figures(inputs.vehicle_tables, inputs.vehicle_figures, "vehicle", store,
-                                       LOOK_AT["vehicle"]),
+        "vehicle": _tables_and_figures([t for t in inputs.vehicle_tables
+                                        if Path(t).name != report_invariants.FILE_NAME],
+                                       inputs.vehicle_figures, "vehicle", store, LOOK_AT["vehicle"]),
+        "invariants": report_invariants.context(inputs.vehicle_tables),
         "driveline": _tables_and_figures(inputs.driveline_tables, inputs.driveline_figures, "driveline", store,
                                          LOOK_AT["driveline_analyses"], exclude=inputs.fit_figures,
                                          caption_section="driveline_analyses"),

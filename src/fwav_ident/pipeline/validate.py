@@ -8,6 +8,8 @@ the pure comparison in ``fwav_ident.validation.<topic>``; this module only reads
   (:mod:`fwav_ident.validation.battery`)
 - :func:`driveline_conclusions` -> ``results/validation/driveline_conclusions.csv``
   (:mod:`fwav_ident.validation.driveline`)
+- :func:`tradespace_invariants` -> ``results/validation/tradespace_invariants.csv``
+  (:mod:`fwav_ident.validation.invariants`)
 
 The flight comparison (``results/validation/flight/<run_id>.json``) and the published
 comparison (``results/validation/published_comparison.csv``) join here when their stage code
@@ -52,5 +54,28 @@ def driveline_conclusions(extrema_csv: str, summary_csv: str, torque_json: str,
     torque = json.loads(Path(torque_json).read_text(encoding="utf-8"))
     sens = json.loads(Path(sensitivity_json).read_text(encoding="utf-8"))
     df = build_claims(ext, summ, torque, sens, cfg)
+    write_csv(out_csv, df)
+    return df
+
+
+def tradespace_invariants(case_paths: list[str], out_csv: str) -> pd.DataFrame:
+    """The trade space's invariants on the run's own mission histories
+    (``results/validation/tradespace_invariants.csv``, docs/mission.md "Invariants on the
+    shipped run")."""
+    from fwav_ident.validation.invariants import check_cases
+
+    records = []
+    for p in case_paths:
+        try:
+            records.append(json.loads(Path(p).read_text(encoding="utf-8")))
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"{p}: cannot read the case record ({exc}); expected the JSON "
+                             "that rule vehicle_wing_cases writes") from exc
+        missing = [k for k in ("wing", "capacity_mAh", "objective", "history")
+                   if k not in records[-1]]
+        if missing:
+            raise ValueError(f"{p}: case record without {missing}; expected the keys that "
+                             "rule vehicle_wing_cases writes")
+    df = check_cases(records)
     write_csv(out_csv, df)
     return df
