@@ -38,20 +38,32 @@ def _rows(path: str) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
+def _worst(row: dict[str, str]) -> float:
+    try:
+        v = float(row["worst"])
+    except (TypeError, ValueError):
+        return float("-inf")
+    return v if v == v else float("-inf")
+
+
 def summary(path: str) -> list[dict[str, str]]:
-    """One row per invariant: its worst verdict over wings and objectives, with the counts."""
-    out: dict[str, dict[str, str]] = {}
+    """One row per invariant: its worst verdict over wings and objectives, with the counts and
+    the row of that verdict with the largest ``worst`` value."""
+    groups: dict[str, list[dict[str, str]]] = {}
     for r in _rows(path):
-        name = r["invariant"]
-        cur = out.setdefault(name, {"invariant": name, "statement": STATEMENTS.get(name, name),
-                                    "verdict": "n/a", "n_checked": "0", "n_violations": "0",
-                                    "tolerance": r["tolerance"], "worst_where": ""})
-        cur["n_checked"] = str(int(cur["n_checked"]) + int(float(r["n_checked"] or 0)))
-        cur["n_violations"] = str(int(cur["n_violations"]) + int(float(r["n_violations"] or 0)))
-        if _RANK.get(r["verdict"], 3) < _RANK.get(cur["verdict"], 3):
-            cur["verdict"] = r["verdict"]
-            cur["worst_where"] = f"{r['wing']} {r['objective']}: {r['where']}"
-    return list(out.values())
+        groups.setdefault(r["invariant"], []).append(r)
+    out = []
+    for name, rows in groups.items():
+        verdict = min((r["verdict"] for r in rows), key=lambda v: _RANK.get(v, 3))
+        top = max((r for r in rows if r["verdict"] == verdict),
+                  key=lambda r: (_worst(r), float(r["n_violations"] or 0)))
+        out.append({"invariant": name, "statement": STATEMENTS.get(name, name),
+                    "verdict": verdict,
+                    "n_checked": str(sum(int(float(r["n_checked"] or 0)) for r in rows)),
+                    "n_violations": str(sum(int(float(r["n_violations"] or 0)) for r in rows)),
+                    "tolerance": rows[0]["tolerance"],
+                    "worst_where": f"{top['wing']} {top['objective']}: {top['where']}"})
+    return out
 
 
 def context(vehicle_tables: list[str]) -> dict:

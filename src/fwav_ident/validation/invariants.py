@@ -165,7 +165,7 @@ def _inv2(wing, objective, cases) -> dict[str, Any]:
              + f"; {len(regained)} fly again after a grounded step"
              + (f" ({', '.join(regained[:3])})" if regained else ""))
     return _row("grounded_at_full_charge_never_flies", wing, objective, len(cases),
-                len(grounded0), len(viol), np.nan, "none", verdict, where)
+                len(cases), len(viol), np.nan, "none", verdict, where)
 
 
 def _inv3(wing, objective, cases, tol) -> dict[str, Any]:
