@@ -2,8 +2,10 @@
 
     python benchmarks/slurm_tradespace.py [--wings C] [--capacities 800 1200] [--out FILE]
 
-Needs a running Slurm (``bash .ci/slurm/setup.sh``) and snakemake-executor-plugin-slurm; run by
-``.ci/slurm/run.sh`` (which `.ci/run` calls when ``FWAV_SLURM=1``). In a temporary copy of the
+Needs a running Slurm (``bash .ci/slurm/setup.sh``) and snakemake-executor-plugin-slurm in a venv of
+its own (``--slurm-python``, default ``.venv-slurm/bin/python``; the project's venv stays without
+it, so that local runs do not load it); run by ``.ci/slurm/run.sh`` (which `.ci/run` calls when
+``FWAV_SLURM=1``). In a temporary copy of the
 workflow with the shipped discharge, dynamometer and geartrain logs, the fits run once locally;
 then two copies of that project build the cycle tables, every trade-space case and the collected
 trade space, one with ``--profile profiles/default`` (local, 2 cores) and one with
@@ -46,9 +48,12 @@ def _config(wings: list[str], capacities: list[int]) -> str:
     return "\n".join(out) + "\n"
 
 
-def _snakemake(proj: Path, profile: str, targets: list[str], log: Path) -> tuple[float, str]:
+def _snakemake(
+    proj: Path, profile: str, targets: list[str], log: Path, python: str | None = None
+) -> tuple[float, str]:
+    """Run snakemake with a profile (``python``: run it as ``python -m snakemake``)."""
     cmd = [
-        rp.SNAKEMAKE,
+        *([python, "-m", "snakemake"] if python else [rp.SNAKEMAKE]),
         "--profile",
         f"profiles/{profile}",
         "--configfile",
@@ -83,9 +88,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--capacities", nargs="+", type=int, default=[800, 1200])
     ap.add_argument("--out", type=Path, default=REPO / "benchmarks/results/slurm_tradespace.txt")
     ap.add_argument("--keep", action="store_true", help="keep the temporary projects")
+    ap.add_argument(
+        "--slurm-python",
+        default=str(REPO / ".venv-slurm/bin/python"),
+        help="Python of the venv that holds snakemake-executor-plugin-slurm (.ci/slurm/run.sh)",
+    )
     args = ap.parse_args(argv)
     if shutil.which("sbatch") is None:
         raise SystemExit("sbatch not found: run `bash .ci/slurm/setup.sh` first")
+    slurm_python = str(Path(args.slurm_python).resolve())
+    if not Path(slurm_python).exists():
+        raise SystemExit(f"{args.slurm_python} not found: run `bash .ci/slurm/run.sh`")
 
     tmp = Path(tempfile.mkdtemp(prefix="fwav-slurm-"))
     lines: list[str] = []
@@ -110,7 +123,9 @@ def main(argv: list[str] | None = None) -> int:
 
     wall_local, out_local = _snakemake(local, "default", TRADESPACE, tmp / "local.log")
     n_local = len(re.findall(r"Finished jobid", out_local))
-    wall_slurm, out_slurm = _snakemake(slurm, "slurm", TRADESPACE, tmp / "slurm.log")
+    wall_slurm, out_slurm = _snakemake(
+        slurm, "slurm", TRADESPACE, tmp / "slurm.log", python=slurm_python
+    )
     job_ids = re.findall(r"submitted with SLURM jobid (\d+)", out_slurm)
     if not job_ids:
         job_ids = re.findall(r"SLURM jobid (\d+)", out_slurm)
@@ -143,7 +158,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     say(
         f"slurm {os.popen('sinfo -V').read().strip()}; "
-        f"plugin {_version('snakemake-executor-plugin-slurm')}, snakemake {_version('snakemake')}"
+        f"plugin {_version('snakemake-executor-plugin-slurm', slurm_python)} (in its own venv; "
+        f"the project's venv: {_version('snakemake-executor-plugin-slurm')}), "
+        f"snakemake {_version('snakemake')}"
     )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines) + "\n")
@@ -156,13 +173,15 @@ def main(argv: list[str] | None = None) -> int:
     return 0 if ok else 1
 
 
-def _version(dist: str) -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version(dist)
-    except PackageNotFoundError:
-        return "not installed"
+def _version(dist: str, python: str | None = None) -> str:
+    """Version of ``dist`` in this interpreter, or in ``python``'s environment."""
+    code = (
+        "from importlib.metadata import PackageNotFoundError, version\n"
+        f"try:\n    print(version({dist!r}))\n"
+        "except PackageNotFoundError:\n    print('not installed')"
+    )
+    res = subprocess.run([python or sys.executable, "-c", code], capture_output=True, text=True)
+    return res.stdout.strip() or "unknown"
 
 
 if __name__ == "__main__":

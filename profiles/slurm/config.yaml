@@ -1,8 +1,9 @@
 # Cluster profile for Snakemake's SLURM executor plugin (`pip install snakemake-executor-plugin-slurm`
-# on the login node). Every per-log fit and every trade-space case is its own sbatch job.
+# on the login node, best in a venv of its own: with the plugin installed every `snakemake` start
+# queries Slurm). Every trade-space case is its own sbatch job.
 # Checked against a real single-node Slurm (Debian's slurm-wlm 22.05 with munge, no accounting
-# database) by .ci/slurm/run_tradespace.sh; on a site cluster set slurm_partition (and drop
-# slurm-no-account / slurm-status-command when the site has accounting).
+# database) by .ci/slurm/run.sh (the plugin in .venv-slurm); on a site cluster set slurm_partition
+# (and drop slurm-no-account / slurm-status-command when the site has accounting).
 executor: slurm
 jobs: 100
 keep-going: true
