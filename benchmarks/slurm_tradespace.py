@@ -113,7 +113,8 @@ def main(argv: list[str] | None = None) -> int:
     say(
         f"trade space: wings {' '.join(args.wings)} x capacities "
         f"{' '.join(map(str, args.capacities))} mAh "
-        f"x 2 objectives = {n_cases} cases (40-point trim lattice, tests/reduced_project.py)"
+        f"x 2 objectives = {n_cases} cases (reduced trim box, 84-node surrogate grid: "
+        "tests/reduced_project.py)"
     )
     wall_fits, _ = _snakemake(base, "default", FITS, tmp / "fits.log")
     say(f"fits (local, once, shared by both runs): {wall_fits:.1f} s")

@@ -3,7 +3,8 @@ the Slurm benchmark). Not collected.
 
 The shipped synthetic discharge, dynamometer and geartrain logs (so the servo, geartrain and
 battery fits run), no drive-line or flight logs, and a trade space of wing C at two capacities for
-one objective (2 cases) on a 40-point trim lattice, with one Strouhal target and one bench
+one objective (2 cases) on the tests' reduced trim box and 84-node surrogate grid
+(``simulation.trim.REDUCED_TRIM``, ``REDUCED_SURROGATE``), with two Strouhal targets and one bench
 capacity. The overrides are a ``--configfile`` that Snakemake deep-merges over the shipped config
 (config/mission.yaml), so rule names and every other setting stay the shipped ones. The reference
 run is built once per test session (:func:`run_once`, shared by the pytest-xdist workers).
@@ -27,16 +28,25 @@ REPO = TESTS.parent
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
 
 #: Overrides (``--configfile``, deep-merged over config/mission.yaml) that shrink the vehicle stage
-#: to 2 trade-space cases instead of 120.
+#: to 2 trade-space cases instead of 120 (the trim box, search and surrogate grid those of the
+#: tests' vehicle context, tests/conftest.py).
 REDUCED_CONFIG = """\
 mission:
   tradespace: {wings: [C], capacities_mAh: [800, 900], objectives: [max_lift]}
-  strouhal_sweep: {targets: [0.35]}
+  strouhal_sweep: {targets: {lo: 0.34, hi: 0.36, n: 2}}
   bench: {capacities_mAh: [850]}
-  trim:   # 40 lattice points (330 in the full run); amplitude keeps the full run's 2 points
-    airspeed_m_s: {lo: 4.0, hi: 8.0, coarse: 5, refine: 0}
-    body_angle_rad: {lo: 0.35, hi: 0.5, coarse: 2, refine: 0}
-    flap_frequency_Hz: {lo: 4.0, hi: 5.0, coarse: 2, refine: 0}
+  trim:   # the tests' reduced box and search (simulation.trim.REDUCED_TRIM)
+    airspeed_m_s: {lo: 4.0, hi: 10.0}
+    body_angle_rad: {lo: 0.2, hi: 0.5}
+    flap_frequency_Hz: {lo: 4.0, hi: 6.0}
+    amplitude_rad: {lo: 0.3, hi: 0.436}
+    search:
+      starts: {body_angle_rad: 2, flap_frequency_Hz: 2, amplitude_rad: 2}
+      airspeed_scan: 7
+      n_starts: 2
+  surrogate:   # the tests' 84-node stand-in grid (simulation.trim.REDUCED_SURROGATE), 320 shipped
+    nodes: {airspeed_m_s: 7, body_angle_rad: 2, flap_frequency_Hz: 3, amplitude_rad: 2}
+    method: linear
 uncertainty:   # one propagation job (1 outer x 2 battery draws) instead of the shipped 2 x 8
   propagation: {draws_wing_servo: 1, draws_battery: 2}
 """
