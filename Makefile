@@ -27,7 +27,7 @@ BYTECODE := $(BIN)/python -m compileall -q src >/dev/null
 # lines (fwav-ident status --brief) say what was produced, where the report is and how many logs
 # were rejected or warned, also when there was nothing to do.
 SHELL := /bin/bash
-QUIET := grep --line-buffered -vE '^(\[[A-Z][a-z]{2} .*[0-9]{4}\]|Select jobs to execute\.\.\.|Execute [0-9]+ jobs\.\.\.|Finished jobid: .*|SNAKEMAKE|=+|  (Date|Workflow ID|Platform|Host|User|Snakemake version|Python version|Command|Snakefile|Base directory|Run directory|Working directory|Config file\(s\)|Config MD5): .*|Using (shell|profiles|workflow specific profile).*|Assuming unrestricted shared filesystem usage\.|Building DAG of jobs\.\.\.|Provided cores: [0-9]+|Rules claiming more threads will be scaled down\.|Job stats:|job +count|-+ +-+|[a-z][A-Za-z_0-9]* +[0-9]+|)$$'
+QUIET := grep --line-buffered -vE '^(\[[A-Z][a-z]{2} .*[0-9]{4}\]|Select jobs to execute\.\.\.|Execute [0-9]+ jobs\.\.\.|Finished jobid: .*|SNAKEMAKE|=+|  (Date|Workflow ID|Platform|Host|User|Snakemake version|Python version|Command|Snakefile|Base directory|Run directory|Working directory|Config file\(s\)|Config MD5): .*|Using (shell|profiles|workflow specific profile).*|Assuming unrestricted shared filesystem usage\.|Building DAG of jobs\.\.\.|Provided cores: [0-9]+|Rules claiming more threads will be scaled down\.|Job stats:|job +count|-+ +-+|[a-z][A-Za-z_0-9.-]* +[0-9]+|)$$'
 run: $(STAMP)
 	@$(BYTECODE)
 	@set -o pipefail; $(BIN)/snakemake --profile profiles/default 2>&1 | { $(QUIET) || true; }; \

@@ -50,13 +50,16 @@ def _sources() -> dict[str, list[tuple[Path, Path | None]]]:
     return out
 
 
-def make_project(root: Path, n_logs: int, defective: float = 0.05) -> Path:
-    """A project under ``root`` with ``n_logs`` logs (copies of the shipped ones), some bad."""
+def make_project(root: Path, n_logs: int, defective: float = 0.05, source: Path = REPO) -> Path:
+    """A project under ``root`` with ``n_logs`` logs (copies of the shipped ones), some bad.
+
+    ``source``: where the Snakefile, workflow/, config/ and profiles/ are copied from (default
+    this checkout; e.g. an exported older revision, to compare)."""
     proj = root / f"lab{n_logs}"
     proj.mkdir(parents=True)
-    shutil.copy(REPO / "Snakefile", proj / "Snakefile")
+    shutil.copy(source / "Snakefile", proj / "Snakefile")
     for d in ("workflow", "config", "profiles"):
-        shutil.copytree(REPO / d, proj / d)
+        shutil.copytree(source / d, proj / d)
     src = _sources()
     # interleaved in the shipped proportions, so a small lab holds every kind
     pool = sorted(
@@ -125,23 +128,31 @@ def mark_done(proj: Path) -> None:
     _snakemake(proj, "--touch", "--quiet", "all")
 
 
+def _least(proj: Path, repeat: int, *args: str) -> tuple[float, float, subprocess.CompletedProcess]:
+    """Run snakemake ``repeat`` times; wall and CPU time [s] of the run of least CPU time (on a
+    shared machine CPU time still varies by tens of percent between identical runs)."""
+    best = None
+    for _ in range(max(1, repeat)):
+        dt, res = _snakemake(proj, *args)
+        if best is None or CPU["last"] < best[1]:
+            best = (dt, CPU["last"], res)
+    return best
+
+
 def _floor(root: Path) -> tuple[float, float]:
     """Wall and CPU time [s] of ``snakemake -n`` on a one-rule Snakefile with nothing to do."""
     proj = root / "floor"
     proj.mkdir()
     (proj / "Snakefile").write_text('rule a:\n    output: "a"\n    shell: "touch a"\n')
     (proj / "a").touch()
-    best = (float("inf"), float("inf"))
-    for _ in range(2):
-        dt, _res = _snakemake(proj, "-n", "--quiet", "rules")
-        best = min(best, (dt, CPU["last"]), key=lambda x: x[1])
-    return best
+    dt, cpu, _res = _least(proj, 3, "-n", "--quiet", "rules")
+    return dt, cpu
 
 
 #: Workflow entry modules (workflow/scripts/ imports one each) and the rules that use them.
 ENTRY_MODULES = {
     "fwav_ident.pipeline.ingest": "ingest (one job per log)",
-    "fwav_ident.pipeline.fit": "fit_run, fit_group_*, fit_figures, fit_select",
+    "fwav_ident.pipeline.fit": "fit_runs_*, fit_group_*, fit_figures, fit_select",
     "fwav_ident.pipeline.wing": "fit_wing_*",
     "fwav_ident.pipeline.flight": "flight_*",
     "fwav_ident.pipeline.vehicle": "vehicle_*",
@@ -195,6 +206,10 @@ def main() -> None:
     ap.add_argument("--run", action="store_true", help="also run the workflow end to end (long)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary projects")
     ap.add_argument("--startup", action="store_true", help="also print per-job start-up CPU time")
+    ap.add_argument("--source", type=Path, default=REPO,
+                    help="folder with the Snakefile, workflow/, config/, profiles/ to time "
+                    "(default this checkout)")
+    ap.add_argument("--repeat", type=int, default=3, help="dry runs per figure (least CPU kept)")
     args = ap.parse_args()
     if args.startup:
         startup()
@@ -217,19 +232,18 @@ def main() -> None:
             "  (snakemake -n: parse + DAG + job list)"
         )
         for n in args.sizes:
-            proj = make_project(root, n)
-            dt, res = _snakemake(proj, "-n", "--quiet", "rules")
+            proj = make_project(root, n, source=args.source)
+            dt, cpu, res = _least(proj, args.repeat, "-n", "--quiet", "rules")
             if res.returncode != 0:
                 print(res.stderr[-2000:])
                 raise SystemExit(f"dry run failed at {n} logs")
-            cpu = CPU["last"]
             _, full = _snakemake(proj, "-n")
             print(f"{n:>6} {dt:>8.2f} {cpu:>7.2f} {_jobs(full):>6}")
             if args.noop:
                 mark_done(proj)
-                dt2, res2 = _snakemake(proj, "-n", "--quiet", "rules")
+                dt2, cpu2, res2 = _least(proj, args.repeat, "-n", "--quiet", "rules")
                 print(
-                    f"{n:>6} {dt2:>8.2f} {CPU['last']:>7.2f} {'-':>6}  (nothing to do; "
+                    f"{n:>6} {dt2:>8.2f} {cpu2:>7.2f} {'-':>6}  (nothing to do; "
                     f"exit {res2.returncode})"
                 )
             if args.run:

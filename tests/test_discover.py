@@ -76,3 +76,58 @@ def test_sanitisers():
     assert sanitize_id("a b/c:d.e-f_g") == "a_b_c_d.e-f_g"
     assert sanitize_group("example.pack v1") == "example_pack_v1"
     assert sanitize_group("runs") != "runs"
+
+
+def test_grouping_cache_parses_an_unchanged_sidecar_once(tmp_path, monkeypatch):
+    import fwav_ident.pipeline.discover as disc
+
+    raw = tmp_path / "raw_data"
+    _touch(raw / "discharge" / "run_a.csv")
+    _touch(raw / "discharge" / "run_a.yaml", "kind: discharge\nbattery: {type: pack-a}\n")
+    _touch(raw / "discharge" / "run_b.csv")
+    _touch(raw / "discharge" / "run_b.yaml", "kind: discharge\nbattery: {type: [not, a, name]}\n")
+    _touch(raw / "discharge" / "run_c.csv")
+    _touch(raw / "discharge" / "run_c.yaml", "kind: discharge\n")  # no key: the default applies
+    cache = tmp_path / ".snakemake" / "grouping.json"
+    defaults = {"discharge": {"battery": {"type": "lab-default"}}}
+    entries = discover(raw)
+    plain = groups(entries, tmp_path, defaults)
+    assert plain["battery"] == {"lab-default": ["run_c"], "pack-a": ["run_a"]}
+    assert groups(entries, tmp_path, defaults, cache=cache) == plain
+    assert cache.is_file()
+
+    parsed = []
+    real = disc.read_sidecar_for_grouping
+    monkeypatch.setattr(disc, "read_sidecar_for_grouping",
+                        lambda e, root: parsed.append(e.sidecar) or real(e, root))
+    assert groups(entries, tmp_path, defaults, cache=cache) == plain
+    assert parsed == []  # every sidecar unchanged: none parsed again
+    # the defaults are applied afresh, not cached
+    other = groups(entries, tmp_path, {"discharge": {"battery": {"type": "other"}}}, cache=cache)
+    assert other["battery"] == {"other": ["run_c"], "pack-a": ["run_a"]} and parsed == []
+
+    side = raw / "discharge" / "run_a.yaml"
+    side.write_text("kind: discharge\nbattery: {type: pack-z}\n")  # same size, new content
+    g = groups(entries, tmp_path, defaults, cache=cache)
+    assert parsed == ["raw_data/discharge/run_a.yaml"]
+    assert g["battery"] == {"lab-default": ["run_c"], "pack-z": ["run_a"]}
+
+
+def test_grouping_cache_that_is_broken_or_forged_is_not_trusted(tmp_path):
+    import json
+
+    raw = tmp_path / "raw_data"
+    _touch(raw / "discharge" / "run_a.csv")
+    _touch(raw / "discharge" / "run_a.yaml", "kind: discharge\nbattery: {type: pack-a}\n")
+    entries = discover(raw)
+    cache = tmp_path / "grouping.json"
+    want = groups(entries, tmp_path, None)
+    for text in ("{not json", "[]", json.dumps({"version": 999, "sidecars": {}})):
+        cache.write_text(text)
+        assert groups(entries, tmp_path, None, cache=cache) == want
+    groups(entries, tmp_path, None, cache=cache)
+    data = json.loads(cache.read_text())
+    rec = data["sidecars"]["raw_data/discharge/run_a.yaml"]
+    rec["keys"]["battery.type"] = ["x" * 5000]  # not a shape the cache ever holds
+    cache.write_text(json.dumps(data))
+    assert groups(entries, tmp_path, None, cache=cache) == want

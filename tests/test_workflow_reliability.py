@@ -134,7 +134,7 @@ def _dry_jobs(proj: Path) -> dict[str, int]:
     table = out.split("Job stats:", 1)[1].split("Reasons:", 1)[0] if "Job stats:" in out else ""
     jobs = {}
     for line in table.splitlines():
-        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
+        m = re.match(r"^([\w.-]+)\s+(\d+)$", line.strip())
         if m and m.group(1) not in ("job", "total"):
             jobs[m.group(1)] = int(m.group(2))
     return jobs
@@ -179,7 +179,10 @@ def test_incremental_reruns_plan_only_what_a_new_log_changes(tmp_path):
     shutil.copy(f"{src}.csv", folder / "added_pack.csv")
     shutil.copy(f"{src}.yaml", folder / "added_pack.yaml")
     jobs = _dry_jobs(proj)
-    assert jobs["ingest"] == 1 and jobs["fit_run"] == 1 and jobs["fit_group_battery"] == 1
+    # the per-run fits of its battery type (one job per group) and the group fit
+    runs = [r for r in jobs if r.startswith("fit_runs_")]
+    assert runs and all(r.startswith("fit_runs_battery") for r in runs), jobs
+    assert jobs["ingest"] == 1 and sum(jobs[r] for r in runs) == 1 and jobs["fit_group_battery"] == 1
     for rule in ("fit_group_servo", "fit_group_geartrain", "fit_group_driveline", "flight_analyse"):
         assert rule not in jobs, jobs
     assert jobs.get("ingest_inventory") == 1 and jobs.get("report") == 1

@@ -12,7 +12,10 @@ validate_config(config)
 RAW = config.get("raw_data", "raw_data")
 ENTRIES = _discover.discover(RAW, root=".")
 LOGS = {f"{e.kind}/{e.run_id}": e for e in ENTRIES if e.is_log}
-GROUPS = _discover.groups(ENTRIES, ".", config.get("defaults"))
+# The grouping keys of each sidecar are kept in .snakemake/ between runs (keyed by the sidecar's
+# size, times and inode), so an unchanged sidecar is parsed once, not at every start.
+GROUPS = _discover.groups(ENTRIES, ".", config.get("defaults"),
+                          cache=".snakemake/fwav-ident/grouping.json")
 
 
 wildcard_constraints:
@@ -87,14 +90,15 @@ def group_members_of(model):
     return members
 
 
-def fit_options(wildcards):
-    return (config.get("fit") or {}).get(wildcards.model, {})
-
-
-def run_inputs(wildcards):
-    kind = kind_of(wildcards.model)
-    return {"qc": f"results/qc/{kind}/{wildcards.run_id}.json",
-            "table": f"results/ingest/{kind}/{wildcards.run_id}.parquet"}
+def run_batches(model):
+    """``{group: [run_id, ...]}`` of one model's per-run fit jobs, and ``{"": [...]}`` for the logs
+    of its kind in no group (rules ``fit_runs_<model>_<group>`` and ``fit_runs_<model>``)."""
+    batches = {g: list(runs) for g, runs in GROUPS[model].items()}
+    grouped = {r for runs in batches.values() for r in runs}
+    ungrouped = [r for r in runs_of(kind_of(model)) if r not in grouped]
+    if ungrouped:
+        batches[""] = ungrouped
+    return batches
 
 
 def alternative_forms(model):

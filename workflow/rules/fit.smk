@@ -3,19 +3,30 @@
 # are fixed outputs of its rule.
 
 
-rule fit_run:
-    input:
-        unpack(run_inputs),
-    output:
-        "results/params/{model}/runs/{run_id}.json",
-    params:
-        options=fit_options,
-    log:
-        "logs/fit/run/{model}/{run_id}.log",
-    benchmark:
-        "benchmarks/results/fit/{model}/runs/{run_id}.tsv"
-    script:
-        "../scripts/fit_run.py"
+# Per-run fits: one job per group (and one for the logs of a kind in no group) fits each of its
+# logs on its own, results/params/<model>/runs/<run_id>.json. Batched so that a log adds no job of
+# its own beyond its ingest (docs/resilience.md, "Scale"); adding a log reruns the per-run fits of
+# its group, which its group fit reruns too.
+for _model in MODELS:
+    for _batch, _runs in run_batches(_model).items():
+
+        rule:
+            name:
+                f"fit_runs_{_model}" + (f"_{_batch}" if _batch else "")
+            input:
+                qc=qc_of(kind_of(_model), _runs),
+                tables=tables_of(kind_of(_model), _runs),
+            output:
+                [f"results/params/{_model}/runs/{r}.json" for r in _runs],
+            params:
+                model=_model,
+                options=(config.get("fit") or {}).get(_model, {}),
+            log:
+                f"logs/fit/runs/{_model}/{_batch or '_ungrouped'}.log",
+            benchmark:
+                f"benchmarks/results/fit/{_model}/runs/{_batch or '_ungrouped'}.tsv"
+            script:
+                "../scripts/fit_runs.py"
 
 
 for _model in MODELS:

@@ -9,6 +9,7 @@ never follows a symbolic link out of ``raw_data/``. Nothing under ``raw_data/`` 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import re
 import stat
@@ -278,6 +279,37 @@ def read_sidecar_for_grouping(entry: Entry, root: str | Path) -> dict | None:
     return side if isinstance(side, dict) else None
 
 
+#: Longest group value taken from a sidecar or the defaults (a longer one puts the log in no group).
+MAX_GROUP_CHARS = 200
+
+
+def _found(side: dict | None, key: str) -> list[str] | None:
+    """What a parsed sidecar holds at a grouping key: ``None`` when it is absent (the config
+    default applies), ``[text]`` for a value that can name a group, ``[]`` for one that cannot
+    (a mapping, a list, an empty or over-long text: the log is then in no group)."""
+    value = _dig(side, key) if isinstance(side, dict) else None
+    if value is None:
+        return None
+    return _as_text(value)
+
+
+def _as_text(value: Any) -> list[str]:
+    if isinstance(value, (dict, list)):
+        return []
+    try:
+        text = str(value)
+    except Exception:  # noqa: BLE001
+        return []
+    return [text] if text.strip() != "" and len(text) <= MAX_GROUP_CHARS else []
+
+
+def _group_of(found: list[str] | None, defaults: dict | None, key: str) -> str | None:
+    if found is None:
+        value = _dig(defaults or {}, key)
+        found = None if value is None else _as_text(value)
+    return sanitize_group(found[0]) if found else None
+
+
 def read_group(entry: Entry, root: str | Path, defaults: dict | None, key: str,
                side: dict | None | bool = False) -> str | None:
     """The sanitised group id a log belongs to (``servo.model``, ``battery.type``, ``load.name``).
@@ -288,35 +320,104 @@ def read_group(entry: Entry, root: str | Path, defaults: dict | None, key: str,
     """
     if side is False:
         side = read_sidecar_for_grouping(entry, root)
-    value = _dig(side, key) if isinstance(side, dict) else None
-    if value is None:
-        value = _dig(defaults or {}, key)
-    if value is None or isinstance(value, (dict, list)):
-        return None
+    return _group_of(_found(side, key), defaults, key)
+
+
+#: Format of the grouping cache (a cache of another version is ignored).
+CACHE_VERSION = 1
+#: A cache file larger than this is ignored (it holds a few short strings per sidecar).
+MAX_CACHE_BYTES = 64 * 1024 * 1024
+
+
+def _stamp(path: Path) -> list[int] | None:
+    """Size, modification and change times [ns] and inode of a file: its cache key."""
     try:
-        text = str(value)
-    except Exception:  # noqa: BLE001
+        st = path.stat()
+    except OSError:
         return None
-    if text.strip() == "" or len(text) > 200:
-        return None
-    return sanitize_group(text)
+    return [st.st_size, st.st_mtime_ns, st.st_ctime_ns, st.st_ino]
 
 
-def groups(entries: list[Entry], root: str | Path, defaults: dict | None) -> dict[str, dict[str, list[str]]]:
-    """``{model: {group: [run_id, ...]}}`` over the logs of each model's kind (each sidecar parsed once).
+def _read_cache(path: Path | None) -> dict:
+    if path is None:
+        return {}
+    try:
+        if path.stat().st_size > MAX_CACHE_BYTES:
+            return {}
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    if not isinstance(data, dict) or data.get("version") != CACHE_VERSION:
+        return {}
+    sidecars = data.get("sidecars")
+    return sidecars if isinstance(sidecars, dict) else {}
+
+
+def _write_cache(path: Path, sidecars: dict) -> None:
+    from fwav_ident.atomic import write_text
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_text(path, json.dumps({"version": CACHE_VERSION, "sidecars": sidecars},
+                                    sort_keys=True))
+    except OSError:  # a read-only working directory: the next run parses again
+        pass
+
+
+def groups(entries: list[Entry], root: str | Path, defaults: dict | None,
+           cache: str | Path | None = None) -> dict[str, dict[str, list[str]]]:
+    """``{model: {group: [run_id, ...]}}`` over the logs of each model's kind.
 
     Covers the models of ``MODELS`` and of ``OWN_RULE_MODELS`` (the wing, grouped by ``wing.name``).
+    Each sidecar is parsed at most once per call. ``cache``: a JSON file (the workflow's is under
+    ``.snakemake/``, never under ``raw_data/``) keeping, per sidecar, the values of its grouping
+    keys with the sidecar's size, modification and change times and inode; a sidecar whose stamp
+    is unchanged is not parsed again. The cache holds only what the sidecar said, so the config
+    defaults apply afresh on every call; an unreadable, foreign or stale cache is ignored.
     """
-    parsed: dict[str, dict | None] = {}
+    keys_of: dict[str, list[str]] = defaultdict(list)
+    for _model, (kind, key, _form) in {**MODELS, **OWN_RULE_MODELS}.items():
+        keys_of[kind].append(key)
+    cache_path = Path(cache) if cache is not None else None
+    old = _read_cache(cache_path)
+    new: dict[str, dict] = {}
+    found: dict[str, dict[str, list[str] | None]] = {}
+    for e in entries:
+        if not e.is_log or e.kind not in keys_of or e.path in found:
+            continue
+        keys = keys_of[e.kind]
+        if not e.sidecar:
+            found[e.path] = dict.fromkeys(keys)
+            continue
+        stamp = _stamp(Path(root) / e.sidecar)
+        hit = old.get(e.sidecar)
+        if (stamp is not None and isinstance(hit, dict) and hit.get("stamp") == stamp
+                and isinstance(hit.get("keys"), dict)
+                and all(k in hit["keys"] and _valid_found(hit["keys"][k]) for k in keys)):
+            values = {k: hit["keys"][k] for k in keys}
+        else:
+            side = read_sidecar_for_grouping(e, root)
+            values = {k: _found(side, k) for k in keys}
+        found[e.path] = values
+        if stamp is not None:
+            new[e.sidecar] = {"stamp": stamp, "keys": values}
+    if cache_path is not None and new != old:
+        _write_cache(cache_path, new)
     out: dict[str, dict[str, list[str]]] = {}
     for model, (kind, key, _form) in {**MODELS, **OWN_RULE_MODELS}.items():
         by_group: dict[str, list[str]] = defaultdict(list)
         for e in entries:
             if e.kind == kind and e.is_log:
-                if e.path not in parsed:
-                    parsed[e.path] = read_sidecar_for_grouping(e, root)
-                g = read_group(e, root, (defaults or {}).get(kind), key, side=parsed[e.path])
+                g = _group_of(found[e.path][key], (defaults or {}).get(kind), key)
                 if g is not None:
                     by_group[g].append(e.run_id)
         out[model] = dict(sorted(by_group.items()))
     return out
+
+
+def _valid_found(value: Any) -> bool:
+    """A cached value has the shape :func:`_found` gives (a cache file edited by hand is not
+    trusted further than that)."""
+    return value is None or (isinstance(value, list) and len(value) <= 1
+                             and all(isinstance(v, str) and len(v) <= MAX_GROUP_CHARS
+                                     for v in value))

@@ -128,6 +128,26 @@ def fit_run(model: str, qc_path: str, table_path: str, config: dict[str, Any], o
     return fit_group(model, group, [qc_path], [table_path], config, out)[MODELS[model][2]]
 
 
+def fit_runs(model: str, qc_paths: list[str], table_paths: list[str], config: dict[str, Any],
+             outs: list[str]) -> list[dict]:
+    """:func:`fit_run` on each log of a batch (one workflow job per group, ``fit_runs_<model>_*``).
+
+    A failure is confined to its log: any exception while fitting one log writes that log's file
+    as a failed fit with the reason (code ``stage_failed``), and the others are still fitted.
+    """
+    done = []
+    for qc_path, table_path, out in zip(qc_paths, table_paths, outs, strict=True):
+        try:
+            done.append(fit_run(model, qc_path, table_path, config, out))
+        except Exception as exc:  # noqa: BLE001 - one log's failure must not stop the batch
+            why = f"the fit failed with {type(exc).__name__}: {' '.join(str(exc).split())[:300]}"
+            d = failed(model, MODELS[model][2], FORM_UNITS[model], why, code=STAGE_FAILED)
+            d = _finish(d, model, Path(out).stem, [], config_sha256(config))
+            write_param_file(d, out)
+            done.append(d)
+    return done
+
+
 def select_group(model: str, src: str, out: str) -> None:
     """Copy the configured group's file to ``results/params/<model>.json`` (atomically)."""
     text = Path(src).read_text(encoding="utf-8")
