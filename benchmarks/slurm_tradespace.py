@@ -96,7 +96,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if shutil.which("sbatch") is None:
         raise SystemExit("sbatch not found: run `bash .ci/slurm/setup.sh` first")
-    slurm_python = str(Path(args.slurm_python).absolute())  # not resolve(): a venv's python is a link
+    # absolute(), not resolve(): a venv's python is a link to the base interpreter
+    slurm_python = str(Path(args.slurm_python).absolute())
     if not Path(slurm_python).exists():
         raise SystemExit(f"{args.slurm_python} not found: run `bash .ci/slurm/run.sh`")
 
