@@ -10,12 +10,16 @@ stub), and times ``snakemake -n`` (parse + DAG + dry-run job list) on it.
     .venv/bin/python benchmarks/bench_scale.py --sizes 500 --run  # + end-to-end run (long)
     .venv/bin/python benchmarks/bench_scale.py --startup --sizes   # per-job start-up only
 
+``--run --reduced-tradespace`` runs it with the slow tests' reduced trade space
+(tests/reduced_project.py: two trade-space cases instead of 120), so that the run measures the
+per-log stages.
+
 ``--noop`` first marks every output up to date (:func:`mark_done`) and then times a dry run
 with nothing to do. ``--startup`` prints the CPU time a workflow job spends before its own
 work (Python, Snakemake's script preamble, the package's entry module) per entry module, and one
 whole ingest of a shipped CSV log. ``--run`` runs the whole workflow (``--cores 2``) and prints
-its wall time, the peak resident memory of the process tree (``ru_maxrss`` of the children)
-and jobs per second.
+its wall and CPU time, jobs per second, the peak resident memory of the whole process tree
+(sampled) and of its largest process (``ru_maxrss``), and the inventory's statuses.
 """
 
 from __future__ import annotations
@@ -197,6 +201,74 @@ def _jobs(res: subprocess.CompletedProcess) -> int:
     return int(m.group(1)) if m else 0
 
 
+def _tree_rss(proc) -> int:
+    """Resident memory [bytes] of a process and all its descendants (0 when it has ended)."""
+    import psutil
+
+    try:
+        procs = [proc, *proc.children(recursive=True)]
+    except psutil.Error:
+        return 0
+    total = 0
+    for p in procs:
+        try:
+            total += p.memory_info().rss
+        except psutil.Error:
+            pass
+    return total
+
+
+def _full_run(proj: Path, n: int, reduced: bool) -> None:
+    """Run the whole workflow (``--cores 2 --keep-going``); print wall and CPU time, jobs per
+    second, the peak resident memory of the whole process tree (sampled every 0.5 s) and of the
+    largest single process (``ru_maxrss``)."""
+    import psutil
+
+    for p in (proj / "results", proj / "reports"):
+        shutil.rmtree(p, ignore_errors=True)
+    extra: list[str] = []
+    if reduced:
+        sys.path.insert(0, str(REPO / "tests"))
+        import reduced_project as rp
+
+        (proj / rp.REDUCED_FILE).write_text(rp.REDUCED_CONFIG)
+        extra = ["--configfile", rp.REDUCED_FILE]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    log = proj / "run.log"
+    with open(log, "w") as out:
+        sm = subprocess.Popen(
+            [SNAKEMAKE, "--cores", "2", "--keep-going", *extra], cwd=proj, stdout=out,
+            stderr=subprocess.STDOUT,
+        )
+        watched = psutil.Process(sm.pid)
+        peak_tree = 0
+        while sm.poll() is None:
+            peak_tree = max(peak_tree, _tree_rss(watched))
+            time.sleep(0.5)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    text = log.read_text(errors="replace")
+    done = len(re.findall(r"^Finished jobid", text, re.M))
+    failed = len(re.findall(r"^Error in rule", text, re.M))
+    inv = proj / "results" / "qc" / "inventory.tsv"
+    statuses: dict[str, int] = {}
+    if inv.is_file():
+        lines = inv.read_text(encoding="utf-8").splitlines()
+        col = lines[0].split("\t").index("status")
+        for line in lines[1:]:
+            st = line.split("\t")[col]
+            statuses[st] = statuses.get(st, 0) + 1
+    print(
+        f"{n:>6} full run{' (reduced trade space, tests/reduced_project.py)' if reduced else ''}: "
+        f"{wall:.1f} s wall, {cpu:.0f} s CPU, exit {sm.returncode}, {done} jobs finished, "
+        f"{failed} failed, {done / wall:.2f} jobs/s; peak memory of the process tree "
+        f"{peak_tree / 2**20:.0f} MiB, of one process {after.ru_maxrss / 1024:.0f} MiB; "
+        f"inventory: " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -204,6 +276,9 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="*", default=[20, 320, 500])
     ap.add_argument("--noop", action="store_true", help="also time a dry run with nothing to do")
     ap.add_argument("--run", action="store_true", help="also run the workflow end to end (long)")
+    ap.add_argument("--reduced-tradespace", action="store_true",
+                    help="--run with the slow tests' reduced trade space "
+                    "(tests/reduced_project.py)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary projects")
     ap.add_argument("--startup", action="store_true", help="also print per-job start-up CPU time")
     ap.add_argument("--source", type=Path, default=REPO,
@@ -247,16 +322,7 @@ def main() -> None:
                     f"exit {res2.returncode})"
                 )
             if args.run:
-                for p in (proj / "results", proj / "reports"):
-                    shutil.rmtree(p, ignore_errors=True)
-                before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-                dt3, res3 = _snakemake(proj, "--keep-going")
-                peak = max(before, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024
-                done = len(re.findall(r"^Finished job", res3.stdout + res3.stderr, re.M))
-                print(
-                    f"{n:>6} full run: {dt3:.1f} s wall, exit {res3.returncode}, {done} jobs, "
-                    f"{done / dt3:.2f} jobs/s, peak RSS of one process {peak:.0f} MiB"
-                )
+                _full_run(proj, n, args.reduced_tradespace)
     finally:
         if args.keep:
             print(f"projects kept in {root}")

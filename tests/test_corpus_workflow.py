@@ -206,3 +206,19 @@ def _check(corpus_run, case: mc.Case) -> None:
 )
 def test_each_corpus_input_gets_its_outcome(corpus_run, case):
     _check(corpus_run, case)
+
+
+def test_corpus_outcomes_by_kind_of_input(corpus_run):
+    """Inputs by expected and actual outcome (printed: the closing figures of the corpus)."""
+    table: dict[tuple[str, str], int] = {}
+    for case in CASES:
+        rows, _entry = _row(corpus_run, case)
+        got = "no row" if rows.empty else str(rows.iloc[0]["status"])
+        table[(case.expect, got)] = table.get((case.expect, got), 0) + 1
+    print(f"corpus: {len(CASES)} inputs; expected outcome -> inventory status: count")
+    for (expect, got), n in sorted(table.items()):
+        print(f"    {expect:<9} -> {got:<9} {n}")
+    assert sum(table.values()) == len(CASES)
+    # an input expected in the inventory never lacks a row, one skipped silently never has one
+    assert not any(got == "no row" for (expect, got) in table if expect != "absent"), table
+    assert all(got == "no row" for (expect, got) in table if expect == "absent"), table

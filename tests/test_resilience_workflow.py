@@ -120,6 +120,9 @@ def test_killed_runs_recover_to_the_uninterrupted_results(reference, tmp_path):
     assert _compare(reference, proj) == []
     assert rp.raw_digests(proj) == before_raw
     assert cycles == 2
+    print(f"kill-and-rerun cycles survived: {cycles} (SIGKILL during a fit; SIGSTOP during a "
+          "trade-space case, a second run refused by the lock, then SIGKILL); results identical "
+          "to the uninterrupted run")
     nothing = subprocess.run(
         rp.command("-n"), cwd=proj, capture_output=True, text=True, env=rp.env()
     )

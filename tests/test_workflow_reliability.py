@@ -179,10 +179,12 @@ def test_incremental_reruns_plan_only_what_a_new_log_changes(tmp_path):
     shutil.copy(f"{src}.csv", folder / "added_pack.csv")
     shutil.copy(f"{src}.yaml", folder / "added_pack.yaml")
     jobs = _dry_jobs(proj)
+    print(f"jobs planned for one added discharge log: {sum(jobs.values())} {jobs}")
     # the per-run fits of its battery type (one job per group) and the group fit
     runs = [r for r in jobs if r.startswith("fit_runs_")]
     assert runs and all(r.startswith("fit_runs_battery") for r in runs), jobs
-    assert jobs["ingest"] == 1 and sum(jobs[r] for r in runs) == 1 and jobs["fit_group_battery"] == 1
+    assert jobs["ingest"] == 1 and sum(jobs[r] for r in runs) == 1
+    assert jobs["fit_group_battery"] == 1
     for rule in ("fit_group_servo", "fit_group_geartrain", "fit_group_driveline", "flight_analyse"):
         assert rule not in jobs, jobs
     assert jobs.get("ingest_inventory") == 1 and jobs.get("report") == 1
@@ -195,5 +197,6 @@ def test_incremental_reruns_plan_only_what_a_new_log_changes(tmp_path):
     shutil.copy(flight.with_suffix(".tlog"), flight.with_name("added_flight.tlog"))
     shutil.copy(flight.with_suffix(".yaml"), flight.with_name("added_flight.yaml"))
     jobs = _dry_jobs(proj)
+    print(f"jobs planned for one added flight log: {sum(jobs.values())} {jobs}")
     assert jobs["ingest"] == 1 and jobs["flight_analyse"] == 1
     assert not any(rule.startswith("fit_") for rule in jobs), jobs
