@@ -141,7 +141,8 @@ def main(argv: list[str] | None = None) -> int:
     say(
         "slurm job states (scontrol): " + ", ".join(f"{k} {v}" for k, v in sorted(by_state.items()))
     )
-    rules = re.findall(r"^rule (\w+):", out_slurm, flags=re.M)
+    # the rule of each submission, from its log folder .snakemake/slurm_logs/rule_<name>/
+    rules = re.findall(r"SLURM jobid \d+ \(log: \S*?slurm_logs/rule_([^/\s]+)/", out_slurm)
     say("rules submitted: " + ", ".join(f"{r} {rules.count(r)}" for r in sorted(set(rules))))
     say("first submissions as logged by snakemake:")
     for line in [ln for ln in out_slurm.splitlines() if "SLURM jobid" in ln][:3]:
