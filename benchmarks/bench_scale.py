@@ -153,6 +153,20 @@ def _floor(root: Path) -> tuple[float, float]:
     return dt, cpu
 
 
+def _floor_with_params(root: Path) -> tuple[float, float]:
+    """The same after the rule, now with a ``params:`` entry, really ran: a dry run of a finished
+    workflow checks each job's recorded params, and Snakemake imports pandas for that check
+    whenever pandas is installed (as it is here)."""
+    proj = root / "floor_params"
+    proj.mkdir()
+    (proj / "Snakefile").write_text(
+        'rule a:\n    output: "a"\n    params: x=1\n    shell: "touch a"\n'
+    )
+    _snakemake(proj)
+    dt, cpu, _res = _least(proj, 3, "-n", "--quiet", "rules")
+    return dt, cpu
+
+
 #: Workflow entry modules (workflow/scripts/ imports one each) and the rules that use them.
 ENTRY_MODULES = {
     "fwav_ident.pipeline.ingest": "ingest (one job per log)",
@@ -284,11 +298,13 @@ def main() -> None:
     ap.add_argument("--source", type=Path, default=REPO,
                     help="folder with the Snakefile, workflow/, config/, profiles/ to time "
                     "(default this checkout)")
+    ap.add_argument("--floor", action="store_true",
+                    help="print Snakemake's own floors even with no --sizes")
     ap.add_argument("--repeat", type=int, default=3, help="dry runs per figure (least CPU kept)")
     args = ap.parse_args()
     if args.startup:
         startup()
-    if not args.sizes:
+    if not args.sizes and not args.floor:
         return
     root = Path(tempfile.mkdtemp(prefix="fwav-scale-"))
     try:
@@ -301,6 +317,11 @@ def main() -> None:
         print(
             f"Snakemake's own start-up (one-rule Snakefile, snakemake -n): {floor[0]:.2f} s wall, "
             f"{floor[1]:.2f} s CPU: the least any dry run costs"
+        )
+        floor = _floor_with_params(root)
+        print(
+            f"the same after its job, with params, ran (Snakemake's params check imports pandas): "
+            f"{floor[0]:.2f} s wall, {floor[1]:.2f} s CPU: the least a no-op dry run costs"
         )
         print(
             f"{'logs':>6} {'wall s':>8} {'CPU s':>7} {'jobs':>6}"

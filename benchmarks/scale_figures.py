@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import os
+import re
 import subprocess
 import sys
 import time
@@ -42,15 +43,15 @@ STEPS: dict[str, tuple[list[str], dict[str, str]]] = {
                 "--reduced-tradespace", "--repeat", "1"], {}),
 }
 
-#: Lines of pytest's progress output that carry no figure.
+#: Lines of pytest's output that carry no figure: its progress dots (``....s.. [ 40%]``) and
+#: header lines.
+_PROGRESS = re.compile(r"^[.sxXFE]+\s*(\[\s*\d+%\])?$")
 _NOISE = ("PASSED", "platform ", "rootdir:", "plugins:", "collected ", "cachedir:")
 
 
 def _keep(line: str) -> bool:
     text = line.strip()
-    return bool(text) and not (set(text) <= set(".sxXFE[]%0123456789 ")) and not any(
-        text.startswith(n) for n in _NOISE
-    )
+    return bool(text) and not _PROGRESS.match(text) and not text.startswith(_NOISE)
 
 
 def run_step(name: str, out: Path) -> int:
