@@ -260,7 +260,8 @@ def _decode(plans, topics, decoded: _Decoded, overrides, path, problems):
             except (TypeError, ValueError):
                 vals = np.array([_number(v) for v in fields], dtype=np.float64)
             ok = ~np.isnan(vals)
-            n_text = sum(1 for v, good in zip(fields, ok, strict=True) if not good and _is_text(v))
+            n_text = 0 if ok.all() else sum(
+                1 for v, good in zip(fields, ok, strict=True) if not good and _is_text(v))
             if n_text:
                 problems.append(warn(path, "non_numeric_values", f"{signal}: {n_text} messages on "
                                      f"{src.topic} have a non-numeric {src.field!r}; skipped",
