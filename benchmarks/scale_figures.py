@@ -12,8 +12,9 @@ Steps: ``dag`` (DAG build at 20/320/500 logs and the no-op dry run, bench_scale.
 (the flight readers against bare DFReader / mcap / pymavlink loops, bench_flight_ingest.py),
 ``fuzz`` (a short coverage-guided fuzzing run, make fuzz), ``incremental`` (jobs planned per
 added log, the slow test), ``corpus`` (the hostile-lab corpus end to end, inputs by outcome),
-``resilience`` (kill-and-rerun cycles, the lock, determinism), ``run500`` (a 500-log lab end to
-end: wall time, peak memory, jobs per second).
+``resilience`` (kill-and-rerun cycles, the lock, determinism), ``dag_before`` (the DAG build
+of the workflow before the per-group per-run fits and the grouping cache), ``run500`` (a 500-log
+lab end to end: wall time, peak memory, jobs per second).
 """
 
 from __future__ import annotations
@@ -39,6 +40,10 @@ STEPS: dict[str, tuple[list[str], dict[str, str]]] = {
                      "incremental"], {}),
     "corpus": ([*PYTEST, "-m", "e2e", "tests/test_corpus_workflow.py"], {}),
     "resilience": ([*PYTEST, "-m", "e2e", "tests/test_resilience_workflow.py"], {}),
+    # the same DAG build for the workflow this work started from (main at f913266), to compare
+    "dag_before": (["bash", "-c", "d=$(mktemp -d) && git archive f913266 Snakefile workflow "
+                    "config profiles | tar -x -C $d && \"$0\" benchmarks/bench_scale.py "
+                    "--source $d --sizes 20 500; s=$?; rm -rf $d; exit $s", PY], {}),
     "run500": ([PY, "benchmarks/bench_scale.py", "--sizes", "500", "--run",
                 "--reduced-tradespace", "--repeat", "1"], {}),
 }
