@@ -10,12 +10,16 @@ stub), and times ``snakemake -n`` (parse + DAG + dry-run job list) on it.
     .venv/bin/python benchmarks/bench_scale.py --sizes 500 --run  # + end-to-end run (long)
     .venv/bin/python benchmarks/bench_scale.py --startup --sizes   # per-job start-up only
 
+``--run --reduced-tradespace`` runs it with the slow tests' reduced trade space
+(tests/reduced_project.py: two trade-space cases instead of 120), so that the run measures the
+per-log stages.
+
 ``--noop`` first marks every output up to date (:func:`mark_done`) and then times a dry run
 with nothing to do. ``--startup`` prints the CPU time a workflow job spends before its own
 work (Python, Snakemake's script preamble, the package's entry module) per entry module, and one
 whole ingest of a shipped CSV log. ``--run`` runs the whole workflow (``--cores 2``) and prints
-its wall time, the peak resident memory of the process tree (``ru_maxrss`` of the children)
-and jobs per second.
+its wall and CPU time, jobs per second, the peak resident memory of the whole process tree
+(sampled) and of its largest process (``ru_maxrss``), and the inventory's statuses.
 """
 
 from __future__ import annotations
@@ -50,13 +54,16 @@ def _sources() -> dict[str, list[tuple[Path, Path | None]]]:
     return out
 
 
-def make_project(root: Path, n_logs: int, defective: float = 0.05) -> Path:
-    """A project under ``root`` with ``n_logs`` logs (copies of the shipped ones), some bad."""
+def make_project(root: Path, n_logs: int, defective: float = 0.05, source: Path = REPO) -> Path:
+    """A project under ``root`` with ``n_logs`` logs (copies of the shipped ones), some bad.
+
+    ``source``: where the Snakefile, workflow/, config/ and profiles/ are copied from (default
+    this checkout; e.g. an exported older revision, to compare)."""
     proj = root / f"lab{n_logs}"
     proj.mkdir(parents=True)
-    shutil.copy(REPO / "Snakefile", proj / "Snakefile")
+    shutil.copy(source / "Snakefile", proj / "Snakefile")
     for d in ("workflow", "config", "profiles"):
-        shutil.copytree(REPO / d, proj / d)
+        shutil.copytree(source / d, proj / d)
     src = _sources()
     # interleaved in the shipped proportions, so a small lab holds every kind
     pool = sorted(
@@ -125,23 +132,45 @@ def mark_done(proj: Path) -> None:
     _snakemake(proj, "--touch", "--quiet", "all")
 
 
+def _least(proj: Path, repeat: int, *args: str) -> tuple[float, float, subprocess.CompletedProcess]:
+    """Run snakemake ``repeat`` times; wall and CPU time [s] of the run of least CPU time (on a
+    shared machine CPU time still varies by tens of percent between identical runs)."""
+    best = None
+    for _ in range(max(1, repeat)):
+        dt, res = _snakemake(proj, *args)
+        if best is None or CPU["last"] < best[1]:
+            best = (dt, CPU["last"], res)
+    return best
+
+
 def _floor(root: Path) -> tuple[float, float]:
     """Wall and CPU time [s] of ``snakemake -n`` on a one-rule Snakefile with nothing to do."""
     proj = root / "floor"
     proj.mkdir()
     (proj / "Snakefile").write_text('rule a:\n    output: "a"\n    shell: "touch a"\n')
     (proj / "a").touch()
-    best = (float("inf"), float("inf"))
-    for _ in range(2):
-        dt, _res = _snakemake(proj, "-n", "--quiet", "rules")
-        best = min(best, (dt, CPU["last"]), key=lambda x: x[1])
-    return best
+    dt, cpu, _res = _least(proj, 3, "-n", "--quiet", "rules")
+    return dt, cpu
+
+
+def _floor_with_params(root: Path) -> tuple[float, float]:
+    """The same after the rule, now with a ``params:`` entry, really ran: a dry run of a finished
+    workflow checks each job's recorded params, and Snakemake imports pandas for that check
+    whenever pandas is installed (as it is here)."""
+    proj = root / "floor_params"
+    proj.mkdir()
+    (proj / "Snakefile").write_text(
+        'rule a:\n    output: "a"\n    params: x=1\n    shell: "touch a"\n'
+    )
+    _snakemake(proj)
+    dt, cpu, _res = _least(proj, 3, "-n", "--quiet", "rules")
+    return dt, cpu
 
 
 #: Workflow entry modules (workflow/scripts/ imports one each) and the rules that use them.
 ENTRY_MODULES = {
     "fwav_ident.pipeline.ingest": "ingest (one job per log)",
-    "fwav_ident.pipeline.fit": "fit_run, fit_group_*, fit_figures, fit_select",
+    "fwav_ident.pipeline.fit": "fit_runs_*, fit_group_*, fit_figures, fit_select",
     "fwav_ident.pipeline.wing": "fit_wing_*",
     "fwav_ident.pipeline.flight": "flight_*",
     "fwav_ident.pipeline.vehicle": "vehicle_*",
@@ -186,6 +215,74 @@ def _jobs(res: subprocess.CompletedProcess) -> int:
     return int(m.group(1)) if m else 0
 
 
+def _tree_rss(proc) -> int:
+    """Resident memory [bytes] of a process and all its descendants (0 when it has ended)."""
+    import psutil
+
+    try:
+        procs = [proc, *proc.children(recursive=True)]
+    except psutil.Error:
+        return 0
+    total = 0
+    for p in procs:
+        try:
+            total += p.memory_info().rss
+        except psutil.Error:
+            pass
+    return total
+
+
+def _full_run(proj: Path, n: int, reduced: bool) -> None:
+    """Run the whole workflow (``--cores 2 --keep-going``); print wall and CPU time, jobs per
+    second, the peak resident memory of the whole process tree (sampled every 0.5 s) and of the
+    largest single process (``ru_maxrss``)."""
+    import psutil
+
+    for p in (proj / "results", proj / "reports"):
+        shutil.rmtree(p, ignore_errors=True)
+    extra: list[str] = []
+    if reduced:
+        sys.path.insert(0, str(REPO / "tests"))
+        import reduced_project as rp
+
+        (proj / rp.REDUCED_FILE).write_text(rp.REDUCED_CONFIG)
+        extra = ["--configfile", rp.REDUCED_FILE]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    log = proj / "run.log"
+    with open(log, "w") as out:
+        sm = subprocess.Popen(
+            [SNAKEMAKE, "--cores", "2", "--keep-going", *extra], cwd=proj, stdout=out,
+            stderr=subprocess.STDOUT,
+        )
+        watched = psutil.Process(sm.pid)
+        peak_tree = 0
+        while sm.poll() is None:
+            peak_tree = max(peak_tree, _tree_rss(watched))
+            time.sleep(0.5)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    text = log.read_text(errors="replace")
+    done = len(re.findall(r"^Finished jobid", text, re.M))
+    failed = len(re.findall(r"^Error in rule", text, re.M))
+    inv = proj / "results" / "qc" / "inventory.tsv"
+    statuses: dict[str, int] = {}
+    if inv.is_file():
+        lines = inv.read_text(encoding="utf-8").splitlines()
+        col = lines[0].split("\t").index("status")
+        for line in lines[1:]:
+            st = line.split("\t")[col]
+            statuses[st] = statuses.get(st, 0) + 1
+    print(
+        f"{n:>6} full run{' (reduced trade space, tests/reduced_project.py)' if reduced else ''}: "
+        f"{wall:.1f} s wall, {cpu:.0f} s CPU, exit {sm.returncode}, {done} jobs finished, "
+        f"{failed} failed, {done / wall:.2f} jobs/s; peak memory of the process tree "
+        f"{peak_tree / 2**20:.0f} MiB, of one process {after.ru_maxrss / 1024:.0f} MiB; "
+        f"inventory: " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -193,12 +290,21 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="*", default=[20, 320, 500])
     ap.add_argument("--noop", action="store_true", help="also time a dry run with nothing to do")
     ap.add_argument("--run", action="store_true", help="also run the workflow end to end (long)")
+    ap.add_argument("--reduced-tradespace", action="store_true",
+                    help="--run with the slow tests' reduced trade space "
+                    "(tests/reduced_project.py)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary projects")
     ap.add_argument("--startup", action="store_true", help="also print per-job start-up CPU time")
+    ap.add_argument("--source", type=Path, default=REPO,
+                    help="folder with the Snakefile, workflow/, config/, profiles/ to time "
+                    "(default this checkout)")
+    ap.add_argument("--floor", action="store_true",
+                    help="print Snakemake's own floors even with no --sizes")
+    ap.add_argument("--repeat", type=int, default=3, help="dry runs per figure (least CPU kept)")
     args = ap.parse_args()
     if args.startup:
         startup()
-    if not args.sizes:
+    if not args.sizes and not args.floor:
         return
     root = Path(tempfile.mkdtemp(prefix="fwav-scale-"))
     try:
@@ -212,37 +318,32 @@ def main() -> None:
             f"Snakemake's own start-up (one-rule Snakefile, snakemake -n): {floor[0]:.2f} s wall, "
             f"{floor[1]:.2f} s CPU: the least any dry run costs"
         )
+        floor = _floor_with_params(root)
+        print(
+            f"the same after its job, with params, ran (Snakemake's params check imports pandas): "
+            f"{floor[0]:.2f} s wall, {floor[1]:.2f} s CPU: the least a no-op dry run costs"
+        )
         print(
             f"{'logs':>6} {'wall s':>8} {'CPU s':>7} {'jobs':>6}"
             "  (snakemake -n: parse + DAG + job list)"
         )
         for n in args.sizes:
-            proj = make_project(root, n)
-            dt, res = _snakemake(proj, "-n", "--quiet", "rules")
+            proj = make_project(root, n, source=args.source)
+            dt, cpu, res = _least(proj, args.repeat, "-n", "--quiet", "rules")
             if res.returncode != 0:
                 print(res.stderr[-2000:])
                 raise SystemExit(f"dry run failed at {n} logs")
-            cpu = CPU["last"]
             _, full = _snakemake(proj, "-n")
             print(f"{n:>6} {dt:>8.2f} {cpu:>7.2f} {_jobs(full):>6}")
             if args.noop:
                 mark_done(proj)
-                dt2, res2 = _snakemake(proj, "-n", "--quiet", "rules")
+                dt2, cpu2, res2 = _least(proj, args.repeat, "-n", "--quiet", "rules")
                 print(
-                    f"{n:>6} {dt2:>8.2f} {CPU['last']:>7.2f} {'-':>6}  (nothing to do; "
+                    f"{n:>6} {dt2:>8.2f} {cpu2:>7.2f} {'-':>6}  (nothing to do; "
                     f"exit {res2.returncode})"
                 )
             if args.run:
-                for p in (proj / "results", proj / "reports"):
-                    shutil.rmtree(p, ignore_errors=True)
-                before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-                dt3, res3 = _snakemake(proj, "--keep-going")
-                peak = max(before, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024
-                done = len(re.findall(r"^Finished job", res3.stdout + res3.stderr, re.M))
-                print(
-                    f"{n:>6} full run: {dt3:.1f} s wall, exit {res3.returncode}, {done} jobs, "
-                    f"{done / dt3:.2f} jobs/s, peak RSS of one process {peak:.0f} MiB"
-                )
+                _full_run(proj, n, args.reduced_tradespace)
     finally:
         if args.keep:
             print(f"projects kept in {root}")

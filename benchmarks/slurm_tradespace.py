@@ -2,8 +2,10 @@
 
     python benchmarks/slurm_tradespace.py [--wings C] [--capacities 800 1200] [--out FILE]
 
-Needs a running Slurm (``bash .ci/slurm/setup.sh``) and snakemake-executor-plugin-slurm; run by
-``.ci/slurm/run.sh`` (which `.ci/run` calls when ``FWAV_SLURM=1``). In a temporary copy of the
+Needs a running Slurm (``bash .ci/slurm/setup.sh``) and snakemake-executor-plugin-slurm in a venv of
+its own (``--slurm-python``, default ``.venv-slurm/bin/python``; the project's venv stays without
+it, so that local runs do not load it); run by ``.ci/slurm/run.sh`` (which `.ci/run` calls when
+``FWAV_SLURM=1``). In a temporary copy of the
 workflow with the shipped discharge, dynamometer and geartrain logs, the fits run once locally;
 then two copies of that project build the cycle tables, every trade-space case and the collected
 trade space, one with ``--profile profiles/default`` (local, 2 cores) and one with
@@ -46,9 +48,12 @@ def _config(wings: list[str], capacities: list[int]) -> str:
     return "\n".join(out) + "\n"
 
 
-def _snakemake(proj: Path, profile: str, targets: list[str], log: Path) -> tuple[float, str]:
+def _snakemake(
+    proj: Path, profile: str, targets: list[str], log: Path, python: str | None = None
+) -> tuple[float, str]:
+    """Run snakemake with a profile (``python``: run it as ``python -m snakemake``)."""
     cmd = [
-        rp.SNAKEMAKE,
+        *([python, "-m", "snakemake"] if python else [rp.SNAKEMAKE]),
         "--profile",
         f"profiles/{profile}",
         "--configfile",
@@ -83,9 +88,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--capacities", nargs="+", type=int, default=[800, 1200])
     ap.add_argument("--out", type=Path, default=REPO / "benchmarks/results/slurm_tradespace.txt")
     ap.add_argument("--keep", action="store_true", help="keep the temporary projects")
+    ap.add_argument(
+        "--slurm-python",
+        default=str(REPO / ".venv-slurm/bin/python"),
+        help="Python of the venv that holds snakemake-executor-plugin-slurm (.ci/slurm/run.sh)",
+    )
     args = ap.parse_args(argv)
     if shutil.which("sbatch") is None:
         raise SystemExit("sbatch not found: run `bash .ci/slurm/setup.sh` first")
+    # absolute(), not resolve(): a venv's python is a link to the base interpreter
+    slurm_python = str(Path(args.slurm_python).absolute())
+    if not Path(slurm_python).exists():
+        raise SystemExit(f"{args.slurm_python} not found: run `bash .ci/slurm/run.sh`")
 
     tmp = Path(tempfile.mkdtemp(prefix="fwav-slurm-"))
     lines: list[str] = []
@@ -100,7 +114,8 @@ def main(argv: list[str] | None = None) -> int:
     say(
         f"trade space: wings {' '.join(args.wings)} x capacities "
         f"{' '.join(map(str, args.capacities))} mAh "
-        f"x 2 objectives = {n_cases} cases (40-point trim lattice, tests/reduced_project.py)"
+        f"x 2 objectives = {n_cases} cases (reduced trim box, 84-node surrogate grid: "
+        "tests/reduced_project.py)"
     )
     wall_fits, _ = _snakemake(base, "default", FITS, tmp / "fits.log")
     say(f"fits (local, once, shared by both runs): {wall_fits:.1f} s")
@@ -110,7 +125,9 @@ def main(argv: list[str] | None = None) -> int:
 
     wall_local, out_local = _snakemake(local, "default", TRADESPACE, tmp / "local.log")
     n_local = len(re.findall(r"Finished jobid", out_local))
-    wall_slurm, out_slurm = _snakemake(slurm, "slurm", TRADESPACE, tmp / "slurm.log")
+    wall_slurm, out_slurm = _snakemake(
+        slurm, "slurm", TRADESPACE, tmp / "slurm.log", python=slurm_python
+    )
     job_ids = re.findall(r"submitted with SLURM jobid (\d+)", out_slurm)
     if not job_ids:
         job_ids = re.findall(r"SLURM jobid (\d+)", out_slurm)
@@ -124,7 +141,8 @@ def main(argv: list[str] | None = None) -> int:
     say(
         "slurm job states (scontrol): " + ", ".join(f"{k} {v}" for k, v in sorted(by_state.items()))
     )
-    rules = re.findall(r"^rule (\w+):", out_slurm, flags=re.M)
+    # the rule of each submission, from its log folder .snakemake/slurm_logs/rule_<name>/
+    rules = re.findall(r"SLURM jobid \d+ \(log: \S*?slurm_logs/rule_([^/\s]+)/", out_slurm)
     say("rules submitted: " + ", ".join(f"{r} {rules.count(r)}" for r in sorted(set(rules))))
     say("first submissions as logged by snakemake:")
     for line in [ln for ln in out_slurm.splitlines() if "SLURM jobid" in ln][:3]:
@@ -143,7 +161,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     say(
         f"slurm {os.popen('sinfo -V').read().strip()}; "
-        f"plugin {_version('snakemake-executor-plugin-slurm')}, snakemake {_version('snakemake')}"
+        f"plugin {_version('snakemake-executor-plugin-slurm', slurm_python)} (in its own venv; "
+        f"the project's venv: {_version('snakemake-executor-plugin-slurm')}), "
+        f"snakemake {_version('snakemake')}"
     )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines) + "\n")
@@ -156,13 +176,15 @@ def main(argv: list[str] | None = None) -> int:
     return 0 if ok else 1
 
 
-def _version(dist: str) -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version(dist)
-    except PackageNotFoundError:
-        return "not installed"
+def _version(dist: str, python: str | None = None) -> str:
+    """Version of ``dist`` in this interpreter, or in ``python``'s environment."""
+    code = (
+        "from importlib.metadata import PackageNotFoundError, version\n"
+        f"try:\n    print(version({dist!r}))\n"
+        "except PackageNotFoundError:\n    print('not installed')"
+    )
+    res = subprocess.run([python or sys.executable, "-c", code], capture_output=True, text=True)
+    return res.stdout.strip() or "unknown"
 
 
 if __name__ == "__main__":
