@@ -38,6 +38,8 @@ from typing import Any
 import numpy as np
 
 from fwav_ident.models.cycle import saturation_voltage
+from fwav_ident.models.geartrain import acceleration_power
+from fwav_ident.models.servo import supply_current
 from fwav_ident.simulation.cyclecache import (
     NUMERIC_FIELDS,
     CycleAverages,
@@ -46,6 +48,37 @@ from fwav_ident.simulation.cyclecache import (
 )
 
 ResultSolver = Callable[[Mapping[str, float], float], Any]
+
+
+@dataclass(frozen=True)
+class _Raw:
+    """What the servo and geartrain act on in an unsaturated reference cycle (per wing)."""
+
+    torque: np.ndarray                # required servo output torque tau_k [N m]
+    servo_torque: np.ndarray          # torque the servo delivers (its demand, unsaturated) [N m]
+    phi: np.ndarray                   # stroke angle [rad]
+    phi_ddot: np.ndarray              # stroke acceleration (the geartrain's input) [rad/s^2]
+    dt: float                         # sample step [s]
+    n_servos: int
+
+    @classmethod
+    def from_result(cls, res: Any) -> _Raw | None:
+        """The arrays of a cycle result, ``None`` when it lacks one (a test double)."""
+        need = (getattr(res, "torque_Nm", None), getattr(res, "servo_torque_Nm", None),
+                getattr(res, "phi_rad", None), getattr(res, "info", {}).get("phi_ddot_rad_s2"))
+        if any(a is None for a in need) or len(res.t_s) < 2:
+            return None
+        return cls(*(np.asarray(a, dtype=float) for a in need),
+                   dt=float(res.t_s[1] - res.t_s[0]), n_servos=int(res.info.get("n_servos", 2)))
+
+    def result_view(self, voltage_V: float) -> Any:
+        """The fields :func:`~fwav_ident.models.cycle.saturation_voltage` reads."""
+        from types import SimpleNamespace
+
+        return SimpleNamespace(info={"drive": "servo", "voltage_V": float(voltage_V)},
+                               converged=True, saturated_fraction=0.0,
+                               servo_torque_Nm=self.servo_torque, phi_rad=self.phi,
+                               torque_Nm=self.torque, t_s=np.arange(self.phi.size) * self.dt)
 
 
 @dataclass
@@ -60,6 +93,7 @@ class _Point:
     volts: list[float] = field(default_factory=list)
     nodes: list[CycleAverages] = field(default_factory=list)
     n_grid: int = 0                   # grid nodes anchor - m*dV solved so far (m = 1..n_grid)
+    raw: _Raw | None = None           # arrays of the unsaturated reference (for :meth:`rederive`)
 
 
 def _exact(p: _Point, v: float, K2: float) -> CycleAverages:
@@ -136,7 +170,8 @@ class BandwidthTable:
                 n = int(res.info.get("n_servos", 2))
                 pacc = n * np.asarray(res.acceleration_power_W, dtype=float)
                 base = np.asarray(res.current_A, dtype=float) - pacc / self.reference_V
-                p = _Point(v_sat=v_sat, ref=ref, base=base, pacc=pacc, anchor=v_sat)
+                p = _Point(v_sat=v_sat, ref=ref, base=base, pacc=pacc, anchor=v_sat,
+                           raw=_Raw.from_result(res))
                 p.volts, p.nodes = [v_sat], [_exact(p, v_sat, self.K2)]
             else:
                 p = _Point(v_sat=float("inf"), ref=ref, base=None, pacc=None,
@@ -256,6 +291,67 @@ class BandwidthTable:
         """Trim points with a reference cycle."""
         return len(self._points)
 
+    # ---- other servo and geartrain parameters ---------------------------------------------
+    def rederive(self, servo: Mapping[str, float], geartrain: Mapping[str, float],
+                 solve: ResultSolver | None = None) -> BandwidthTable:
+        """The table of the same wing for other servo and geartrain parameters, without solving
+        the cycles again where the reference is unsaturated under both.
+
+        An unsaturated servo follows its command exactly, so the converged reference cycle
+        (stroke, deformation, loads, required torque ``tau_k``) does not depend on the servo's
+        parameters, and the geartrain's acceleration power is electrical only (no torque): only
+        the current ``i_k(V) = n (i0 + |tau_k|/k_tau) + n P_acc(phi_ddot_k)/V`` [A] and the
+        saturation voltage ``V_sat`` (:func:`~fwav_ident.models.cycle.saturation_voltage` on the
+        stored demand and stroke, with the new ``a0, a1, b0, b1``) change. Each point whose
+        reference is unsaturated at ``reference_V`` under the new servo is re-derived that way;
+        the others (saturated or unconverged references, or no stored arrays) and every voltage
+        node below ``V_sat`` are solved again by ``solve`` (the cycle solver with the new
+        parameters) when first needed. ``n_solves`` of the new table counts those solves only.
+
+        Stated error: zero at the fixed point; a fresh solve with the new parameters can end its
+        iteration at another iterate inside the cycle solver's convergence tolerance (its path
+        differs where an intermediate iterate saturates), tested against freshly built tables.
+
+        Parameters
+        ----------
+        servo : dict
+            ``a0, a1, b0, b1, i0, k_tau`` (docs/model-forms.md section 1).
+        geartrain : dict
+            ``p0, p1, p2`` (docs/model-forms.md section 2).
+        solve : callable, optional
+            ``solve(point, voltage_V) -> CycleResult`` with the new parameters; without it a
+            point that needs a solve raises ``KeyError``.
+        """
+        def missing(point, voltage_V):
+            raise KeyError(f"re-derived cycle table: {dict(point)} at {voltage_V:.3f} V needs a "
+                           "cycle solve and no solver was given")
+
+        table = BandwidthTable(solve or missing, self.K2, servo, self.reference_V, self.dV,
+                               self.min_step_V)
+        i0, k_tau = float(servo["i0"]), float(servo["k_tau"])
+        p0, p1, p2 = (float(geartrain[k]) for k in ("p0", "p1", "p2"))
+        for key, p in self._points.items():
+            r = p.raw
+            if r is None or not np.isfinite(p.v_sat):
+                continue
+            v_sat = saturation_voltage(r.result_view(self.reference_V), table.servo)
+            if not np.isfinite(v_sat):
+                continue
+            q = _Point(v_sat=v_sat, ref=p.ref, base=r.n_servos * supply_current(r.torque, i0, k_tau),
+                       pacc=r.n_servos * acceleration_power(r.phi_ddot, p0, p1, p2),
+                       anchor=v_sat, raw=r)
+            # the reference unsaturated under both servos is not stalled under either (V_sat's
+            # margin includes the stall torque), so its feasibility is the stored one
+            q.ref = _exact(q, self.reference_V, self.K2)
+            q.volts, q.nodes = [v_sat], [_exact(q, v_sat, self.K2)]
+            table._points[key] = q
+        return table
+
+    @property
+    def n_rederivable(self) -> int:
+        """Points whose unsaturated reference arrays are stored (:meth:`rederive`)."""
+        return sum(1 for p in self._points.values() if p.raw is not None and np.isfinite(p.v_sat))
+
     def to_arrays(self) -> dict[str, np.ndarray]:
         """The table as arrays (integer grid keys only), for ``numpy.savez``."""
         keys = list(self._points)
@@ -277,6 +373,7 @@ class BandwidthTable:
             "scalars": np.array([self.K2, self.reference_V, self.dV, self.min_step_V]),
             "servo": np.array([self.servo[k] for k in ("a0", "a1", "b0", "b1")]),
             "columns": np.array(NUMERIC_FIELDS),
+            **_raw_arrays(pts),
         }
 
     @classmethod
@@ -297,16 +394,50 @@ class BandwidthTable:
             return CycleAverages(K2=K2, feasible=bool(flags[0]), converged=bool(flags[1]),
                                  **{c: float(x) for c, x in zip(NUMERIC_FIELDS, values, strict=True)})
 
+        raws = _raws_from_arrays(arrays)
         for i, key in enumerate(arrays["keys"]):
             exact = np.isfinite(arrays["v_sat"][i])
             table._points[tuple(int(k) for k in key)] = _Point(
                 v_sat=float(arrays["v_sat"][i]), ref=averages(arrays["ref"][i], arrays["ref_flags"][i]),
                 base=np.array(arrays["base"][i]) if exact else None,
                 pacc=np.array(arrays["pacc"][i]) if exact else None,
-                anchor=float(arrays["anchor"][i]), n_grid=int(arrays["n_grid"][i]))
+                anchor=float(arrays["anchor"][i]), n_grid=int(arrays["n_grid"][i]),
+                raw=raws[i] if exact else None)
         points = list(table._points.values())
         for i, v, vals, flags in zip(arrays["node_point"], arrays["node_V"], arrays["node_values"],
                                      arrays["node_flags"], strict=True):
             points[int(i)].volts.append(float(v))
             points[int(i)].nodes.append(averages(vals, flags))
         return table
+
+
+_RAW_FIELDS = ("torque", "servo_torque", "phi", "phi_ddot")
+
+
+def _raw_arrays(pts: list[_Point]) -> dict[str, np.ndarray]:
+    """The points' :class:`_Raw` arrays for ``numpy.savez`` (NaN rows where a point has none)."""
+    raws = [p.raw for p in pts]
+    n = max((r.phi.size for r in raws if r is not None), default=0)
+    if n == 0:
+        return {}
+    out = {f"raw_{f}": np.array([getattr(r, f) if r is not None and r.phi.size == n
+                                 else np.full(n, np.nan) for r in raws]) for f in _RAW_FIELDS}
+    out["raw_dt"] = np.array([r.dt if r is not None else np.nan for r in raws])
+    out["raw_n_servos"] = np.array([r.n_servos if r is not None else 0 for r in raws],
+                                   dtype=np.int64)
+    return out
+
+
+def _raws_from_arrays(arrays: Mapping[str, np.ndarray]) -> list[_Raw | None]:
+    """The :class:`_Raw` of every point of a saved table (``None`` where it has none, or for a
+    table saved without them)."""
+    n = len(arrays["keys"])
+    if "raw_dt" not in arrays:
+        return [None] * n
+    out: list[_Raw | None] = []
+    for i in range(n):
+        dt = float(arrays["raw_dt"][i])
+        out.append(None if not np.isfinite(dt) else _Raw(
+            *(np.array(arrays[f"raw_{f}"][i]) for f in _RAW_FIELDS), dt=dt,
+            n_servos=int(arrays["raw_n_servos"][i])))
+    return out
