@@ -8,11 +8,14 @@ what else the machine runs (``mean_load``); the CPU time is the cost. Then times
 joint distribution of the selected parameter files. Asserts nothing.
 
 The propagation (docs/uncertainty.md section 4): the jobs ``propagation/<wing>_<m>`` and
-``attribution/<wing>`` appear in the job table when the workflow ran them. Then one outer draw of
-the full design is timed in-process (wing ``--wing``, default C: its cycle table, the max_lift
-curve and one endurance curve per capacity, then the missions of all 30 cases for ``--inner``
-battery draws), with the per-draw cost and the extrapolation to the full design (120 cases x 64
-draws, 8 x 8); ``--full`` runs the full design instead of extrapolating it (about an hour of CPU).
+``attribution/<wing>`` appear in the job table when the workflow ran them. Then one wing draw of
+the full design (``--design W S K``, default 4 x 2 x 8 = 64 draws of all 120 cases) is timed
+in-process (wing ``--wing``, default C: its cycle table, re-derived for each of the ``S``
+servo-and-geartrain draws with their trim curves, then the missions of all 30 cases for each of
+the ``K`` battery draws), with the per-draw cost and the extrapolation to the full design;
+``--full`` runs the whole design instead, one process per wing draw on ``--processes`` workers
+(default 2), and prints its wall and CPU time. ``--attribution`` times the variance attribution of
+every wing's representative case the same way (its own 10-minute budget).
 """
 
 from __future__ import annotations
@@ -35,21 +38,12 @@ def job_times() -> list[tuple[str, float, float]]:
     return out
 
 
-def time_outer_draw(wing: str, inner: int, full: bool) -> None:
-    """Time one outer draw (or the full design) of the propagation in-process."""
+def _setup():
+    """Config, context and parameter blocks of the shipped fits (``None`` before a run)."""
     import yaml
 
     from fwav_ident.pipeline.uncertainty import load_blocks
     from fwav_ident.pipeline.vehicle import load_context
-    from fwav_ident.uncertainty.propagation import (
-        Design,
-        build_outer,
-        context_with,
-        full_charge_voltage,
-        nested_draws,
-        run_inner,
-    )
-    from fwav_ident.uncertainty.sampler import JointSampler
 
     cfg: dict = {}
     for f in ("config/config.yaml", "config/vehicle.yaml", "config/mission.yaml"):
@@ -57,48 +51,103 @@ def time_outer_draw(wing: str, inner: int, full: bool) -> None:
     params = {m: REPO / f"results/params/{m}.json" for m in ("servo", "geartrain", "battery")}
     wings = sorted((REPO / "results/params/wing").glob("*.json"))
     if not all(p.is_file() for p in params.values()):
-        print("no fitted parameter files (run the workflow first)")
-        return
+        return None
     ctx = load_context(params["servo"], params["geartrain"], params["battery"], cfg, wings)
     blocks, _ = load_blocks([str(p) for p in (*params.values(), *wings)], cfg)
-    ts = cfg["mission"]["tradespace"]
-    design = Design(8, inner, tuple(ts["wings"]), tuple(ts["capacities_mAh"]),
-                    tuple(ts["objectives"]))
+    return cfg, ctx, blocks
+
+
+def _wing_draw_job(args) -> tuple[str, int, float, float, int, int]:
+    """One wing draw of the design in a worker: ``(wing, w, cpu, wall, rows, cycle solves)``."""
+    wing, w, design = args
+    from fwav_ident.uncertainty.propagation import nested_draws, propagate_wing
+    from fwav_ident.uncertainty.sampler import JointSampler
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    cfg, ctx, blocks = _setup()
     sampler = JointSampler(blocks, seed=int(cfg["uncertainty"]["seed"]))
-    n_cases = len(design.capacities) * len(design.objectives)
-    todo = [(w, m) for w in design.wings for m in range(design.draws_wing_servo)] if full \
-        else [(wing, 0)]
-    t_outer = t_inner = 0.0
-    n_missions = 0
-    for w, m in todo:
-        outer, inner_draws = nested_draws(sampler, w, design)
-        octx = context_with(ctx, outer[m], w)
-        bats = [d["battery"] for d in inner_draws]
-        t0 = time.process_time()
-        model = build_outer(octx, w, design.capacities, design.objectives,
-                            v_top=full_charge_voltage(octx, bats))
-        t1 = time.process_time()
-        for b in bats:
-            for q in design.capacities:
-                for o in design.objectives:
-                    run_inner(model, b, q, o)
-                    n_missions += 1
-        t_outer += t1 - t0
-        t_inner += time.process_time() - t1
-        print(f"wing {w} outer draw {m}: table + {len(model.curves)} trim curves "
-              f"{t1 - t0:.1f} s CPU ({model.cycle_solves} cycle solves), "
-              f"{len(bats)} x {n_cases} missions {time.process_time() - t1:.1f} s CPU")
-    per_outer = t_outer / len(todo)
-    per_mission = t_inner / max(n_missions, 1)
-    n_outer_full = len(design.wings) * design.draws_wing_servo
-    total = n_outer_full * per_outer + 64 * 120 * per_mission
-    print(f"per outer draw (one wing, all cases): {per_outer:.1f} s CPU; per mission "
-          f"(one case, one draw): {per_mission * 1000:.0f} ms CPU; per case-draw of the full "
-          f"design: {total / (64 * 120) * 1000:.0f} ms CPU")
-    label = "measured" if full else "extrapolated"
-    print(f"full design (120 cases x 64 draws = {n_outer_full} outer x 8 inner): {label} "
-          f"{total:.0f} s CPU, >= {total / CORES / 60:.1f} min wall on {CORES} cores "
-          f"(budget 10 min)")
+    wings, servos, batteries = nested_draws(sampler, wing, design)
+    rows, counts = propagate_wing(ctx, wing, w, wings[w], servos, batteries, design)
+    return (wing, w, time.process_time() - c0, time.perf_counter() - t0, len(rows),
+            counts["cycle_solves"])
+
+
+def time_design(wing: str, design_wsk: tuple[int, int, int] | None, full: bool,
+                processes: int) -> None:
+    """The full design (``--full``: every wing draw of every wing, ``processes`` workers) or one
+    wing draw of wing ``wing`` extrapolated to it, with the per-draw cost."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from fwav_ident.uncertainty.propagation import Design
+
+    setup = _setup()
+    if setup is None:
+        print("no fitted parameter files (run the workflow first)")
+        return
+    cfg = setup[0]
+    ts = cfg["mission"]["tradespace"]
+    w_, s_, k_ = design_wsk or (4, 2, 8)
+    design = Design(w_, s_, k_, tuple(ts["wings"]), tuple(ts["capacities_mAh"]),
+                    tuple(ts["objectives"]))
+    n_cases = len(design.wings) * len(design.capacities) * len(design.objectives)
+    todo = [(w, m, design) for w in design.wings for m in range(design.n_wing_tables)]
+    t0 = time.perf_counter()
+    if full:
+        with ProcessPoolExecutor(max_workers=processes) as ex:
+            done = list(ex.map(_wing_draw_job, todo))
+    else:
+        done = [_wing_draw_job((wing, 0, design))]
+    wall = time.perf_counter() - t0
+    for w, m, cpu, jw, n, solves in done:
+        print(f"wing {w} draw {m}: {cpu:.1f} s CPU, {jw:.1f} s wall, {n} case-draws, "
+              f"{solves} cycle solves")
+    cpu = sum(d[2] for d in done)
+    n_rows = sum(d[4] for d in done)
+    per_job = cpu / len(done)
+    total = cpu if full else per_job * len(todo)
+    label = "measured" if full else "extrapolated from one wing draw"
+    print(f"design {design.label} = {design.n_draws} draws x {n_cases} cases, "
+          f"{len(todo)} jobs ({design.n_wing_tables} per wing)")
+    print(f"per case-draw: {total / (design.n_draws * n_cases) * 1000:.0f} ms CPU "
+          f"({n_rows} case-draws run)")
+    print(f"full design: {label} {total:.0f} s CPU, >= {total / CORES / 60:.1f} min on {CORES} "
+          f"cores" + (f"; wall {wall:.0f} s with {processes} processes "
+                      f"({wall / 60:.1f} min; budget 10 min)" if full else " (budget 10 min)"))
+
+
+def time_attribution(processes: int) -> None:
+    """The attribution of every wing's representative case in-process (its 10-minute budget)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    setup = _setup()
+    if setup is None:
+        print("no fitted parameter files (run the workflow first)")
+        return
+    wings = setup[0]["mission"]["tradespace"]["wings"]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=processes) as ex:
+        done = list(ex.map(_attribution_job, wings))
+    wall = time.perf_counter() - t0
+    for w, cpu, jw, n in done:
+        print(f"attribution wing {w}: {cpu:.1f} s CPU, {jw:.1f} s wall, {n} outer models")
+    cpu = sum(d[1] for d in done)
+    print(f"attribution, {len(wings)} wings: {cpu:.0f} s CPU, wall {wall:.0f} s with "
+          f"{processes} processes (budget 10 min on {CORES} cores)")
+
+
+def _attribution_job(wing: str) -> tuple[str, float, float, int]:
+    import tempfile
+
+    from fwav_ident.pipeline.propagation import attribution_job
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    cfg, ctx, blocks = _setup()
+    params = [str(REPO / f"results/params/{m}.json") for m in ("servo", "geartrain", "battery")]
+    wings = sorted(str(p) for p in (REPO / "results/params/wing").glob("*.json"))
+    with tempfile.TemporaryDirectory() as d:
+        df = attribution_job(wing, *params, wings, params + wings, cfg, f"{d}/a.csv")
+    n = int(df["n_outer_models"].iloc[0])
+    return wing, time.process_time() - c0, time.perf_counter() - t0, n
 
 
 def main() -> None:
@@ -106,8 +155,12 @@ def main() -> None:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--wing", default="C")
-    ap.add_argument("--inner", type=int, default=8)
-    ap.add_argument("--full", action="store_true")
+    ap.add_argument("--design", type=int, nargs=3, metavar=("W", "S", "K"),
+                    help="wing x servo-geartrain x battery draws (default 4 2 8 = 64)")
+    ap.add_argument("--full", action="store_true", help="run the whole design (not one wing draw)")
+    ap.add_argument("--processes", type=int, default=CORES)
+    ap.add_argument("--attribution", action="store_true",
+                    help="time the attribution of every wing instead")
     ap.add_argument("--jobs-only", action="store_true", help="only the Snakemake job table")
     args = ap.parse_args()
     rows = job_times()
@@ -140,8 +193,11 @@ def main() -> None:
         dims = sum(len(b.drawn) for b in blocks)
         print(f"sampler: {len(draws)} draws of {len(blocks)} blocks ({dims} dimensions) "
               f"in {dt * 1000:.1f} ms")
-    if not args.jobs_only:
-        time_outer_draw(args.wing, args.inner, args.full)
+    if args.attribution:
+        time_attribution(args.processes)
+    elif not args.jobs_only:
+        time_design(args.wing, tuple(args.design) if args.design else None, args.full,
+                    args.processes)
 
 
 if __name__ == "__main__":

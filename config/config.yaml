@@ -46,18 +46,17 @@ uncertainty:
   n_draws: 64
   heldout: {enabled: true, wing: true, max_nfev: 6, linearised: [wing]}
   # Sampled propagation through the vehicle model's fast path (docs/uncertainty.md,
-  # "Propagation"): draws_wing_servo outer draws (wing, servo, geartrain: one cycle table and
-  # trim curves each, one Snakemake job per wing x outer draw) x draws_battery inner draws
-  # (battery: missions only). The full design is 8 x 8 = n_draws over the whole trade space
-  # (make bench: benchmarks/bench_uncertainty.py --full); the shipped run is reduced to keep CI
-  # cheap: 2 x 8 draws of wing C's max_lift cases (their missions give all three outputs),
-  # 2 jobs, about 70 s of CPU (all four wings: 8 jobs, 306 s).
+  # "Propagation"): draws_wing wing draws (a cycle table each, one Snakemake job per wing x wing
+  # draw; 0 holds the wing at its fitted values and re-uses the trade space's table) x
+  # draws_servo servo-and-geartrain draws (the table re-derived without cycle solves, trim curves
+  # each) x draws_battery battery draws (missions only). The full design is 4 x 2 x 8 = n_draws of
+  # the whole trade space (benchmarks/bench_uncertainty.py --full); the shipped run covers every
+  # case with the wing held and 2 x 2 draws, to keep CI cheap (4 jobs, no cycle solve).
   propagation:
     enabled: true
-    draws_wing_servo: 2
-    draws_battery: 8
-    wings: [C]
-    objectives: [max_lift]
+    draws_wing: 0
+    draws_servo: 2
+    draws_battery: 2
     bootstrap: 999
   # Variance attribution (grouped Sobol' indices of a linearised surrogate of one case per wing,
   # docs/uncertainty.md section 5): 12 cycle tables per wing, so off in the shipped run

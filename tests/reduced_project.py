@@ -37,8 +37,8 @@ mission:
     airspeed_m_s: {lo: 4.0, hi: 8.0, coarse: 5, refine: 0}
     body_angle_rad: {lo: 0.35, hi: 0.5, coarse: 2, refine: 0}
     flap_frequency_Hz: {lo: 4.0, hi: 5.0, coarse: 2, refine: 0}
-uncertainty:   # one propagation job (1 outer x 2 battery draws) instead of the shipped 2 x 8
-  propagation: {draws_wing_servo: 1, draws_battery: 2}
+uncertainty:   # one propagation job (wing held, 1 servo x 2 battery draws: no cycle solve)
+  propagation: {draws_wing: 0, draws_servo: 1, draws_battery: 2}
 """
 REDUCED_FILE = "reduced.yaml"
 #: Targets of the reduced run: everything (fits, trade space, report with its tables);

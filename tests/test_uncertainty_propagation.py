@@ -44,28 +44,36 @@ def blocks(sd_scale=1.0):
                                                                    1e-4 * sd_scale])]
 
 
-DESIGN = Design(4, 8, ("B",), (400, 900), ("max_lift",))
+DESIGN = Design(2, 2, 8, ("B",), (400, 900), ("max_lift",))
 
 
 def test_nested_draws_reproducible_and_split_by_block():
     s1, s2 = JointSampler(blocks(), seed=7), JointSampler(blocks(), seed=7)
-    o1, i1 = nested_draws(s1, "B", DESIGN)
-    o2, i2 = nested_draws(s2, "B", DESIGN)
-    assert o1 == o2 and i1 == i2
-    assert len(o1) == 4 and len(i1) == 8
-    # outer draws vary the wing, servo and geartrain only; inner draws the battery only
-    assert len({d["wing/B"]["GJ_Nm2"] for d in o1}) == 4
+    w1, o1, i1 = nested_draws(s1, "B", DESIGN)
+    w2, o2, i2 = nested_draws(s2, "B", DESIGN)
+    assert w1 == w2 and o1 == o2 and i1 == i2
+    assert (len(w1), len(o1), len(i1)) == (2, 2, 8)
+    # wing draws vary the wing only, servo draws the servo and geartrain, inner ones the battery
+    assert len({d["wing/B"]["GJ_Nm2"] for d in w1}) == 2
+    assert {d["servo"]["a1"] for d in w1} == {0.42}
+    assert len({d["servo"]["a1"] for d in o1}) == 2 and len({d["geartrain"]["p0"] for d in o1}) == 2
+    assert {d["wing/B"]["GJ_Nm2"] for d in o1} == {0.15}
     assert {d["battery"]["K1"] for d in o1} == {0.0123}
     assert len({d["battery"]["K1"] for d in i1}) == 8
     assert {d["servo"]["a1"] for d in i1} == {0.42}
-    o3, _ = nested_draws(JointSampler(blocks(), seed=8), "B", DESIGN)
+    _, o3, _ = nested_draws(JointSampler(blocks(), seed=8), "B", DESIGN)
     assert o3 != o1
+    # a held wing: one draw at the fitted values
+    held = Design(0, 2, 8, ("B",), (400,), ("max_lift",))
+    wh, _, _ = nested_draws(JointSampler(blocks(), seed=7), "B", held)
+    assert len(wh) == 1 and wh[0]["wing/B"]["GJ_Nm2"] == 0.15 and held.n_draws == 16
 
 
 def test_zero_covariance_gives_zero_width_band():
     """A synthetic case whose parameters are known exactly: every draw equal, a zero-width band
     and zero-width confidence intervals."""
-    outer, inner = nested_draws(JointSampler(blocks(0.0), seed=1), "B", DESIGN)
+    wings, outer, inner = nested_draws(JointSampler(blocks(0.0), seed=1), "B", DESIGN)
+    assert all(d == wings[0] for d in wings)
     assert all(d == outer[0] for d in outer) and all(d == inner[0] for d in inner)
 
     def f(d):  # any deterministic function of the draw
@@ -161,14 +169,16 @@ def test_context_with_replaces_drawn_values(vehicle_ctx):
 
 
 def test_design_from_config_defaults_to_the_trade_space():
-    cfg = {"uncertainty": {"n_draws": 64, "propagation": {"draws_wing_servo": 8}},
+    cfg = {"uncertainty": {"n_draws": 64, "propagation": {}},
            "mission": {"tradespace": {"wings": ["A", "B"], "capacities_mAh": [400, 500],
                                       "objectives": ["max_lift", "endurance"]}}}
     d = Design.from_config(cfg)
-    assert (d.draws_wing_servo, d.draws_battery, d.n_draws) == (8, 8, 64)
+    assert (d.draws_wing, d.draws_servo, d.draws_battery, d.n_draws) == (4, 2, 8, 64)
     assert d.wings == ("A", "B") and d.capacities == (400, 500)
-    with pytest.raises(ValueError, match="draws_wing_servo"):
-        Design.from_config({**cfg, "uncertainty": {"propagation": {"draws_wing_servo": 0}}})
+    with pytest.raises(ValueError, match="draws_servo"):
+        Design.from_config({**cfg, "uncertainty": {"propagation": {"draws_servo": 0}}})
+    with pytest.raises(ValueError, match="replaced by draws_wing"):
+        Design.from_config({**cfg, "uncertainty": {"propagation": {"draws_wing_servo": 8}}})
 
 
 def test_grouped_sobol_of_a_linear_output_matches_its_variance_shares():

@@ -299,11 +299,12 @@ def distribution_inputs(wildcards):
 
 
 def propagation_files():
-    """Draw tables of the sampled propagation: one per wing x outer draw."""
+    """Draw tables of the sampled propagation: one per wing x wing draw (one for a held wing,
+    draws_wing: 0)."""
     p = (config.get("uncertainty") or {}).get("propagation") or {}
     wings = p.get("wings", config["mission"]["tradespace"]["wings"])
     return [f"results/sim/uncertainty/draws/{w}_{m}.csv" for w in wings
-            for m in range(int(p.get("draws_wing_servo", 8)))]
+            for m in range(max(int(p.get("draws_wing", 4)), 1))]
 
 
 def propagation_enabled():

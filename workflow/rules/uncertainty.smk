@@ -57,11 +57,13 @@ rule uncertainty_distribution:
 
 
 # Sampled propagation through the vehicle model's fast path (docs/uncertainty.md,
-# "Propagation"): one job per wing x outer (wing, servo, geartrain) draw, each with its own cycle
-# table and trim curves and the missions of every inner (battery) draw; then the per-case bands.
+# "Propagation"): one job per wing x wing draw, its cycle table (the trade space's for a wing held
+# at its fitted values) re-derived for every servo-and-geartrain draw, their trim curves and the
+# missions of every battery draw; then the per-case bands.
 rule uncertainty_propagation:
     input:
         **VEHICLE_PARAMS,
+        table="results/sim/tables/{wing}.npz",
         params=distribution_inputs,
         configs=VEHICLE_CONFIGS,
     output:

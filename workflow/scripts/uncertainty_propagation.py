@@ -5,4 +5,5 @@ with job_log(snakemake.log[0]):
     propagation_job(snakemake.wildcards.wing, int(snakemake.wildcards.m), snakemake.input.servo,
                     snakemake.input.geartrain, snakemake.input.battery,
                     list(snakemake.input.get("wings", [])), list(snakemake.input.params),
-                    snakemake.config, snakemake.output[0])
+                    snakemake.config, snakemake.output[0],
+                    snakemake.input.table)

@@ -1,8 +1,9 @@
 """Workflow stage of the sampled propagation (docs/uncertainty.md, "Propagation").
 
-- :func:`propagation_job`: one outer draw of one wing (rule ``uncertainty_propagation``): its
-  cycle table and trim curves, then the missions of every inner draw and case,
-  ``results/sim/uncertainty/draws/<wing>_<m>.csv`` (one row per case and draw);
+- :func:`propagation_job`: one wing draw of one wing (rule ``uncertainty_propagation``): its
+  cycle table, re-derived for every servo-and-geartrain draw with their trim curves, then the
+  missions of every battery draw and case, ``results/sim/uncertainty/draws/<wing>_<m>.csv`` (one
+  row per case and draw);
 - :func:`collect`: the per-case statistics with bootstrap confidence intervals of the quantiles
   (``results/sim/tradespace_uncertainty.csv``), the capacity optimum's spread
   (``results/sim/tradespace_uncertainty_optimum.csv``) and the figures (rule
@@ -30,9 +31,14 @@ SUMMARISED = ("max_net_lift_N", "discharge_time_s", "endurance_s")
 #: confidence interval of the quantile.
 STATS = ("mean", "std", "q05", "q05_lo", "q05_hi", "q95", "q95_lo", "q95_hi")
 #: Columns of results/sim/tradespace_uncertainty.csv (docs/data-contract.md section 5), in order.
+#: The trim at full charge summarised per case (mean and standard deviation over the draws that
+#: have one).
+TRIM_SUMMARISED = ("trim_airspeed_m_s", "trim_flap_frequency_Hz", "trim_amplitude_rad",
+                   "trim_body_angle_rad")
 UNCERTAINTY_COLUMNS = (("wing", "capacity_mAh", "objective", "n_draws")
                        + tuple(f"{o}_{s}" for o in SUMMARISED for s in STATS)
-                       + ("p_flies", "p_flies_lo", "p_flies_hi"))
+                       + ("p_flies", "p_flies_lo", "p_flies_hi")
+                       + tuple(f"{t}_{s}" for t in TRIM_SUMMARISED for s in ("mean", "std")))
 #: Fraction of the draws in which a capacity must be optimal to be in the optimum's spread.
 OPTIMUM_FRACTION = 0.10
 
@@ -42,11 +48,14 @@ def _write_csv(path, df: pd.DataFrame) -> None:
 
 
 def propagation_job(wing: str, m: int, servo_path, geartrain_path, battery_path, wing_paths,
-                    param_paths, config: Mapping[str, Any], out_csv) -> pd.DataFrame:
-    """Outer draw ``m`` of wing ``wing``: every case of the design for its inner draws."""
+                    param_paths, config: Mapping[str, Any], out_csv, table_path=None
+                    ) -> pd.DataFrame:
+    """Wing draw ``m`` of wing ``wing``: every case of the design for its servo-and-geartrain and
+    battery draws. ``table_path`` is the trade space's cycle table of the wing (the held wing's
+    table, ``draws_wing: 0``; a wing draw builds its own)."""
     from fwav_ident.pipeline.uncertainty import load_blocks, uncertainty_options
-    from fwav_ident.pipeline.vehicle import load_context
-    from fwav_ident.uncertainty.propagation import Design, nested_draws, propagate_outer
+    from fwav_ident.pipeline.vehicle import load_context, load_table
+    from fwav_ident.uncertainty.propagation import Design, nested_draws, propagate_wing
     from fwav_ident.uncertainty.sampler import JointSampler
 
     t0 = time.process_time()
@@ -56,17 +65,26 @@ def propagation_job(wing: str, m: int, servo_path, geartrain_path, battery_path,
         log.warning("parameter file not drawn: %s", n["detail"])
     opts = uncertainty_options(dict(config))
     design = Design.from_config(config)
-    if not 0 <= int(m) < design.draws_wing_servo:
-        raise ValueError(f"outer draw {m} of wing {wing}: expected 0..{design.draws_wing_servo - 1}"
-                         " (config uncertainty.propagation.draws_wing_servo)")
+    if not 0 <= int(m) < design.n_wing_tables:
+        raise ValueError(f"wing draw {m} of wing {wing}: expected 0..{design.n_wing_tables - 1}"
+                         " (config uncertainty.propagation.draws_wing)")
     sampler = JointSampler(blocks, seed=int(opts["seed"]), method=str(opts["method"]))
-    outer, inner = nested_draws(sampler, wing, design)
-    rows = propagate_outer(ctx, wing, outer[int(m)], inner, design, int(m))
+    wings, servos, batteries = nested_draws(sampler, wing, design)
+    table = None
+    if design.draws_wing == 0 and table_path:
+        table = load_table(table_path, ctx, wing)
+        if table.n_rederivable < table.n_points:
+            log.warning("cycle table %s was saved without the arrays a re-derivation needs: "
+                        "building it again", table_path)
+    rows, counts = propagate_wing(ctx, wing, int(m), wings[int(m)], servos, batteries, design,
+                                  table=table)
     df = pd.DataFrame(rows)
     _write_csv(out_csv, df)
-    log.info("wing %s outer draw %d: %d inner draws x %d cases, %.1f s CPU", wing, m,
-             design.draws_battery, len(design.capacities) * len(design.objectives),
-             time.process_time() - t0)
+    log.info("wing %s draw %d (%s): %d cases x %d draws, %d cycle solves, %d endurance nodes "
+             "trimmed in full, %.1f s CPU", wing, m, design.label,
+             len(design.capacities) * len(design.objectives),
+             design.draws_servo * design.draws_battery, counts["cycle_solves"],
+             counts["full_trims"], time.process_time() - t0)
     return df
 
 
@@ -108,6 +126,11 @@ def summarise(draws: pd.DataFrame, *, n_resamples: int = 999, seed: int = 0) -> 
         means = fl[rng.integers(0, fl.size, size=(int(n_resamples), fl.size))].mean(axis=1)
         r["p_flies_lo"], r["p_flies_hi"] = (float(np.quantile(means, 0.025)),
                                             float(np.quantile(means, 0.975)))
+        for t in TRIM_SUMMARISED:
+            x = g[t].to_numpy(dtype=float) if t in g else np.array([])
+            f = x[np.isfinite(x)]
+            r[f"{t}_mean"] = float(np.mean(f)) if f.size else np.nan
+            r[f"{t}_std"] = float(np.std(f, ddof=1)) if f.size > 1 else 0.0 if f.size else np.nan
         rows.append(r)
     return pd.DataFrame(rows, columns=list(UNCERTAINTY_COLUMNS))
 

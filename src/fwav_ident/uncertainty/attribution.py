@@ -45,18 +45,21 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
                         v_margin_V: float = 0.2):
     """``evaluate(draw) -> {"<capacity>_<objective>:<output>": value}`` on the fast path.
 
-    A draw that changes the wing, servo or geartrain builds its own cycle table and trim curves
-    (cost: one table and the curves); one that changes only the battery runs the missions on the
-    last outer model built for the same outer values (the nominal one, in a finite-difference
-    sweep). The curves' top node sits ``v_margin_V`` above the nominal full-charge voltage.
+    A draw that changes the wing builds its own cycle table; one that changes the servo or
+    geartrain re-derives the table of its wing values without cycle solves
+    (:meth:`~fwav_ident.simulation.bandtable.BandwidthTable.rederive`); either solves its own trim
+    curves. One that changes only the battery runs the missions on the last outer model built for
+    the same outer values (the nominal one, in a finite-difference sweep). The curves' top node
+    sits ``v_margin_V`` above the nominal full-charge voltage.
     ``evaluate(draw, only=[...])`` runs a subset of the cases (capacities of ``max_lift``
     cases outside ``cases`` work too: one curve serves them all). ``evaluate.n_outer`` counts
-    the outer models built.
+    the outer models built, ``evaluate.n_tables`` the cycle tables.
     """
     caps = sorted({int(q) for q, o in cases if o == "endurance"})
     objs = sorted({o for _, o in cases})
     v_top = tradespace.voltage_range(ctx)[1] + float(v_margin_V)
     cache: dict = {}
+    tables: dict = {}
 
     def evaluate(draw: Mapping[str, Mapping[str, float]],
                  only: Sequence[tuple[int, str]] | None = None) -> dict[str, float]:
@@ -65,7 +68,14 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
         om = cache.get(okey)
         if om is None:
             octx = context_with(ctx, {k: draw[k] for k in keys}, wing)
-            om = build_outer(octx, wing, caps, objs, v_top=v_top)
+            # one cycle table per wing value; a servo or geartrain change re-derives it
+            wkey = tuple(sorted((draw.get(f"wing/{wing}") or {}).items()))
+            if wkey not in tables:
+                tables[wkey] = tradespace.build_table(octx, wing)
+                evaluate.n_tables += 1
+            table = tables[wkey].rederive(octx.servo, octx.geartrain,
+                                          tradespace.make_result_solver(octx, octx.wing(wing)))
+            om = build_outer(octx, wing, caps, objs, v_top=v_top, table=table)
             if len(cache) >= 2:              # the nominal and the current one
                 cache.pop(next(k for k in cache if k != next(iter(cache))))
             cache[okey] = om
@@ -77,6 +87,7 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
         return out
 
     evaluate.n_outer = 0
+    evaluate.n_tables = 0
     return evaluate
 
 

@@ -2,22 +2,25 @@
 
 Two ways that check each other (docs/uncertainty.md, "Propagation"):
 
-- **sampling**: a nested design of ``M`` outer draws (the wing, servo and geartrain blocks: they
-  change the flapping cycle, so each outer draw builds its own cycle table and trim curves) times
-  ``K`` inner draws (the battery block: it changes only the mission's discharge, so the ``K``
-  inner draws of one outer draw run their missions on that draw's curves);
+- **sampling**: a nested design of ``W`` wing draws x ``S`` servo-and-geartrain draws x ``K``
+  battery draws. A wing draw changes every flapping cycle, so it builds its own cycle table; a
+  servo-and-geartrain draw re-derives that table without solving a cycle
+  (:meth:`~fwav_ident.simulation.bandtable.BandwidthTable.rederive`: the unsaturated reference
+  cycles do not depend on the servo, and the geartrain's acceleration power is electrical only)
+  and solves its own trim curves (the ``max_lift`` curve in full, the endurance curves warm-started
+  along the curve, :mod:`fwav_ident.uncertainty.warmcurve`); a battery draw changes only the
+  mission's discharge, so its missions run on those curves. ``W = 0`` holds the wing at its
+  fitted values (one table: the trade space's);
 - **linearised**: finite-difference sensitivities of each output to each drawn parameter on the
   same fast path, combined with the covariance, ``var = g^T C g``.
 
-The geartrain is an outer block, not an inner one: its acceleration power ``P_acc/V`` is part of
-the pack current of every cycle, which the table's exact region and the endurance trims carry.
-The battery's ``K2`` enters the missions of the inner draws through the capacity scaling
-``K1*Q**(-K2)`` exactly; the cycle moment ``<sign(i)|i|**K2>`` stays at the table's (the outer
-draw's, i.e. the fitted) ``K2``: a relative error of the rate term of about
-``|dK2 * ln(i)|``, below 1e-3 for the fitted ``K2``'s spread.
+The battery's ``K2`` enters the missions of the battery draws through the capacity scaling
+``K1*Q**(-K2)`` exactly; the cycle moment ``<sign(i)|i|**K2>`` stays at the table's (the fitted)
+``K2``: a relative error of the rate term of about ``|dK2 * ln(i)|``, below 1e-3 for the fitted
+``K2``'s spread.
 
 Everything here is pure computation on loaded parameters and configuration;
-:mod:`fwav_ident.pipeline.uncertainty` does the file I/O.
+:mod:`fwav_ident.pipeline.propagation` does the file I/O.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from fwav_ident.simulation import tradespace
+from fwav_ident.simulation.bandtable import BandwidthTable
 from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve, voltage_nodes
 from fwav_ident.uncertainty.distribution import Block
 from fwav_ident.uncertainty.sampler import JointSampler
@@ -38,11 +42,11 @@ from fwav_ident.uncertainty.sampler import JointSampler
 OUTPUTS = ("max_net_lift_N", "discharge_time_s", "endurance_s", "flies")
 #: The trim at full charge (the mission's first step) per draw.
 TRIM_OUTPUTS = ("trim_lift_N", "trim_mean_current_A", "trim_airspeed_m_s",
-                "trim_flap_frequency_Hz", "trim_amplitude_rad")
+                "trim_flap_frequency_Hz", "trim_amplitude_rad", "trim_body_angle_rad")
 _TRIM_FIELDS = {"trim_lift_N": "lift_N", "trim_mean_current_A": "mean_current_A",
                 "trim_airspeed_m_s": "airspeed_m_s", "trim_flap_frequency_Hz": "flap_frequency_Hz",
-                "trim_amplitude_rad": "amplitude_rad"}
-#: Blocks of the outer draws besides the wing's (``wing/<w>``).
+                "trim_amplitude_rad": "amplitude_rad", "trim_body_angle_rad": "body_angle_rad"}
+#: Blocks of the outer draws besides the wing's (``wing/<w>``): the servo-and-geartrain draws.
 OUTER_BLOCKS = ("servo", "geartrain")
 #: Blocks of the inner draws.
 INNER_BLOCKS = ("battery",)
@@ -89,6 +93,8 @@ class OuterModel:
         ``{("max_lift", None): [...], ("endurance", capacity): [...]}`` of trims.
     cycle_solves : int
         Cycle solves of the table.
+    full_trims : int
+        Endurance nodes trimmed in full (the others warm-started).
     """
 
     ctx: tradespace.Context
@@ -96,17 +102,24 @@ class OuterModel:
     volts: np.ndarray
     curves: dict
     cycle_solves: int
+    full_trims: int = 0
 
 
 def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
-                objectives: Sequence[str], v_top: float | None = None) -> OuterModel:
-    """Cycle table, surrogate and trim curves of one outer draw (``ctx`` carries its values).
+                objectives: Sequence[str], v_top: float | None = None,
+                table: BandwidthTable | None = None, warm: bool = True) -> OuterModel:
+    """Surrogate and trim curves of one outer draw (``ctx`` carries its values).
 
-    ``v_top`` [V] raises the top voltage node above the context's full-charge open-circuit voltage
-    (the inner draws' packs may start higher); the nodes keep the trade space's step
-    ``mission.trim_curve.voltage_step_V`` and reach one step below the cutoff.
+    ``table`` is the draw's cycle table (e.g. a wing draw's table re-derived for the draw's servo
+    and geartrain); without it the table is built. ``v_top`` [V] raises the top voltage node
+    above the context's full-charge open-circuit voltage (the battery draws' packs may start
+    higher); the nodes keep the trade space's step ``mission.trim_curve.voltage_step_V`` and reach
+    one step below the cutoff. ``warm`` solves the endurance curves by warm starts along the curve
+    (:func:`~fwav_ident.uncertainty.warmcurve.warm_curve`; the ``max_lift`` curve always in full).
     """
-    table = tradespace.build_table(ctx, wing)
+    from fwav_ident.uncertainty.warmcurve import warm_curve
+
+    table = tradespace.build_table(ctx, wing) if table is None else table
     sur = tradespace.surrogate(ctx, table)
     lo, hi = tradespace.voltage_range(ctx)
     step = float(ctx.mission.get("trim_curve", {}).get("voltage_step_V", 0.05))
@@ -115,13 +128,21 @@ def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
     c = ctx.constraints("max_lift", ctx.weight_N(wing, tradespace.REFERENCE_CAPACITY_mAh))
     lift = solve_curve(sur, ctx.bounds, c, volts, K2=ctx.K2)
     curves: dict = {("max_lift", None): lift}
+    n_full = 0
     if "endurance" in objectives:
+        prev = None
         for q in capacities:
             c = ctx.constraints("endurance", ctx.weight_N(wing, q))
-            curves[("endurance", int(q))] = solve_curve(sur, ctx.bounds, c, volts, K2=ctx.K2,
-                                                        lift_curve=lift)
+            if warm:
+                res, n = warm_curve(sur, ctx.bounds, c, volts, lift, K2=ctx.K2, first=prev)
+                n_full += n
+                prev = next((r for r in res if r.objective == "endurance" and r.status == "ok"),
+                            prev)
+            else:
+                res = solve_curve(sur, ctx.bounds, c, volts, K2=ctx.K2, lift_curve=lift)
+            curves[("endurance", int(q))] = res
     return OuterModel(ctx=ctx, wing=wing, volts=volts, curves=curves,
-                      cycle_solves=int(table.n_solves))
+                      cycle_solves=int(table.n_solves), full_trims=n_full)
 
 
 def run_inner(outer: OuterModel, battery: Mapping[str, float], capacity_mAh: int,
@@ -179,65 +200,101 @@ def full_charge_voltage(ctx: tradespace.Context, batteries: Iterable[Mapping[str
 
 @dataclass(frozen=True)
 class Design:
-    """A nested design: ``draws_wing_servo`` outer x ``draws_battery`` inner draws of the cases
-    ``capacities`` x ``objectives`` of the wings ``wings``."""
+    """A nested design: ``draws_wing`` wing draws (0: the wing held at its fitted values) x
+    ``draws_servo`` servo-and-geartrain draws x ``draws_battery`` battery draws of the cases
+    ``capacities`` x ``objectives`` of the wings ``wings`` (module docstring)."""
 
-    draws_wing_servo: int
+    draws_wing: int
+    draws_servo: int
     draws_battery: int
     wings: tuple[str, ...]
     capacities: tuple[int, ...]
     objectives: tuple[str, ...]
 
     @property
+    def n_wing_tables(self) -> int:
+        """Cycle tables per wing (one per wing draw; one for a held wing)."""
+        return max(self.draws_wing, 1)
+
+    @property
     def n_draws(self) -> int:
-        return self.draws_wing_servo * self.draws_battery
+        return self.n_wing_tables * self.draws_servo * self.draws_battery
+
+    @property
+    def label(self) -> str:
+        """``W x S x K`` (``held`` for ``W = 0``)."""
+        w = str(self.draws_wing) if self.draws_wing else "held"
+        return f"wing {w} x servo-geartrain {self.draws_servo} x battery {self.draws_battery}"
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> Design:
         """From config ``uncertainty.propagation`` over the trade space's cases
-        (``mission.tradespace``); ``n_draws`` = outer x inner."""
+        (``mission.tradespace``)."""
         u = dict(config.get("uncertainty") or {})
         p = dict(u.get("propagation") or {})
+        if "draws_wing_servo" in p:
+            raise ValueError("uncertainty.propagation.draws_wing_servo: replaced by draws_wing "
+                             "(cycle tables) and draws_servo (re-derived tables, trim curves)")
         ts = dict((config.get("mission") or {}).get("tradespace") or {})
-        m = int(p.get("draws_wing_servo", 8))
-        k = int(p.get("draws_battery", max(1, int(u.get("n_draws", 64)) // max(m, 1))))
-        if m < 1 or k < 1:
-            raise ValueError(f"uncertainty.propagation: draws_wing_servo ({m}) and draws_battery "
-                             f"({k}) must be >= 1")
-        return cls(m, k, tuple(str(w) for w in p.get("wings", ts.get("wings", ()))),
+        w, s, k = (int(p.get(n, d)) for n, d in (("draws_wing", 4), ("draws_servo", 2),
+                                                  ("draws_battery", 8)))
+        if w < 0 or s < 1 or k < 1:
+            raise ValueError(f"uncertainty.propagation: draws_wing ({w}) must be >= 0, "
+                             f"draws_servo ({s}) and draws_battery ({k}) >= 1")
+        return cls(w, s, k, tuple(str(x) for x in p.get("wings", ts.get("wings", ()))),
                    tuple(int(q) for q in p.get("capacities_mAh", ts.get("capacities_mAh", ()))),
                    tuple(str(o) for o in p.get("objectives", ts.get("objectives", ()))))
 
 
 def nested_draws(sampler: JointSampler, wing: str, design: Design,
-                 ) -> tuple[list[dict], list[dict]]:
-    """The outer (wing, servo, geartrain) and inner (battery) draws of ``wing``.
+                 ) -> tuple[list[dict], list[dict], list[dict]]:
+    """The wing, servo-and-geartrain and battery draws of ``wing``.
 
-    Both come from the sampler's one unit cube (rows ``0..M-1`` and ``0..K-1``, disjoint
-    columns), so draw ``(m, k)`` is the same for every job that asks for it.
+    All come from the sampler's one unit cube (rows ``0..W-1``, ``0..S-1`` and ``0..K-1`` of
+    disjoint columns), so draw ``(w, s, k)`` is the same for every job that asks for it and the
+    wings share their servo and battery draws. A held wing (``W = 0``) is one draw at the fitted
+    values.
     """
     keys = {b.key for b in sampler.blocks}
-    outer = sampler.draws(design.draws_wing_servo, only=[k for k in outer_keys(wing) if k in keys])
-    inner = sampler.draws(design.draws_battery, only=[k for k in INNER_BLOCKS if k in keys])
-    return outer, inner
+    wk = [f"wing/{wing}"] if f"wing/{wing}" in keys and design.draws_wing else []
+    wings = sampler.draws(design.n_wing_tables, only=wk)
+    servos = sampler.draws(design.draws_servo, only=[k for k in OUTER_BLOCKS if k in keys])
+    batteries = sampler.draws(design.draws_battery, only=[k for k in INNER_BLOCKS if k in keys])
+    return wings, servos, batteries
 
 
-def propagate_outer(ctx: tradespace.Context, wing: str, outer_draw: Mapping, inner: list[Mapping],
-                    design: Design, m: int) -> list[dict[str, Any]]:
-    """Rows ``{wing, capacity_mAh, objective, draw, outer, inner, outputs...}`` of one outer draw
-    ``m`` and all its inner draws, every case of the design."""
-    octx = context_with(ctx, outer_draw, wing)
-    batteries = [d.get("battery", {}) for d in inner]
-    model = build_outer(octx, wing, design.capacities, design.objectives,
-                        v_top=full_charge_voltage(octx, batteries))
+def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mapping,
+                   servo_draws: Sequence[Mapping], battery_draws: Sequence[Mapping],
+                   design: Design, table: BandwidthTable | None = None,
+                   ) -> tuple[list[dict[str, Any]], dict[str, float]]:
+    """Rows ``{wing, capacity_mAh, objective, draw, wing_draw, servo_draw, inner, outputs...}``
+    of wing draw ``w``: its table (``table``, e.g. the trade space's for a held wing; else built),
+    re-derived for every servo-and-geartrain draw, their curves and every battery draw's missions.
+    Also returns the counts ``cycle_solves`` and ``full_trims``."""
+    key = f"wing/{wing}"
+    wctx = context_with(ctx, {key: wing_draw[key]} if key in wing_draw else {}, wing)
+    if table is None or table.n_rederivable < table.n_points:
+        table = tradespace.build_table(wctx, wing)
+    solves, full = int(table.n_solves), 0
+    batteries = [d.get("battery", {}) for d in battery_draws]
+    v_top = full_charge_voltage(wctx, batteries)
     rows = []
-    for k, b in enumerate(batteries):
-        for q in design.capacities:
-            for obj in design.objectives:
-                rows.append({"wing": wing, "capacity_mAh": int(q), "objective": obj,
-                             "draw": m * design.draws_battery + k, "outer": m, "inner": k,
-                             **run_inner(model, b, q, obj)})
-    return rows
+    for s, sd in enumerate(servo_draws):
+        octx = context_with(wctx, {k: sd[k] for k in OUTER_BLOCKS if k in sd}, wing)
+        t = table.rederive(octx.servo, octx.geartrain,
+                           tradespace.make_result_solver(octx, octx.wing(wing)))
+        model = build_outer(octx, wing, design.capacities, design.objectives, v_top=v_top,
+                            table=t)
+        solves += model.cycle_solves
+        full += model.full_trims
+        for k, b in enumerate(batteries):
+            for q in design.capacities:
+                for obj in design.objectives:
+                    rows.append({"wing": wing, "capacity_mAh": int(q), "objective": obj,
+                                 "draw": (w * design.draws_servo + s) * design.draws_battery + k,
+                                 "wing_draw": w, "servo_draw": s, "inner": k,
+                                 **run_inner(model, b, q, obj)})
+    return rows, {"cycle_solves": solves, "full_trims": full}
 
 
 # ---- linearised propagation ---------------------------------------------------------------
