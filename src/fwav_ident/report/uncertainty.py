@@ -168,6 +168,19 @@ def _band(r: dict, o: str, digits: int = 4) -> dict:
                       f"{fmt(_num(r.get(f'{o}_q95_hi')), digits)}"}
 
 
+#: The trim at full charge in the bands table: column prefix, label, unit.
+_TRIM = (("trim_airspeed_m_s", "U", "m/s"), ("trim_flap_frequency_Hz", "f", "Hz"),
+         ("trim_amplitude_rad", "A", "rad"), ("trim_body_angle_rad", "body", "rad"))
+
+
+def _trim(r: dict) -> str:
+    """``U 7.12 ± 0.01 m/s, ...``: the trim at full charge (mean ± standard deviation), empty
+    for a file without the columns."""
+    parts = [f"{label} {fmt(_num(r.get(f'{c}_mean')), 4)} ± {fmt(_num(r.get(f'{c}_std')), 2)} "
+             f"{unit}" for c, label, unit in _TRIM if r.get(f"{c}_mean") not in (None, "")]
+    return ", ".join(parts)
+
+
 def propagation_context(paths: list[str]) -> dict[str, Any]:
     """Bands per case (``tradespace_uncertainty.csv``), the capacity optimum's spread
     (``tradespace_uncertainty_optimum.csv`` beside it) and the variance attribution
@@ -182,6 +195,8 @@ def propagation_context(paths: list[str]) -> dict[str, Any]:
                           "objective": r["objective"], "n": r["n_draws"],
                           "lift": _band(r, "max_net_lift_N"),
                           "endurance": _band(r, "endurance_s", 5),
+                          "discharge": _band(r, "discharge_time_s", 5),
+                          "trim": _trim(r),
                           "p_flies": fmt(_num(r.get("p_flies")), 3),
                           "p_flies_ci": f"{fmt(_num(r.get('p_flies_lo')), 2)}-"
                                         f"{fmt(_num(r.get('p_flies_hi')), 2)}"})
