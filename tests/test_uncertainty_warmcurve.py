@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from fwav_ident.simulation import tradespace
-from fwav_ident.simulation.trimtable import solve_curve
-from fwav_ident.uncertainty.warmcurve import warm_curve
+from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve
+from fwav_ident.uncertainty.warmcurve import FastCurveTrimmer, warm_curve
 
 pytestmark = pytest.mark.slow
 
@@ -43,3 +44,9 @@ def test_warm_endurance_curves_equal_the_full_ones(vehicle_ctx):
     assert sum(r.n_evals for r in warm) < 0.5 * sum(r.n_evals for r in full)
     with pytest.raises(ValueError, match="endurance curve"):
         warm_curve(sur, ctx.bounds, ctx.constraints("max_lift", 1.0), volts, lift)
+    # the array lookup of the missions answers exactly as the trade space's
+    for curve, cc in ((lift, ctx.constraints("max_lift", ctx.weight_N("B", 450))), (warm, c)):
+        slow, fast = CurveTrimmer(volts, curve, cc), FastCurveTrimmer(volts, curve, cc)
+        for v in np.linspace(volts[0] + 0.1, volts[-1] - 0.1, 157):
+            assert fast(v) == slow(v), v
+        assert fast.n_calls == slow.n_calls

@@ -34,7 +34,7 @@ import numpy as np
 
 from fwav_ident.simulation import tradespace
 from fwav_ident.simulation.bandtable import BandwidthTable
-from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve, voltage_nodes
+from fwav_ident.simulation.trimtable import solve_curve, voltage_nodes
 from fwav_ident.uncertainty.distribution import Block
 from fwav_ident.uncertainty.sampler import JointSampler
 
@@ -153,8 +153,10 @@ def run_inner(outer: OuterModel, battery: Mapping[str, float], capacity_mAh: int
                                                        outer.wing))
     c = ctx.constraints(objective, ctx.weight_N(outer.wing, capacity_mAh))
     curve = outer.curves[(objective, None if objective == "max_lift" else int(capacity_mAh))]
+    from fwav_ident.uncertainty.warmcurve import FastCurveTrimmer
+
     rec = tradespace.run_case(ctx, outer.wing, int(capacity_mAh), objective,
-                              trimmer=CurveTrimmer(outer.volts, curve, c))
+                              trimmer=FastCurveTrimmer(outer.volts, curve, c))
     t = rec.get("initial_trim") or {}
     out = {k: float(rec[k]) for k in OUTPUTS if k != "flies"}
     out["endurance_s"] = interpolated_endurance(rec["history"], out["discharge_time_s"],

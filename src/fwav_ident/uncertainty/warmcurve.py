@@ -40,7 +40,7 @@ from fwav_ident.simulation.trim import (
     row_averages,
     trim,
 )
-from fwav_ident.simulation.trimtable import ADMISSIBLE
+from fwav_ident.simulation.trimtable import ADMISSIBLE, CurveTrimmer
 
 
 def warm_trim(evaluate, bounds: TrimBounds, constraints: TrimConstraints, voltage_V: float,
@@ -113,3 +113,54 @@ def warm_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints,
         out.append(r)
         start = r.x if r.objective == "endurance" and r.status == "ok" else None
     return out, n_full
+
+
+class FastCurveTrimmer(CurveTrimmer):
+    """:class:`~fwav_ident.simulation.trimtable.CurveTrimmer` with the node values held as
+    arrays: the same trims (the same floating-point operations: ``(1-w)*a + w*b`` per average
+    and trim variable), built without ``dataclasses.replace``. The propagation runs thousands of
+    missions of hundreds of steps on the same curves, where the lookup was half of a mission's
+    cost. Tested equal to the parent's answers (tests/test_uncertainty_warmcurve.py)."""
+
+    def __post_init__(self):
+        super().__post_init__()
+        from fwav_ident.simulation.cyclecache import NUMERIC_FIELDS
+
+        self._fields = NUMERIC_FIELDS
+        self._vals = np.array([[getattr(r.averages, f) for f in NUMERIC_FIELDS]
+                               for r in self.results], dtype=float)
+        self._names = tuple(self.results[0].point)
+        self._pts = np.array([[r.point[k] for k in self._names] for r in self.results],
+                             dtype=float)
+
+    def __call__(self, voltage_V: float) -> TrimResult:
+        from fwav_ident.simulation.cyclecache import CycleAverages
+
+        x = -float(voltage_V)
+        v = self._v
+        j = int(np.clip(np.searchsorted(v, x, side="right") - 1, 0, v.size - 1))
+        if j >= v.size - 1 or x <= v[0]:
+            return super().__call__(voltage_V)
+        self.n_calls += 1
+        a, b = self.results[j], self.results[j + 1]
+        w = (x - v[j]) / (v[j + 1] - v[j])
+        vals = ((1.0 - w) * self._vals[j] + w * self._vals[j + 1]).tolist()
+        avg = CycleAverages(K2=a.averages.K2, feasible=a.averages.feasible and b.averages.feasible,
+                            converged=a.averages.converged and b.averages.converged,
+                            **dict(zip(self._fields, vals, strict=True)))
+        near, other = (a, b) if w < 0.5 else (b, a)
+        p = ((1 - w) * self._pts[j] + w * self._pts[j + 1]).tolist()
+        point = dict(zip(self._names, p, strict=True))
+        c = self.constraints
+        adm = near.status in ADMISSIBLE and other.status in ADMISSIBLE
+        if c.objective == "endurance" and near.objective == "endurance" and adm:
+            flying = abs(avg.lift_N - c.weight_N) <= c.lift_tol_N or (
+                near.status == "lift_above_weight" and avg.lift_N >= c.weight_N)
+            status = near.status if flying else "below_weight"
+        elif adm:
+            flying = avg.lift_N >= c.weight_N - c.lift_tol_N
+            status = "ok" if flying else "below_weight"
+        else:
+            flying, status = False, near.status if near.status not in ADMISSIBLE else other.status
+        return TrimResult(point, avg, bool(flying), near.objective, status, near.active, 0,
+                          near.margin)
