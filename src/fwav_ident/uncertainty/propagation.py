@@ -275,9 +275,10 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
     Also returns the counts ``cycle_solves`` and ``full_trims``."""
     key = f"wing/{wing}"
     wctx = context_with(ctx, {key: wing_draw[key]} if key in wing_draw else {}, wing)
+    solves, full = 0, 0
     if table is None or table.n_rederivable < table.n_points:
         table = tradespace.build_table(wctx, wing)
-    solves, full = int(table.n_solves), 0
+        solves = int(table.n_solves)
     batteries = [d.get("battery", {}) for d in battery_draws]
     v_top = full_charge_voltage(wctx, batteries)
     rows = []
