@@ -117,40 +117,46 @@ def warm_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints,
 
 class FastCurveTrimmer(CurveTrimmer):
     """:class:`~fwav_ident.simulation.trimtable.CurveTrimmer` with the node values held as
-    arrays: the same trims (the same floating-point operations: ``(1-w)*a + w*b`` per average
-    and trim variable), built without ``dataclasses.replace``. The propagation runs thousands of
-    missions of hundreds of steps on the same curves, where the lookup was half of a mission's
-    cost. Tested equal to the parent's answers (tests/test_uncertainty_warmcurve.py)."""
+    plain lists: the same trims (the same floating-point operations, ``(1-w)*a + w*b`` per
+    average and trim variable), built without ``dataclasses.replace`` or numpy calls on scalars.
+    The propagation runs thousands of missions of hundreds of steps on the same curves, where
+    the lookup was half of a mission's cost. Tested equal to the parent's answers
+    (tests/test_uncertainty_warmcurve.py)."""
 
     def __post_init__(self):
         super().__post_init__()
         from fwav_ident.simulation.cyclecache import NUMERIC_FIELDS
 
         self._fields = NUMERIC_FIELDS
-        self._vals = np.array([[getattr(r.averages, f) for f in NUMERIC_FIELDS]
-                               for r in self.results], dtype=float)
+        self._vals = [[float(getattr(r.averages, f)) for f in NUMERIC_FIELDS]
+                      for r in self.results]
         self._names = tuple(self.results[0].point)
-        self._pts = np.array([[r.point[k] for k in self._names] for r in self.results],
-                             dtype=float)
+        self._pts = [[float(r.point[k]) for k in self._names] for r in self.results]
+        self._vlist = [float(x) for x in self._v]
 
     def __call__(self, voltage_V: float) -> TrimResult:
+        import bisect
+
         from fwav_ident.simulation.cyclecache import CycleAverages
 
         x = -float(voltage_V)
-        v = self._v
-        j = int(np.clip(np.searchsorted(v, x, side="right") - 1, 0, v.size - 1))
-        if j >= v.size - 1 or x <= v[0]:
+        v = self._vlist
+        n = len(v)
+        j = min(max(bisect.bisect_right(v, x) - 1, 0), n - 1)
+        if j >= n - 1 or x <= v[0]:
             return super().__call__(voltage_V)
         self.n_calls += 1
         a, b = self.results[j], self.results[j + 1]
         w = (x - v[j]) / (v[j + 1] - v[j])
-        vals = ((1.0 - w) * self._vals[j] + w * self._vals[j + 1]).tolist()
-        avg = CycleAverages(K2=a.averages.K2, feasible=a.averages.feasible and b.averages.feasible,
-                            converged=a.averages.converged and b.averages.converged,
+        vals = [(1.0 - w) * p + w * q for p, q in zip(self._vals[j], self._vals[j + 1],
+                                                       strict=True)]
+        aa, ba = a.averages, b.averages
+        avg = CycleAverages(K2=aa.K2, feasible=aa.feasible and ba.feasible,
+                            converged=aa.converged and ba.converged,
                             **dict(zip(self._fields, vals, strict=True)))
         near, other = (a, b) if w < 0.5 else (b, a)
-        p = ((1 - w) * self._pts[j] + w * self._pts[j + 1]).tolist()
-        point = dict(zip(self._names, p, strict=True))
+        point = {k: (1 - w) * p + w * q
+                 for k, p, q in zip(self._names, self._pts[j], self._pts[j + 1], strict=True)}
         c = self.constraints
         adm = near.status in ADMISSIBLE and other.status in ADMISSIBLE
         if c.objective == "endurance" and near.objective == "endurance" and adm:
