@@ -156,6 +156,38 @@ def test_invariant_continuous_trim_no_worse_than_a_dense_search(ctx, surrogate_c
             assert r.flying and r.averages.mean_power_W <= best * 1.005, (v, w)
 
 
+@pytest.mark.parametrize("method", ["linear", "cubic"])
+def test_surrogate_jacobian_is_the_derivative_of_its_values(ctx, table_c, method):
+    """The exact derivatives the fast path's trim uses (``Surrogate.jacobian``): its values are
+    the surrogate's, its derivatives central differences of them at 30 random points inside the
+    box, at a voltage where the bandwidth margin varies."""
+    from fwav_ident.simulation.surrogate import Surrogate
+
+    sur = Surrogate(table_c, ctx.grid, ctx.servo, ctx.min_ratio, method, within_bandwidth=True)
+    X = ctx.bounds.unscale(np.random.default_rng(7).uniform(0.02, 0.98, (30, 4)))
+    v = 7.4
+    vals, grad = sur.jacobian(X, v)
+    plain = sur(X, v)
+    for k in plain:
+        np.testing.assert_allclose(vals[k], plain[k], rtol=1e-12, atol=1e-12)
+    span = np.asarray(ctx.bounds.hi) - np.asarray(ctx.bounds.lo)
+    names = ("lift_N", "thrust_N", "mean_power_W", "strouhal", "bandwidth_margin", "margin")
+    for d in range(4):
+        h = 1e-6 * span[d]
+        up, dn = X.copy(), X.copy()
+        up[:, d] += h
+        dn[:, d] -= h
+        a, b = sur(up, v), sur(dn, v)
+        for k in names:
+            fd = (a[k] - b[k]) / (2 * h)
+            # relative to the largest slope, with a floor for a field that hardly varies along
+            # the axis (the differences' round-off, ~1e-10)
+            tol = 1e-5 * np.max(np.abs(fd)) + 1e-6 * np.max(np.abs(plain[k])) / span[d]
+            err = np.abs(grad[k][:, d] - fd)
+            # a point whose stencil straddles a kink (cell face, the margin's min) may differ
+            assert np.median(err) <= tol and np.mean(err <= tol) >= 0.9, (k, d, err.max(), tol)
+
+
 @pytest.fixture(scope="module")
 def surrogate_shipped(ctx):
     """Wing C's surrogate with the shipped method and node counts (config/mission.yaml) over the

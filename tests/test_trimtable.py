@@ -92,3 +92,31 @@ def test_mission_on_the_curve_matches_the_trim_at_every_step(objective):
     assert np.all(sign * (a[:n] / b[:n] - 1) > -0.01)
     assert np.median(np.abs(a[:n] / b[:n] - 1)) < 1e-3
     assert all(fast.history["active"])
+
+
+def test_shared_coarse_scans_change_nothing_and_keep_curves_history_independent():
+    """The coarse scan at a node depends on neither the objective nor the weight: the curves of a
+    wing share it (``scans``). A curve solved after others, on their scans, is the curve solved
+    alone, and so is the max_lift curve; the endurance fallback reads the max_lift node."""
+    NODES = voltage_nodes(8.4, 5.9, 0.25)
+    alone = solve_curve(fake_points, BOUNDS, TrimConstraints("endurance", 3.2), NODES, K2=1.3,
+                        lift_curve=None)
+    scans: dict = {}
+    lift = solve_curve(fake_points, BOUNDS, TrimConstraints("max_lift", 3.0), NODES, K2=1.3,
+                       scans=scans)
+    assert set(scans) == set(NODES)
+    plain = solve_curve(fake_points, BOUNDS, TrimConstraints("max_lift", 3.0), NODES, K2=1.3)
+    assert [r.x.tolist() for r in lift] == [r.x.tolist() for r in plain]
+    for w in (2.6, 3.2):
+        shared = solve_curve(fake_points, BOUNDS, TrimConstraints("endurance", w), NODES, K2=1.3,
+                             lift_curve=lift, scans=scans)
+        fresh = solve_curve(fake_points, BOUNDS, TrimConstraints("endurance", w), NODES, K2=1.3,
+                            lift_curve=lift)
+        assert [(r.x.tolist(), r.status) for r in shared] == [(r.x.tolist(), r.status)
+                                                              for r in fresh]
+    # without the max_lift curve the endurance fallback solves that trim itself: the same
+    # statuses, and the power of every node that flies in both within the trim's tolerance
+    for a, b in zip(alone, shared, strict=True):
+        assert a.flying == b.flying, (a.status, b.status)
+        if a.flying and a.status == b.status == "ok":
+            assert b.averages.mean_power_W <= a.averages.mean_power_W * 1.005

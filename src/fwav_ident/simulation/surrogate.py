@@ -178,36 +178,69 @@ class Surrogate:
         return out, ok
 
     def _cells(self, X: np.ndarray):
-        """Lower-corner indices and local coordinates of the rows of ``X`` (clipped to the grid)."""
+        """Lower-corner indices, local coordinates and cell widths of the rows of ``X`` (clipped
+        to the grid)."""
         if self._uniform:
             u = (X - self._lo) / self._h
             idx = np.minimum(np.maximum(np.floor(u).astype(int), 0), self._nmax)
-            return idx, np.minimum(np.maximum(u - idx, 0.0), 1.0)
-        idx, loc = [], []
+            return idx, np.minimum(np.maximum(u - idx, 0.0), 1.0), np.broadcast_to(self._h, X.shape)
+        idx, loc, width = [], [], []
         for d, ax in enumerate(self._axes):
             i = np.clip(np.searchsorted(ax, X[:, d], side="right") - 1, 0, ax.size - 2)
             idx.append(i)
-            loc.append(np.clip((X[:, d] - ax[i]) / (ax[i + 1] - ax[i]), 0.0, 1.0))
-        return np.stack(idx, 1), np.stack(loc, 1)
+            width.append(ax[i + 1] - ax[i])
+            loc.append(np.clip((X[:, d] - ax[i]) / width[-1], 0.0, 1.0))
+        return np.stack(idx, 1), np.stack(loc, 1), np.stack(width, 1)
 
     def __call__(self, X, voltage_V: float) -> dict[str, np.ndarray]:
         self.n_calls += 1
-        v = float(voltage_V)
+        return self._evaluate(X, float(voltage_V), False)[0]
+
+    def jacobian(self, X, voltage_V: float):
+        """Values (as calling the surrogate) and their exact derivatives in the trim variables.
+
+        Returns
+        -------
+        tuple of dict
+            ``(values, gradients)``; ``gradients[name]`` is ``(n, 4)``, the derivative of
+            ``values[name]`` with respect to each column of ``X`` (unscaled units), for every
+            numeric field, ``margin`` and (within the bandwidth) ``bandwidth_margin``: the
+            interpolant's own derivative (the margin's of its smallest term), so that a
+            gradient-based trim needs one evaluation per iterate instead of a finite-difference
+            stencil (docs/mission.md, "Trim over the voltage").
+        """
+        self.n_calls += 1
+        return self._evaluate(X, float(voltage_V), True)
+
+    def _evaluate(self, X, v: float, grad: bool):
         X = np.atleast_2d(np.asarray(X, dtype=float))
         arr, cell, cubic = self._at_voltage(v)
-        idx, loc = self._cells(X)
+        idx, loc, width = self._cells(X)
         if cubic is None:
             corner = idx[:, None, :] + _CORNERS[None, :, :]        # (n, 16, 4)
             c = tuple(corner[..., d] for d in range(4))
-            w = np.prod(np.where(_CORNERS[None, :, :] == 1, loc[:, None, :],
-                                 1 - loc[:, None, :]), -1)
-            y = np.einsum("nk,nkf->nf", w, arr[c])
+            f = np.where(_CORNERS[None, :, :] == 1, loc[:, None, :], 1 - loc[:, None, :])
+            w = np.prod(f, -1)
+            vals = arr[c]
+            y = np.einsum("nk,nkf->nf", w, vals)
+            if grad:
+                dy = np.empty(y.shape[:1] + (4,) + y.shape[1:])
+                for d in range(4):
+                    fd = f.copy()
+                    fd[..., d] = np.where(_CORNERS[None, :, d] == 1, 1.0, -1.0)
+                    dy[:, d] = np.einsum("nk,nkf->nf", np.prod(fd, -1), vals) / width[:, d, None]
+        elif grad:
+            y, dy = _spline_values(cubic, idx, loc, width)
         else:
             y = _spline_values(cubic, idx, loc)
+        nf = len(NUMERIC_FIELDS)
         out = {name: y[:, n] for n, name in enumerate(NUMERIC_FIELDS)}
+        g = {name: dy[:, :, n] for n, name in enumerate(NUMERIC_FIELDS)} if grad else {}
         if self.within_bandwidth:
             # the servo must follow its command at this voltage: V >= V_sat(x)
-            out["bandwidth_margin"] = (v - y[:, len(NUMERIC_FIELDS)]) / v
+            out["bandwidth_margin"] = (v - y[:, nf]) / v
+            if grad:
+                g["bandwidth_margin"] = -dy[:, :, nf] / v
         inside = np.all((X >= self._lo - 1e-12) & (X <= self._hi + 1e-12), axis=1)
         out["ok"] = cell[idx[:, 0], idx[:, 1], idx[:, 2], idx[:, 3]] & inside
         ts = float(stall_torque(v, self.a0, self.a1))
@@ -216,7 +249,21 @@ class Surrogate:
         if self.within_bandwidth:
             m = np.minimum(m, out["bandwidth_margin"])
         out["margin"] = np.where(out["ok"], m, np.minimum(m, -1e-3))
-        return out
+        if grad:
+            # the margin's derivative is its smallest term's (actuator_margin's two terms, then
+            # the bandwidth margin)
+            a_amp = out["achieved_amplitude_rad"]
+            amp = a_amp / X[:, 3] - self.min_ratio
+            d_amp = g["achieved_amplitude_rad"] / X[:, 3, None]
+            d_amp[:, 3] -= a_amp / X[:, 3] ** 2
+            stall = 1.0 - out["torque_peak_Nm"] / ts
+            terms = [amp, stall] + ([out["bandwidth_margin"]] if self.within_bandwidth else [])
+            dterms = [d_amp, -g["torque_peak_Nm"] / ts] + (
+                [g["bandwidth_margin"]] if self.within_bandwidth else [])
+            k = np.argmin(np.stack(terms), 0)
+            dm = np.stack(dterms)[k, np.arange(k.size)]
+            g["margin"] = np.where((out["ok"] | (m < -1e-3))[:, None], dm, 0.0)
+        return out, g
 
 
 class DirectWithinBandwidth:
@@ -303,14 +350,16 @@ def _spline_coefficients(arr: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(c)
 
 
-def _spline_values(coef: np.ndarray, idx: np.ndarray, loc: np.ndarray) -> np.ndarray:
+def _spline_values(coef: np.ndarray, idx: np.ndarray, loc: np.ndarray, width=None):
     """The cubic B-spline of coefficients ``coef`` (:func:`_spline_coefficients`) at points in
     cells ``idx`` (lower node, ``(n, 4)``) with local coordinates ``loc`` in [0, 1].
 
     Each point takes the 4 x 4 x 4 x 4 coefficients ``c_{i-1} .. c_{i+2}`` around its cell with
     the uniform cubic B-spline weights, every field in one gather (what
     :func:`scipy.ndimage.map_coordinates` with ``order=3, prefilter=False`` computes field by
-    field; one call here instead of one per field).
+    field; one call here instead of one per field). With ``width`` (the cells' widths, ``(n,
+    4)``) also the derivatives in the four variables, shape ``(n, 4, fields)``, from the same
+    gather (the weights' derivatives along one axis at a time).
     """
     strides, off = _gather_layout(coef.shape[:4])
     t = loc
@@ -322,11 +371,28 @@ def _spline_values(coef: np.ndarray, idx: np.ndarray, loc: np.ndarray) -> np.nda
     w[..., 2] = -3 * t3 + 3 * t2 + 3 * t + 1
     w[..., 3] = t3
     w /= 6.0                                                        # (n, 4 axes, 4)
-    W = (w[:, 0, :, None, None, None] * w[:, 1, None, :, None, None]
-         * w[:, 2, None, None, :, None] * w[:, 3, None, None, None, :]).reshape(len(t), 1, -1)
     flat = coef.reshape(-1, coef.shape[-1])
     rows = flat[(idx @ strides)[:, None] + off[None, :]]            # c_{i-1} at index i
-    return np.matmul(W, rows)[:, 0, :]
+    if width is None:
+        W = _tensor_weights([w[:, d] for d in range(4)])[:, None, :]
+        return np.matmul(W, rows)[:, 0, :]
+    dw = np.empty_like(w)
+    dw[..., 0] = -3 * (1 - t) ** 2
+    dw[..., 1] = 9 * t2 - 12 * t
+    dw[..., 2] = -9 * t2 + 6 * t + 3
+    dw[..., 3] = 3 * t2
+    dw /= 6.0 * np.asarray(width)[..., None]
+    W = np.stack([_tensor_weights([w[:, d] for d in range(4)])]
+                 + [_tensor_weights([dw[:, d] if d == e else w[:, d] for d in range(4)])
+                    for e in range(4)], 1)                        # (n, 5, 256)
+    y = np.matmul(W, rows)
+    return y[:, 0, :], y[:, 1:, :]
+
+
+def _tensor_weights(w) -> np.ndarray:
+    """Tensor product of four ``(n, 4)`` axis weights, ``(n, 256)`` in C order."""
+    return (w[0][:, :, None, None, None] * w[1][:, None, :, None, None]
+            * w[2][:, None, None, :, None] * w[3][:, None, None, None, :]).reshape(len(w[0]), -1)
 
 
 @functools.lru_cache(maxsize=16)

@@ -332,16 +332,17 @@ def wing_curves(ctx: Context, wing_name: str, evaluator, capacities, objectives)
     volts = curve_nodes(ctx)
     out = {}
     lift = None
+    scans: dict = {}          # the coarse scan at each node, shared by the wing's curves
     if "max_lift" in objectives or "endurance" in objectives:
         c = ctx.constraints("max_lift", ctx.weight_N(wing_name, REFERENCE_CAPACITY_mAh))
-        lift = solve_curve(evaluator, ctx.bounds, c, volts, K2=ctx.K2)
+        lift = solve_curve(evaluator, ctx.bounds, c, volts, K2=ctx.K2, scans=scans)
     if "max_lift" in objectives:
         out[("max_lift", None)] = lift
     if "endurance" in objectives:
         for q in capacities:
             c = ctx.constraints("endurance", ctx.weight_N(wing_name, q))
             out[("endurance", int(q))] = solve_curve(evaluator, ctx.bounds, c, volts, K2=ctx.K2,
-                                                     lift_curve=lift)
+                                                     lift_curve=lift, scans=scans)
     return volts, out
 
 

@@ -20,8 +20,9 @@ surrogate):
    converged, feasible scan points is a steady-flight root (linear interpolation);
 2. **refinement**: from the ``n_starts`` best roots (by the penalised objective), SLSQP in the
    bound-scaled variables ``z in [0, 1]^4`` with ``T - D = 0`` (and ``L = W`` for endurance) as
-   equality constraints and the Strouhal band and the actuator margin as inequalities; finite-
-   difference gradients with a fixed scaled step;
+   equality constraints and the Strouhal band and the actuator margin as inequalities; the
+   evaluator's exact derivatives where it has them (``evaluate.jacobian``: the surrogate's
+   interpolant), else forward differences with a fixed scaled step (the direct path);
 3. **acceptance**: the refined points are evaluated once more and the best that satisfies every
    constraint within its tolerance is kept; if none does, the coarse roots with their airspeed
    polished by a bracketed root find (Brent) are tried instead.
@@ -48,6 +49,7 @@ section 5; docs/mission.md ("Trim").
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -309,19 +311,34 @@ class _Problem:
         return f, np.stack(eq), np.stack(ineq)
 
     def at(self, z):
-        """Objective, eq, ineq at ``z`` and their forward-difference Jacobians (one batch)."""
+        """Objective, eq, ineq at ``z`` and their Jacobians: the evaluator's exact derivatives
+        when it has them (``evaluate.jacobian``, the surrogate), else forward differences (one
+        batch of 5 points)."""
         z = np.clip(np.asarray(z, dtype=float), 0.0, 1.0)
         key = z.tobytes()
         hit = self._cache.get(key)
         if hit is None:
-            steps = np.where(z + self.h <= 1.0, self.h, -self.h)
-            Z = np.vstack([z, z + np.diag(steps)])
-            v = self.values(Z)
-            f, eq, ineq = self._f(v)
-            d = steps[None, :]
-            hit = {"f": float(f[0]), "eq": eq[:, 0], "ineq": ineq[:, 0],
-                   "df": (f[1:] - f[0]) / steps, "deq": (eq[:, 1:] - eq[:, :1]) / d,
-                   "dineq": (ineq[:, 1:] - ineq[:, :1]) / d}
+            jac = getattr(self.ev, "jacobian", None)
+            if jac is not None:
+                self.n += 1
+                v, g = jac(self.b.unscale(z[None]), self.V)
+                f, eq, ineq = self._f(v)
+                # chain rule: the constraint functions are linear in the averages
+                span = np.asarray(self.b.hi) - np.asarray(self.b.lo)
+                df, deq, dineq = self._f({k: g[k][0] * span for k in g})
+                # _f's constant offsets cancel in a derivative: subtract them (its value at 0)
+                f0, eq0, ineq0 = self._f({k: np.zeros(4) for k in g})
+                hit = {"f": float(f[0]), "eq": eq[:, 0], "ineq": ineq[:, 0],
+                       "df": df - f0, "deq": deq - eq0, "dineq": dineq - ineq0}
+            else:
+                steps = np.where(z + self.h <= 1.0, self.h, -self.h)
+                Z = np.vstack([z, z + np.diag(steps)])
+                v = self.values(Z)
+                f, eq, ineq = self._f(v)
+                d = steps[None, :]
+                hit = {"f": float(f[0]), "eq": eq[:, 0], "ineq": ineq[:, 0],
+                       "df": (f[1:] - f[0]) / steps, "deq": (eq[:, 1:] - eq[:, :1]) / d,
+                       "dineq": (ineq[:, 1:] - ineq[:, :1]) / d}
             self._cache = {key: hit}
         return hit
 
@@ -390,9 +407,18 @@ def _refine(p: _Problem, z0: np.ndarray, maxiter: int) -> np.ndarray:
     return np.clip(res.x, 0.0, 1.0)
 
 
+def coarse_scan(evaluate: PointsEvaluator, bounds: TrimBounds, voltage_V: float
+                ) -> dict[str, np.ndarray]:
+    """The evaluator's values on the coarse scan of ``bounds`` at ``voltage_V`` (the ``scan``
+    argument of :func:`trim`)."""
+    # through scale/unscale, bit for bit the points trim() evaluates itself
+    return evaluate(bounds.unscale(bounds.scale(bounds.coarse().reshape(-1, 4))), float(voltage_V))
+
+
 def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstraints,
          voltage_V: float, K2: float = 1.0, fd_step: float = 2e-3,
-         maxiter: int = 25, starts=()) -> TrimResult:
+         maxiter: int = 25, starts=(), lift_trim: TrimResult | None = None,
+         scan: Mapping[str, np.ndarray] | None = None, memo: dict | None = None) -> TrimResult:
     """Trim the vehicle at one battery voltage (module docstring: algorithm and statuses).
 
     Parameters
@@ -414,6 +440,18 @@ def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstra
     starts : sequence of array_like, optional
         Further trim vectors refined by SLSQP besides the coarse roots (e.g. the trims at the
         neighbouring voltage nodes of :mod:`fwav_ident.simulation.trimtable`); clipped to the box.
+    lift_trim : TrimResult, optional
+        Endurance only: the ``max_lift`` trim at this voltage and weight, already solved (a node
+        of a ``max_lift`` curve); used where no coarse root holds the weight instead of solving
+        that trim again.
+    scan : dict of arrays, optional
+        The evaluator's values on the coarse scan (:meth:`TrimBounds.coarse`) at this voltage,
+        already computed (:func:`coarse_scan`; it depends on neither the objective nor the
+        weight, so the curves of one wing share it).
+    memo : dict, optional
+        ``{start: refined point}`` of earlier trims with the same evaluator, constraints and
+        voltage (a curve's node trimmed again in its upward sweep): a start refined before is
+        not refined again (SLSQP is deterministic, so the result is the same).
 
     Returns
     -------
@@ -425,7 +463,7 @@ def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstra
     X = bounds.coarse()
     p = _Problem(evaluate, bounds, c, objective, V, fd_step)
     flatX = X.reshape(-1, 4)
-    v = p.values(bounds.scale(flatX))
+    v = p.values(bounds.scale(flatX)) if scan is None else scan
     roots = _roots(X, v)
     if not roots:
         g = np.where(np.asarray(v["ok"], dtype=bool), v["thrust_N"] - v["drag_N"], -np.inf)
@@ -438,10 +476,17 @@ def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstra
         # no coarse steady-flight root holds the weight: the maximum-lift trim decides; if it
         # holds the weight it is one more start of the endurance refinement, else it is the
         # best effort (does not fly)
-        res = trim(evaluate, bounds, TrimConstraints("max_lift", c.weight_N, c.strouhal_min,
-                                                     c.strouhal_max, c.thrust_tol_N,
-                                                     c.lift_tol_N), V, K2, fd_step, maxiter,
-                   starts)
+        res = lift_trim if lift_trim is not None else trim(
+            evaluate, bounds, TrimConstraints("max_lift", c.weight_N, c.strouhal_min,
+                                              c.strouhal_max, c.thrust_tol_N, c.lift_tol_N),
+            V, K2, fd_step, maxiter, starts, scan=scan)
+        if lift_trim is not None:
+            # a max_lift trim solved with another weight: its flying and status follow this one
+            flying = res.status in ("ok", "below_weight") and \
+                res.averages.lift_N >= c.weight_N - c.lift_tol_N
+            res = dataclasses.replace(res, flying=bool(flying), n_evals=0, status=(
+                ("ok" if flying else "below_weight") if res.status in ("ok", "below_weight")
+                else res.status))
         if not res.flying:
             return TrimResult(res.point, res.averages, False, "max_lift",
                               res.status if res.status != "ok" else "below_weight", res.active,
@@ -451,7 +496,15 @@ def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstra
     scored = sorted(((-_penalised(_interp_row(v, k, w), c, objective), i, x, k)
                      for i, (x, w, k) in enumerate(roots)), key=lambda t: (t[0], t[1]))
     extra = [np.clip(bounds.scale(x0), 0.0, 1.0) for x0 in starts]
-    cands = [bounds.unscale(_refine(p, z0, maxiter))
+    memo = {} if memo is None else memo
+
+    def refine(z0):
+        key = np.asarray(z0, dtype=float).tobytes()
+        if key not in memo:
+            memo[key] = _refine(p, z0, maxiter)
+        return memo[key]
+
+    cands = [bounds.unscale(refine(z0))
              for z0 in [bounds.scale(x0) for _, _, x0, _ in scored[:bounds.n_starts]] + extra]
     # the extra starts compete unrefined too: a start that already meets every constraint is
     # never lost to a refinement that leaves the admissible set

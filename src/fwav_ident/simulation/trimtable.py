@@ -42,7 +42,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from fwav_ident.simulation.cyclecache import interpolate
-from fwav_ident.simulation.trim import TrimBounds, TrimConstraints, TrimResult, trim
+from fwav_ident.simulation.trim import (
+    TrimBounds,
+    TrimConstraints,
+    TrimResult,
+    coarse_scan,
+    trim,
+)
 
 #: Statuses of a trim that is admissible (steady flight inside the Strouhal band).
 ADMISSIBLE = ("ok", "below_weight", "lift_above_weight")
@@ -70,8 +76,8 @@ def _better(a: TrimResult, b: TrimResult, objective: str) -> bool:
 
 
 def solve_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints, volts: Sequence[float],
-                K2: float = 1.0, lift_curve: Sequence[TrimResult] | None = None
-                ) -> list[TrimResult]:
+                K2: float = 1.0, lift_curve: Sequence[TrimResult] | None = None,
+                scans: dict | None = None) -> list[TrimResult]:
     """The continuous trim at every voltage node (module docstring: the two sweeps).
 
     Parameters
@@ -90,7 +96,11 @@ def solve_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints, volt
         Endurance only: the ``max_lift`` curve on the same nodes. Where its best lift does not
         hold the weight (or it is not admissible) no endurance trim can, and the node is that
         trim, not flying (what :func:`~fwav_ident.simulation.trim.trim` falls back to), without
-        solving again.
+        solving again, and where no coarse steady-flight root holds the weight (the endurance
+        trim's fallback, :func:`~fwav_ident.simulation.trim.trim` ``lift_trim``).
+    scans : dict, optional
+        ``{voltage: coarse-scan values}``, filled and reused (the scan depends on neither the
+        objective nor the weight: pass one dict to every curve of a wing).
 
     Returns
     -------
@@ -103,8 +113,18 @@ def solve_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints, volt
     obj = constraints.objective
     if lift_curve is not None and (obj != "endurance" or len(lift_curve) != len(volts)):
         raise ValueError("solve_curve: lift_curve is for endurance, one trim per node")
+    scans = {} if scans is None else scans
+    memos: list[dict] = [{} for _ in volts]     # refinements per node, reused by the up sweep
+
+    def solve(k, starts):
+        v = volts[k]
+        if v not in scans:
+            scans[v] = coarse_scan(evaluate, bounds, v)
+        return trim(evaluate, bounds, constraints, v, K2=K2, starts=starts, scan=scans[v],
+                    lift_trim=None if lift_curve is None else lift_curve[k], memo=memos[k])
+
     out: list[TrimResult] = []
-    for k, v in enumerate(volts):
+    for k in range(len(volts)):
         best = lift_curve[k] if lift_curve is not None else None
         if best is not None and (best.status not in ADMISSIBLE or best.averages.lift_N
                                  < constraints.weight_N - constraints.lift_tol_N):
@@ -113,13 +133,13 @@ def solve_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints, volt
                 status="below_weight" if best.status in ADMISSIBLE else best.status))
             continue
         starts = [out[-1].x] if out and out[-1].objective == obj else []
-        out.append(trim(evaluate, bounds, constraints, v, K2=K2, starts=starts))
+        out.append(solve(k, starts))
     for k in range(len(volts) - 2, -1, -1):
         lower, here = out[k + 1], out[k]
         if (obj == "max_lift" and lower.averages.lift_N > here.averages.lift_N) or (
                 here.status not in ADMISSIBLE and lower.status in ADMISSIBLE) or (
                 here.status != "ok" and lower.status == "ok"):
-            r = trim(evaluate, bounds, constraints, volts[k], K2=K2, starts=[lower.x])
+            r = solve(k, [lower.x])
             if _better(r, here, obj):
                 out[k] = r
     return out
