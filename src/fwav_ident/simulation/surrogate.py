@@ -382,9 +382,14 @@ def _spline_values(coef: np.ndarray, idx: np.ndarray, loc: np.ndarray, width=Non
     dw[..., 2] = -9 * t2 + 6 * t + 3
     dw[..., 3] = 3 * t2
     dw /= 6.0 * np.asarray(width)[..., None]
-    W = np.stack([_tensor_weights([w[:, d] for d in range(4)])]
-                 + [_tensor_weights([dw[:, d] if d == e else w[:, d] for d in range(4)])
-                    for e in range(4)], 1)                        # (n, 5, 256)
+    # pairs of axes first: (w0 w1), (dw0 w1), (w0 dw1) and the same for axes 2, 3
+    n = len(t)
+    a = np.stack([w[:, 0, :, None] * w[:, 1, None, :], dw[:, 0, :, None] * w[:, 1, None, :],
+                  w[:, 0, :, None] * dw[:, 1, None, :]], 1).reshape(n, 3, 16)
+    b = np.stack([w[:, 2, :, None] * w[:, 3, None, :], dw[:, 2, :, None] * w[:, 3, None, :],
+                  w[:, 2, :, None] * dw[:, 3, None, :]], 1).reshape(n, 3, 16)
+    pick_a, pick_b = (0, 1, 2, 0, 0), (0, 0, 0, 1, 2)        # value, d/dx0 .. d/dx3
+    W = (a[:, pick_a, :, None] * b[:, pick_b, None, :]).reshape(n, 5, 256)
     y = np.matmul(W, rows)
     return y[:, 0, :], y[:, 1:, :]
 

@@ -310,6 +310,24 @@ class _Problem:
                 v["margin"]]
         return f, np.stack(eq), np.stack(ineq)
 
+    def _df(self, g):
+        """Derivatives of :meth:`_f` in the scaled variables from the evaluator's derivatives
+        ``g`` (``(1, 4)`` per average, unscaled): ``_f`` is linear in the averages."""
+        c = self.c
+        tscale = max(c.weight_N, 0.1)
+        span = np.asarray(self.b.hi) - np.asarray(self.b.lo)
+        dthr = (g["thrust_N"][0] - g["drag_N"][0]) * span / tscale
+        dlift = g["lift_N"][0] * span / tscale
+        if self.obj == "endurance":
+            deq = np.stack([dthr, dlift])
+            df = g["mean_power_W"][0] * span
+        else:
+            deq = dthr[None, :]
+            df = -dlift
+        dst = g["strouhal"][0] * span * 10
+        dineq = np.stack([dst, -dst, g["margin"][0] * span])
+        return df, deq, dineq
+
     def at(self, z):
         """Objective, eq, ineq at ``z`` and their Jacobians: the evaluator's exact derivatives
         when it has them (``evaluate.jacobian``, the surrogate), else forward differences (one
@@ -323,13 +341,9 @@ class _Problem:
                 self.n += 1
                 v, g = jac(self.b.unscale(z[None]), self.V)
                 f, eq, ineq = self._f(v)
-                # chain rule: the constraint functions are linear in the averages
-                span = np.asarray(self.b.hi) - np.asarray(self.b.lo)
-                df, deq, dineq = self._f({k: g[k][0] * span for k in g})
-                # _f's constant offsets cancel in a derivative: subtract them (its value at 0)
-                f0, eq0, ineq0 = self._f({k: np.zeros(4) for k in g})
+                df, deq, dineq = self._df(g)
                 hit = {"f": float(f[0]), "eq": eq[:, 0], "ineq": ineq[:, 0],
-                       "df": df - f0, "deq": deq - eq0, "dineq": dineq - ineq0}
+                       "df": df, "deq": deq, "dineq": dineq}
             else:
                 steps = np.where(z + self.h <= 1.0, self.h, -self.h)
                 Z = np.vstack([z, z + np.diag(steps)])
