@@ -54,9 +54,12 @@ browser:
 	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(BROWSER_INSTALL); \
 	  else echo "install Chromium first: sudo $(BROWSER_INSTALL)"; exit 1; fi; }
 
+# --dist loadgroup: the test modules marked xdist_group (expensive module-scoped fixtures: cycle
+# tables, surrogates, fitted examples) run on one worker each, so each fixture is built once per
+# session; every other test is balanced over both workers as with the default --dist load.
 test: $(STAMP) browser
 	@$(BYTECODE)
-	$(BIN)/python -m pytest -m "not e2e" -n 2
+	$(BIN)/python -m pytest -m "not e2e" -n 2 --dist loadgroup
 
 # The end-to-end harnesses (docs/resilience.md): the malformed corpus through Snakemake, SIGKILL and
 # rerun, two clean runs compared. Each builds and runs a reduced project; together they take

@@ -15,6 +15,10 @@ from fwav_ident.simulation import tradespace
 from fwav_ident.simulation.bandtable import BandwidthTable
 from fwav_ident.synth.dynamometer import TRUTH as SERVO
 
+# one xdist worker runs this module (make test: --dist loadgroup), so its module-scoped
+# fixtures are built once per session, not once per worker
+pytestmark = pytest.mark.xdist_group("bandtable")
+
 #: Stated error of the saturated nodes (docs/mission.md): linear interpolation over dV = 0.3 V.
 SATURATED_TOL = {"lift_N": 0.005, "mean_current_A": 0.015, "strouhal": 0.01}
 

@@ -18,6 +18,10 @@ from fwav_ident.fitting.paramfile import RunData, values
 from fwav_ident.models import battery as rk
 from fwav_ident.synth import discharge as sd
 
+# one xdist worker runs this module (make test: --dist loadgroup), so its module-scoped
+# fixtures are built once per session, not once per worker
+pytestmark = pytest.mark.xdist_group("fit_battery")
+
 TOL = {"K1": 0.05, "K2": 0.05, "r0": 0.05, "tau_b": 0.15}
 
 

@@ -23,6 +23,10 @@ from fwav_ident.signal.sinefit import (
 )
 from fwav_ident.synth import driveline as synth
 
+# one xdist worker runs this module (make test: --dist loadgroup), so its module-scoped
+# fixtures are built once per session, not once per worker
+pytestmark = pytest.mark.xdist_group("fit_driveline")
+
 FORM = "quadratic-damping"
 RAW = REPO / "raw_data" / "driveline_sweep"
 

@@ -11,6 +11,10 @@ from fwav_ident.io.mcap_reader import read_mcap
 from fwav_ident.nomenclature import FLIGHT_SIGNALS
 from fwav_ident.synth.flight import NOISE, example_profiles, write_flight_examples
 
+# one xdist worker runs this module (make test: --dist loadgroup), so its module-scoped
+# fixtures are built once per session, not once per worker
+pytestmark = pytest.mark.xdist_group("io_flight_synth")
+
 SEED = 11
 READERS = {".tlog": read_tlog, ".mcap": read_mcap}
 #: Quantisation of the MAVLink encoding on top of the sensor noise (VFR_HUD heading in whole

@@ -23,6 +23,10 @@ from fwav_ident.simulation.trim import trim
 from fwav_ident.simulation.trimtable import CurveTrimmer
 from fwav_ident.validation import published
 
+# one xdist worker runs this module (make test: --dist loadgroup), so its module-scoped
+# fixtures are built once per session, not once per worker
+pytestmark = pytest.mark.xdist_group("tradespace")
+
 
 def load_yaml(name):
     return yaml.safe_load((REPO / "config" / name).read_text(encoding="utf-8"))
