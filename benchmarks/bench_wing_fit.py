@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/bench_wing_fit.py [WING ...]
+    .venv/bin/python benchmarks/bench_wing_fit.py [--per-run] [WING ...]
 
 It reads raw_data/wing_bench (through each sidecar's column mapping; the ingest stage's reader is
 not needed for a timing), reduces every log to its dwells, and fits one wing (C) and then all the
@@ -10,6 +10,10 @@ wings given (default A-D), printing the wall and CPU time of each fit (dwell ext
 included), the fitted values against the sidecar truth, the number of model evaluations and the
 flags. Nothing is asserted (goal: <= 20 s wall per wing). On a loaded machine the CPU time is the
 figure to compare.
+
+``--per-run`` adds what the workflow's ``fit_wing_<wing>`` job does after the joint fit: one fit
+per log, started from the joint optimum and warm started from its cycles (pipeline/wing.py), each
+printed with its CPU time and model evaluations, and the job's total.
 """
 
 from __future__ import annotations
@@ -46,16 +50,19 @@ def read_log(path: Path) -> tuple[dict, pd.DataFrame]:
                                "thrust_N": col("thrust"), "angle_rad": col("angle")})
 
 
-def fit_one(name: str) -> dict:
+def fit_one(name: str, per_run: bool = False) -> dict:
     t0 = time.perf_counter()
     c0 = time.process_time()
-    recs, truth = [], {}
+    logs, truth = {}, {}
     for p in sorted(RAW.glob(f"wing{name}_*.csv")):
         side, table = read_log(p)
         truth = side["synthetic"]["truth"]["wing"]
-        recs += dwell_records(table, airspeed_m_s=side["stand"]["airspeed_m_s"],
-                              mount_angle_rad=side["stand"]["mount_angle_rad"], source=p.name)
-    out = fit_wing(recs, wing_from_config(name, CFG), cycle_options_from_config(CFG))
+        logs[p.name] = dwell_records(table, airspeed_m_s=side["stand"]["airspeed_m_s"],
+                                     mount_angle_rad=side["stand"]["mount_angle_rad"],
+                                     source=p.name)
+    recs = [d for ds in logs.values() for d in ds]
+    wing, cyc, warm = wing_from_config(name, CFG), cycle_options_from_config(CFG), {}
+    out = fit_wing(recs, wing, cyc, warm=warm)
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0
     p = out["parameters"]
@@ -67,17 +74,32 @@ def fit_one(name: str) -> dict:
           f"gk_k2 {p['gk_k2']['value']:.3f} (truth {truth['gk_k2']}, "
           f"{p['gk_k2']['value'] / truth['gk_k2'] - 1:+.1%}); "
           f"flags {[f['code'] for f in out['flags']]}", flush=True)
+    if per_run:
+        start = {n: p[n]["value"] for n in ("GJ_Nm2", "gk_k2")}
+        for log, ds in logs.items():
+            c1 = time.process_time()
+            one = fit_wing(ds, wing, cyc, warm=warm, start=start)
+            q, st = one["parameters"], one["statistics"]
+            print(f"  per-run {log}: {time.process_time() - c1:.1f} s CPU, "
+                  f"{st['model_evaluations']} + {st.get('model_evaluations_coarse', 0)} model "
+                  f"evaluations; GJ {q['GJ_Nm2']['value'] / truth['GJ_Nm2'] - 1:+.1%}, gk_k2 "
+                  f"{q['gk_k2']['value'] / truth['gk_k2'] - 1:+.1%}; flags "
+                  f"{[f['code'] for f in one['flags']]}", flush=True)
+        print(f"  wing {name} job (joint + {len(logs)} per-run fits): "
+              f"{time.perf_counter() - t0:.1f} s wall ({time.process_time() - c0:.1f} s CPU)",
+              flush=True)
     return {"wall_s": wall}
 
 
-def main(wings: list[str]) -> None:
+def main(wings: list[str], per_run: bool = False) -> None:
     t0 = time.perf_counter()
     c0 = time.process_time()
     for w in wings:
-        fit_one(w)
+        fit_one(w, per_run)
     print(f"all {len(wings)} wing(s): {time.perf_counter() - t0:.1f} s wall "
           f"({time.process_time() - c0:.1f} s CPU; goal <= 20 s wall per wing)")
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or ["A", "B", "C", "D"])
+    args = [a for a in sys.argv[1:] if a != "--per-run"]
+    main(args or ["A", "B", "C", "D"], per_run="--per-run" in sys.argv[1:])
