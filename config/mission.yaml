@@ -17,6 +17,12 @@ mission:
   # ---- mission stepping (docs/equations.md section 9) ----
   dt_s: 2.0                     # battery step: 8-16 cycles at 4-8 Hz (docs/equations.md section 9:
                                 # 1-10 flapping cycles at the low end); tau_b of the fit is ~25 s
+  step:                         # adaptive step: dt_s is the longest (simulation/mission.py)
+    max_dV_frac: 0.002          # |dV| <= 0.2 % of V per step: the bandwidth-limited lift moves
+                                # up to ~4x the voltage's relative change, so < 1 % per step at an
+                                # unchanged active set (invariant 3, docs/mission.md)
+    min_dt_s: 0.1               # floor: the current's change since the last step moves V by an
+                                # amount no step length removes (at a trim change)
   max_time_s: 7200.0
   path: fast                    # fast (surrogate) | direct (cycle solved for every trim point)
 

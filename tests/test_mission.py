@@ -38,7 +38,7 @@ def test_polarisation_driven_by_mean_rate_term_not_rate_of_mean():
                       MissionSettings(dt_s=5.0, max_time_s=5.0, bench=True), bench_point=BENCH)
     h = res.history
     i0 = h["mean_current_A"][0]
-    a = np.exp(-5.0 / p.tau_b)
+    a = np.exp(-h["t_s"][1] / p.tau_b)  # the first step (adaptive: up to dt_s)
     g_of_mean = float(battery.rate_term(i0, p.Q_Ah, p.K1, p.K2))
     g_mean_expected = g_of_mean * (1 + ripple**2 / 2)
     assert h["rate_term_mean_V"][0] == pytest.approx(g_mean_expected, rel=1e-3)
@@ -56,9 +56,11 @@ def test_ripple_shortens_bench_discharge_at_same_mean_current():
     assert smooth.history["mean_current_A"][0] == pytest.approx(
         rippled.history["mean_current_A"][0], rel=1e-9)
     # polarisation settled (t >> tau_b): the pack voltage sits lower by n_s*(<g>_rippled - g_smooth)
-    k = 100
-    v_s, v_r = smooth.history["voltage_V"][k], rippled.history["voltage_V"][k]
-    g_s, g_r = smooth.history["rate_term_mean_V"][k], rippled.history["rate_term_mean_V"][k]
+    def at(res, name, t=200.0):  # the steps are adaptive: both histories read at t = 200 s
+        return float(np.interp(t, res.history["t_s"], res.history[name]))
+
+    v_s, v_r = at(smooth, "voltage_V"), at(rippled, "voltage_V")
+    g_s, g_r = at(smooth, "rate_term_mean_V"), at(rippled, "rate_term_mean_V")
     assert g_r == pytest.approx(g_s * (1 + 0.8**2 / 2), rel=0.02)
     assert v_s - v_r == pytest.approx(2 * (g_r - g_s), rel=0.05)
     assert rippled.discharge_time_s < smooth.discharge_time_s - 4.0

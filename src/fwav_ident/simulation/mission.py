@@ -3,7 +3,8 @@
 Each mission step of length ``dt``:
 
 1. the loaded pack voltage ``V_n = n_s*(V_oc(SOC) - (r0/Q_Ah)*<i>_{n-1} - v_p)`` (the previous
-   step's cycle-mean current; at the first step one extra pass replaces the open-circuit guess);
+   step's cycle-mean current; at the first step passes of trim and voltage replace the
+   open-circuit guess until the voltage changes by less than ``FIRST_STEP_TOL``);
 2. if ``V_n`` is below the cutoff (``n_s * 3.0 V``) the battery is discharged: the *time to
    discharge* is interpolated linearly in voltage between the last two steps and the mission ends;
 3. the continuous trim (:mod:`fwav_ident.simulation.trim`) at ``V_n``, solved afresh at every
@@ -12,7 +13,15 @@ Each mission step of length ``dt``:
    count as flight (the vehicle keeps flapping at its best-effort trim so that the time to
    discharge is still found); the trim's status and active constraints go into the history;
 4. SOC and polarisation advance with ``<i>`` and ``<g(i)>`` of the trimmed cycle
-   (:func:`fwav_ident.models.battery.step`).
+   (:func:`fwav_ident.models.battery.step`) over the next step's length (:func:`next_step`).
+
+The step is adaptive: ``dt_s`` is the longest step; the next one is shortened so that the loaded
+pack voltage changes by at most ``max_dV_frac`` of itself from one step to the next (the voltage
+at the next step depends only on the step length once this step's current is known, so the bound
+is met exactly, not predicted), but never below ``min_dt_s``. Where the pack voltage falls fast
+(the first seconds of polarisation, the cutoff tail) the steps become short, so that the trimmed
+lift, which follows the voltage, changes by well under 1 % per step (docs/mission.md, "Two time
+scales"). ``max_dV_frac = None`` gives uniform steps of ``dt_s``.
 
 In bench mode (docs/model-forms.md section 5) there is no forward speed, no trim and no Strouhal bound: the
 servos flap at the commanded frequency and amplitude and only the voltage cutoff ends the run.
@@ -52,6 +61,12 @@ HISTORY_FIELDS = ("t_s", "soc", "v_p_V", "voltage_V", "mean_current_A", "rate_te
                   "achieved_amplitude_rad", "airspeed_m_s", "body_angle_rad", "tail_angle_rad",
                   "flap_frequency_Hz", "amplitude_rad", "flying", "status", "active",
                   "verified", "verify_lift_rel", "verify_current_rel")
+
+
+#: Relative change of the first step's loaded voltage at which its passes stop, and their
+#: largest number (docs/mission.md, "Two time scales"). [-]
+FIRST_STEP_TOL = 1e-4
+FIRST_STEP_PASSES = 8
 
 
 @dataclass(frozen=True)
@@ -109,7 +124,7 @@ class MissionSettings:
     Attributes
     ----------
     dt_s : float
-        Mission (battery) step. [s]
+        Mission (battery) step; with ``max_dV_frac`` the longest step. [s]
     max_time_s : float
         Safety stop. [s]
     bench : bool
@@ -117,12 +132,31 @@ class MissionSettings:
     verify_move : float
         Scaled move of the trimmed point (fraction of each variable's range) beyond which the
         fast path's ``verify`` solver re-solves it. [-]
+    max_dV_frac : float or None
+        Largest change of the loaded pack voltage from one step to the next, as a fraction of
+        the voltage (``None``: uniform steps of ``dt_s``); the default is config/mission.yaml's
+        ``mission.step.max_dV_frac``. [-]
+    min_dt_s : float
+        Shortest adaptive step (``mission.step.min_dt_s``). [s]
     """
 
     dt_s: float = 1.0
     max_time_s: float = 7200.0
     bench: bool = False
     verify_move: float = 0.05
+    max_dV_frac: float | None = 0.002
+    min_dt_s: float = 0.1
+
+    def __post_init__(self):
+        if not self.dt_s > 0:
+            raise ValueError(f"MissionSettings: dt_s must be > 0 s, got {self.dt_s}")
+        if self.max_dV_frac is not None:
+            if not 0 < self.max_dV_frac < 1:
+                raise ValueError("MissionSettings: max_dV_frac must lie in (0, 1), got "
+                                 f"{self.max_dV_frac}")
+            if not 0 < self.min_dt_s <= self.dt_s:
+                raise ValueError(f"MissionSettings: min_dt_s must lie in (0, dt_s = {self.dt_s}] "
+                                 f"s, got {self.min_dt_s}")
 
 
 @dataclass
@@ -271,10 +305,18 @@ def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
             break
         a, point, flying, status, active = solve_step(V)
         if n_steps == 0:
-            # first step: replace the open-circuit guess by the loaded voltage once
-            V = pack.voltage(soc, v_p, a.mean_current_A)
-            if V > pack.cutoff_V:
+            # first step: replace the open-circuit guess by the loaded voltage, passes until the
+            # voltage agrees with the trim's current (one pass left the recorded voltage up to 1 %
+            # below the next step's, which sees the lower current of the trim at that voltage)
+            for _ in range(FIRST_STEP_PASSES):
+                V_new = pack.voltage(soc, v_p, a.mean_current_A)
+                converged = abs(V_new - V) <= FIRST_STEP_TOL * abs(V_new)
+                V = V_new
+                if V <= pack.cutoff_V:
+                    break
                 a, point, flying, status, active = solve_step(V)
+                if converged:
+                    break
         if initial is None:
             initial = {"voltage_V": V, **point, **a.as_dict(), "status": status,
                        "active": "+".join(active)}
@@ -283,8 +325,7 @@ def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
         g_mean = a.rate_term_mean(pack.Q_Ah, pack.K1)
         _record(h, t, soc, v_p, V, a, g_mean, point, constraints.weight_N, flying, status,
                 active, check(point, a, active, V))
-        soc, v_p = battery.step(soc, v_p, dt, a.mean_current_A, g_mean, pack.Q_Ah, pack.tau_b)
-        soc, v_p = float(soc), float(v_p)
+        dt, soc, v_p = next_step(pack, settings, soc, v_p, V, a.mean_current_A, g_mean)
         i_prev, V_last = a.mean_current_A, V
         t += dt
         n_steps += 1
@@ -296,11 +337,55 @@ def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
                          wall_time_s=time.perf_counter() - wall0, initial_trim=initial)
 
 
+def next_step(pack: BatterySpec, settings: MissionSettings, soc: float, v_p: float,
+              voltage_V: float, current_A: float, g_mean: float) -> tuple[float, float, float]:
+    """Length of the next mission step and the battery state at its end.
+
+    Parameters
+    ----------
+    pack : BatterySpec
+    settings : MissionSettings
+        ``dt_s`` (the longest step) [s], ``max_dV_frac`` [-], ``min_dt_s`` [s].
+    soc, v_p : float
+        State of charge [-] and polarisation per cell [V] at this step.
+    voltage_V : float
+        Loaded pack voltage of this step. [V]
+    current_A, g_mean : float
+        This step's cycle-mean current [A] and rate term [V].
+
+    Returns
+    -------
+    dt, soc, v_p : float
+        The step [s] and the state after it. The next step's voltage
+        ``pack.voltage(soc, v_p, current_A)`` differs from ``voltage_V`` by at most
+        ``max_dV_frac * voltage_V``, unless ``dt`` is ``min_dt_s`` (the part of the change that
+        comes from the current's change since the last step does not shrink with the step).
+    """
+    def advance(dt):
+        s, p = battery.step(soc, v_p, dt, current_A, g_mean, pack.Q_Ah, pack.tau_b)
+        s, p = float(s), float(p)
+        return s, p, abs(pack.voltage(s, p, current_A) - voltage_V)
+
+    dt = settings.dt_s
+    s, p, dv = advance(dt)
+    frac = settings.max_dV_frac
+    if frac is None:
+        return dt, s, p
+    bound = frac * abs(voltage_V)
+    for _ in range(30):  # shrink until the bound holds (each try: one battery step, no trim)
+        if dv <= bound or dt <= settings.min_dt_s:
+            break
+        dt = max(settings.min_dt_s, dt * min(0.9, max(0.1, 0.95 * bound / dv)))
+        s, p, dv = advance(dt)
+    return dt, s, p
+
+
 def flying_time(history: Mapping[str, list], discharge_time_s: float, dt_s: float) -> float:
     """Flight endurance: total time of the steps at which a trim held the weight. [s]
 
-    Each step lasts until the next one; the last step ends at the voltage cutoff (or after
-    ``dt_s`` when the mission stopped for another reason). When the vehicle flies from full charge
+    Each step lasts until the next one (steps may differ in length, :func:`next_step`); the last
+    step ends at the voltage cutoff (or after ``dt_s`` when the mission stopped for another
+    reason). When the vehicle flies from full charge
     until it loses the weight for good, this is the time of that loss; a vehicle that only flies
     once the servo saturates (lift can rise as the voltage sags) is credited with that time only.
     """
@@ -310,6 +395,18 @@ def flying_time(history: Mapping[str, list], discharge_time_s: float, dt_s: floa
     end = discharge_time_s if math.isfinite(discharge_time_s) else t[-1] + dt_s
     durations = np.diff(np.append(t, max(end, t[-1])))
     return float(np.sum(durations[np.asarray(history["flying"], dtype=bool)]))
+
+
+def step_settings(settings: MissionSettings, mission: Mapping[str, Any]) -> MissionSettings:
+    """``settings`` with the adaptive step of a mission config (``mission.step``: ``max_dV_frac``
+    [-], ``min_dt_s`` [s]; a missing key keeps the value of ``settings``)."""
+    step = dict(mission.get("step") or {})
+    unknown = sorted(set(step) - {"max_dV_frac", "min_dt_s"})
+    if unknown:
+        raise ValueError(f"mission.step: unknown keys {unknown}; expected max_dV_frac, min_dt_s")
+    frac = step.get("max_dV_frac", settings.max_dV_frac)
+    return dataclasses.replace(settings, max_dV_frac=None if frac is None else float(frac),
+                               min_dt_s=float(step.get("min_dt_s", settings.min_dt_s)))
 
 
 def truncate_settings(settings: MissionSettings, max_time_s: float) -> MissionSettings:

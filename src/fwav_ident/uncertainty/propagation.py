@@ -149,7 +149,8 @@ def interpolated_endurance(history: Mapping[str, Sequence], discharge_time_s: fl
     with the step at which the vehicle loses (or gains) its weight credited up to the zero
     crossing of the net lift ``L - W``, interpolated linearly between the two steps. [s]
 
-    The trade space's ``endurance_s`` counts whole steps (``dt_s``, 2 s); a parameter change that
+    The trade space's ``endurance_s`` counts whole steps (up to ``dt_s``, 2 s; ``dt_s`` is used
+    only for the last step of a mission that did not reach the cutoff); a parameter change that
     moves the crossing by less than a step would not move it, so its band would be falsely zero.
     Only flips of ``flying`` with a sign change of the net lift are interpolated (a flip for
     another reason, e.g. the trim's status, stays on the step).
@@ -159,15 +160,16 @@ def interpolated_endurance(history: Mapping[str, Sequence], discharge_time_s: fl
     base = flying_time(history, discharge_time_s, dt_s)
     fly = np.asarray(history["flying"], dtype=bool)
     net = np.asarray(history["net_lift_N"], dtype=float)
+    step = np.diff(np.asarray(history["t_s"], dtype=float))  # the mission's steps vary in length
     for k in range(len(fly) - 1):
         a, b = net[k], net[k + 1]
         if fly[k] == fly[k + 1] or not (np.isfinite(a) and np.isfinite(b)) or a == b:
             continue
         frac = a / (a - b)
         if fly[k] and a >= 0.0 > b:           # loses the weight inside step k
-            base -= (1.0 - frac) * dt_s
+            base -= (1.0 - frac) * step[k]
         elif fly[k + 1] and a < 0.0 <= b:     # gains it inside step k
-            base += (1.0 - frac) * dt_s
+            base += (1.0 - frac) * step[k]
     return float(base)
 
 
