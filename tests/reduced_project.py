@@ -35,7 +35,6 @@ mission:
   tradespace: {wings: [C], capacities_mAh: [800, 900], objectives: [max_lift]}
   strouhal_sweep: {targets: {lo: 0.34, hi: 0.36, n: 2}}
   bench: {capacities_mAh: [850]}
-<<<<<<< HEAD
   trim:   # the tests' reduced box and search (simulation.trim.REDUCED_TRIM)
     airspeed_m_s: {lo: 4.0, hi: 10.0}
     body_angle_rad: {lo: 0.2, hi: 0.5}
@@ -48,16 +47,8 @@ mission:
   surrogate:   # the tests' 84-node stand-in grid (simulation.trim.REDUCED_SURROGATE), 320 shipped
     nodes: {airspeed_m_s: 7, body_angle_rad: 2, flap_frequency_Hz: 3, amplitude_rad: 2}
     method: linear
-uncertainty:   # one propagation job (1 outer x 2 battery draws) instead of the shipped 2 x 8
-  propagation: {draws_wing_servo: 1, draws_battery: 2}
-=======
-  trim:   # 40 lattice points (330 in the full run); amplitude keeps the full run's 2 points
-    airspeed_m_s: {lo: 4.0, hi: 8.0, coarse: 5, refine: 0}
-    body_angle_rad: {lo: 0.35, hi: 0.5, coarse: 2, refine: 0}
-    flap_frequency_Hz: {lo: 4.0, hi: 5.0, coarse: 2, refine: 0}
 uncertainty:   # one propagation job (wing held, 1 servo x 2 battery draws: no cycle solve)
   propagation: {draws_wing: 0, draws_servo: 1, draws_battery: 2}
->>>>>>> uprop
 """
 REDUCED_FILE = "reduced.yaml"
 #: Targets of the reduced run: everything (fits, trade space, report with its tables);
