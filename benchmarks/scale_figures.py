@@ -8,7 +8,8 @@ steps it finished):
     .venv/bin/python benchmarks/scale_figures.py --steps dag readers fuzz
     .venv/bin/python benchmarks/scale_figures.py --list
 
-Steps: ``dag`` (DAG build at 20/320/500 logs and the no-op dry run, bench_scale.py), ``readers``
+Steps: ``dag`` (DAG build at 20/320/500 logs and the no-op dry run, bench_scale.py), ``dag500``
+(the DAG build at 500 logs alone, to repeat it beside ``dag_before`` at a like load), ``readers``
 (the flight readers against bare DFReader / mcap / pymavlink loops, bench_flight_ingest.py),
 ``fuzz`` (a short coverage-guided fuzzing run, make fuzz), ``incremental`` (jobs planned per
 added log, the slow test), ``corpus`` (the hostile-lab corpus end to end, inputs by outcome),
@@ -34,6 +35,7 @@ PYTEST = [PY, "-m", "pytest", "-p", "no:xdist", "-q", "-s", "-p", "no:cacheprovi
 
 STEPS: dict[str, tuple[list[str], dict[str, str]]] = {
     "dag": ([PY, "benchmarks/bench_scale.py", "--sizes", "20", "320", "500", "--noop"], {}),
+    "dag500": ([PY, "benchmarks/bench_scale.py", "--sizes", "500"], {}),
     "readers": ([PY, "benchmarks/bench_flight_ingest.py"], {}),
     "fuzz": (["make", "fuzz"], {"FUZZ_TOTAL": "120"}),
     "incremental": ([*PYTEST, "-m", "slow", "tests/test_workflow_reliability.py", "-k",
