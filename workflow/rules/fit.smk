@@ -22,9 +22,11 @@ for _model in MODELS:
                 model=_model,
                 options=(config.get("fit") or {}).get(_model, {}),
             log:
-                f"logs/fit/runs/{_model}/{_batch or '_ungrouped'}.log",
+                # the logs in no group: beside the groups' folder, so no group id takes the name
+                f"logs/fit/runs/{_model}/{_batch}.log" if _batch else f"logs/fit/runs/{_model}.log",
             benchmark:
-                f"benchmarks/results/fit/{_model}/runs/{_batch or '_ungrouped'}.tsv"
+                (f"benchmarks/results/fit/{_model}/runs/{_batch}.tsv" if _batch
+                 else f"benchmarks/results/fit/{_model}/runs.tsv")
             script:
                 "../scripts/fit_runs.py"
 
