@@ -59,8 +59,8 @@ uncertainty:
     draws_battery: 2
     bootstrap: 999
   # Variance attribution (grouped Sobol' indices of a linearised surrogate of one case per wing,
-  # docs/uncertainty.md section 5): 12 cycle tables per wing, so off in the shipped run
-  # (benchmarks/bench_uncertainty.py --attribution prints its budget).
+  # docs/uncertainty.md section 5): 3 cycle tables and 12 trim curves per wing, off in the
+  # shipped run for its cost (benchmarks/bench_uncertainty.py --attribution prints it).
   attribution:
     enabled: false
     capacity_mAh: 900
