@@ -7,7 +7,9 @@ node by **one** refinement (the continuous trim's own SLSQP problem,
 first node: from the first node of the previous capacity's curve), instead of the coarse
 multi-start and the two sweeps of :func:`fwav_ident.simulation.trimtable.solve_curve`. A node
 whose warm refinement does not meet every constraint, or that changes status or objective
-against its start, is trimmed in full (multi-start, the warm start as one more start). The
+against its start, is trimmed in full (multi-start, the warm start as one more start), and the
+up sweep of ``solve_curve`` follows (a node that is not ``ok`` above one that is, re-trimmed from
+the lower node's trim). The
 ``max_lift`` curve, which decides where an endurance node cannot hold the weight, is solved in
 full (:func:`~fwav_ident.simulation.trimtable.solve_curve`).
 
@@ -40,7 +42,7 @@ from fwav_ident.simulation.trim import (
     row_averages,
     trim,
 )
-from fwav_ident.simulation.trimtable import ADMISSIBLE, CurveTrimmer
+from fwav_ident.simulation.trimtable import ADMISSIBLE, CurveTrimmer, _better
 
 
 def warm_trim(evaluate, bounds: TrimBounds, constraints: TrimConstraints, voltage_V: float,
@@ -112,6 +114,16 @@ def warm_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints,
             r = trim(evaluate, bounds, c, v, K2=K2, starts=[] if start is None else [start])
         out.append(r)
         start = r.x if r.objective == "endurance" and r.status == "ok" else None
+    # the up sweep of solve_curve: a node that is not ok while the node below it is gets trimmed
+    # again from that node's trim (a warm chain can lose the admissible set at one node)
+    for k in range(len(out) - 2, -1, -1):
+        lower, here = out[k + 1], out[k]
+        if (here.status not in ADMISSIBLE and lower.status in ADMISSIBLE) or (
+                here.status != "ok" and lower.status == "ok"):
+            n_full += 1
+            r = trim(evaluate, bounds, c, float(volts[k]), K2=K2, starts=[lower.x])
+            if _better(r, here, "endurance"):
+                out[k] = r
     return out, n_full
 
 
