@@ -23,6 +23,9 @@ mission:
                                 # unchanged active set (invariant 3, docs/mission.md)
     min_dt_s: 0.1               # floor: the current's change since the last step moves V by an
                                 # amount no step length removes (at a trim change)
+    max_dL_frac: 0.005          # half the invariant's 1 %: where the last step's lift moved
+                                # faster than 2.5x the voltage, the voltage bound tightens to
+                                # 0.5 % / that ratio (a margin for its change over one step)
   max_time_s: 7200.0
   path: fast                    # fast (surrogate) | direct (cycle solved for every trim point)
 

@@ -18,7 +18,9 @@ Each mission step of length ``dt``:
 The step is adaptive: ``dt_s`` is the longest step; the next one is shortened so that the loaded
 pack voltage changes by at most ``max_dV_frac`` of itself from one step to the next (the voltage
 at the next step depends only on the step length once this step's current is known, so the bound
-is met exactly, not predicted), but never below ``min_dt_s``. Where the pack voltage falls fast
+is met exactly, not predicted), but never below ``min_dt_s``; with ``max_dL_frac`` the bound is
+tightened to ``max_dL_frac / s``, ``s`` the lift's relative change per relative voltage change
+over the last step at an unchanged status and active set. Where the pack voltage falls fast
 (the first seconds of polarisation, the cutoff tail) the steps become short, so that the trimmed
 lift, which follows the voltage, changes by well under 1 % per step (docs/mission.md, "Two time
 scales"). ``max_dV_frac = None`` gives uniform steps of ``dt_s``.
@@ -138,6 +140,10 @@ class MissionSettings:
         ``mission.step.max_dV_frac``. [-]
     min_dt_s : float
         Shortest adaptive step (``mission.step.min_dt_s``). [s]
+    max_dL_frac : float or None
+        Target of the trimmed lift's change per step (``mission.step.max_dL_frac``): the voltage
+        bound is tightened where the last step's lift moved by more than ``max_dL_frac /
+        max_dV_frac`` times the voltage's relative change (``None``: the voltage bound alone). [-]
     """
 
     dt_s: float = 1.0
@@ -146,6 +152,7 @@ class MissionSettings:
     verify_move: float = 0.05
     max_dV_frac: float | None = 0.002
     min_dt_s: float = 0.1
+    max_dL_frac: float | None = 0.005
 
     def __post_init__(self):
         if not self.dt_s > 0:
@@ -325,7 +332,8 @@ def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
         g_mean = a.rate_term_mean(pack.Q_Ah, pack.K1)
         _record(h, t, soc, v_p, V, a, g_mean, point, constraints.weight_N, flying, status,
                 active, check(point, a, active, V))
-        dt, soc, v_p = next_step(pack, settings, soc, v_p, V, a.mean_current_A, g_mean)
+        dt, soc, v_p = next_step(pack, settings, soc, v_p, V, a.mean_current_A, g_mean,
+                                 _lift_sensitivity(h))
         i_prev, V_last = a.mean_current_A, V
         t += dt
         n_steps += 1
@@ -338,7 +346,8 @@ def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
 
 
 def next_step(pack: BatterySpec, settings: MissionSettings, soc: float, v_p: float,
-              voltage_V: float, current_A: float, g_mean: float) -> tuple[float, float, float]:
+              voltage_V: float, current_A: float, g_mean: float,
+              lift_sensitivity: float = float("nan")) -> tuple[float, float, float]:
     """Length of the next mission step and the battery state at its end.
 
     Parameters
@@ -352,6 +361,10 @@ def next_step(pack: BatterySpec, settings: MissionSettings, soc: float, v_p: flo
         Loaded pack voltage of this step. [V]
     current_A, g_mean : float
         This step's cycle-mean current [A] and rate term [V].
+    lift_sensitivity : float, optional
+        ``|dL/L| / |dV/V|`` of the last step [-] (``nan``: unknown); with
+        ``settings.max_dL_frac`` the voltage bound becomes
+        ``min(max_dV_frac, max_dL_frac / lift_sensitivity)``.
 
     Returns
     -------
@@ -371,6 +384,8 @@ def next_step(pack: BatterySpec, settings: MissionSettings, soc: float, v_p: flo
     frac = settings.max_dV_frac
     if frac is None:
         return dt, s, p
+    if settings.max_dL_frac is not None and lift_sensitivity > 0:
+        frac = min(frac, settings.max_dL_frac / lift_sensitivity)
     bound = frac * abs(voltage_V)
     for _ in range(30):  # shrink until the bound holds (each try: one battery step, no trim)
         if dv <= bound or dt <= settings.min_dt_s:
@@ -378,6 +393,19 @@ def next_step(pack: BatterySpec, settings: MissionSettings, soc: float, v_p: flo
         dt = max(settings.min_dt_s, dt * min(0.9, max(0.1, 0.95 * bound / dv)))
         s, p, dv = advance(dt)
     return dt, s, p
+
+
+def _lift_sensitivity(h: Mapping[str, list]) -> float:
+    """``|dL/L| / |dV/V|`` between the last two steps of a history at an unchanged status and
+    active set (``nan`` otherwise). [-]"""
+    if len(h["t_s"]) < 2 or (h["status"][-1], h["active"][-1]) != (h["status"][-2],
+                                                                  h["active"][-2]):
+        return float("nan")
+    (l0, l1), (v0, v1) = h["lift_N"][-2:], h["voltage_V"][-2:]
+    dv = abs(v1 / v0 - 1.0) if v0 else 0.0
+    if not (dv > 0 and l0 and math.isfinite(l0) and math.isfinite(l1)):
+        return float("nan")
+    return abs(l1 / l0 - 1.0) / dv
 
 
 def flying_time(history: Mapping[str, list], discharge_time_s: float, dt_s: float) -> float:
@@ -399,14 +427,17 @@ def flying_time(history: Mapping[str, list], discharge_time_s: float, dt_s: floa
 
 def step_settings(settings: MissionSettings, mission: Mapping[str, Any]) -> MissionSettings:
     """``settings`` with the adaptive step of a mission config (``mission.step``: ``max_dV_frac``
-    [-], ``min_dt_s`` [s]; a missing key keeps the value of ``settings``)."""
+    [-], ``min_dt_s`` [s], ``max_dL_frac`` [-]; a missing key keeps the value of ``settings``)."""
     step = dict(mission.get("step") or {})
-    unknown = sorted(set(step) - {"max_dV_frac", "min_dt_s"})
+    unknown = sorted(set(step) - {"max_dV_frac", "min_dt_s", "max_dL_frac"})
     if unknown:
-        raise ValueError(f"mission.step: unknown keys {unknown}; expected max_dV_frac, min_dt_s")
+        raise ValueError(f"mission.step: unknown keys {unknown}; expected max_dV_frac, "
+                         "min_dt_s, max_dL_frac")
     frac = step.get("max_dV_frac", settings.max_dV_frac)
+    lift = step.get("max_dL_frac", settings.max_dL_frac)
     return dataclasses.replace(settings, max_dV_frac=None if frac is None else float(frac),
-                               min_dt_s=float(step.get("min_dt_s", settings.min_dt_s)))
+                               min_dt_s=float(step.get("min_dt_s", settings.min_dt_s)),
+                               max_dL_frac=None if lift is None else float(lift))
 
 
 def truncate_settings(settings: MissionSettings, max_time_s: float) -> MissionSettings:
