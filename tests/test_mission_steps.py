@@ -120,3 +120,13 @@ def test_adaptive_and_uniformly_fine_steps_agree_on_the_end_times(lift_curve):
     assert abs(out.endurance_s - fine.endurance_s) <= adaptive.dt_s
     assert 0 < out.endurance_s < out.discharge_time_s      # the case loses its weight first
     assert fine.n_steps > 3 * out.n_steps
+
+
+def test_interpolated_endurance_uses_each_steps_own_length():
+    from fwav_ident.uncertainty.propagation import interpolated_endurance
+
+    h = {"t_s": [0.0, 2.0, 2.5, 3.0], "flying": [True, True, False, False],
+         "net_lift_N": [0.3, 0.1, -0.1, -0.3]}
+    # flying_time: 2 s + 0.5 s; the net lift crosses zero half-way through the 0.5 s step
+    # (a fixed dt_s of 2 s would take 1 s off instead of 0.25 s)
+    assert interpolated_endurance(h, 3.5, 2.0) == pytest.approx(2.25)
