@@ -78,7 +78,9 @@ def test_mission_on_the_curve_matches_the_trim_at_every_step(objective):
     interpolated on the curve (the cheap search, warm started from the neighbouring nodes): end
     times within 1 %; the objective never worse than the step's own trim by more than 1 %."""
     c = TrimConstraints(objective, 3.0)
-    s = MissionSettings(dt_s=20.0, max_time_s=4000.0)
+    # uniform steps: the two histories are compared step by step (adaptive steps follow each
+    # mission's own lift and would not line up)
+    s = MissionSettings(dt_s=20.0, max_time_s=4000.0, max_dV_frac=None)
     step = run_mission(fake_points, pack(), RICH, c, s)
     curve = solve_curve(fake_points, BOUNDS, c, VOLTS, K2=1.3)
     fast = run_mission(None, pack(), BOUNDS, c, s, trimmer=CurveTrimmer(VOLTS, curve, c))
