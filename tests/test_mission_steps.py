@@ -130,3 +130,14 @@ def test_interpolated_endurance_uses_each_steps_own_length():
     # flying_time: 2 s + 0.5 s; the net lift crosses zero half-way through the 0.5 s step
     # (a fixed dt_s of 2 s would take 1 s off instead of 0.25 s)
     assert interpolated_endurance(h, 3.5, 2.0) == pytest.approx(2.25)
+
+
+def test_the_trade_space_reads_the_adaptive_step_from_its_mission_config(vehicle_ctx):
+    import dataclasses
+
+    mission = {**vehicle_ctx.mission, "step": {"max_dV_frac": 0.004, "min_dt_s": 0.2}}
+    s = dataclasses.replace(vehicle_ctx, mission=mission).settings()
+    assert (s.max_dV_frac, s.min_dt_s) == (0.004, 0.2)
+    off = dataclasses.replace(vehicle_ctx, mission={**vehicle_ctx.mission,
+                                                    "step": {"max_dV_frac": None}}).settings()
+    assert off.max_dV_frac is None

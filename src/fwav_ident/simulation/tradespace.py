@@ -39,7 +39,7 @@ from fwav_ident.simulation.cyclecache import (
     DirectPoints,
     averages_from_result,
 )
-from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_mission
+from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_mission, step_settings
 from fwav_ident.simulation.surrogate import DirectWithinBandwidth, Grid, Surrogate
 from fwav_ident.simulation.trim import TrimBounds, TrimConstraints, trim
 from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve, voltage_nodes
@@ -138,10 +138,10 @@ class Context:
 
     def settings(self, bench: bool = False, max_time_s: float | None = None) -> MissionSettings:
         m = self.mission
-        return MissionSettings(dt_s=float(m.get("dt_s", 2.0)),
-                               max_time_s=float(max_time_s or m.get("max_time_s", 7200.0)),
-                               bench=bench,
-                               verify_move=float(m.get("surrogate", {}).get("verify_move", 0.05)))
+        return step_settings(MissionSettings(
+            dt_s=float(m.get("dt_s", 2.0)),
+            max_time_s=float(max_time_s or m.get("max_time_s", 7200.0)), bench=bench,
+            verify_move=float(m.get("surrogate", {}).get("verify_move", 0.05))), m)
 
     @property
     def voltage_step_V(self) -> float:
