@@ -189,16 +189,25 @@ class CurveTrimmer:
         return self._status(dataclasses.replace(near, point=point), b if w < 0.5 else a, avg)
 
     def _status(self, near: TrimResult, other: TrimResult, avg) -> TrimResult:
-        c = self.constraints
-        adm = near.status in ADMISSIBLE and other.status in ADMISSIBLE
-        if c.objective == "endurance" and near.objective == "endurance" and adm:
-            flying = abs(avg.lift_N - c.weight_N) <= c.lift_tol_N or (
-                near.status == "lift_above_weight" and avg.lift_N >= c.weight_N)
-            status = near.status if flying else "below_weight"
-        elif adm:
-            flying = avg.lift_N >= c.weight_N - c.lift_tol_N
-            status = "ok" if flying else "below_weight"
-        else:
-            flying, status = False, near.status if near.status not in ADMISSIBLE else other.status
-        return dataclasses.replace(near, averages=avg, flying=bool(flying), status=status,
-                                   n_evals=0)
+        flying, status = flying_status(self.constraints, near, other, avg)
+        return dataclasses.replace(near, averages=avg, flying=flying, status=status, n_evals=0)
+
+
+def flying_status(c: TrimConstraints, near: TrimResult, other: TrimResult, avg
+                  ) -> tuple[bool, str]:
+    """Whether an interpolated trim holds the weight, and its status.
+
+    ``near`` and ``other`` are the bracketing nodes' trims (nearer first), ``avg`` the
+    interpolated cycle averages; both nodes must be admissible for the interpolated point to be.
+    """
+    adm = near.status in ADMISSIBLE and other.status in ADMISSIBLE
+    if c.objective == "endurance" and near.objective == "endurance" and adm:
+        flying = abs(avg.lift_N - c.weight_N) <= c.lift_tol_N or (
+            near.status == "lift_above_weight" and avg.lift_N >= c.weight_N)
+        status = near.status if flying else "below_weight"
+    elif adm:
+        flying = avg.lift_N >= c.weight_N - c.lift_tol_N
+        status = "ok" if flying else "below_weight"
+    else:
+        flying, status = False, near.status if near.status not in ADMISSIBLE else other.status
+    return bool(flying), status

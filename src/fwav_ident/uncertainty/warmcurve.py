@@ -42,7 +42,7 @@ from fwav_ident.simulation.trim import (
     row_averages,
     trim,
 )
-from fwav_ident.simulation.trimtable import ADMISSIBLE, CurveTrimmer, _better
+from fwav_ident.simulation.trimtable import ADMISSIBLE, CurveTrimmer, _better, flying_status
 
 
 def warm_trim(evaluate, bounds: TrimBounds, constraints: TrimConstraints, voltage_V: float,
@@ -169,16 +169,6 @@ class FastCurveTrimmer(CurveTrimmer):
         near, other = (a, b) if w < 0.5 else (b, a)
         point = {k: (1 - w) * p + w * q
                  for k, p, q in zip(self._names, self._pts[j], self._pts[j + 1], strict=True)}
-        c = self.constraints
-        adm = near.status in ADMISSIBLE and other.status in ADMISSIBLE
-        if c.objective == "endurance" and near.objective == "endurance" and adm:
-            flying = abs(avg.lift_N - c.weight_N) <= c.lift_tol_N or (
-                near.status == "lift_above_weight" and avg.lift_N >= c.weight_N)
-            status = near.status if flying else "below_weight"
-        elif adm:
-            flying = avg.lift_N >= c.weight_N - c.lift_tol_N
-            status = "ok" if flying else "below_weight"
-        else:
-            flying, status = False, near.status if near.status not in ADMISSIBLE else other.status
-        return TrimResult(point, avg, bool(flying), near.objective, status, near.active, 0,
+        flying, status = flying_status(self.constraints, near, other, avg)
+        return TrimResult(point, avg, flying, near.objective, status, near.active, 0,
                           near.margin)
