@@ -261,16 +261,27 @@ def test_integers_must_be_integers(tmp_path, value):
     assert ("bad_value" if value == "100" else "wrong_type") in codes, exc.value.problems
 
 
+def _ingest_discharge(tmp_path, cols, name="log"):
+    """Ingest a discharge log of ``cols`` with the shipped sidecar and the configured ranges."""
+    log = write_csv(tmp_path / "raw_data" / "discharge" / f"{name}.csv", cols)
+    write_yaml(log.with_suffix(".yaml"), DISCHARGE_META)
+    return _ingest(tmp_path, log, limits=_qc_config())
+
+
+def _implausible_voltage(rec):
+    """The rejection's implausible-voltage problem (the only code of the record)."""
+    assert rec["status"] == "rejected" and _codes(rec) == ["implausible_value"]
+    p = rec["problems"][-1]
+    assert p["where"]["column"] == "voltage_V"
+    assert "qc.plausible.discharge.voltage_V" in p["message"]
+    return p
+
+
 def test_non_physical_magnitudes_are_rejected_by_the_configured_ranges(tmp_path, rng):
     cols = discharge_columns(rng, 2000, 100.0)
     cols["voltage_V"][::50] = 1e308  # 2 % of the column
-    log = write_csv(tmp_path / "raw_data" / "discharge" / "log.csv", cols)
-    write_yaml(log.with_suffix(".yaml"), DISCHARGE_META)
-    rec = _ingest(tmp_path, log, limits=_qc_config())
-    assert rec["status"] == "rejected" and _codes(rec) == ["implausible_value"]
-    p = rec["problems"][-1]
-    assert p["where"]["column"] == "voltage_V" and "40 of 2000" in p["message"]
-    assert "qc.plausible.discharge.voltage_V" in p["message"]
+    p = _implausible_voltage(_ingest_discharge(tmp_path, cols))
+    assert "40 of 2000" in p["message"]
 
 
 def test_a_negative_pack_voltage_rejects_a_discharge_log_but_not_a_bench_log(tmp_path, rng):
@@ -281,17 +292,10 @@ def test_a_negative_pack_voltage_rejects_a_discharge_log_but_not_a_bench_log(tmp
     assert ranges["driveline_sweep"]["voltage_V"] == [-60, 60]
     cols = discharge_columns(rng, 2000, 100.0)
     cols["voltage_V"] = -cols["voltage_V"]  # swapped leads: negative throughout
-    log = write_csv(tmp_path / "raw_data" / "discharge" / "log.csv", cols)
-    write_yaml(log.with_suffix(".yaml"), DISCHARGE_META)
-    rec = _ingest(tmp_path, log, limits=_qc_config())
-    assert rec["status"] == "rejected" and _codes(rec) == ["implausible_value"]
-    p = rec["problems"][-1]
-    assert p["where"]["column"] == "voltage_V" and "2000 of 2000" in p["message"]
-    assert "[0, 60]" in p["message"] and "qc.plausible.discharge.voltage_V" in p["message"]
+    p = _implausible_voltage(_ingest_discharge(tmp_path, cols))
+    assert "2000 of 2000" in p["message"] and "[0, 60]" in p["message"]
     cols["voltage_V"] = -cols["voltage_V"]
-    good = write_csv(tmp_path / "raw_data" / "discharge" / "good.csv", cols)
-    write_yaml(good.with_suffix(".yaml"), DISCHARGE_META)
-    assert _ingest(tmp_path, good, limits=_qc_config())["status"] == "accepted"
+    assert _ingest_discharge(tmp_path, cols, "good")["status"] == "accepted"
 
 
 def test_every_canonical_column_of_every_kind_has_a_plausible_range():
