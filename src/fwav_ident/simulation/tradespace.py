@@ -130,8 +130,14 @@ class Context:
                                        cutoff_V_per_cell=float(self.mission.get("cutoff_V_per_cell", 3.0)),
                                        soc0=float(self.mission.get("initial_soc", 1.0)))
 
+    @property
+    def strouhal_bounds(self) -> tuple[float, float]:
+        """``mission.strouhal_bounds`` (default 0.3-0.4, [Roberts2019]). [-]"""
+        lo, hi = self.mission.get("strouhal_bounds", (0.3, 0.4))
+        return float(lo), float(hi)
+
     def constraints(self, objective: str, weight_N: float, bounds=None) -> TrimConstraints:
-        lo, hi = bounds or self.mission.get("strouhal_bounds", (0.3, 0.4))
+        lo, hi = bounds or self.strouhal_bounds
         return TrimConstraints(objective, weight_N, float(lo), float(hi),
                                float(self.mission.get("thrust_tol_N", 1e-3)),
                                float(self.mission.get("thrust_tol_N", 1e-3)))

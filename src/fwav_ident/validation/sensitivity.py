@@ -89,7 +89,7 @@ def baseline_value(ctx, parameter: str, wing: str) -> float:
     if unit == "factor":
         return 1.0
     if parameter == "strouhal_floor":
-        return float(ctx.mission.get("strouhal_bounds", (0.3, 0.4))[0])
+        return ctx.strouhal_bounds[0]
     if parameter == "gk_k2":
         return float(ctx.cycle_options(wing)["aero"]["gk_k2"])
     raise ValueError(f"sensitivity: no baseline for {parameter!r}")
@@ -133,7 +133,7 @@ def perturb(ctx, parameter: str, value: float, wing: str):
                                                  "r0": float(ctx.battery["r0"]) * v})
     if parameter == "strouhal_floor":
         mission = copy.deepcopy(dict(ctx.mission))
-        hi = float(mission.get("strouhal_bounds", (0.3, 0.4))[1])
+        hi = ctx.strouhal_bounds[1]
         mission["strouhal_bounds"] = [v, max(hi, v)]
         return dataclasses.replace(ctx, mission=mission)
     if parameter in ("GJ", "gk_k2"):
@@ -483,7 +483,7 @@ def published_sensitivity(ctx, evaluators: Mapping[str, Any], ts: pd.DataFrame,
              if has_sweep else None)
 
     def strouhal_eval(c, parameter, value):
-        r = strouhal_optimum(sweep, float(c.mission.get("strouhal_bounds", (0.3, 0.4))[0]))
+        r = strouhal_optimum(sweep, c.strouhal_bounds[0])
         return [(*keys["strouhal_opt"], "-", r["strouhal"]), (*keys["lift_opt"], "N", r["lift_N"])]
 
     frames.append(one_at_a_time(
@@ -494,7 +494,7 @@ def published_sensitivity(ctx, evaluators: Mapping[str, Any], ts: pd.DataFrame,
     lap("Strouhal sweep")
 
     # -- wing parameters: the cycle of the baseline's trim point re-solved --------------------
-    opt = (strouhal_optimum(sweep, float(ctx.mission.get("strouhal_bounds", (0.3, 0.4))[0]))
+    opt = (strouhal_optimum(sweep, ctx.strouhal_bounds[0])
            if has_sweep else {"point": None})
     starts = {w: capacity_scan(ctx, w, curves[w], caps, start_s) for w in lift_wings}  # cheap
     for w in lift_wings:
