@@ -98,7 +98,7 @@ def fit_group(model: str, group: str, qc_paths: list[str], table_paths: list[str
             forms = {f: failed(model, f, FORM_UNITS[model] if f == default_form else {},
                                f"{exc}", code="fit_setup_failed") for f in wanted}
         except Exception as exc:  # a failure is confined to this group's files (docs/qc-codes.md)
-            why = f"the fit failed with {type(exc).__name__}: {' '.join(str(exc).split())[:300]}"
+            why = _failure_reason(exc)
             forms = {f: failed(model, f, FORM_UNITS[model] if f == default_form else {}, why,
                                code=STAGE_FAILED) for f in wanted}
     comparison = [{"form": f, "aic": d["statistics"].get("aic"), "bic": d["statistics"].get("bic"),
@@ -113,6 +113,11 @@ def fit_group(model: str, group: str, qc_paths: list[str], table_paths: list[str
         write_param_file(d, path)
         out[form] = d
     return out
+
+
+def _failure_reason(exc: BaseException) -> str:
+    """The reason of a failed fit file: the exception's type and its message on one line."""
+    return f"the fit failed with {type(exc).__name__}: {' '.join(str(exc).split())[:300]}"
 
 
 def fit_run(model: str, qc_path: str, table_path: str, config: dict[str, Any], out: str) -> dict:
@@ -140,8 +145,8 @@ def fit_runs(model: str, qc_paths: list[str], table_paths: list[str], config: di
         try:
             done.append(fit_run(model, qc_path, table_path, config, out))
         except Exception as exc:  # noqa: BLE001 - one log's failure must not stop the batch
-            why = f"the fit failed with {type(exc).__name__}: {' '.join(str(exc).split())[:300]}"
-            d = failed(model, MODELS[model][2], FORM_UNITS[model], why, code=STAGE_FAILED)
+            d = failed(model, MODELS[model][2], FORM_UNITS[model], _failure_reason(exc),
+                       code=STAGE_FAILED)
             d = _finish(d, model, Path(out).stem, [], config_sha256(config))
             write_param_file(d, out)
             done.append(d)
