@@ -167,6 +167,21 @@ def test_a_tlog_truncated_anywhere_stays_within_the_contract(tmp_path, cut, real
     assert check("tlog", data, tmp_path) in ("accepted", "rejected")
 
 
+@pytest.mark.parametrize("tail", [b"\xfe", b"\xfd", b"\xfd\x10"])
+def test_a_tlog_ending_on_a_packet_marker_is_truncated_not_an_index_error(tmp_path, tail):
+    """Found by the tlog fuzz target (an IndexError in ``scan_framing``): the file ends on a
+    MAVLink 1 marker (0xFE) right after a timestamp, before the payload-length byte. The framing
+    scan must report the tail as truncated, as it does for a MAVLink 2 marker."""
+    import malformed_corpus as mc
+    from fwav_ident.io.mavlink import scan_framing
+
+    head = mc._tlog_head((mc.SHIPPED / "flight" / "rr2_example_f1.tlog").read_bytes(), 3000)
+    data = head + bytes(8) + tail
+    framing = scan_framing(data)
+    assert framing["truncated"] and framing["end"] == len(head)
+    assert check("tlog", data, tmp_path) in ("accepted", "rejected")
+
+
 @pytest.mark.parametrize("cut", [0, 1, 4, 89, 90, 200, 4000])
 def test_a_dataflash_log_truncated_anywhere_stays_within_the_contract(tmp_path, cut, realdata):
     data = (realdata / "flight" / "pymavlink-test.BIN").read_bytes()[:cut]

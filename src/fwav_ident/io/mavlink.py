@@ -160,6 +160,9 @@ def scan_framing(data: bytes) -> dict[str, Any]:
                 break
             flen = 20 + data[ofs + 9] + (13 if data[ofs + 10] & 1 else 0)
         elif marker == 0xFE:
+            if ofs + 10 > n:   # the file ends on the marker, before the payload length
+                truncated = True
+                break
             flen = 16 + data[ofs + 9]
         else:
             if not in_junk:
