@@ -115,9 +115,13 @@ MODELS: dict[str, tuple[str, str, str]] = {
 
 #: Models whose logs are grouped like those of :data:`MODELS` but whose fit has a rule of its own
 #: (not the generic per-model fit rules): model -> (log kind, group key, default form).
-#: The wing is fitted per ``wing.name`` from ``wing_bench`` logs (docs/model-forms.md section 6).
+#: The wing is fitted per ``wing.name`` from ``wing_bench`` logs (docs/model-forms.md section 6);
+#: ``flight_wing`` groups the flight logs by the wing they flew (``vehicle.wing``), whose
+#: flight calibration writes the parameter file of a wing without bench logs
+#: (:mod:`fwav_ident.pipeline.flight_wing`).
 OWN_RULE_MODELS: dict[str, tuple[str, str, str]] = {
     "wing": ("wing_bench", "wing.name", "torsion-gk"),
+    "flight_wing": ("flight", "vehicle.wing", "torsion-gk"),
 }
 
 

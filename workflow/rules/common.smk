@@ -176,6 +176,29 @@ def wing_all_run_targets():
     return [f for g in WING_GROUPS for f in wing_run_targets(g)]
 
 
+# ---- flight-calibrated wings: a flown wing without bench logs (rules in flight.smk) ----
+# The flight logs by the wing they flew (sidecar vehicle.wing). A wing among them without a
+# wing-bench group gets results/params/wing/<wing>.json from its flight logs' cruise segments
+# (basis flight_calibrated, fwav_ident.pipeline.flight_wing), when flight.validation.calibration
+# is enabled; the vehicle stage and the flight validation read it like a bench fit.
+FLIGHT_WING_RUNS = GROUPS.get("flight_wing", {})
+_FLIGHT_CAL = ((config.get("flight") or {}).get("validation") or {}).get("calibration") or {}
+FLIGHT_CALIBRATED_WINGS = sorted(
+    w for w in FLIGHT_WING_RUNS if w not in WING_GROUPS and _FLIGHT_CAL.get("enabled", True)
+)
+
+
+def wing_param_files(wings):
+    """``results/params/wing/<wing>.json`` of the given wings that have one: a bench fit
+    (WING_GROUPS) or a flight calibration (FLIGHT_CALIBRATED_WINGS)."""
+    have = set(WING_GROUPS) | set(FLIGHT_CALIBRATED_WINGS)
+    return [f"results/params/wing/{w}.json" for w in (wings or []) if w in have]
+
+
+def flight_calibration_targets():
+    return [f"results/params/wing/{w}.json" for w in FLIGHT_CALIBRATED_WINGS]
+
+
 # ---- driveline stage: constants and input functions (rules in driveline.smk) ----
 DRIVELINE_LOADS = sorted(GROUPS.get("driveline", {}))
 DL_SIM = "results/sim/driveline"
@@ -242,18 +265,39 @@ def driveline_targets(loads=DRIVELINE_LOADS):
 # ---- flight stage: constants and input functions (rules in flight.smk) ----
 def flight_params(wildcards):
     """The fitted servo and geartrain files the coupled model needs (when config selects them),
-    and the identified wings' files (config `models: wing:` with bench logs): the flown wing's
-    sets its parameters, else it is calibrated on the log's cruise segments."""
+    and the wings' files: the bench fits of the wings config `models: wing:` lists, and the
+    flight calibration of every flown wing without bench logs. The flown wing's file sets its
+    parameters (a flight calibration also names the log's calibration segments), else it is
+    calibrated on the log's cruise segments. The calibration reads the segments files, not the
+    validations, so the graph stays acyclic: flight_analyse -> flight_calibrate_wing_<wing> ->
+    flight_validate (and -> vehicle tables)."""
     models = config.get("models") or {}
     files = {m: f"results/params/{m}.json" for m in ("servo", "geartrain") if m in models}
-    files["wings"] = [f"results/params/wing/{w}.json" for w in (models.get("wing") or [])
-                      if w in WING_GROUPS]
+    files["wings"] = (wing_param_files([w for w in (models.get("wing") or [])
+                                        if w in WING_GROUPS])
+                      + flight_calibration_targets())
     return files
+
+
+def flight_calibration_inputs(wing):
+    """Input function of one wing's flight calibration: its logs' segments files and QC records,
+    and the servo and geartrain files."""
+
+    def inputs(wildcards):
+        runs = FLIGHT_WING_RUNS.get(wing, [])
+        models = config.get("models") or {}
+        files = {m: f"results/params/{m}.json" for m in ("servo", "geartrain") if m in models}
+        files["flight"] = [f"results/flight/{r}.json" for r in runs]
+        files["qc"] = qc_of("flight", runs)
+        return files
+
+    inputs.__name__ = f"flight_calibration_inputs_{wing}"
+    return inputs
 
 
 def flight_targets():
     """Every flight log's segments file, validation file and figures."""
-    targets = []
+    targets = flight_calibration_targets()
     for r in runs_of("flight"):
         targets += [f"results/flight/{r}.json", f"results/validation/flight/{r}.json",
                     f"results/validation/flight_bands/{r}.csv",
@@ -299,8 +343,7 @@ def uncertainty_models():
 def distribution_inputs(wildcards):
     models = config.get("models") or {}
     files = [f"results/params/{m}.json" for m in MODELS if m in models]
-    return files + [f"results/params/wing/{w}.json" for w in (models.get("wing") or [])
-                    if w in WING_GROUPS]
+    return files + wing_param_files(models.get("wing"))
 
 
 def propagation_files():
@@ -369,7 +412,7 @@ def report_inputs(wildcards):
     return {
         "inventory": "results/qc/inventory.tsv",
         "qc": all_qc(),
-        "params": params + wing_targets(),
+        "params": params + wing_targets() + flight_calibration_targets(),
         "selected_params": [f"results/params/{m}.json" for m in (config.get("models") or {})
                             if m in MODELS],
         "run_params": runs + wing_all_run_targets(),

@@ -19,6 +19,34 @@ rule flight_analyse:
         "../scripts/flight_analyse.py"
 
 
+# A flown wing without bench logs: GJ_Nm2 calibrated jointly on the first cruise segment(s) of all
+# its flight logs -> results/params/wing/<wing>.json (basis flight_calibrated). One rule per wing
+# (its output is the bench fit's path, so the two never compete for a file); it reads the segments
+# files, the validations read it, and those segments are left out of them (acyclic).
+# Logic: fwav_ident.pipeline.flight_wing.
+for _flight_wing in FLIGHT_CALIBRATED_WINGS:
+
+    rule:
+        name:
+            f"flight_calibrate_wing_{_flight_wing}"
+        input:
+            unpack(flight_calibration_inputs(_flight_wing)),
+            configs=["config/vehicle.yaml", "config/flight.yaml"],
+        output:
+            f"results/params/wing/{_flight_wing}.json",
+        params:
+            wing=_flight_wing,
+            flight=config.get("flight", {}),
+            vehicle=config.get("vehicle", {}),
+            fit_wing=(config.get("fit") or {}).get("wing") or {},
+        log:
+            f"logs/flight/calibrate_wing/{_flight_wing}.log",
+        benchmark:
+            f"benchmarks/results/flight/calibrate_wing_{_flight_wing}.tsv"
+        script:
+            "../scripts/flight_calibrate_wing.py"
+
+
 rule flight_validate:
     input:
         unpack(flight_params),

@@ -6,12 +6,14 @@ VEHICLE_PARAMS = {
     "battery": "results/params/battery.json",
 }
 # Identified wings (docs/model-forms.md section 6): config `models: wing:` lists the vehicle wings
-# whose fitted file results/params/wing/<wing>.json the vehicle model reads; a listed wing without
-# wing-bench logs keeps its config values (flagged wing_not_identified). WING_GROUPS comes from
-# common.smk; a stand-alone vehicle workflow (benchmarks/bench_vehicle.py) has none.
+# whose file results/params/wing/<wing>.json the vehicle model reads: the bench fit of a wing with
+# wing-bench logs (identified), else the flight calibration of a wing with flight logs
+# (flight_calibrated); a listed wing with neither keeps its config values (flagged
+# wing_not_identified). WING_GROUPS and FLIGHT_CALIBRATED_WINGS come from common.smk; a
+# stand-alone vehicle workflow (benchmarks/bench_vehicle.py) has neither.
 VEHICLE_PARAMS["wings"] = [
     f"results/params/wing/{w}.json" for w in ((config.get("models") or {}).get("wing") or [])
-    if w in globals().get("WING_GROUPS", ())
+    if w in {*globals().get("WING_GROUPS", ()), *globals().get("FLIGHT_CALIBRATED_WINGS", ())}
 ]
 VEHICLE_CONFIGS = ["config/mission.yaml", "config/vehicle.yaml"]
 _TS = config["mission"]["tradespace"]

@@ -245,21 +245,65 @@ def _load_params(path, allow_failed, loader) -> tuple[dict | None, str | None]:
         return None, str(exc)
 
 
-def _identified_wing(wing: str, paths, loader, allow: bool) -> tuple[dict | None, str | None]:
-    """Values of the flown wing's bench fit among ``paths`` (None when there is none)."""
+def _identified_wing(wing: str, paths, loader, allow: bool
+                     ) -> tuple[dict | None, str | None, dict | None]:
+    """The flown wing's file among ``paths``: its values, path and contents (None when none).
+
+    A bench fit gives ``GJ_Nm2``, ``gk_k2`` and ``EI_Nm2``; a flight-calibrated file
+    (``basis: flight_calibrated``, :mod:`fwav_ident.pipeline.flight_wing`) the same, and its
+    contents name the calibration segments. A bench fit that is refused (failed, without
+    ``allow_failed_fits``) is skipped; a failed flight calibration is returned with values None
+    (the wing keeps its config values and the validation says why).
+    """
     from fwav_ident.fitting.paramfile import values
+    from fwav_ident.pipeline.flight_wing import file_basis
 
     for p in paths:
         if not Path(p).is_file():
             continue
         try:
-            d = loader(p, allow_failed=allow)
+            raw = json.loads(Path(p).read_text(encoding="utf-8"))
         except ValueError:
             continue
-        if str(d.get("group")) == str(wing):
-            return {k: float(v) for k, v in values(d).items()
-                    if k in ("GJ_Nm2", "gk_k2", "EI_Nm2")}, str(p)
-    return None, None
+        if str(raw.get("group")) != str(wing):
+            continue
+        try:
+            d = loader(p, allow_failed=allow)
+        except ValueError:
+            if file_basis(raw) == "flight_calibrated":
+                return None, str(p), raw
+            continue
+        return {k: float(v) for k, v in values(d).items()
+                if k in ("GJ_Nm2", "gk_k2", "EI_Nm2") and v is not None}, str(p), d
+    return None, None, None
+
+
+def usable_segments(flight: dict, vcfg: dict) -> tuple[list[dict], list, list[int]]:
+    """The segments a validation runs (the first ``max_segments``), their model conditions
+    (:func:`~fwav_ident.simulation.flight_conditions.segment_conditions`) and the indices of
+    those with every condition a model run needs."""
+    segs = flight.get("segments", [])[: int(vcfg.get("max_segments", 5))]
+    conds = [segment_conditions(s) for s in segs]
+    return segs, conds, [i for i, (c, _m) in enumerate(conds) if c is not None]
+
+
+def segment_run(simulate, seg: dict, cond: dict, **kwargs) -> dict:
+    """The coupled model at one segment's measured conditions (plunge mean and climb added)."""
+    extra = {k: seg[k] for k in ("plunge_mean_rad", "climb_m_s") if seg.get(k) is not None}
+    return simulate({**cond, **extra}, **kwargs)
+
+
+def _file_calibration(run_id, wing_file: dict, wing_path: str, usable) -> dict:
+    """The calibration of a flight-calibrated wing file as this log's validation reports it."""
+    cal = wing_file.get("calibration") or {}
+    mine = [int(s["index"]) for s in cal.get("segments", [])
+            if str(s.get("run_id")) == str(run_id) and int(s["index"]) in usable]
+    gj = (wing_file.get("parameters", {}).get("GJ_Nm2") or {})
+    return {"GJ_Nm2": gj.get("value"), "GJ_stderr_Nm2": gj.get("stderr"), "segments": mine,
+            "file": wing_path, "combine": cal.get("combine"), "logs": wing_file.get("runs", []),
+            "n_segments_total": len(cal.get("segments", [])),
+            "evaluations": cal.get("evaluations"), "at_bound": cal.get("at_bound"),
+            "cost": cal.get("cost"), "held": cal.get("held")}
 
 
 def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate, vehicle_cfg,
@@ -274,21 +318,35 @@ def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate
     wing = flight.get("wing")
     cal_cfg = {**fc.DEFAULT_CALIBRATION, **(vcfg.get("calibration") or {})}
     tol = {**fc.DEFAULT_TOLERANCE, **(vcfg.get("tolerance") or {})}
-    wing_params, wing_file = _identified_wing(wing, wing_paths, loader, allow)
-    segs = flight["segments"][: int(vcfg.get("max_segments", 5))]
-    conds = [segment_conditions(s) for s in segs]
-    usable = [i for i, (c, _m) in enumerate(conds) if c is not None]
-    basis = fc.wing_basis(wing_params, len(usable), cal_cfg)
-    roles = dict(zip(usable, fc.segment_roles(len(usable), basis, cal_cfg), strict=True))
+    from fwav_ident.pipeline.flight_wing import file_basis
+
+    wing_params, wing_file, wing_doc = _identified_wing(wing, wing_paths, loader, allow)
+    segs, conds, usable = usable_segments(flight, vcfg)
+    from_file = wing_doc is not None and file_basis(wing_doc) == "flight_calibrated"
+    calibration = None
+    if from_file and wing_params is None:
+        # the wing's flight calibration (rule flight_calibrate_wing_<wing>) failed: config values
+        basis = "wing_not_identified"
+        calibration = {"failed": " ".join(str((wing_doc.get("statistics") or {}).get(
+            "message", "flight calibration failed")).split())[:300], "file": wing_file}
+        roles = {i: "prediction" for i in usable}
+    elif from_file:
+        # calibrated jointly on all logs of the wing: this log's calibration segments are the
+        # file's, the others are predictions (docs/flight-validation.md)
+        basis = "flight_calibrated"
+        calibration = _file_calibration(flight.get("run_id"), wing_doc, wing_file, usable)
+        roles = {i: ("calibration" if i in calibration["segments"] else "prediction")
+                 for i in usable}
+    else:
+        basis = fc.wing_basis(wing_params, len(usable), cal_cfg)
+        roles = dict(zip(usable, fc.segment_roles(len(usable), basis, cal_cfg), strict=True))
 
     def run(idx, params, servo=servo, geartrain=gear):
-        seg = segs[idx]
-        extra = {k: seg[k] for k in ("plunge_mean_rad", "climb_m_s") if seg.get(k) is not None}
-        return simulate({**conds[idx][0], **extra}, wing=wing, servo=servo, geartrain=geartrain,
-                        vehicle_cfg=vehicle_cfg, options=vcfg, wing_params=params)
+        return segment_run(simulate, segs[idx], conds[idx][0], wing=wing, servo=servo,
+                           geartrain=geartrain, vehicle_cfg=vehicle_cfg, options=vcfg,
+                           wing_params=params)
 
-    calibration = None
-    if basis == "flight_calibrated":
+    if basis == "flight_calibrated" and not from_file:
         cal_idx = [i for i in usable if roles[i] == "calibration"]
         try:
             calibration = fc.calibrate_gj(
@@ -359,11 +417,14 @@ def _band(opts, servo, gear, wing, basis, wing_file, wing_params, rows, run, cal
 
     try:
         cal = None
-        if basis == "flight_calibrated":
-            idx = list(calibration["segments"])
+        idx = list((calibration or {}).get("segments") or [])
+        if basis == "flight_calibrated" and idx:
+            # GJ re-calibrated in every draw on this log's calibration segments (a log without
+            # any, calibrated jointly through the other logs, keeps the file's GJ in its draws)
             cal = {"segments": idx, "lift": [segs[i].get("lift_N") for i in idx],
                    "current": [segs[i].get("current_A") for i in idx], "config": cal_cfg}
-        wfile = loader(wing_file, allow_failed=allow) if wing_file else None
+        wfile = (loader(wing_file, allow_failed=allow) if wing_file and basis == "identified"
+                 else None)
         return predicted_band(opts, servo=servo, geartrain=gear, wing=str(wing), basis=basis,
                               wing_file=wfile, wing_params=wing_params or {}, rows=rows, run=run,
                               calibration=cal, amplitude_commanded_as_measured=not commanded)

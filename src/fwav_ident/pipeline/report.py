@@ -253,6 +253,11 @@ _BASIS_TEXT = {
 }
 
 
+_FILE_BASIS_TEXT = ("flight_calibrated: GJ calibrated on the calibration segment(s) of the "
+                    "wing's flight logs (results/params/wing/<wing>.json, also read by the trade "
+                    "space), which are therefore not part of its validation")
+
+
 def _flight_model(v: dict | None) -> dict | None:
     """Rows of the measured-vs-predicted table of one flight validation (role and verdicts)."""
     if not v or not v.get("segments"):
@@ -283,6 +288,16 @@ def _flight_model(v: dict | None) -> dict | None:
     cal_text = ""
     if cal.get("failed"):
         cal_text = f"Flight calibration failed: {cal['failed']}."
+    elif cal.get("file"):
+        mine = ", ".join(str(i) for i in cal.get("segments", [])) or "none of this log"
+        se = cal.get("GJ_stderr_Nm2")
+        cal_text = (f"GJ_Nm2 = {ctx.fmt(cal.get('GJ_Nm2'))} N m^2"
+                    f"{'' if se is None else f' (stderr {ctx.fmt(se)})'} calibrated "
+                    f"{cal.get('combine') or 'jointly'} on {cal.get('n_segments_total')} cruise "
+                    f"segment(s) of the wing's flight logs ({', '.join(cal.get('logs') or [])}; "
+                    f"{cal['file']}, the file the trade space reads); this log's calibration "
+                    f"segment(s): {mine} (gk_k2 and EI_Nm2 at config"
+                    f"{'; at a bound of its range' if cal.get('at_bound') else ''}).")
     elif cal:
         cal_text = (f"Calibrated GJ_Nm2 = {ctx.fmt(cal.get('GJ_Nm2'))} N m^2 on segment(s) "
                     f"{', '.join(str(i) for i in cal.get('segments', []))} "
@@ -290,7 +305,9 @@ def _flight_model(v: dict | None) -> dict | None:
                     f"{'; at a bound of its range' if cal.get('at_bound') else ''}).")
     wp = v.get("wing_params") or {}
     return {"rows": rows, "basis": v.get("wing_basis"),
-            "basis_text": _BASIS_TEXT.get(v.get("wing_basis"), v.get("wing_basis") or "–"),
+            "basis_text": (_FILE_BASIS_TEXT if v.get("wing_basis") == "flight_calibrated"
+                           and cal.get("file") else
+                           _BASIS_TEXT.get(v.get("wing_basis"), v.get("wing_basis") or "–")),
             "wing_params": ", ".join(f"{k} = {ctx.fmt(x)}" for k, x in wp.items()),
             "calibration": cal_text, "band": flight_band_text(v.get("band"), rows),
             "tolerance": {k.replace("_rel", ""): f"{100 * float(x):g} %" for k, x in tol.items()},

@@ -30,22 +30,44 @@ from fwav_ident.validation import published
 log = logging.getLogger(__name__)
 
 
+def wing_files(paths, allow_failed: bool = False
+               ) -> tuple[dict[str, dict[str, float]], dict[str, str]]:
+    """``({wing: {parameter: value}}, {wing: basis})`` from ``results/params/wing/<wing>.json``.
+
+    The basis is ``identified`` for a bench fit and ``flight_calibrated`` for a flight
+    calibration (:func:`fwav_ident.pipeline.flight_wing.file_basis`). A flight calibration that
+    failed is left out (the wing keeps its config values, ``wing_not_identified``; logged with
+    the file's reason); a failed bench fit is refused unless ``allow_failed``.
+    """
+    from fwav_ident.pipeline.flight_wing import file_basis
+
+    params, bases = {}, {}
+    for p in paths:
+        raw = json.loads(Path(p).read_text(encoding="utf-8"))
+        if file_basis(raw) == "flight_calibrated" and not (raw.get("statistics") or {}).get(
+                "success", False):
+            log.warning("wing %s: flight calibration %s failed (%s); config values are used",
+                        raw.get("group"), p, (raw.get("statistics") or {}).get("message", ""))
+            continue
+        d = load_param_file(p, allow_failed=allow_failed)
+        wing = str(d["group"])
+        params[wing] = {k: float(v) for k, v in values(d).items()
+                        if k in ("GJ_Nm2", "gk_k2", "EI_Nm2") and v is not None}
+        bases[wing] = file_basis(d)
+    return params, bases
+
+
 def wing_parameters(paths, allow_failed: bool = False) -> dict[str, dict[str, float]]:
     """``{wing: {parameter: value}}`` from ``results/params/wing/<wing>.json`` files."""
-    out = {}
-    for p in paths:
-        d = load_param_file(p, allow_failed=allow_failed)
-        out[str(d["group"])] = {k: float(v) for k, v in values(d).items()
-                                if k in ("GJ_Nm2", "gk_k2", "EI_Nm2")}
-    return out
+    return wing_files(paths, allow_failed)[0]
 
 
 def load_context(servo_path, geartrain_path, battery_path, config: Mapping[str, Any],
                  wing_paths=()) -> tradespace.Context:
     """Read the parameter files and build a :class:`~fwav_ident.simulation.tradespace.Context`.
 
-    ``wing_paths`` are the identified wings' files (config ``models: wing:``); a wing without
-    one keeps its config values.
+    ``wing_paths`` are the wings' files (config ``models: wing:``): bench fits and flight
+    calibrations; a wing without one keeps its config values.
     """
     allow = bool(config.get("allow_failed_fits", False))
     servo = load_param_file(servo_path, allow_failed=allow)
@@ -54,9 +76,10 @@ def load_context(servo_path, geartrain_path, battery_path, config: Mapping[str, 
     mission = config["mission"]
     n_s = constants(batt).get("n_s", mission.get("cells_series", 2))
     vehicle = config["vehicle"]
+    wing_params, wing_bases = wing_files(wing_paths, allow)
     return tradespace.Context(servo=values(servo), geartrain=values(gear), battery=values(batt),
                               n_s=int(n_s), vehicle=vehicle, mission=mission,
-                              wing_params=wing_parameters(wing_paths, allow))
+                              wing_params=wing_params, wing_bases=wing_bases)
 
 
 def _write_json(path, obj) -> None:
@@ -83,9 +106,15 @@ def cycle_table(wing: str, servo_path, geartrain_path, battery_path, config, out
     """Build and save the per-wing cycle table of the fast path."""
     ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     table = tradespace.build_table(ctx, wing)
-    log.info("wing %s: %d cycles solved (%d reference cycles, %d saturated voltage nodes)", wing,
+    w = ctx.wing(wing)
+    gk = ctx.cycle_options(wing)["aero"].get("gk_k2", np.nan)
+    log.info("wing %s (%s, GJ_Nm2 %.4g, gk_k2 %.3g): %d cycles solved (%d reference cycles, %d "
+             "saturated voltage nodes)", wing, ctx.wing_basis(wing), w.GJ_Nm2, gk,
              table.n_solves, table.n_points, len(table) - table.n_points)
-    _write_npz(out_path, table.to_arrays())
+    # the wing the table was solved for, beside the table (BandwidthTable.from_arrays ignores it)
+    _write_npz(out_path, {**table.to_arrays(), "wing_basis": np.array(ctx.wing_basis(wing)),
+                          "wing_params": np.array([w.GJ_Nm2, float(gk), w.EI_root_Nm2]),
+                          "wing_param_names": np.array(["GJ_Nm2", "gk_k2", "EI_Nm2"])})
 
 
 def case(wing: str, capacity_mAh: int, objective: str, table_path, servo_path, geartrain_path,
@@ -195,9 +224,10 @@ def published_table(tradespace_csv, sweep_csv, bending_json, bench_json, case_pa
     bend = json.loads(Path(bending_json).read_text(encoding="utf-8"))["runs"]
     bench_runs = json.loads(Path(bench_json).read_text(encoding="utf-8"))["runs"]
     weights = {(r["wing"], r["capacity_mAh"]): r["weight_N"] for r in _read_records(case_paths)}
-    wings = wing_parameters(wing_paths, bool(config.get("allow_failed_fits", False)))
+    wings, bases = wing_files(wing_paths, bool(config.get("allow_failed_fits", False)))
     sens = pd.read_csv(sensitivity_csv) if sensitivity_csv else None
-    _write_csv(out_csv, published.comparison(ts, sweep, bend, bench_runs, weights, wings, sens))
+    _write_csv(out_csv, published.comparison(ts, sweep, bend, bench_runs, weights, wings, sens,
+                                             wing_bases=bases))
 
 
 def published_sensitivity(table_paths, servo_path, geartrain_path, battery_path, tradespace_csv,

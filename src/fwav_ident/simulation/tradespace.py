@@ -72,6 +72,9 @@ class Context:
         ``{wing: {"GJ_Nm2": ..., "gk_k2": ..., "EI_Nm2": ...}}``: the identified wing parameters
         (``results/params/wing/<wing>.json``, docs/model-forms.md section 6). A wing absent here
         keeps its config values (``wing_not_identified``).
+    wing_bases : dict
+        ``{wing: basis}`` of the wings of ``wing_params``: ``identified`` (a bench fit, the
+        default) or ``flight_calibrated`` (calibrated on flight cruise segments).
     """
 
     servo: Mapping[str, float]
@@ -81,6 +84,7 @@ class Context:
     vehicle: Mapping[str, Any]
     mission: Mapping[str, Any]
     wing_params: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    wing_bases: Mapping[str, str] = field(default_factory=dict)
 
     @property
     def bounds(self) -> TrimBounds:
@@ -97,6 +101,12 @@ class Context:
     def wing_identified(self, name: str) -> bool:
         """Whether wing ``name`` carries identified parameters (else its config values)."""
         return name in self.wing_params
+
+    def wing_basis(self, name: str) -> str:
+        """``identified``, ``flight_calibrated`` or ``wing_not_identified`` (config values)."""
+        if name not in self.wing_params:
+            return "wing_not_identified"
+        return str(self.wing_bases.get(name, "identified"))
 
     def wing(self, name: str, stiffness_factor: float = 1.0) -> Wing:
         w = wing_from_config(name, dict(self.vehicle))
@@ -308,7 +318,7 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
            if checked.any() else float("nan"),
            "verify_max_current_rel": float(np.max(np.abs(np.asarray(
                h["verify_current_rel"])[checked]))) if checked.any() else float("nan")}
-    basis = "identified" if ctx.wing_identified(wing_name) else "wing_not_identified"
+    basis = ctx.wing_basis(wing_name)
     return {"wing": wing_name, "capacity_mAh": int(capacity_mAh), "objective": objective,
             "wing_basis": basis, **res.summary(weight), "first_grounded_s": res.first_grounded_s,
             "end_reason": res.end_reason, "n_steps": res.n_steps,

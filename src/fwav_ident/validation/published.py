@@ -54,11 +54,18 @@ _TWIST = ("wing_not_identified: torsional stiffness GJ and stall lag gk_k2 are c
           "(docs/vehicle-model.md)")
 
 
-def _twist(wing_params: Mapping[str, Mapping[str, float]] | None, wing: str = "C") -> str:
-    """How the wing's aeroelastic parameters were obtained (identified or config values)."""
+def _twist(wing_params: Mapping[str, Mapping[str, float]] | None, wing: str = "C",
+           wing_bases: Mapping[str, str] | None = None) -> str:
+    """How the wing's aeroelastic parameters were obtained (identified, flight_calibrated or
+    config values, ``wing_not_identified``)."""
     p = (wing_params or {}).get(wing)
     if not p:
         return _TWIST
+    if (wing_bases or {}).get(wing) == "flight_calibrated":
+        return (f"flight_calibrated: wing {wing} has no wing-bench logs; GJ = "
+                f"{p['GJ_Nm2']:.4g} N m^2 calibrated on the lift and pack current of its flight "
+                f"cruise segments, gk_k2 = {p['gk_k2']:.3g} its config value "
+                f"(results/params/wing/{wing}.json)")
     return (f"wing {wing} identified from its wing-bench logs (GJ = {p['GJ_Nm2']:.4g} N m^2, "
             f"gk_k2 = {p['gk_k2']:.3g}; results/params/wing/{wing}.json)")
 _FITS = "servo/geartrain/battery from the fitted parameter files, not the paper's Appendix 2"
@@ -89,6 +96,14 @@ def _best(ts: pd.DataFrame, wing: str, objective: str, column: str):
     return float(sub.loc[k, column]), float(sub.loc[k, "capacity_mAh"])
 
 
+def _wing_note(ts: pd.DataFrame, wing: str) -> str:
+    """``; wing <w>: <basis>`` from the trade space's ``wing_basis`` column (empty without it)."""
+    if "wing_basis" not in ts.columns:
+        return ""
+    b = sorted({str(x) for x in ts.loc[ts["wing"] == wing, "wing_basis"].dropna()})
+    return f"; wing {wing}: {'/'.join(b)}" if b else ""
+
+
 def _edge(ts: pd.DataFrame, capacity: float) -> str:
     """The assumption's note when a best capacity is the grid's smallest or largest."""
     caps = pd.to_numeric(ts["capacity_mAh"], errors="coerce").dropna()
@@ -106,7 +121,8 @@ def _at(ts, wing, objective, capacity, column):
 def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str, Any]],
                bench: list[Mapping[str, Any]], weights: Mapping[tuple[str, int], float],
                wing_params: Mapping[str, Mapping[str, float]] | None = None,
-               sensitivity: pd.DataFrame | None = None) -> pd.DataFrame:
+               sensitivity: pd.DataFrame | None = None, *,
+               wing_bases: Mapping[str, str] | None = None) -> pd.DataFrame:
     """Build the published-vs-ours table.
 
     Parameters
@@ -126,6 +142,9 @@ def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str,
     sensitivity : pandas.DataFrame, optional
         results/validation/published_sensitivity.csv: fills the ``mechanism`` column
         (:func:`mechanism`); without it a row beyond 10 % reads "not swept".
+    wing_bases : dict, optional
+        ``{wing: basis}`` of the wings of ``wing_params`` (``identified`` when absent,
+        ``flight_calibrated`` for a wing calibrated on flight segments).
 
     Returns
     -------
@@ -139,9 +158,10 @@ def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str,
                      f"{_GEOMETRY}; {_ST}"))
     lift_a, _ = _best(ts, "A", "max_lift", "max_net_lift_N")
     rows.append(_row(*KEYS["net_A"], "N", PAPER["net_A"],
-                     lift_a, _GEOMETRY))
+                     lift_a, _GEOMETRY + _wing_note(ts, "A")))
     lift_b, cap_b = _best(ts, "B", "max_lift", "max_net_lift_N")
-    rows.append(_row(*KEYS["net_B"], "N", PAPER["net_B"], lift_b, f"{_GEOMETRY}; {_FITS}"))
+    rows.append(_row(*KEYS["net_B"], "N", PAPER["net_B"], lift_b,
+                     f"{_GEOMETRY}; {_FITS}{_wing_note(ts, 'B')}"))
     rows.append(_row(*KEYS["capacity_B"], "mAh", PAPER["capacity_B"], cap_b,
                      f"{_CAPACITY}; {_MASS}{_edge(ts, cap_b)}"))
     end_b, cap_eb = _best(ts, "B", "endurance", "endurance_s")
@@ -149,7 +169,8 @@ def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str,
     rows.append(_row(*KEYS["end_capacity_B"], "mAh", PAPER["end_capacity_B"], cap_eb,
                      _MASS + _edge(ts, cap_eb)))
     lift_c, cap_c = _best(ts, "C", "max_lift", "max_net_lift_N")
-    rows.append(_row(*KEYS["net_C"], "N", PAPER["net_C"], lift_c, _GEOMETRY))
+    rows.append(_row(*KEYS["net_C"], "N", PAPER["net_C"], lift_c,
+                     _GEOMETRY + _wing_note(ts, "C")))
     rows.append(_row(*KEYS["capacity_C"], "mAh", PAPER["capacity_C"], cap_c,
                      f"{_CAPACITY}; {_MASS}{_edge(ts, cap_c)}"))
     end_c, cap_ec = _best(ts, "C", "endurance", "endurance_s")
@@ -165,7 +186,7 @@ def comparison(ts: pd.DataFrame, sweep: pd.DataFrame, bending: list[Mapping[str,
     rows.append(_row(*KEYS["strouhal_opt"], "-", PAPER["strouhal_opt"], st_opt,
                      f"{_ST}; continuous sweep of the Strouhal target, trim solved at each"))
     rows.append(_row(*KEYS["lift_opt"], "N", PAPER["lift_opt"], lift_opt,
-                     f"{_twist(wing_params)}; {_GEOMETRY}"))
+                     f"{_twist(wing_params, 'C', wing_bases)}; {_GEOMETRY}"))
     # an unconverged cycle (a diverged structural iteration) has no lift to compare
     by_f = {round(float(r["stiffness_factor"]), 6): float(r["lift_N"]) if r.get("converged", True)
             else np.nan for r in bending}

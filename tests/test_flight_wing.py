@@ -1,0 +1,112 @@
+"""A wing without bench logs calibrated on its flight logs (pipeline/flight_wing.py): the file, the
+flight validation that reads it, and the vehicle context built from it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import pytest
+import yaml
+
+from fwav_ident.pipeline.config import load_schema
+from fwav_ident.pipeline.flight import validate_flight_log
+from fwav_ident.pipeline.flight_wing import calibrate_wing_from_flights
+from test_flight_calibration import GJ_TRUE, _model_lift, _params, _stand_in
+
+ROOT = Path(__file__).resolve().parents[1]
+VEHICLE = yaml.safe_load((ROOT / "config" / "vehicle.yaml").read_text())["vehicle"]
+WING = "C"
+CONFIG_GJ = float(VEHICLE["wings"][WING]["GJ_Nm2"])
+
+
+def _log(tmp_path, run_id, n, noise, seed, status="accepted"):
+    """A segments file and QC record of one flight of wing C (stand-in model's lift/current)."""
+    rng = np.random.default_rng(seed)
+    segs = []
+    for i in range(n):
+        u = 5.0 + 0.1 * i
+        lift, cur = _model_lift(GJ_TRUE, {"airspeed_m_s": u})
+        segs.append({"t_start_s": 10.0 * i, "t_end_s": 10.0 * i + 8, "voltage_V": 7.8,
+                     "flap_frequency_Hz": 4.0, "airspeed_m_s": u, "pitch_rad": 0.3,
+                     "plunge_amplitude_rad": 0.4,
+                     "lift_N": lift * (1 + noise * rng.standard_normal()),
+                     "current_A": cur * (1 + noise * rng.standard_normal()),
+                     "power_W": 7.8 * cur})
+    f = tmp_path / f"{run_id}.json"
+    f.write_text(json.dumps({"run_id": run_id, "wing": WING, "segments": segs, "cycles": {}}))
+    q = tmp_path / f"{run_id}.qc.json"
+    q.write_text(json.dumps({"run_id": run_id, "status": status,
+                             "path": f"raw_data/flight/{run_id}.tlog", "sha256": "0" * 64}))
+    return str(f), str(q)
+
+
+def test_joint_flight_calibration_file_feeds_validation_and_vehicle_context(tmp_path):
+    a, b = _log(tmp_path, "f1", 3, 0.01, 1), _log(tmp_path, "f2", 2, 0.01, 2)
+    servo, gear = _params(tmp_path)
+    out = tmp_path / "params" / f"{WING}.json"
+    calls = []
+    d = calibrate_wing_from_flights(WING, [a[0], b[0]], [a[1], b[1]], servo, gear, {}, VEHICLE,
+                                    out, simulate=_stand_in(calls))
+    saved = json.loads(out.read_text())
+    jsonschema.validate(saved, load_schema("paramfile.json"))
+    assert saved == json.loads(json.dumps(d))
+    assert saved["basis"] == "flight_calibrated" and saved["group"] == WING
+    assert saved["runs"] == ["f1", "f2"] and saved["statistics"]["success"] is True
+    # one calibration segment per log (config default), fitted jointly: 2 segments, 4 residuals
+    segs = saved["calibration"]["segments"]
+    assert [(s["run_id"], s["index"]) for s in segs] == [("f1", 0), ("f2", 0)]
+    assert saved["calibration"]["combine"] == "joint"
+    gj = saved["parameters"]["GJ_Nm2"]
+    assert gj["value"] == pytest.approx(GJ_TRUE, rel=0.1)
+    # 1 % noise on lift and current: the standard error is small but not zero, and the truth is
+    # within a few of them
+    assert 0 < gj["stderr"] < 0.1 * gj["value"]
+    assert abs(gj["value"] - GJ_TRUE) < 4 * gj["stderr"]
+    gk = saved["parameters"]["gk_k2"]
+    assert gk["vary"] is False and gk["value"] == VEHICLE["aero"]["gk_k2"]
+    assert any(f["parameter"] == "gk_k2" and f["code"] == "flat_profile" for f in saved["flags"])
+    # the validation of f1 reads the file: its segment 0 is calibration, 1 and 2 predictions, all
+    # at the file's GJ (never the config value, never re-calibrated per log)
+    calls.clear()
+    v = validate_flight_log(a[0], servo, gear, {}, tmp_path / "v1.json", vehicle_cfg=VEHICLE,
+                            simulate=_stand_in(calls), wing_paths=[out])
+    assert v["wing_basis"] == "flight_calibrated" and v["wing_params_file"] == str(out)
+    assert [r["role"] for r in v["segments"]] == ["calibration", "prediction", "prediction"]
+    assert v["calibration"]["segments"] == [0] and v["calibration"]["logs"] == ["f1", "f2"]
+    assert v["lift_metrics"]["n"] == 2 and v["verdict"]["n_calibration"] == 1
+    assert set(calls) == {gj["value"]}
+    # the vehicle context built from the file: the calibrated GJ, basis flight_calibrated
+    from fwav_ident.pipeline.vehicle import wing_files
+    from fwav_ident.simulation import tradespace
+
+    params, bases = wing_files([out])
+    assert bases == {WING: "flight_calibrated"} and params[WING]["GJ_Nm2"] == gj["value"]
+    ctx = tradespace.Context(servo={}, geartrain={}, battery={}, n_s=2, vehicle=VEHICLE,
+                             mission={}, wing_params=params, wing_bases=bases)
+    assert ctx.wing(WING).GJ_Nm2 == gj["value"] != CONFIG_GJ
+    assert ctx.wing_basis(WING) == "flight_calibrated" and ctx.wing_basis("A") == (
+        "wing_not_identified")
+
+
+def test_a_wing_whose_flights_give_no_calibration_keeps_config_values(tmp_path):
+    a = _log(tmp_path, "f1", 2, 0.0, 1, status="rejected")
+    servo, gear = _params(tmp_path)
+    out = tmp_path / f"{WING}.json"
+    d = calibrate_wing_from_flights(WING, [a[0]], [a[1]], servo, gear, {}, VEHICLE, out,
+                                    simulate=_stand_in([]))
+    jsonschema.validate(json.loads(out.read_text()), load_schema("paramfile.json"))
+    assert d["statistics"]["success"] is False and d["basis"] == "flight_calibrated"
+    assert "no usable calibration segment" in d["statistics"]["message"]
+    from fwav_ident.pipeline.vehicle import wing_files
+
+    assert wing_files([out]) == ({}, {})
+    # its validation: config values, every segment a prediction, and the reason
+    good = _log(tmp_path, "f2", 2, 0.0, 1)
+    v = validate_flight_log(good[0], servo, gear, {}, tmp_path / "v.json", vehicle_cfg=VEHICLE,
+                            simulate=_stand_in([]), wing_paths=[out])
+    assert v["wing_basis"] == "wing_not_identified"
+    assert {r["role"] for r in v["segments"]} == {"prediction"}
+    assert "no usable calibration segment" in v["calibration"]["failed"]
