@@ -110,3 +110,82 @@ def test_a_wing_whose_flights_give_no_calibration_keeps_config_values(tmp_path):
     assert v["wing_basis"] == "wing_not_identified"
     assert {r["role"] for r in v["segments"]} == {"prediction"}
     assert "no usable calibration segment" in v["calibration"]["failed"]
+
+
+# ---- the reduced workflow: wing C flown, no wing-bench logs ----------------------------------
+
+#: Targets of the reduced run: the trade space (wing C, 2 cases), both flight validations and the
+#: published comparison (its sensitivity included); not the report or the uncertainty stage.
+FLIGHT_TARGETS = ["results/sim/tradespace.csv",
+                  "results/validation/flight/rr2_example_f1_tlog.json",
+                  "results/validation/flight/rr2_example_f2_mcap.json",
+                  "results/validation/published_comparison.csv"]
+
+
+@pytest.fixture(scope="module")
+def flown_project(tmp_path_factory):
+    """The reduced project (tests/reduced_project.py) with the shipped flight logs of wing C and
+    no wing-bench log, run once per session (niced) to the targets above."""
+    import shutil
+    import subprocess
+
+    import reduced_project as rp
+
+    def build(folder: Path) -> dict:
+        proj = rp.make(folder, kinds=("discharge", "dynamometer", "geartrain_sweep", "flight"))
+        for src in sorted((ROOT / "raw_data" / "flight").iterdir()):
+            shutil.copy(src, proj / "raw_data" / "flight" / src.name)
+        res = subprocess.run(["nice", "-n", "10", *rp.command(targets=FLIGHT_TARGETS)],
+                             cwd=proj, capture_output=True, text=True, timeout=1800,
+                             env=rp.env())
+        return {"returncode": res.returncode, "output": (res.stdout + res.stderr)[-6000:]}
+
+    shared, out = rp.run_once(tmp_path_factory, "flight-wing-workflow", build)
+    assert out["returncode"] == 0, out["output"]
+    return shared / "proj"
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("flight_wing_workflow")
+def test_reduced_workflow_trade_space_uses_the_flight_calibrated_wing(flown_project):
+    import pandas as pd
+
+    proj = flown_project
+    assert not (proj / "raw_data" / "wing_bench").exists()
+    wing = json.loads((proj / "results/params/wing/C.json").read_text())
+    jsonschema.validate(wing, load_schema("paramfile.json"))
+    assert wing["basis"] == "flight_calibrated" and wing["statistics"]["success"] is True
+    assert wing["runs"] == ["rr2_example_f1_tlog", "rr2_example_f2_mcap"]
+    gj = wing["parameters"]["GJ_Nm2"]["value"]
+    assert gj != pytest.approx(CONFIG_GJ, rel=0.05)
+    # the trade space: wing C's rows say flight_calibrated
+    ts = pd.read_csv(proj / "results/sim/tradespace.csv")
+    assert set(ts.loc[ts["wing"] == "C", "wing_basis"]) == {"flight_calibrated"}
+    # its cycle table was solved with the calibrated GJ, not the config value
+    with np.load(proj / "results/sim/tables/C.npz") as z:
+        names = [str(n) for n in z["wing_param_names"]]
+        used = dict(zip(names, z["wing_params"].tolist(), strict=True))
+        assert str(z["wing_basis"]) == "flight_calibrated"
+    assert used["GJ_Nm2"] == pytest.approx(gj, rel=1e-12)
+    assert used["gk_k2"] == pytest.approx(wing["parameters"]["gk_k2"]["value"])
+    # the published comparison names the basis
+    comp = pd.read_csv(proj / "results/validation/published_comparison.csv")
+    assert comp["assumption"].str.contains("wing C: flight_calibrated").any()
+    assert comp["assumption"].str.contains("calibrated on the lift and pack current").any()
+    # each log's calibration segments are the file's, and absent from its validation
+    for run_id in wing["runs"]:
+        v = json.loads((proj / f"results/validation/flight/{run_id}.json").read_text())
+        cal = sorted(s["index"] for s in wing["calibration"]["segments"]
+                     if s["run_id"] == run_id)
+        assert cal, run_id
+        assert v["wing_basis"] == "flight_calibrated" and v["calibration"]["segments"] == cal
+        assert v["wing_params"]["GJ_Nm2"] == gj
+        roles = {r["index"]: r["role"] for r in v["segments"]}
+        assert [i for i, r in roles.items() if r == "calibration"] == cal
+        pred = [r for r in v["segments"] if r["role"] == "prediction"
+                and r["status"] == "compared" and r["lift_measured_N"] is not None]
+        assert v["lift_metrics"]["n"] == len(pred) >= 1
+        assert v["verdict"]["n_calibration"] == len(cal)
+        for r in v["segments"]:
+            if r["index"] in cal:
+                assert set(r["verdict"].values()) == {"calibration"} and "band" not in r
