@@ -89,6 +89,22 @@ def test_joint_flight_calibration_file_feeds_validation_and_vehicle_context(tmp_
     assert ctx.wing(WING).GJ_Nm2 == gj["value"] != CONFIG_GJ
     assert ctx.wing_basis(WING) == "flight_calibrated" and ctx.wing_basis("A") == (
         "wing_not_identified")
+    # the report's view of the file and the published comparison's wording say so
+    from fwav_ident.report.params import param_view
+    from fwav_ident.validation import published
+
+    view = param_view(out, {})
+    assert view["basis"] == "flight_calibrated"
+    assert view["basis_text"].startswith("flight_calibrated: no wing-bench logs")
+    assert "f1, f2" in view["basis_text"]
+    assert published._twist(params, WING, bases).startswith("flight_calibrated")
+    assert published._twist(params, WING).startswith(f"wing {WING} identified")
+    import pandas as pd
+
+    ts = pd.DataFrame({"wing": [WING, "A"], "wing_basis": ["flight_calibrated",
+                                                           "wing_not_identified"]})
+    assert published._wing_note(ts, WING) == f"; wing {WING}: flight_calibrated"
+    assert published._wing_note(ts, "A") == "; wing A: wing_not_identified"
 
 
 def test_a_wing_whose_flights_give_no_calibration_keeps_config_values(tmp_path):

@@ -118,7 +118,25 @@ def param_view(path: str | Path, qc: dict[str, dict], *,
         "runs": runs,
         "sources": (d.get("provenance") or {}).get("sources") or [],
         "figures": [],
+        "basis": d.get("basis"),
+        "basis_text": basis_text(d),
     }
+
+
+def basis_text(d: dict) -> str:
+    """One line on where a wing file's values come from, for a file with a ``basis`` (a
+    flight calibration, :mod:`fwav_ident.pipeline.flight_wing`); empty for a bench fit."""
+    if d.get("basis") != "flight_calibrated":
+        return ""
+    cal = d.get("calibration") or {}
+    if cal.get("failed") or not (d.get("statistics") or {}).get("success", False):
+        return ("flight_calibrated wing file that failed: the vehicle model and the flight "
+                f"validation keep the config values (wing_not_identified): {cal.get('failed', '')}")
+    logs = sorted({str(s.get("run_id")) for s in cal.get("segments", [])})
+    return (f"flight_calibrated: no wing-bench logs; GJ_Nm2 calibrated {cal.get('combine', '')} "
+            f"on {len(cal.get('segments', []))} cruise segment(s) of the flight logs "
+            f"{', '.join(logs)} (lift from climb and weight, pack current), which are left out of "
+            "their flight validation; gk_k2 and EI_Nm2 at config")
 
 
 def run_fit_row(path: str | Path) -> dict | None:
