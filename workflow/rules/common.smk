@@ -186,6 +186,7 @@ _FLIGHT_CAL = ((config.get("flight") or {}).get("validation") or {}).get("calibr
 FLIGHT_CALIBRATED_WINGS = sorted(
     w for w in FLIGHT_WING_RUNS if w not in WING_GROUPS and _FLIGHT_CAL.get("enabled", True)
 )
+FLIGHT_WING_OF = {r: w for w, runs in FLIGHT_WING_RUNS.items() for r in runs}
 
 
 def wing_param_files(wings):
@@ -266,16 +267,18 @@ def driveline_targets(loads=DRIVELINE_LOADS):
 def flight_params(wildcards):
     """The fitted servo and geartrain files the coupled model needs (when config selects them),
     and the wings' files: the bench fits of the wings config `models: wing:` lists, and the
-    flight calibration of every flown wing without bench logs. The flown wing's file sets its
+    flight calibration of the log's wing when it has no bench logs. The flown wing's file sets its
     parameters (a flight calibration also names the log's calibration segments), else it is
     calibrated on the log's cruise segments. The calibration reads the segments files, not the
     validations, so the graph stays acyclic: flight_analyse -> flight_calibrate_wing_<wing> ->
     flight_validate (and -> vehicle tables)."""
     models = config.get("models") or {}
     files = {m: f"results/params/{m}.json" for m in ("servo", "geartrain") if m in models}
+    flown = FLIGHT_WING_OF.get(wildcards.run_id)
     files["wings"] = (wing_param_files([w for w in (models.get("wing") or [])
                                         if w in WING_GROUPS])
-                      + flight_calibration_targets())
+                      + [f"results/params/wing/{w}.json" for w in FLIGHT_CALIBRATED_WINGS
+                         if w == flown])
     return files
 
 
