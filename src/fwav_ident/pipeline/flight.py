@@ -8,7 +8,8 @@ Two functions with explicit paths, called by ``workflow/scripts/flight_*.py``:
 - :func:`validate_flight_log`: that file + fitted servo/geartrain parameter files -> the coupled
   model (:func:`fwav_ident.simulation.flight_conditions.run_vehicle_model`) at each segment's
   measured battery voltage, flap frequency, airspeed and pitch, with the wing calibrated or
-  predicted as :mod:`fwav_ident.validation.flight_calibration` decides ->
+  predicted as :mod:`fwav_ident.validation.flight_calibration` decides (a wing without bench
+  logs reads its flight calibration file, :mod:`fwav_ident.pipeline.flight_wing`) ->
   ``results/validation/flight/<run_id>.json``: measured vs
   simulated plunge over one cycle ([Roberts2019, Fig. 19]) and measured vs predicted lift per segment
   ([Roberts2019, Table 3]).
@@ -308,6 +309,7 @@ def _file_calibration(run_id, wing_file: dict, wing_path: str, usable) -> dict:
 
 def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate, vehicle_cfg,
                       wing_paths=(), band=None) -> dict:
+    from fwav_ident.pipeline.flight_wing import file_basis
     from fwav_ident.validation import flight_calibration as fc
 
     allow = bool(vcfg.get("allow_failed_fits", False))
@@ -318,8 +320,6 @@ def _compare_segments(flight, servo_path, geartrain_path, vcfg, loader, simulate
     wing = flight.get("wing")
     cal_cfg = {**fc.DEFAULT_CALIBRATION, **(vcfg.get("calibration") or {})}
     tol = {**fc.DEFAULT_TOLERANCE, **(vcfg.get("tolerance") or {})}
-    from fwav_ident.pipeline.flight_wing import file_basis
-
     wing_params, wing_file, wing_doc = _identified_wing(wing, wing_paths, loader, allow)
     segs, conds, usable = usable_segments(flight, vcfg)
     from_file = wing_doc is not None and file_basis(wing_doc) == "flight_calibrated"
