@@ -205,3 +205,60 @@ def test_reduced_workflow_trade_space_uses_the_flight_calibrated_wing(flown_proj
         for r in v["segments"]:
             if r["index"] in cal:
                 assert set(r["verdict"].values()) == {"calibration"} and "band" not in r
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("flight_wing_workflow")
+def test_reduced_workflow_rule_graph_is_acyclic_calibration_before_validation(flown_project):
+    """flight_analyse -> flight_calibrate_wing_C -> {flight_validate, vehicle_cycle_table}, and no
+    path from a validation back to the calibration."""
+    import re
+    import subprocess
+
+    import reduced_project as rp
+
+    res = subprocess.run(["nice", "-n", "10", *rp.command("--rulegraph", targets=FLIGHT_TARGETS)],
+                         cwd=flown_project, capture_output=True, text=True, timeout=600,
+                         env=rp.env())
+    assert res.returncode == 0, res.stderr[-3000:]
+    names = dict(re.findall(r"^\s*(\d+)\[label = \"([\w.-]+)\"", res.stdout, flags=re.M))
+    edges = {(names[a], names[b]) for a, b in re.findall(r"^\s*(\d+) -> (\d+)$", res.stdout,
+                                                         flags=re.M)}
+    cal = "flight_calibrate_wing_C"
+    assert {("flight_analyse", cal), (cal, "flight_validate"),
+            (cal, "vehicle_cycle_table")} <= edges
+
+    def upstream(rule, seen=None):
+        seen = set() if seen is None else seen
+        for a, b in edges:
+            if b == rule and a not in seen:
+                seen.add(a)
+                upstream(a, seen)
+        return seen
+
+    assert "flight_validate" not in upstream(cal) and cal not in upstream(cal)
+
+
+def test_report_shows_the_flight_calibrated_wing_and_its_trade_space_basis(tmp_path):
+    import dataclasses
+
+    from fwav_ident.pipeline.report import build_report
+    from test_report import FIXED_INFO, fabricate_results
+
+    a, b = _log(tmp_path, "f1", 2, 0.01, 1), _log(tmp_path, "f2", 2, 0.01, 2)
+    servo, gear = _params(tmp_path)
+    inputs = fabricate_results(tmp_path / "proj")
+    wing = tmp_path / "proj" / "results" / "params" / "wing" / f"{WING}.json"
+    calibrate_wing_from_flights(WING, [a[0], b[0]], [a[1], b[1]], servo, gear, {}, VEHICLE,
+                                wing, simulate=_stand_in([]))
+    ts = tmp_path / "proj" / "results" / "sim" / "tradespace.csv"
+    ts.parent.mkdir(parents=True, exist_ok=True)
+    ts.write_text("wing,capacity_mAh,objective,max_net_lift_N,discharge_time_s,endurance_s,"
+                  "strouhal_min,strouhal_max,wing_basis\n"
+                  f"{WING},800,max_lift,1.5,760,700,0.3,0.3,flight_calibrated\n")
+    inputs = dataclasses.replace(inputs, params=[*inputs.params, str(wing)],
+                                 vehicle_tables=[str(ts), *inputs.vehicle_tables])
+    html = build_report(inputs, tmp_path / "reports", info=FIXED_INFO).read_text()
+    assert 'data-basis="flight_calibrated"' in html
+    assert "flight_calibrated: no wing-bench logs; GJ_Nm2 calibrated jointly on 2 cruise" in html
+    assert "<td>flight_calibrated</td>" in html.replace(" ", "")

@@ -133,7 +133,8 @@ def basis_text(d: dict) -> str:
         return ("flight_calibrated wing file that failed: the vehicle model and the flight "
                 f"validation keep the config values (wing_not_identified): {cal.get('failed', '')}")
     logs = sorted({str(s.get("run_id")) for s in cal.get("segments", [])})
-    return (f"flight_calibrated: no wing-bench logs; GJ_Nm2 calibrated {cal.get('combine', '')} "
+    how = "jointly" if cal.get("combine") == "joint" else str(cal.get("combine", ""))
+    return (f"flight_calibrated: no wing-bench logs; GJ_Nm2 calibrated {how} "
             f"on {len(cal.get('segments', []))} cruise segment(s) of the flight logs "
             f"{', '.join(logs)} (lift from climb and weight, pack current), which are left out of "
             "their flight validation; gk_k2 and EI_Nm2 at config")
