@@ -14,9 +14,10 @@ models:
   servo: example-futaba-s9352hv
   geartrain: example-futaba-s9352hv
   battery: example-turnigy-2s-370
-  # Vehicle wings whose identified file results/params/wing/<wing>.json (fitted from the
-  # wing_bench logs of that wing.name) the vehicle model reads; a wing not listed, or without
-  # bench logs, keeps its config/vehicle.yaml values and is flagged wing_not_identified.
+  # Vehicle wings whose file results/params/wing/<wing>.json the vehicle model reads: fitted
+  # from the wing_bench logs of that wing.name, else (no bench logs) calibrated on the cruise
+  # segments of the flight logs that flew it (flight_calibrated, config/flight.yaml); a wing not
+  # listed, or with neither, keeps its config/vehicle.yaml values (wing_not_identified).
   wing: [A, B, C, D]
 
 # Alternative model forms fitted beside the default one (written as <group>.<form>.json).

@@ -33,9 +33,11 @@ flight:
     commanded_amplitude_rad: null # servo command of the model; null: the measured amplitude
     cycle: {}                     # overrides of vehicle.cycle for solve_cycle (e.g. structure: rigid)
     # The flown wing's parameters: its bench fit results/params/wing/<wing>.json when it exists
-    # (every segment a prediction); else, when enabled, GJ_Nm2 fitted to the lift and pack current
-    # of the log's first `segments` cruise segments, which are then marked `calibration` and left
-    # out of the validation; else the config values (wing_not_identified).
+    # (every segment a prediction); else, when enabled, GJ_Nm2 fitted jointly to the lift and pack
+    # current of the first `segments` cruise segments of each of the wing's flight logs (rule
+    # flight_calibrate_wing_<wing>, the same file path with basis flight_calibrated, which the
+    # trade space reads too), those segments then marked `calibration` and left out of the
+    # validation; else the config values (wing_not_identified).
     calibration:
       enabled: true
       segments: 1
