@@ -173,6 +173,7 @@ ENTRY_MODULES = {
     "fwav_ident.pipeline.fit": "fit_runs_*, fit_group_*, fit_figures, fit_select",
     "fwav_ident.pipeline.wing": "fit_wing_*",
     "fwav_ident.pipeline.flight": "flight_*",
+    "fwav_ident.pipeline.flight_wing": "flight_calibrate_wing_* (a flown wing without bench logs)",
     "fwav_ident.pipeline.vehicle": "vehicle_*",
     "fwav_ident.pipeline.driveline": "driveline_*",
     "fwav_ident.pipeline.uncertainty": "uncertainty_*",
