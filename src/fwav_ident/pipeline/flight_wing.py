@@ -166,6 +166,7 @@ def calibrate_wing_from_flights(wing: str, flight_paths: list[str], qc_paths: li
     """
     from fwav_ident.fitting.wing import DEFAULT_OPTIONS as WING_OPTIONS
     from fwav_ident.fitting.wing import FORM
+    from fwav_ident.pipeline.discover import sanitize_group
     from fwav_ident.pipeline.fit import config_sha256
     from fwav_ident.pipeline.flight import segment_run, usable_segments
     from fwav_ident.progress import Progress
@@ -177,13 +178,16 @@ def calibrate_wing_from_flights(wing: str, flight_paths: list[str], qc_paths: li
     vcfg = dict(flight_cfg.get("validation") or {})
     cal_cfg = {**fc.DEFAULT_CALIBRATION, **(vcfg.get("calibration") or {})}
     cfg_hash = config_sha256(config if config is not None else vehicle_cfg)
-    sources, runs, items = [], [], []
+    sources, runs, items, names = [], [], [], set()
     for fpath, qpath in zip(flight_paths, qc_paths, strict=True):
         qc = json.loads(Path(qpath).read_text(encoding="utf-8"))
         flight = json.loads(Path(fpath).read_text(encoding="utf-8"))
+        # the group is the sanitised sidecar name (pipeline.discover); the file keeps the name
+        # the logs give, as the bench fit does (the flight validation matches on it)
         if qc.get("status") != "accepted" or flight.get("skipped") \
-                or str(flight.get("wing")) != str(wing):
+                or sanitize_group(str(flight.get("wing"))) != sanitize_group(str(wing)):
             continue
+        names.add(str(flight.get("wing")))
         idx = calibration_segments(flight, vcfg)
         if not idx:
             continue
@@ -198,6 +202,8 @@ def calibrate_wing_from_flights(wing: str, flight_paths: list[str], qc_paths: li
                           "lift_N": float(s["lift_N"]),
                           "current_A": None if cur is None else float(cur),
                           "segment": s, "conditions": conds[i][0]})
+    if len(names) == 1:
+        wing = names.pop()
     try:
         wing_obj = wing_from_config(str(wing), vehicle_cfg)
     except Exception as exc:  # noqa: BLE001 - the file says why
