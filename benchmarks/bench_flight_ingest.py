@@ -5,6 +5,21 @@ Run: ``.venv/bin/python benchmarks/bench_flight_ingest.py [--repeat 5]``
 Prints, for ``ardusub-small.tlog``, packets/s and decoded messages/s of ``read_tlog`` and the
 ratio of its time to (a) a bare ``mavmmaplog.recv_match(type=...)`` loop over the same message
 types and (b) a bare loop decoding every message; the same for DataFlash and a synthetic MCAP.
+
+The bare loops, exactly (the reader's own work beyond them is the ratio):
+
+- DataFlash, "bare DFReader loop + fields": ``DFReader_binary(path, zero_time_base=True)`` (the
+  reader's options; opening parses the FMT records and initialises the clock),
+  ``recv_match(type=<the types the default sources use>, strict=True)`` to the end, and per
+  message ``getattr`` of ``TimeUS`` and of each field the default sources read, appended to a list
+  per (type, field); a float array per list at the end. That is the least work that yields the
+  same numbers. "bare DFReader loop" is the same without the fields (the figure printed before).
+- MCAP, "bare stream + json + fields": mcap's ``NonSeekingReader.iter_messages(
+  log_time_order=False)`` over every message (in the synthetic file every topic is one the
+  default sources use), ``json.loads`` of each payload, and ``log_time`` and each field the
+  default sources read on that topic appended to a list per (topic, field); a float array per
+  list at the end. "bare stream + json" is the same without the fields (the figure before).
+
 Times are the best of ``--repeat`` interleaved rounds of CPU time (``time.process_time``: the
 readers are single-threaded, and the machine is shared, so wall time would measure the others).
 """
@@ -67,39 +82,72 @@ def bench_dataflash(repeat: int) -> None:
     path = FLIGHT / "ardusub-small.BIN"
     types = {s.msg for c in DEFAULT_SOURCES.values() for s in c}
 
-    def bare():
-        r = DFReader.DFReader_binary(str(path))
-        while r.recv_match(type=types, strict=True) is not None:
-            pass
+    fields: dict[str, list[str]] = {}
+    for c in DEFAULT_SOURCES.values():
+        for src in c:
+            fields.setdefault(src.msg, ["TimeUS"])
+            if src.field not in fields[src.msg]:
+                fields[src.msg].append(src.field)
+
+    def bare(with_fields: bool):
+        import numpy as np
+
+        r = DFReader.DFReader_binary(str(path), zero_time_base=True)
+        cols: dict[tuple[str, str], list] = {}
+        while (m := r.recv_match(type=types, strict=True)) is not None:
+            if with_fields:
+                for f in fields[m.get_type()]:
+                    if f in m.fmt.colhash:
+                        cols.setdefault((m.get_type(), f), []).append(getattr(m, f))
         r.close()
+        return {k: np.array(v, dtype=np.float64) for k, v in cols.items()}
 
     read_dataflash(path)
-    t_read, t_bare = best([lambda: read_dataflash(path), bare], repeat)
-    print(f"bin   {path.name}: read_dataflash {t_read:.3f} s, bare DFReader loop {t_bare:.3f} s, "
-          f"ratio {t_read / t_bare:.2f}")
+    t_read, t_fields, t_bare = best(
+        [lambda: read_dataflash(path), lambda: bare(True), lambda: bare(False)], repeat)
+    print(f"bin   {path.name}: read_dataflash {t_read:.3f} s")
+    print(f"  bare DFReader loop + fields {t_fields:.3f} s  ratio {t_read / t_fields:.2f}")
+    print(f"  bare DFReader loop          {t_bare:.3f} s  ratio {t_read / t_bare:.2f}")
 
 
 def bench_mcap(repeat: int) -> None:
     from mcap.reader import NonSeekingReader
 
-    from fwav_ident.io.mcap_reader import read_mcap
+    from fwav_ident.io.mcap_reader import DEFAULT_SOURCES, read_mcap
     from fwav_ident.synth.flight import write_flight_examples
 
     with tempfile.TemporaryDirectory() as tmp:
         path = next(p for p in write_flight_examples(Path(tmp), 1) if p.suffix == ".mcap")
 
-        def bare():
+        fields: dict[str, list[str]] = {}
+        for c in DEFAULT_SOURCES.values():
+            for src in c:
+                if src.encoding == "json" and src.field not in fields.setdefault(src.topic, []):
+                    fields[src.topic].append(src.field)
+
+        def bare(with_fields: bool):
             import json
 
+            import numpy as np
+
+            cols: dict[tuple[str, str], list] = {}
             with path.open("rb") as fh:
-                for _, _, m in NonSeekingReader(fh).iter_messages(log_time_order=False):
-                    json.loads(m.data)
+                for _, ch, m in NonSeekingReader(fh).iter_messages(log_time_order=False):
+                    obj = json.loads(m.data)
+                    if with_fields:
+                        cols.setdefault((ch.topic, "log_time"), []).append(m.log_time)
+                        for f in fields.get(ch.topic, ()):
+                            cols.setdefault((ch.topic, f), []).append(obj.get(f))
+            return {k: np.array(v, dtype=np.float64) for k, v in cols.items()}
 
         read_mcap(path)
-        t_read, t_bare = best([lambda: read_mcap(path), bare], repeat)
+        t_read, t_fields, t_bare = best(
+            [lambda: read_mcap(path), lambda: bare(True), lambda: bare(False)], repeat)
         n = int(read_mcap(path).info["n_samples"])
         print(f"mcap  {path.name} ({path.stat().st_size / 1e6:.2f} MB, {n} samples): read_mcap "
-              f"{t_read:.3f} s, bare stream+json loop {t_bare:.3f} s, ratio {t_read / t_bare:.2f}")
+              f"{t_read:.3f} s")
+        print(f"  bare stream + json + fields {t_fields:.3f} s  ratio {t_read / t_fields:.2f}")
+        print(f"  bare stream + json          {t_bare:.3f} s  ratio {t_read / t_bare:.2f}")
 
 
 def main() -> None:

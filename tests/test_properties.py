@@ -388,3 +388,68 @@ def test_a_run_id_is_short_and_readable_or_hashed(name):
 
 def test_the_split_marker_is_not_in_any_seed():
     assert all(SPLIT not in s for name in ("csv", "tlog", "bin", "mcap") for s in SEEDS[name])
+
+
+def _loads_verdict(data: bytes):
+    """What the MCAP reader made of one JSON payload before its fast path: the object or None."""
+    import json
+
+    try:
+        obj = json.loads(data)
+    except Exception:  # noqa: BLE001 - any failure: undecodable
+        return None
+    return obj if isinstance(obj, dict) else None
+
+
+_JSON_VALUES = st.recursive(
+    st.none() | st.booleans() | st.floats(allow_nan=True) | st.integers() | st.text(max_size=8),
+    lambda inner: (st.lists(inner, max_size=3)
+                   | st.dictionaries(st.text(max_size=5), inner, max_size=3)),
+    max_leaves=8,
+)
+
+
+def _payloads():
+    import json
+
+    encoded = _JSON_VALUES.flatmap(lambda v: st.sampled_from([
+        json.dumps(v).encode(),
+        json.dumps(v, ensure_ascii=False).encode(),
+        (" " + json.dumps(v) + "\n").encode(),
+        b"\xef\xbb\xbf" + json.dumps(v).encode(),
+        json.dumps(v).encode("utf-16"),
+        json.dumps(v).encode("utf-16-le"),
+        json.dumps(v).encode("utf-32-be"),
+        json.dumps(v).encode() + b",{}",
+    ]))
+    return encoded | st.binary(max_size=40)
+
+
+@example(payloads=[b'{"a":1}', b'{"a":"\\ud800"}', b'{"a":1},{"b":2}', b'{"a":NaN}', b"[1]",
+                   b'{"a":1}\x00', b'\xed\xa0\x80', b'{"\xed\xa0\x80":1}', b"", b" {}", b"1\x00"])
+@given(payloads=st.lists(_payloads(), max_size=6))
+def test_the_mcap_json_fast_path_gives_json_loads_verdicts(payloads):
+    from fwav_ident.io.mcap_reader import _json_objects
+
+    times = list(range(len(payloads)))
+    kept, objs, bad = _json_objects(times, payloads)
+    verdicts = map(_loads_verdict, payloads)
+    want = [(t, o) for t, o in zip(times, verdicts, strict=True) if o is not None]
+    assert kept == [t for t, _ in want]
+    assert bad == len(payloads) - len(want)
+    same = [_json_equal(a, b) for a, (_, b) in zip(objs, want, strict=True)]
+    assert all(same), (payloads, objs, want)
+    assert all(type(o) is dict for o in objs)
+
+
+def _json_equal(a, b) -> bool:
+    """Equality of decoded JSON, NaN equal to NaN and types compared (1 is not 1.0 nor True)."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, float):
+        return a == b or (a != a and b != b)
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_json_equal(a[k], b[k]) for k in a)
+    if isinstance(a, list):
+        return len(a) == len(b) and all(_json_equal(x, y) for x, y in zip(a, b, strict=True))
+    return a == b

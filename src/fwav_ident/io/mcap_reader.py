@@ -117,8 +117,9 @@ def read_mcap(path: Path | str, signals: Mapping[str, Any] | None = None) -> Rea
 def _scan(path: Path):
     """Read all records: ``(topics, messages, schemas, damage)``.
 
-    ``topics`` maps topic -> (message encoding, schema name), ``messages`` topic -> list of
-    ``(log_time, channel, data)``, ``schemas`` id -> Schema record.
+    ``topics`` maps topic -> (message encoding, schema name), ``messages`` topic -> :class:`_Raw`
+    (the log times, payloads and channel ids of its messages, in file order), ``schemas`` id ->
+    Schema record.
 
     ``damage`` is None for a complete file, else a description of where reading stopped.
     """
@@ -129,7 +130,10 @@ def _scan(path: Path):
     schemas: dict[int, Any] = {}
     chans: dict[int, Any] = {}
     topics: dict[str, tuple[str, str]] = {}
-    raw: dict[str, list] = {}
+    raw: dict[str, _Raw] = {}
+    # channel id -> the append methods of its topic's lists: the per-message work is three appends
+    # of atoms (ints, bytes), which the garbage collector does not traverse
+    sinks: dict[int, tuple] = {}
     footer = header = False
     damage = None
     with path.open("rb") as fh:
@@ -137,14 +141,17 @@ def _scan(path: Path):
         try:
             for rec in reader.records:
                 if isinstance(rec, Message):
-                    ch = chans.get(rec.channel_id)
-                    if ch is not None:
-                        raw[ch.topic].append((rec.log_time, ch, rec.data))
+                    sink = sinks.get(rec.channel_id)
+                    if sink is not None:
+                        sink[0](rec.log_time)
+                        sink[1](rec.data)
+                        sink[2](rec.channel_id)
                 elif isinstance(rec, Channel):
                     chans[rec.id] = rec
                     sch = schemas.get(rec.schema_id)
                     topics.setdefault(rec.topic, (rec.message_encoding, sch.name if sch else ""))
-                    raw.setdefault(rec.topic, [])
+                    r = raw.setdefault(rec.topic, _Raw([], [], []))
+                    sinks[rec.id] = (r.times.append, r.datas.append, r.channel_ids.append)
                 elif isinstance(rec, Schema):
                     schemas[rec.id] = rec
                 elif isinstance(rec, Footer):
@@ -163,7 +170,22 @@ def _scan(path: Path):
             damage = what
     if damage is None and not footer:
         damage = "no footer record"
+    for r in raw.values():
+        r.channels = chans
     return topics, raw, schemas, damage
+
+
+@dataclass
+class _Raw:
+    """The undecoded messages of one topic, in file order (parallel lists)."""
+
+    times: list[int]          # log_time [ns]
+    datas: list[bytes]        # payloads
+    channel_ids: list[int]    # channel of each message (a topic may have several)
+    channels: Mapping[int, Any] | None = None   # channel id -> Channel record
+
+    def __len__(self) -> int:
+        return len(self.times)
 
 
 def _plan(overrides: Mapping[str, Override], topics: Mapping[str, tuple[str, str]], path: Path,
@@ -208,16 +230,19 @@ class _Decoded:
 
     def get(self, topic: str, encoding: str) -> tuple[np.ndarray, list]:
         if topic not in self.cache:
-            times, objs, bad = [], [], 0
-            decode = _json_object if encoding == "json" else self._ros
-            for log_time, ch, data in self.raw[topic]:
-                try:
-                    obj = decode(data, ch)
-                except Exception:  # noqa: BLE001 - any decoder failure is an undecodable message
-                    bad += 1
-                    continue
-                times.append(log_time)
-                objs.append(obj)
+            r = self.raw[topic]
+            if encoding == "json":
+                times, objs, bad = _json_objects(r.times, r.datas)
+            else:
+                times, objs, bad = [], [], 0
+                for log_time, data, cid in zip(r.times, r.datas, r.channel_ids, strict=True):
+                    try:
+                        obj = self._ros(data, r.channels[cid])
+                    except Exception:  # noqa: BLE001 - any decoder failure: an undecodable message
+                        bad += 1
+                        continue
+                    times.append(log_time)
+                    objs.append(obj)
             if bad:
                 self.undecodable[topic] = bad
             self.cache[topic] = (np.asarray(times, dtype=np.float64) * 1e-9, objs)
@@ -234,11 +259,45 @@ class _Decoded:
         return fn(data)
 
 
-def _json_object(data: bytes, ch=None) -> dict:
+def _json_object(data: bytes) -> dict:
     obj = json.loads(data)
     if not isinstance(obj, dict):
         raise ValueError("JSON message is not an object")
     return obj
+
+
+#: The scanner of a default :class:`json.JSONDecoder` (the one :func:`json.loads` uses).
+_SCAN_ONCE = json.JSONDecoder().scan_once
+
+
+def _json_objects(times: list[int], datas: list[bytes]) -> tuple[list[int], list[dict], int]:
+    """Decode JSON-object payloads: ``(times of the decoded, objects, number undecodable)``.
+
+    The result is that of :func:`_json_object` on each payload. Most payloads take a fast path:
+    strict UTF-8, then the decoder's scanner from the first character, accepted only when the
+    value is an object spanning the whole payload. Any other payload (leading or trailing
+    whitespace, a byte-order mark, UTF-16/32, surrogates, bad JSON) goes through ``json.loads``
+    itself, so every payload gets exactly the verdict and value ``json.loads`` gives it. A
+    payload the fast path accepts has no NUL and no BOM, so ``json.loads`` would read it as the
+    same UTF-8 text and scan it the same way.
+    """
+    scan = _SCAN_ONCE
+    kept, objs, bad = [], [], 0
+    for t, data in zip(times, datas, strict=True):
+        try:
+            text = data.decode()
+            obj, end = scan(text, 0)
+            if end != len(text) or type(obj) is not dict:
+                raise ValueError(end)
+        except Exception:  # noqa: BLE001 - not the common shape: json.loads decides
+            try:
+                obj = _json_object(data)
+            except Exception:  # noqa: BLE001 - any decoder failure is an undecodable message
+                bad += 1
+                continue
+        kept.append(t)
+        objs.append(obj)
+    return kept, objs, bad
 
 
 def _decode(plans, topics, decoded: _Decoded, overrides, path, problems):
