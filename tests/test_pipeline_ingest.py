@@ -114,6 +114,29 @@ def test_config_validation_names_every_bad_key():
     assert "batery" in str(err.value) and "strictt" in str(err.value)
 
 
+def test_a_configuration_that_passed_is_not_validated_again_and_a_bad_one_always_is(
+        tmp_path, monkeypatch):
+    import fwav_ident.pipeline.config as cfgmod
+
+    cache = tmp_path / ".snakemake" / "valid.txt"
+    good = {"models": {}, "defaults": {}, "fit": {}}
+    cfgmod.validate_config_cached(good, cache)
+    assert cache.read_text().strip() == cfgmod._config_key(good)
+    calls = []
+    real = cfgmod.validate_config
+    monkeypatch.setattr(cfgmod, "validate_config", lambda c, **kw: (calls.append(c), real(c, **kw)))
+    cfgmod.validate_config_cached(dict(good), cache)
+    assert calls == []                                  # the same configuration: skipped
+    bad = {**good, "strictt": True}
+    for _ in range(2):                                  # a failing one is never recorded
+        with pytest.raises(ConfigError, match="strictt"):
+            cfgmod.validate_config_cached(bad, cache)
+    assert len(calls) == 2 and cache.read_text().strip() == cfgmod._config_key(good)
+    cfgmod.validate_config_cached({**good, "strict": True}, cache)   # another valid one: checked
+    assert len(calls) == 3
+    assert cfgmod._config_key({"x": {1, 2}}) is None    # not JSON: validated every time
+
+
 def test_command_line_flags_become_booleans_and_nonsense_is_still_rejected():
     cfg = {"models": {}, "defaults": {}, "fit": {}, "strict": "true", "allow_failed_fits": "No"}
     coerce_flags(cfg)

@@ -4,10 +4,11 @@ from pathlib import Path
 
 from fwav_ident.nomenclature import KINDS, MODELS, group_key_of
 from fwav_ident.pipeline import discover as _discover
-from fwav_ident.pipeline.config import coerce_flags, validate_config
+from fwav_ident.pipeline.config import coerce_flags, validate_config_cached
 
 coerce_flags(config)
-validate_config(config)
+# validated once per distinct configuration (schemas and validator included in the key)
+validate_config_cached(config, ".snakemake/fwav-ident/config-valid.txt")
 
 RAW = config.get("raw_data", "raw_data")
 ENTRIES = _discover.discover(RAW, root=".")

@@ -7,9 +7,11 @@ The main file is checked by ``schemas/config.json``; each stage section (``vehic
 
 from __future__ import annotations
 
+import hashlib
 import json
 from functools import cache
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
 from fwav_ident.exceptions import ConfigError
@@ -66,3 +68,50 @@ def validate_config(config: dict[str, Any], *, source: str = "config") -> None:
             errors += _errors(options, schema, f"{source}.fit.{model}")
     if errors:
         raise ConfigError("invalid configuration:\n  " + "\n  ".join(errors))
+
+
+def _config_key(config: dict[str, Any]) -> str | None:
+    """SHA-256 of the configuration's canonical JSON, the shipped schemas and this module's source
+    (so a changed schema or validator invalidates it); None for a configuration JSON cannot hold."""
+    try:
+        text = json.dumps(config, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    except (TypeError, ValueError):
+        return None
+    h = hashlib.sha256(text.encode())
+    try:
+        schemas = resources.files("fwav_ident").joinpath("schemas")
+        for item in sorted((i for i in schemas.iterdir() if i.name.endswith(".json")),
+                           key=lambda i: i.name):
+            h.update(item.name.encode() + b"\0" + item.read_bytes() + b"\0")
+        h.update(Path(__file__).read_bytes())
+    except OSError:  # sources not readable as files: no cache
+        return None
+    return h.hexdigest()
+
+
+def validate_config_cached(config: dict[str, Any], cache: str | Path, *,
+                           source: str = "config") -> None:
+    """:func:`validate_config`, skipped when this exact configuration passed it before.
+
+    ``cache`` is a small file holding the key (:func:`_config_key`) of the last configuration that
+    passed; a configuration that fails is never recorded, so it is reported at every start. Saves
+    importing jsonschema and validating (about 0.1 s of CPU) at every Snakemake start, dry runs
+    included. An unreadable or unwritable cache only means validating again.
+    """
+    path = Path(cache)
+    key = _config_key(config)
+    if key is not None:
+        try:
+            if path.read_text(encoding="ascii").strip() == key:
+                return
+        except (OSError, ValueError):
+            pass
+    validate_config(config, source=source)
+    if key is not None:
+        from fwav_ident.atomic import write_text
+
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_text(path, key + "\n")
+        except OSError:  # a read-only working directory: validated again next time
+            pass
