@@ -19,7 +19,17 @@ with nothing to do. ``--startup`` prints the CPU time a workflow job spends befo
 work (Python, Snakemake's script preamble, the package's entry module) per entry module, and one
 whole ingest of a shipped CSV log. ``--run`` runs the whole workflow (``--cores 2``) and prints
 its wall and CPU time, jobs per second, the peak resident memory of the whole process tree
-(sampled) and of its largest process (``ru_maxrss``), and the inventory's statuses.
+(sampled) and of its largest process (``ru_maxrss``), and the inventory's statuses; when
+Snakemake exits non-zero it also prints the lines of its log that say why (job errors, an
+exception in Snakemake, a signal, a lock) and keeps the whole log as
+``benchmarks/results/scale_run<n>.log``. ``--run`` and ``--startup`` first compile the package's
+bytecode, as ``make run`` does, so that the jobs do not each compile the modules they import.
+
+Batching the per-log jobs with Snakemake job groups (``group:`` / ``--group-components``) does
+not help a local run: Snakemake 9 ignores group definitions in local execution ("Group jobs:
+inactive (local execution)", snakemake/workflow.py; only pipe and service groups form there),
+and even on a cluster each job of a group still runs its own script process, so the per-job
+start-up (mostly importing pandas, see ``--startup``) stays.
 """
 
 from __future__ import annotations
@@ -181,6 +191,14 @@ ENTRY_MODULES = {
 }
 
 
+def compile_bytecode() -> None:
+    """Compile the package's sources ahead, as ``make run`` does (Makefile, BYTECODE): with
+    PYTHONDONTWRITEBYTECODE set nothing caches an editable package's bytecode, and every job would
+    compile the modules it imports again."""
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(REPO / "src")], check=True,
+                   stdout=subprocess.DEVNULL)
+
+
 def _cpu_of(code: str, repeat: int = 3) -> float:
     """Least CPU time [s] (user + system) of a fresh ``python -c code`` over ``repeat`` runs."""
     best = float("inf")
@@ -265,7 +283,7 @@ def _full_run(proj: Path, n: int, reduced: bool) -> None:
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     text = log.read_text(errors="replace")
     done = len(re.findall(r"^Finished jobid", text, re.M))
-    failed = len(re.findall(r"^Error in rule", text, re.M))
+    failed = len(re.findall(r"^Error in (rule|group) ", text, re.M))
     inv = proj / "results" / "qc" / "inventory.tsv"
     statuses: dict[str, int] = {}
     if inv.is_file():
@@ -281,6 +299,29 @@ def _full_run(proj: Path, n: int, reduced: bool) -> None:
         f"{peak_tree / 2**20:.0f} MiB, of one process {after.ru_maxrss / 1024:.0f} MiB; "
         f"inventory: " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))
     )
+    if sm.returncode != 0:
+        _why_it_failed(text, log, n)
+
+
+#: Lines of Snakemake's log that say why a run stopped (job errors, an exception in Snakemake
+#: itself, a signal, a lock).
+_FAILURE_LINES = re.compile(
+    r"^(Error in (rule|group) .*|.*(Error|Exception)\b.*|Traceback .*|Terminating processes.*|"
+    r"Will exit after.*|Exiting because.*|.*[Kk]illed.*|.*LockException.*|.*Directory cannot be "
+    r"locked.*|Shutting down.*|.*Too many open files.*|.*No space left.*)$", re.M)
+
+
+def _why_it_failed(text: str, log: Path, n: int) -> None:
+    """Print the lines of a failed run's log that say why, and keep the whole log under
+    benchmarks/results/ (the temporary project is deleted)."""
+    lines = [m.group(0) for m in _FAILURE_LINES.finditer(text)]
+    kept = REPO / "benchmarks" / "results" / f"scale_run{n}.log"
+    kept.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy(log, kept)
+    print(f"       why (the {min(len(lines), 20)} last of {len(lines)} such lines of Snakemake's "
+          f"log, kept whole in {kept.relative_to(REPO)}):")
+    for line in lines[-20:] or text.splitlines()[-20:]:
+        print(f"         {line[:300]}")
 
 
 def main() -> None:
@@ -302,6 +343,8 @@ def main() -> None:
                     help="print Snakemake's own floors even with no --sizes")
     ap.add_argument("--repeat", type=int, default=3, help="dry runs per figure (least CPU kept)")
     args = ap.parse_args()
+    if args.startup or args.run:
+        compile_bytecode()
     if args.startup:
         startup()
     if not args.sizes and not args.floor:
@@ -318,10 +361,11 @@ def main() -> None:
             f"Snakemake's own start-up (one-rule Snakefile, snakemake -n): {floor[0]:.2f} s wall, "
             f"{floor[1]:.2f} s CPU: the least any dry run costs"
         )
-        floor = _floor_with_params(root)
+        floor_noop = _floor_with_params(root)
         print(
             f"the same after its job, with params, ran (Snakemake's params check imports pandas): "
-            f"{floor[0]:.2f} s wall, {floor[1]:.2f} s CPU: the least a no-op dry run costs"
+            f"{floor_noop[0]:.2f} s wall, {floor_noop[1]:.2f} s CPU: the least a no-op dry run "
+            "costs"
         )
         print(
             f"{'logs':>6} {'wall s':>8} {'CPU s':>7} {'jobs':>6}"
@@ -340,7 +384,8 @@ def main() -> None:
                 dt2, cpu2, res2 = _least(proj, args.repeat, "-n", "--quiet", "rules")
                 print(
                     f"{n:>6} {dt2:>8.2f} {cpu2:>7.2f} {'-':>6}  (nothing to do; "
-                    f"exit {res2.returncode})"
+                    f"exit {res2.returncode}; Snakemake's floor {floor_noop[1]:.2f} s CPU of it, "
+                    f"the workflow's parse + DAG {cpu2 - floor_noop[1]:.2f} s)"
                 )
             if args.run:
                 _full_run(proj, n, args.reduced_tradespace)
