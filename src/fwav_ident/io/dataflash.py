@@ -108,7 +108,7 @@ def read_dataflash(path: Path | str, signals: Mapping[str, Any] | None = None) -
         framing = _framing(reader, size)
         plans = _plan(overrides, present, path, problems)
         wanted = {src.msg for cands in plans.values() for src in cands}
-        msgs = _collect(reader, wanted)
+        msgs = _Columns(_collect(reader, wanted))
         series, units = {}, {}
         for signal, cands in plans.items():
             got = _first_usable(reader, msgs, cands, signal, overrides.get(signal), path, problems)
@@ -196,10 +196,41 @@ def _collect(reader, wanted: set[str]) -> dict[str, list]:
     msgs: dict[str, list] = {t: [] for t in wanted}
     recv = reader.recv_match
     while (m := recv(type=wanted, strict=True)) is not None:
-        mtype = m.get_type()
+        mtype = m.fmt.name   # what m.get_type() returns, without the call
         if mtype in msgs:
             msgs[mtype].append(m)
     return msgs
+
+
+class _Columns:
+    """The collected messages per type, with each instance selection and field column read once.
+
+    Several signals share messages (roll, pitch, yaw and heading are all ATT; voltage and current
+    both BAT instance 0): each DFReader field access runs Python code (``DFMessage.__getattr__``),
+    so the same time column or instance filter is not read again per signal.
+    """
+
+    def __init__(self, msgs: dict[str, list]):
+        self.msgs = msgs
+        self._selected: dict[tuple, list] = {}
+        self._columns: dict[tuple, list] = {}
+
+    def get(self, msg: str, default=None):
+        return self.msgs.get(msg, default)
+
+    def select(self, msg: str, inst: str, instance) -> list:
+        """The messages of type ``msg`` whose field ``inst`` equals ``instance``."""
+        key = (msg, inst, instance)
+        if key not in self._selected:
+            self._selected[key] = [m for m in self.msgs[msg] if getattr(m, inst) == instance]
+        return self._selected[key]
+
+    def column(self, msg: str, selection: tuple, field: str, sel: list) -> list:
+        """``getattr(m, field)`` for each message of ``sel`` (the ``selection`` of ``msg``)."""
+        key = (msg, selection, field)
+        if key not in self._columns:
+            self._columns[key] = [getattr(m, field) for m in sel]
+        return self._columns[key]
 
 
 def _unit_of(reader, msg: str, field: str, fallback: str | None) -> str | None:
@@ -208,13 +239,14 @@ def _unit_of(reader, msg: str, field: str, fallback: str | None) -> str | None:
     return unit if unit and unit not in ("UNKNOWN", "instance") else fallback
 
 
-def _first_usable(reader, msgs: Mapping[str, list], cands: tuple[Source, ...], signal: str,
+def _first_usable(reader, msgs: _Columns, cands: tuple[Source, ...], signal: str,
                   ov: Override | None, path: Path, problems: list[Problem]):
     """``(time_s, value, unit)`` from the first candidate with samples, or None."""
     has_override = ov is not None and len(cands) > len(DEFAULT_SOURCES[signal])
     for i, src in enumerate(cands):
         use_ov = has_override and i == 0
         sel = msgs.get(src.msg, [])
+        selection: tuple = ()
         if sel:
             fmt = sel[0].fmt
             if src.field not in fmt.colhash and not use_ov:
@@ -224,7 +256,8 @@ def _first_usable(reader, msgs: Mapping[str, list], cands: tuple[Source, ...], s
                            f"expected one of {', '.join(fmt.columns)}", problems)
             inst = _instance_field(fmt)
             if inst is not None:
-                sel = [m for m in sel if getattr(m, inst) == src.instance]
+                selection = (inst, src.instance)
+                sel = msgs.select(src.msg, inst, src.instance)
             elif src.instance not in (0, None):
                 sel = []
         if not sel:
@@ -237,10 +270,10 @@ def _first_usable(reader, msgs: Mapping[str, list], cands: tuple[Source, ...], s
             problems.append(warn(path, "no_time_field", f"{signal}: {src.msg} has neither TimeUS nor "
                                  "TimeMS; skipped", column=signal))
             continue
-        t = np.array([getattr(m, tfield) for m in sel], dtype=np.float64)
+        t = np.array(msgs.column(src.msg, selection, tfield, sel), dtype=np.float64)
         t *= 1e-6 if tfield == "TimeUS" else 1e-3
         try:
-            raw = np.array([getattr(m, src.field) for m in sel], dtype=np.float64)
+            raw = np.array(msgs.column(src.msg, selection, src.field, sel), dtype=np.float64)
         except (TypeError, ValueError) as exc:
             raise fail(path, "unknown_field", f"{signal}: {src.msg}.{src.field} is not a number "
                        f"({exc}); expected a numeric field", problems) from exc
