@@ -118,7 +118,7 @@ def _scan(path: Path):
     """Read all records: ``(topics, messages, schemas, damage)``.
 
     ``topics`` maps topic -> (message encoding, schema name), ``messages`` topic -> :class:`_Raw`
-    (the log times, payloads and channel ids of its messages, in file order), ``schemas`` id ->
+    (the log times, payloads and Channel records of its messages, in file order), ``schemas`` id ->
     Schema record.
 
     ``damage`` is None for a complete file, else a description of where reading stopped.
@@ -128,12 +128,13 @@ def _scan(path: Path):
     from mcap.stream_reader import StreamReader
 
     schemas: dict[int, Any] = {}
-    chans: dict[int, Any] = {}
     topics: dict[str, tuple[str, str]] = {}
     raw: dict[str, _Raw] = {}
-    # channel id -> the append methods of its topic's lists: the per-message work is three appends
-    # of atoms (ints, bytes), which the garbage collector does not traverse
+    # channel id -> the append methods of its topic's lists and the index of its Channel record in
+    # ``versions`` (a channel id may be defined again): the per-message work is three appends of
+    # atoms (ints, bytes), which the garbage collector does not traverse
     sinks: dict[int, tuple] = {}
+    versions: list[Any] = []
     footer = header = False
     damage = None
     with path.open("rb") as fh:
@@ -145,13 +146,14 @@ def _scan(path: Path):
                     if sink is not None:
                         sink[0](rec.log_time)
                         sink[1](rec.data)
-                        sink[2](rec.channel_id)
+                        sink[2](sink[3])
                 elif isinstance(rec, Channel):
-                    chans[rec.id] = rec
                     sch = schemas.get(rec.schema_id)
                     topics.setdefault(rec.topic, (rec.message_encoding, sch.name if sch else ""))
                     r = raw.setdefault(rec.topic, _Raw([], [], []))
-                    sinks[rec.id] = (r.times.append, r.datas.append, r.channel_ids.append)
+                    versions.append(rec)
+                    sinks[rec.id] = (r.times.append, r.datas.append, r.channels.append,
+                                     len(versions) - 1)
                 elif isinstance(rec, Schema):
                     schemas[rec.id] = rec
                 elif isinstance(rec, Footer):
@@ -171,7 +173,7 @@ def _scan(path: Path):
     if damage is None and not footer:
         damage = "no footer record"
     for r in raw.values():
-        r.channels = chans
+        r.versions = versions
     return topics, raw, schemas, damage
 
 
@@ -181,8 +183,8 @@ class _Raw:
 
     times: list[int]          # log_time [ns]
     datas: list[bytes]        # payloads
-    channel_ids: list[int]    # channel of each message (a topic may have several)
-    channels: Mapping[int, Any] | None = None   # channel id -> Channel record
+    channels: list[int]       # each message's channel, an index into ``versions``
+    versions: list[Any] | None = None   # the Channel records in file order
 
     def __len__(self) -> int:
         return len(self.times)
@@ -235,9 +237,9 @@ class _Decoded:
                 times, objs, bad = _json_objects(r.times, r.datas)
             else:
                 times, objs, bad = [], [], 0
-                for log_time, data, cid in zip(r.times, r.datas, r.channel_ids, strict=True):
+                for log_time, data, cv in zip(r.times, r.datas, r.channels, strict=True):
                     try:
-                        obj = self._ros(data, r.channels[cid])
+                        obj = self._ros(data, r.versions[cv])
                     except Exception:  # noqa: BLE001 - any decoder failure: an undecodable message
                         bad += 1
                         continue
