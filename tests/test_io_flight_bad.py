@@ -306,3 +306,17 @@ def test_mcap_cut_inside_its_only_chunk_is_error(tmp_path):
         read_mcap(path)
     p = problem(err.value, "truncated", "error")
     assert str(path) in p.message and "nothing usable" in p.message and "expected" in p.message
+
+
+def test_mcap_payload_shapes_json_loads_accepts_are_decoded_and_the_rest_counted(tmp_path):
+    """The JSON fast path: whitespace, a BOM and UTF-16 still decode (as json.loads does); an
+    array, two objects in one payload and a NUL after the object are undecodable."""
+    good = [b'{"voltage": 8.0}', b' {"voltage": 8.1}\n', b'\xef\xbb\xbf{"voltage": 8.2}',
+            '{"voltage": 8.3}'.encode("utf-16"), b'{"voltage":8.4}']
+    bad = [b"[8.5]", b'{"voltage": 8.6},{"voltage": 8.7}', b'{"voltage": 8.8}\x00']
+    payloads = (good + bad) * 5
+    path = tmp_path / "shapes.mcap"
+    write_mcap_json(path, {"/battery": [(1.0 + 0.1 * k, p) for k, p in enumerate(payloads)]})
+    res = read_mcap(path)
+    assert list(values(res, "voltage_V")) == [8.0, 8.1, 8.2, 8.3, 8.4] * 5
+    assert res.info["undecodable_messages"] == {"/battery": 3 * 5}
