@@ -153,6 +153,7 @@ class BandwidthTable:
         self._stacks: dict = {}
         self.n_solves = 0
         self.n_calls = 0
+        self.n_expanded = 0
 
     # ---- construction -------------------------------------------------------------------
     def _cycle(self, point: Mapping[str, float], v: float) -> Any:
@@ -345,6 +346,75 @@ class BandwidthTable:
             q.ref = _exact(q, self.reference_V, self.K2)
             q.volts, q.nodes = [v_sat], [_exact(q, v_sat, self.K2)]
             table._points[key] = q
+        return table
+
+    # ---- other wing parameters: a first-order expansion ----------------------------------
+    def expanded(self, steps: list[BandwidthTable], weights: list[float],
+                 solve: ResultSolver | None = None) -> BandwidthTable:
+        """The first-order expansion ``T0 + sum_j w_j (T_j - T0)`` of this table, without solving
+        a cycle.
+
+        ``steps[j]`` is the table of the same grid with one parameter ``p_j`` stepped by ``h_j``
+        (a wing parameter: it changes every cycle), ``w_j = (p_j - p0_j) / h_j``. Per point the
+        unsaturated reference's arrays (required torque, servo demand, stroke and stroke
+        acceleration, and the current arrays) and its averages are expanded linearly; its
+        saturation voltage is **not** expanded but recomputed
+        (:func:`~fwav_ident.models.cycle.saturation_voltage`) from the expanded demand and stroke,
+        so the kink at the onset of saturation stays where the expanded cycle puts it. A point
+        that is not an unsaturated, feasible and converged reference in this table *and* every
+        step table (a feasibility edge in the parameters), or whose expanded cycle saturates at
+        the reference voltage, is left out: ``solve`` (the cycle solver with the new parameters)
+        solves it when first needed, as the voltage nodes below ``V_sat`` are. ``n_solves`` of
+        the new table counts those solves, ``n_expanded`` the expanded points.
+
+        The result re-derives for other servo and geartrain parameters like a built table
+        (:meth:`rederive`). Stated error: the expansion's second-order remainder, measured
+        against freshly built tables in tests/test_bandtable_expansion.py.
+        """
+        if len(steps) != len(weights):
+            raise ValueError(f"expanded: {len(steps)} step tables but {len(weights)} weights")
+        for t in steps:
+            if (t.K2, t.reference_V, t.dV) != (self.K2, self.reference_V, self.dV):
+                raise ValueError("expanded: the step tables differ in K2, reference voltage or "
+                                 "node step from the base table")
+
+        def missing(point, voltage_V):
+            raise KeyError(f"expanded cycle table: {dict(point)} at {voltage_V:.3f} V needs a "
+                           "cycle solve and no solver was given")
+
+        table = BandwidthTable(solve or missing, self.K2, self.servo, self.reference_V, self.dV,
+                               self.min_step_V)
+        w = [float(x) for x in weights]
+
+        def exact(p: _Point | None) -> bool:
+            return (p is not None and p.raw is not None and np.isfinite(p.v_sat)
+                    and p.ref.feasible and p.ref.converged)
+
+        for key, p in self._points.items():
+            others = [t._points.get(key) for t in steps]
+            if not exact(p) or not all(exact(q) for q in others):
+                continue
+            r = p.raw
+            if any(q.raw.phi.shape != r.phi.shape or q.raw.dt != r.dt for q in others):
+                continue
+
+            def lin(a, bs):
+                return a + sum(wj * (b - a) for wj, b in zip(w, bs, strict=True))
+
+            raw = _Raw(*(lin(getattr(r, f), [getattr(q.raw, f) for q in others])
+                         for f in _RAW_FIELDS), dt=r.dt, n_servos=r.n_servos)
+            v_sat = saturation_voltage(raw.result_view(self.reference_V), self.servo)
+            if not np.isfinite(v_sat):
+                continue
+            vals = {c: float(lin(getattr(p.ref, c), [getattr(q.ref, c) for q in others]))
+                    for c in NUMERIC_FIELDS}
+            ref = CycleAverages(K2=self.K2, feasible=True, converged=True, **vals)
+            q = _Point(v_sat=v_sat, ref=ref, base=lin(p.base, [o.base for o in others]),
+                       pacc=lin(p.pacc, [o.pacc for o in others]), anchor=v_sat, raw=raw)
+            q.ref = _exact(q, self.reference_V, self.K2)
+            q.volts, q.nodes = [v_sat], [_exact(q, v_sat, self.K2)]
+            table._points[key] = q
+        table.n_expanded = len(table._points)
         return table
 
     @property

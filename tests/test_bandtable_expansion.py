@@ -1,0 +1,95 @@
+"""The wing's first-order table expansion against a freshly built table at a draw two standard
+deviations away (wing C on the tests' reduced box and stand-in grid, the synthetic lab's
+parameters; the ``vehicle_ctx`` fixture of tests/conftest.py).
+
+The stand-in spreads (:data:`SD`, a few per cent of each parameter) are about 10-100 times the
+shipped fits' relative standard errors (0.01-0.4 %), so that the expansion's second-order
+remainder is above the cycle solver's convergence tolerance and the test can fail. The step
+tables are one standard deviation forward (as in the workflow); the draw is ``+2 sd`` in
+``GJ_Nm2`` and ``-2 sd`` in ``gk_k2``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fwav_ident.simulation import tradespace
+from fwav_ident.simulation.cyclecache import NUMERIC_FIELDS
+from fwav_ident.uncertainty.wingtable import build_expansion, stepped, wing_values
+
+#: Stand-in relative standard deviations of the wing parameters.
+SD = {"GJ_Nm2": 0.03, "gk_k2": 0.05}
+#: The draw, in standard deviations.
+DRAW = {"GJ_Nm2": 2.0, "gk_k2": -2.0}
+#: Tolerances of the expanded averages and saturation voltage, relative; about twice the maxima
+#: measured over the grid (lift 8.1e-4, mean current and power 3.0e-3, Strouhal number and
+#: amplitude 1e-6, peak torque 5.1e-3, V_sat 5.3e-4; thrust 6.5e-4 of the lift). The cycle solver
+#: converges to 1e-3 of the cycle means: the current's and peak torque's remainders are above it.
+TOL = {"lift_N": 2e-3, "mean_current_A": 6e-3, "mean_power_W": 6e-3, "strouhal": 1e-5,
+       "achieved_amplitude_rad": 1e-5, "torque_peak_Nm": 1e-2, "v_sat": 1.5e-3}
+
+
+@pytest.fixture(scope="module")
+def expansion(vehicle_ctx):
+    ctx = vehicle_ctx
+    base = wing_values(ctx, "C")
+    h = {n: SD[n] * base[n] for n in SD}
+    exp = build_expansion(ctx, "C", h)
+    drawn = ctx
+    for n in SD:
+        drawn = stepped(drawn, "C", n, DRAW[n] * h[n])
+    values = wing_values(drawn, "C")
+    fresh = tradespace.build_table(drawn, "C")
+    table = exp.table(values, tradespace.make_result_solver(drawn, drawn.wing("C")))
+    return ctx, drawn, exp, fresh, table
+
+
+def _errors(fresh, table, keys):
+    err = {c: 0.0 for c in (*TOL, "thrust_N")}
+    for k in keys:
+        a, b = fresh._points[k], table._points[k]
+        err["v_sat"] = max(err["v_sat"], abs(b.v_sat / a.v_sat - 1))
+        for v in (table.reference_V, max(a.v_sat, b.v_sat) + 0.5):
+            fa, fb = fresh(k, {}, v), table(k, {}, v)
+            assert fa.feasible == fb.feasible and fa.converged == fb.converged, (k, v)
+            for c in NUMERIC_FIELDS:
+                x, y = getattr(fa, c), getattr(fb, c)
+                if c in ("thrust_N", "drag_N"):
+                    err["thrust_N"] = max(err["thrust_N"], abs(y - x) / abs(fa.lift_N))
+                elif c in err:
+                    err[c] = max(err[c], abs(y / x - 1) if x else abs(y))
+    return err
+
+
+def test_expanded_table_matches_a_fresh_one_two_sd_away(expansion):
+    ctx, drawn, exp, fresh, table = expansion
+    keys = [k for k, _ in tradespace.nodes(ctx.grid)]
+    assert table.n_solves == 0 or table.n_expanded < len(keys)
+    assert table.n_expanded >= 0.9 * len(keys)
+    for k in keys:                       # the points left out are solved exactly
+        table.entry(k, ctx.grid.point(k))
+    assert table.n_solves == len(keys) - table.n_expanded
+    err = _errors(fresh, table, [k for k in keys if np.isfinite(fresh._points[k].v_sat)])
+    print("expansion errors at +2/-2 sd:", {c: f"{e:.2e}" for c, e in err.items()})
+    for c, tol in TOL.items():
+        assert err[c] <= tol, (c, err[c])
+    assert err["thrust_N"] <= 1.5e-3
+    # the expansion is not the nominal table: the draw moves the averages well beyond the error
+    moved = max(abs(exp.nominal._points[k].ref.lift_N / fresh._points[k].ref.lift_N - 1)
+                for k in keys if np.isfinite(fresh._points[k].v_sat))
+    assert moved > 5 * err["lift_N"], (moved, err["lift_N"])
+
+
+def test_step_tables_survive_saving(expansion):
+    from fwav_ident.uncertainty.wingtable import WingExpansion
+
+    ctx, drawn, exp, fresh, table = expansion
+    again = WingExpansion.from_arrays(exp.nominal, exp.to_arrays())
+    assert again.base == exp.base and list(again.steps) == list(exp.steps)
+    values = wing_values(drawn, "C")
+    t2 = again.table(values)
+    k = next(iter(t2._points))
+    v = t2._points[k].v_sat + 0.2
+    assert t2(k, {}, v) == table(k, {}, v)
+    assert again.table(exp.base) is exp.nominal
