@@ -47,22 +47,30 @@ uncertainty:
   heldout: {enabled: true, wing: true, max_nfev: 6, linearised: [wing]}
   # Sampled propagation through the vehicle model's fast path (docs/uncertainty.md,
   # "Propagation"): draws_wing wing draws (a cycle table each, one Snakemake job per wing x wing
-  # draw; 0 holds the wing at its fitted values and re-uses the trade space's table) x
-  # draws_servo servo-and-geartrain draws (the table re-derived without cycle solves, trim curves
-  # each) x draws_battery battery draws (missions only). The full design is 4 x 2 x 8 = n_draws of
-  # the whole trade space (benchmarks/bench_uncertainty.py --full); the shipped run covers every
-  # case with the wing held and 2 x 2 draws, to keep CI cheap (4 jobs, no cycle solve).
+  # draw) x draws_servo servo-and-geartrain draws (the table re-derived without cycle solves, trim
+  # curves each) x draws_battery battery draws (missions only). wing_with_servo (needs
+  # draws_wing: 0) draws the wing together with each servo-and-geartrain draw, its table the
+  # first-order expansion of the trade space's table and the wing's step tables (rule
+  # uncertainty_wing_steps, one standard deviation per wing parameter): M = draws_servo
+  # wing-and-servo draws x K battery draws, no cycle solve per draw. The full design is
+  # 4 x 2 x 8 = n_draws of the whole trade space (benchmarks/bench_uncertainty.py --full); the
+  # shipped run covers every case with 2 x 2 draws, to keep CI cheap (4 jobs).
   propagation:
     enabled: true
     draws_wing: 0
+    wing_with_servo: true
     draws_servo: 2
     draws_battery: 2
     bootstrap: 999
+  # The wing's step tables, shared by the propagation's expansion and the attribution's forward
+  # differences (step in standard deviations of each wing parameter).
+  wing_steps: {step_sd: 1.0}
   # Variance attribution (grouped Sobol' indices of a linearised surrogate of one case per wing,
-  # docs/uncertainty.md section 5): 3 cycle tables and 12 trim curves per wing, off in the
-  # shipped run for its cost (benchmarks/bench_uncertainty.py --attribution prints it).
+  # docs/uncertainty.md section 5): 12 trim curves per wing on the trade space's table and the
+  # wing's step tables, no cycle table of its own (benchmarks/bench_uncertainty.py --attribution
+  # prints its cost).
   attribution:
-    enabled: false
+    enabled: true
     capacity_mAh: 900
     n_base: 1024
 

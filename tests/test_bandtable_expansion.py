@@ -93,3 +93,34 @@ def test_step_tables_survive_saving(expansion):
     v = t2._points[k].v_sat + 0.2
     assert t2(k, {}, v) == table(k, {}, v)
     assert again.table(exp.base) is exp.nominal
+
+
+@pytest.mark.slow
+def test_propagation_on_the_expansion_matches_fresh_tables(expansion):
+    """Wing-and-servo draws on the expanded table give the outputs of the same draws on freshly
+    built tables, without a cycle solve; the net lift histories are recorded."""
+    from fwav_ident.uncertainty.distribution import Block
+    from fwav_ident.uncertainty.propagation import Design, nested_draws, propagate_wing
+    from fwav_ident.uncertainty.sampler import JointSampler
+
+    ctx, drawn, exp, fresh, table = expansion
+    base = wing_values(ctx, "C")
+    names = list(SD)
+    sd = np.array([SD[n] * base[n] for n in names])
+    blocks = [Block("wing/C", "wing", "g", "f", dict(base), normal=names,
+                    mean=np.array([base[n] for n in names]), cov=np.diag(sd**2)),
+              Block("servo", "servo", "g", "f", dict(ctx.servo), normal=["i0"],
+                    mean=np.array([ctx.servo["i0"]]), cov=np.diag([(0.03 * ctx.servo["i0"])**2]))]
+    design = Design(0, 2, 1, ("C",), (1000,), ("max_lift",), wing_with_servo=True)
+    wings, servos, batteries = nested_draws(JointSampler(blocks, seed=11), "C", design)
+    hist: list = []
+    rows, counts = propagate_wing(ctx, "C", 0, wings[0], servos, batteries, design,
+                                  expansion=exp, histories=hist)
+    assert counts["expanded_points"] >= 0.9 * 2 * exp.nominal.n_points
+    ref, _ = propagate_wing(ctx, "C", 0, wings[0], servos, batteries, design)
+    assert len({r["max_net_lift_N"] for r in rows}) == 2
+    for a, b in zip(rows, ref, strict=True):
+        # the expansion's lift error (2e-3 relative at 2 sd) on a lift of about the weight
+        assert a["max_net_lift_N"] == pytest.approx(b["max_net_lift_N"], abs=2e-3 * 5.0)
+        assert a["discharge_time_s"] == pytest.approx(b["discharge_time_s"], rel=1e-2)
+    assert {h["draw"] for h in hist} == {0, 1} and all(np.isfinite(h["t_s"]) for h in hist)

@@ -274,3 +274,25 @@ def test_linearised_step_per_block():
     quarter = linearised(f, bl, ["y"], step_sd={"battery": 0.25})["std"]["y"]
     assert quarter == pytest.approx(1.0, rel=1e-9)
     assert full > 2.0
+
+
+def test_wing_drawn_with_the_servo():
+    """``wing_with_servo``: the wing's block is drawn in the servo-and-geartrain draws (M = S
+    wing-and-servo draws), the wing draw itself held; it needs ``draws_wing: 0``."""
+    d = Design(0, 3, 2, ("B",), (400,), ("max_lift",), wing_with_servo=True)
+    wings, outer, inner = nested_draws(JointSampler(blocks(), seed=5), "B", d)
+    assert d.n_wing_tables == 1 and d.n_draws == 6 and "expanded" in d.label
+    assert wings[0]["wing/B"] == {"GJ_Nm2": 0.15, "gk_k2": 2.5}
+    gj = [o["wing/B"]["GJ_Nm2"] for o in outer]
+    assert len(set(gj)) == 3 and all(g != 0.15 for g in gj)
+    assert len({o["servo"]["a1"] for o in outer}) == 3
+    # the servo columns are those of the design without the wing (common random numbers)
+    _, o2, _ = nested_draws(JointSampler(blocks(), seed=5), "B",
+                            Design(0, 3, 2, ("B",), (400,), ("max_lift",)))
+    assert [o["servo"] for o in outer] == [o["servo"] for o in o2]
+    with pytest.raises(ValueError, match="draws_wing must be 0"):
+        Design(2, 3, 2, ("B",), (400,), ("max_lift",), wing_with_servo=True)
+    cfg = {"mission": {"tradespace": {"wings": ["B"], "capacities_mAh": [400],
+                                      "objectives": ["max_lift"]}},
+           "uncertainty": {"propagation": {"draws_wing": 0, "wing_with_servo": True}}}
+    assert Design.from_config(cfg).wing_with_servo

@@ -308,8 +308,17 @@ def propagation_files():
     draws_wing: 0)."""
     p = (config.get("uncertainty") or {}).get("propagation") or {}
     wings = p.get("wings", config["mission"]["tradespace"]["wings"])
+    w_ = 0 if p.get("wing_with_servo", False) else int(p.get("draws_wing", 4))
     return [f"results/sim/uncertainty/draws/{w}_{m}.csv" for w in wings
-            for m in range(max(int(p.get("draws_wing", 4)), 1))]
+            for m in range(max(w_, 1))]
+
+
+def wing_steps_input(wildcards):
+    """The wing's step tables when the propagation draws the wing with the servo."""
+    p = (config.get("uncertainty") or {}).get("propagation") or {}
+    if p.get("wing_with_servo", False):
+        return {"steps": f"results/sim/uncertainty/wing_steps/{wildcards.wing}.npz"}
+    return {}
 
 
 def propagation_enabled():

@@ -56,18 +56,40 @@ rule uncertainty_distribution:
         "../scripts/uncertainty_distribution.py"
 
 
+# The wing's step tables (docs/uncertainty.md, "The wing's table expansion"): one cycle table per
+# varied wing parameter, one standard deviation forward of the trade space's table; shared by the
+# propagation (a wing draw's table is their first-order expansion) and the attribution (its
+# forward differences of the wing parameters).
+rule uncertainty_wing_steps:
+    input:
+        **VEHICLE_PARAMS,
+        params=distribution_inputs,
+        configs=VEHICLE_CONFIGS,
+    output:
+        "results/sim/uncertainty/wing_steps/{wing}.npz",
+    log:
+        "logs/uncertainty/wing_steps/{wing}.log",
+    benchmark:
+        "benchmarks/results/uncertainty/wing_steps/{wing}.tsv"
+    script:
+        "../scripts/uncertainty_wing_steps.py"
+
+
 # Sampled propagation through the vehicle model's fast path (docs/uncertainty.md,
 # "Propagation"): one job per wing x wing draw, its cycle table (the trade space's for a wing held
-# at its fitted values) re-derived for every servo-and-geartrain draw, their trim curves and the
-# missions of every battery draw; then the per-case bands.
+# at its fitted values or drawn with the servo on its expansion) re-derived for every
+# servo-and-geartrain draw, their trim curves and the missions of every battery draw; then the
+# per-case bands.
 rule uncertainty_propagation:
     input:
+        unpack(wing_steps_input),
         **VEHICLE_PARAMS,
         table="results/sim/tables/{wing}.npz",
         params=distribution_inputs,
         configs=VEHICLE_CONFIGS,
     output:
-        "results/sim/uncertainty/draws/{wing}_{m}.csv",
+        draws="results/sim/uncertainty/draws/{wing}_{m}.csv",
+        histories="results/sim/uncertainty/histories/{wing}_{m}.csv",
     wildcard_constraints:
         m=r"\d+",
     log:
@@ -81,12 +103,14 @@ rule uncertainty_propagation:
 rule uncertainty_tradespace:
     input:
         draws=propagation_files(),
+        histories=[f.replace("/draws/", "/histories/") for f in propagation_files()],
         tradespace="results/sim/tradespace.csv",
     output:
         csv="results/sim/tradespace_uncertainty.csv",
         optimum="results/sim/tradespace_uncertainty_optimum.csv",
         endurance="results/figures/uncertainty/endurance_bands.png",
         lift="results/figures/uncertainty/net_lift_bands.png",
+        history="results/figures/uncertainty/net_lift_discharge_bands.png",
     log:
         "logs/uncertainty/tradespace.log",
     script:
@@ -94,11 +118,14 @@ rule uncertainty_tradespace:
 
 
 # Variance attribution (docs/uncertainty.md section 5): grouped Sobol' indices of a linearised
-# surrogate of each wing's representative case; one job per wing (one cycle table per outer
-# parameter). Off in the shipped config (uncertainty.attribution.enabled): its cost.
+# surrogate of each wing's representative case; one job per wing, on the trade space's table and
+# the wing's step tables (no cycle table built: the servo and geartrain steps re-derive the
+# table, the wing steps are the step tables).
 rule uncertainty_attribution_wing:
     input:
         **VEHICLE_PARAMS,
+        table="results/sim/tables/{wing}.npz",
+        steps="results/sim/uncertainty/wing_steps/{wing}.npz",
         params=distribution_inputs,
         configs=VEHICLE_CONFIGS,
     output:

@@ -4,4 +4,5 @@ from fwav_ident.pipeline.propagation import attribution_job
 with job_log(snakemake.log[0]):
     attribution_job(snakemake.wildcards.wing, snakemake.input.servo, snakemake.input.geartrain,
                     snakemake.input.battery, list(snakemake.input.get("wings", [])),
-                    list(snakemake.input.params), snakemake.config, snakemake.output[0])
+                    list(snakemake.input.params), snakemake.config, snakemake.output[0],
+                    table_path=snakemake.input.table, steps_path=snakemake.input.steps)

@@ -1,6 +1,6 @@
 """Figures of the sampled propagation and the variance attribution (docs/uncertainty.md
-sections 4 and 5): trade-space outputs vs capacity with the 90 % band of the parameter draws, and
-the grouped total Sobol' indices as bars."""
+sections 4 and 5): trade-space outputs vs capacity and the net lift over the discharge with the
+90 % band of the parameter draws, and the grouped total Sobol' indices as bars."""
 
 from __future__ import annotations
 
@@ -84,5 +84,43 @@ def attribution_bars(df: pd.DataFrame, out_png) -> None:
         ax.set_ylabel("total Sobol' index [-]")
         ax.set_title(o)
     axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(out_png, fig)
+
+
+def history_band(bands: dict, out_png) -> None:
+    """Net lift ``L - W`` over the discharge [N] of one case per wing: the median over the draws
+    and their 90 % band (5-95 % quantiles at common times), one panel per wing.
+
+    ``bands`` maps ``(wing, capacity_mAh)`` to the frame of
+    :func:`fwav_ident.pipeline.propagation.history_band`; the number of draws still discharging is
+    shown where it falls below all of them.
+    """
+    plt = _pyplot()
+    keys = sorted(bands)
+    n = max(len(keys), 1)
+    cols = 2 if n > 1 else 1
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 3.2 * rows), squeeze=False)
+    for ax, (wing, q) in zip(axes.flat, keys, strict=False):
+        b = bands[(wing, q)]
+        if len(b):
+            n_all = int(b["n_draws"].max())
+            line, = ax.plot(b["t_s"], b["median"], label="median of the draws")
+            ax.fill_between(b["t_s"], b["q05"], b["q95"], color=line.get_color(), alpha=0.25,
+                            lw=0, label=f"90 % band ({n_all} draws)")
+            short = b["n_draws"] < n_all
+            if short.any():
+                t0 = float(b.loc[short, "t_s"].iloc[0])
+                ax.axvline(t0, color="grey", ls=":", lw=0.8,
+                           label="first draw's discharge ends")
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.set_title(f"wing {wing}, {q} mAh (max_lift trims)")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("net lift L - W [N]")
+        ax.legend(fontsize=7)
+    for ax in list(axes.flat)[len(keys):]:
+        ax.set_visible(False)
+    fig.suptitle("Net lift over the discharge, 90 % band of the parameter draws", fontsize=10)
     fig.tight_layout()
     save_figure(out_png, fig)

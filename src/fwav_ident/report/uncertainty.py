@@ -191,7 +191,8 @@ def _heldout_detail(heldout: list[dict]) -> list[dict]:
 #: Figures of the propagation and the attribution, beside the tables they plot.
 PROPAGATION_FIGURES = {
     "tradespace_uncertainty.csv": ("results/figures/uncertainty/endurance_bands.png",
-                                   "results/figures/uncertainty/net_lift_bands.png"),
+                                   "results/figures/uncertainty/net_lift_bands.png",
+                                   "results/figures/uncertainty/net_lift_discharge_bands.png"),
     "variance_attribution.csv": ("results/figures/uncertainty/variance_attribution.png",),
 }
 

@@ -42,10 +42,14 @@ def group_of(block_key: str) -> str:
 
 
 def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tuple[int, str]],
-                        v_margin_V: float = 0.2):
+                        v_margin_V: float = 0.2, table=None, expansion=None):
     """``evaluate(draw) -> {"<capacity>_<objective>:<output>": value}`` on the fast path.
 
-    A draw that changes the wing builds its own cycle table; one that changes the servo or
+    A draw that changes the wing takes its cycle table from ``expansion`` (a
+    :class:`~fwav_ident.uncertainty.wingtable.WingExpansion`: the step tables of rule
+    ``uncertainty_wing_steps``, so a forward difference of one step is that step's table and no
+    cycle is solved), or builds its own without one; ``table`` is the table at the context's
+    wing values (built when absent and there is no expansion). One that changes the servo or
     geartrain re-derives the table of its wing values without cycle solves
     (:meth:`~fwav_ident.simulation.bandtable.BandwidthTable.rederive`); either solves its own trim
     curves. One that changes only the battery runs the missions on the last outer model built for
@@ -53,13 +57,20 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
     sits ``v_margin_V`` above the nominal full-charge voltage.
     ``evaluate(draw, only=[...])`` runs a subset of the cases (capacities of ``max_lift``
     cases outside ``cases`` work too: one curve serves them all). ``evaluate.n_outer`` counts
-    the outer models built, ``evaluate.n_tables`` the cycle tables.
+    the outer models built, ``evaluate.n_tables`` the cycle tables built, ``evaluate.n_expanded``
+    the expanded ones.
     """
     caps = sorted({int(q) for q, o in cases if o == "endurance"})
     objs = sorted({o for _, o in cases})
     v_top = tradespace.voltage_range(ctx)[1] + float(v_margin_V)
     cache: dict = {}
     tables: dict = {}
+    if expansion is not None:
+        table = expansion.nominal
+    if table is not None:
+        from fwav_ident.uncertainty.wingtable import wing_values
+
+        tables[tuple(sorted(wing_values(ctx, wing).items()))] = table
 
     def evaluate(draw: Mapping[str, Mapping[str, float]],
                  only: Sequence[tuple[int, str]] | None = None) -> dict[str, float]:
@@ -69,12 +80,18 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
         if om is None:
             octx = context_with(ctx, {k: draw[k] for k in keys}, wing)
             # one cycle table per wing value; a servo or geartrain change re-derives it
-            wkey = tuple(sorted((draw.get(f"wing/{wing}") or {}).items()))
+            from fwav_ident.uncertainty.wingtable import wing_values
+
+            wkey = tuple(sorted(wing_values(octx, wing).items()))
+            solver = tradespace.make_result_solver(octx, octx.wing(wing))
             if wkey not in tables:
-                tables[wkey] = tradespace.build_table(octx, wing)
-                evaluate.n_tables += 1
-            table = tables[wkey].rederive(octx.servo, octx.geartrain,
-                                          tradespace.make_result_solver(octx, octx.wing(wing)))
+                if expansion is not None:
+                    tables[wkey] = expansion.table(dict(wkey), solver)
+                    evaluate.n_expanded += 1
+                else:
+                    tables[wkey] = tradespace.build_table(octx, wing)
+                    evaluate.n_tables += 1
+            table = tables[wkey].rederive(octx.servo, octx.geartrain, solver)
             om = build_outer(octx, wing, caps, objs, v_top=v_top, table=table)
             if len(cache) >= 2:              # the nominal and the current one
                 cache.pop(next(k for k in cache if k != next(iter(cache))))
@@ -88,6 +105,7 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
 
     evaluate.n_outer = 0
     evaluate.n_tables = 0
+    evaluate.n_expanded = 0
     return evaluate
 
 

@@ -10,7 +10,9 @@ Two ways that check each other (docs/uncertainty.md, "Propagation"):
   and solves its own trim curves (the ``max_lift`` curve in full, the endurance curves warm-started
   along the curve, :mod:`fwav_ident.uncertainty.warmcurve`); a battery draw changes only the
   mission's discharge, so its missions run on those curves. ``W = 0`` holds the wing at its
-  fitted values (one table: the trade space's);
+  fitted values (one table: the trade space's), or, with ``wing_with_servo``, draws the wing
+  together with every servo-and-geartrain draw (``M = S`` wing-and-servo draws) on the wing's
+  first-order table expansion (:mod:`fwav_ident.uncertainty.wingtable`: no cycle solve);
 - **linearised**: finite-difference sensitivities of each output to each drawn parameter on the
   same fast path, combined with the covariance, ``var = g^T C g``.
 
@@ -146,9 +148,10 @@ def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
 
 
 def run_inner(outer: OuterModel, battery: Mapping[str, float], capacity_mAh: int,
-              objective: str) -> dict[str, float]:
+              objective: str, history: list | None = None) -> dict[str, float]:
     """One case's outputs (:data:`OUTPUTS`, :data:`TRIM_OUTPUTS`) for one inner (battery) draw
-    on an outer draw's curves; missions without the direct verification solves."""
+    on an outer draw's curves; missions without the direct verification solves. With
+    ``history`` (a list), the mission's ``(t_s, net_lift_N)`` arrays are appended to it."""
     ctx = tradespace.without_verification(context_with(outer.ctx, {"battery": battery},
                                                        outer.wing))
     c = ctx.constraints(objective, ctx.weight_N(outer.wing, capacity_mAh))
@@ -158,6 +161,10 @@ def run_inner(outer: OuterModel, battery: Mapping[str, float], capacity_mAh: int
     rec = tradespace.run_case(ctx, outer.wing, int(capacity_mAh), objective,
                               trimmer=FastCurveTrimmer(outer.volts, curve, c))
     t = rec.get("initial_trim") or {}
+    if history is not None:
+        h = rec["history"]
+        history.append((np.asarray(h["t_s"], dtype=float),
+                        np.asarray(h["net_lift_N"], dtype=float)))
     out = {k: float(rec[k]) for k in OUTPUTS if k != "flies"}
     out["endurance_s"] = interpolated_endurance(rec["history"], out["discharge_time_s"],
                                                 ctx.settings().dt_s)
@@ -214,6 +221,12 @@ class Design:
     wings: tuple[str, ...]
     capacities: tuple[int, ...]
     objectives: tuple[str, ...]
+    wing_with_servo: bool = False
+
+    def __post_init__(self):
+        if self.wing_with_servo and self.draws_wing:
+            raise ValueError(f"uncertainty.propagation: wing_with_servo draws the wing with the "
+                             f"servo; draws_wing must be 0 (got {self.draws_wing})")
 
     @property
     def n_wing_tables(self) -> int:
@@ -226,7 +239,10 @@ class Design:
 
     @property
     def label(self) -> str:
-        """``W x S x K`` (``held`` for ``W = 0``)."""
+        """``W x S x K`` (``held`` for ``W = 0``; ``M x K`` with the wing drawn with the servo)."""
+        if self.wing_with_servo:
+            return (f"wing-servo-geartrain {self.draws_servo} (wing table expanded) x battery "
+                    f"{self.draws_battery}")
         w = str(self.draws_wing) if self.draws_wing else "held"
         return f"wing {w} x servo-geartrain {self.draws_servo} x battery {self.draws_battery}"
 
@@ -247,7 +263,8 @@ class Design:
                              f"draws_servo ({s}) and draws_battery ({k}) >= 1")
         return cls(w, s, k, tuple(str(x) for x in p.get("wings", ts.get("wings", ()))),
                    tuple(int(q) for q in p.get("capacities_mAh", ts.get("capacities_mAh", ()))),
-                   tuple(str(o) for o in p.get("objectives", ts.get("objectives", ()))))
+                   tuple(str(o) for o in p.get("objectives", ts.get("objectives", ()))),
+                   bool(p.get("wing_with_servo", False)))
 
 
 def nested_draws(sampler: JointSampler, wing: str, design: Design,
@@ -257,37 +274,57 @@ def nested_draws(sampler: JointSampler, wing: str, design: Design,
     All come from the sampler's one unit cube (rows ``0..W-1``, ``0..S-1`` and ``0..K-1`` of
     disjoint columns), so draw ``(w, s, k)`` is the same for every job that asks for it and the
     wings share their servo and battery draws. A held wing (``W = 0``) is one draw at the fitted
-    values.
+    values; with ``design.wing_with_servo`` the wing's block is drawn in the servo-and-geartrain
+    draws instead (the same rows of its own columns).
     """
     keys = {b.key for b in sampler.blocks}
-    wk = [f"wing/{wing}"] if f"wing/{wing}" in keys and design.draws_wing else []
-    wings = sampler.draws(design.n_wing_tables, only=wk)
-    servos = sampler.draws(design.draws_servo, only=[k for k in OUTER_BLOCKS if k in keys])
+    wk = [f"wing/{wing}"] if f"wing/{wing}" in keys else []
+    wings = sampler.draws(design.n_wing_tables, only=wk if design.draws_wing else [])
+    servos = sampler.draws(design.draws_servo, only=[k for k in OUTER_BLOCKS if k in keys]
+                           + (wk if design.wing_with_servo else []))
     batteries = sampler.draws(design.draws_battery, only=[k for k in INNER_BLOCKS if k in keys])
     return wings, servos, batteries
 
 
 def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mapping,
                    servo_draws: Sequence[Mapping], battery_draws: Sequence[Mapping],
-                   design: Design, table: BandwidthTable | None = None,
+                   design: Design, table: BandwidthTable | None = None, expansion=None,
+                   histories: list | None = None,
                    ) -> tuple[list[dict[str, Any]], dict[str, float]]:
     """Rows ``{wing, capacity_mAh, objective, draw, wing_draw, servo_draw, inner, outputs...}``
     of wing draw ``w``: its table (``table``, e.g. the trade space's for a held wing; else built),
     re-derived for every servo-and-geartrain draw, their curves and every battery draw's missions.
-    Also returns the counts ``cycle_solves`` and ``full_trims``."""
+    With ``design.wing_with_servo`` each servo-and-geartrain draw carries its own wing values:
+    its table is ``expansion``'s at them
+    (:class:`~fwav_ident.uncertainty.wingtable.WingExpansion`; without one, a cycle table is
+    built per draw), re-derived for its servo. With ``histories`` (a list), the net lift over
+    the discharge of every ``max_lift`` case and draw is appended to it as rows
+    ``{wing, capacity_mAh, objective, draw, t_s, net_lift_N}``. Also returns the counts
+    ``cycle_solves``, ``full_trims`` and ``expanded_points``."""
     key = f"wing/{wing}"
     wctx = context_with(ctx, {key: wing_draw[key]} if key in wing_draw else {}, wing)
-    solves, full = 0, 0
-    if table is None or table.n_rederivable < table.n_points:
+    solves, full, n_exp = 0, 0, 0
+    if design.wing_with_servo and expansion is not None:
+        table = expansion.nominal
+    elif table is None or table.n_rederivable < table.n_points:
         table = tradespace.build_table(wctx, wing)
         solves = int(table.n_solves)
     batteries = [d.get("battery", {}) for d in battery_draws]
     v_top = full_charge_voltage(wctx, batteries)
     rows = []
     for s, sd in enumerate(servo_draws):
-        octx = context_with(wctx, {k: sd[k] for k in OUTER_BLOCKS if k in sd}, wing)
-        t = table.rederive(octx.servo, octx.geartrain,
-                           tradespace.make_result_solver(octx, octx.wing(wing)))
+        own = (*OUTER_BLOCKS, key) if design.wing_with_servo else OUTER_BLOCKS
+        octx = context_with(wctx, {k: sd[k] for k in own if k in sd}, wing)
+        solver = tradespace.make_result_solver(octx, octx.wing(wing))
+        wt = table
+        if design.wing_with_servo and key in sd:
+            if expansion is not None:
+                wt = expansion.table(sd[key], solver)
+                n_exp += int(wt.n_expanded)
+            else:
+                wt = tradespace.build_table(octx, wing)
+                solves += int(wt.n_solves)
+        t = wt.rederive(octx.servo, octx.geartrain, solver)
         model = build_outer(octx, wing, design.capacities, design.objectives, v_top=v_top,
                             table=t)
         solves += model.cycle_solves
@@ -295,11 +332,18 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
         for k, b in enumerate(batteries):
             for q in design.capacities:
                 for obj in design.objectives:
+                    d = (w * design.draws_servo + s) * design.draws_battery + k
+                    hist = [] if histories is not None and obj == "max_lift" else None
                     rows.append({"wing": wing, "capacity_mAh": int(q), "objective": obj,
-                                 "draw": (w * design.draws_servo + s) * design.draws_battery + k,
-                                 "wing_draw": w, "servo_draw": s, "inner": k,
-                                 **run_inner(model, b, q, obj)})
-    return rows, {"cycle_solves": solves, "full_trims": full}
+                                 "draw": d, "wing_draw": s if design.wing_with_servo else w,
+                                 "servo_draw": s, "inner": k,
+                                 **run_inner(model, b, q, obj, history=hist)})
+                    for t_s, net in hist or []:
+                        histories.extend({"wing": wing, "capacity_mAh": int(q),
+                                          "objective": obj, "draw": d, "t_s": float(a),
+                                          "net_lift_N": float(b_)}
+                                         for a, b_ in zip(t_s, net, strict=True))
+    return rows, {"cycle_solves": solves, "full_trims": full, "expanded_points": n_exp}
 
 
 # ---- linearised propagation ---------------------------------------------------------------
