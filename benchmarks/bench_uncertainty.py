@@ -15,7 +15,10 @@ servo-and-geartrain draws with their trim curves, then the missions of all 30 ca
 the ``K`` battery draws), with the per-draw cost and the extrapolation to the full design;
 ``--full`` runs the whole design instead, one process per wing draw on ``--processes`` workers
 (default 2), and prints its wall and CPU time. ``--attribution`` times the variance attribution of
-every wing's representative case the same way (its own 10-minute budget).
+every wing's representative case the same way (its own 10-minute budget), on the trade space's
+tables and the wing step tables of the run when present. The job table's last line is the
+propagation stage by part: the wing step tables (rule ``uncertainty_wing_steps``), the
+propagation jobs and the attribution jobs, and the attribution's own cost with the step tables.
 """
 
 from __future__ import annotations
@@ -144,8 +147,14 @@ def _attribution_job(wing: str) -> tuple[str, float, float, int]:
     cfg, ctx, blocks = _setup()
     params = [str(REPO / f"results/params/{m}.json") for m in ("servo", "geartrain", "battery")]
     wings = sorted(str(p) for p in (REPO / "results/params/wing").glob("*.json"))
+    table = REPO / f"results/sim/tables/{wing}.npz"
+    steps = REPO / f"results/sim/uncertainty/wing_steps/{wing}.npz"
     with tempfile.TemporaryDirectory() as d:
-        df = attribution_job(wing, *params, wings, params + wings, cfg, f"{d}/a.csv")
+        # on the trade space's table and the wing's step tables when the workflow made them
+        # (the shipped run: no cycle table built here), else building the three tables
+        df = attribution_job(wing, *params, wings, params + wings, cfg, f"{d}/a.csv",
+                             table_path=table if table.is_file() else None,
+                             steps_path=steps if steps.is_file() and table.is_file() else None)
     n = int(df["n_outer_models"].iloc[0])
     return wing, time.process_time() - c0, time.perf_counter() - t0, n
 
@@ -179,6 +188,15 @@ def main() -> None:
         print("cpu by model [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in by_model.items()))
         print(f"added wall time on {CORES} cores, from CPU time: "
               f">= {max(sum(cpus) / CORES, max(cpus)):.1f} s")
+        # the attribution's own cost: its jobs and the wing step tables it shares with the
+        # propagation (both 0 when the run made none)
+        att = by_model.get("attribution", 0.0)
+        steps = by_model.get("wing_steps", 0.0)
+        prop = by_model.get("propagation", 0.0)
+        print(f"propagation stage: wing step tables {steps:.1f} s CPU, propagation "
+              f"{prop:.1f} s CPU, attribution {att:.1f} s CPU; attribution with the step tables "
+              f"{att + steps:.1f} s CPU, >= {(att + steps) / CORES:.1f} s wall on {CORES} cores "
+              "(budget 10 min)")
     from fwav_ident.fitting.paramfile import load_param_file
     from fwav_ident.uncertainty.distribution import block_from_paramfile
     from fwav_ident.uncertainty.sampler import JointSampler

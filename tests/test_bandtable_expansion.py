@@ -78,6 +78,7 @@ def test_expanded_table_matches_a_fresh_one_two_sd_away(expansion):
     # the expansion is not the nominal table: the draw moves the averages well beyond the error
     moved = max(abs(exp.nominal._points[k].ref.lift_N / fresh._points[k].ref.lift_N - 1)
                 for k in keys if np.isfinite(fresh._points[k].v_sat))
+    print(f"largest lift change of the draw: {moved:.2e}")
     assert moved > 5 * err["lift_N"], (moved, err["lift_N"])
 
 

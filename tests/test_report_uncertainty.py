@@ -54,9 +54,15 @@ def uncertainty_inputs(root: Path, propagation: bool = True) -> list[str]:
                    "discharge_time_s": q * 1.1, "endurance_s": q * 0.3 + rng.normal(),
                    "flies": 1.0} for q in (800, 900) for d in range(8)]).to_csv(draws, index=False)
     figs = root / "results" / "figures" / "uncertainty"
+    hist = sim / "uncertainty" / "histories" / "C_0.csv"
+    hist.parent.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame([{"wing": "C", "capacity_mAh": q, "objective": "max_lift", "draw": d, "t_s": t,
+                   "net_lift_N": 0.3 - t / (400 + 10 * d)} for q in (800, 900) for d in range(8)
+                  for t in np.arange(0.0, 300.0 + 4 * d, 2.0)]).to_csv(hist, index=False)
     collect([str(draws)], {"uncertainty": {"seed": 1}}, sim / "tradespace_uncertainty.csv",
             sim / "tradespace_uncertainty_optimum.csv", figs / "endurance_bands.png",
-            figs / "net_lift_bands.png")
+            figs / "net_lift_bands.png", history_csvs=[str(hist)],
+            figure_history=figs / "net_lift_discharge_bands.png")
     att = _write_csv(v / "variance_attribution" / "C.csv", [
         {"wing": "C", "capacity_mAh": 900, "objective": "max_lift", "output": o, "group": g,
          "S1": s, "S1_conf": 0.02, "ST": s, "ST_conf": 0.02, "share": s, "mean": 1.0,
@@ -133,3 +139,27 @@ def test_flight_table_shows_the_predicted_band_and_whether_each_measurement_is_i
     assert rows[0][col["lift in band"]] == "inside"
     assert "Predicted 90 % band: 16 seeded draws" in sec
     assert "lie inside their band" in sec
+
+
+def test_uncertainty_section_shows_the_discharge_band_and_the_attribution(tmp_path, monkeypatch):
+    """The section shows the net lift over the discharge with its band beside the bands table,
+    and the attribution table (both produced by the shipped run)."""
+    monkeypatch.chdir(tmp_path)             # the band figures are found under results/ (cwd)
+    inputs = fabricate_results(tmp_path)
+    inputs.uncertainty = uncertainty_inputs(tmp_path)
+    html = build_report(inputs, tmp_path / "out", info=FIXED_INFO).read_text(encoding="utf-8")
+    assert "net_lift_discharge_bands.png" in html
+    assert "Net lift (lift minus weight) over the discharge of one max_lift case" in html
+    assert 'id="attribution-table"' in html
+
+
+def test_history_band_quantiles_over_the_draws_still_discharging():
+    from fwav_ident.pipeline.propagation import history_band
+
+    rows = [{"wing": "C", "capacity_mAh": 900, "objective": "max_lift", "draw": d, "t_s": t,
+             "net_lift_N": 1.0 + d - 0.01 * t} for d in range(3)
+            for t in np.arange(0.0, 100.0 + 50 * d + 1, 5.0)]
+    b = history_band(pd.DataFrame(rows), "C", 900, n_times=11)
+    assert b["t_s"].iloc[-1] == 200.0 and list(b["n_draws"][:6]) == [3] * 6
+    assert b["median"].iloc[0] == 2.0 and b["q05"].iloc[0] < 1.2 and b["q95"].iloc[0] > 2.8
+    assert b["n_draws"].iloc[-1] == 1 and b["median"].iloc[-1] == 3.0 - 2.0
