@@ -19,6 +19,8 @@ every wing's representative case the same way (its own 10-minute budget), on the
 tables and the wing step tables of the run when present. The job table's last line is the
 propagation stage by part: the wing step tables (rule ``uncertainty_wing_steps``), the
 propagation jobs and the attribution jobs, and the attribution's own cost with the step tables.
+``--expansion`` checks the wing table expansion of ``--wing`` on the shipped fits against a table
+built at a draw two standard deviations away.
 """
 
 from __future__ import annotations
@@ -138,6 +140,50 @@ def time_attribution(processes: int) -> None:
           f"{processes} processes (budget 10 min on {CORES} cores)")
 
 
+def check_expansion(wing: str) -> None:
+    """The wing's table expansion on the shipped fits against a table built at a draw of
+    ``+2 sd`` in ``GJ_Nm2`` and ``-2 sd`` in ``gk_k2`` (the run's trade-space table and step
+    tables; one cycle table built here, its CPU time printed)."""
+    from fwav_ident.pipeline.propagation import load_expansion
+    from fwav_ident.pipeline.vehicle import load_table
+    from fwav_ident.simulation import tradespace
+    from fwav_ident.uncertainty.wingtable import stepped, table_differences, wing_values
+
+    setup = _setup()
+    table_p = REPO / f"results/sim/tables/{wing}.npz"
+    steps_p = REPO / f"results/sim/uncertainty/wing_steps/{wing}.npz"
+    if setup is None or not (table_p.is_file() and steps_p.is_file()):
+        print("no trade-space table or step tables of wing", wing, "(run the workflow first)")
+        return
+    cfg, ctx, blocks = setup
+    exp = load_expansion(load_table(table_p, ctx, wing), steps_p)
+    if exp is None:
+        print(f"wing {wing}: no expansion (prior-drawn or held)")
+        return
+    sd = {n: h / float(cfg["uncertainty"].get("wing_steps", {}).get("step_sd", 1.0))
+          for n, (h, _) in exp.steps.items()}
+    draw = {"GJ_Nm2": 2.0, "gk_k2": -2.0}
+    drawn = ctx
+    for n in sd:
+        drawn = stepped(drawn, wing, n, draw.get(n, 0.0) * sd[n])
+    values = wing_values(drawn, wing)
+    c0 = time.process_time()
+    fresh = tradespace.build_table(drawn, wing)
+    cpu = time.process_time() - c0
+    table = exp.table(values)
+    rel = {n: f"{sd[n] / abs(exp.base[n]):.2e}" for n in sd}
+    print(f"wing {wing}: relative sd {rel}; step tables {[n for n in exp.steps]}; exact table at "
+          f"the draw {cpu:.1f} s CPU; {table.n_expanded} of {exp.nominal.n_points} points "
+          "expanded")
+    err = table_differences(fresh, table)
+    moved = table_differences(fresh, exp.nominal)
+    print("  expanded vs exact: " + ", ".join(f"{k} {v:.2e}" for k, v in err.items()
+                                              if k not in ("flags", "compared"))
+          + f"; flags differing {err['flags']} of {2 * err['compared']} lookups")
+    print("  nominal vs exact (what the draw moves): "
+          + ", ".join(f"{k} {moved[k]:.2e}" for k in ("lift_N", "mean_current_A", "v_sat")))
+
+
 def _attribution_job(wing: str) -> tuple[str, float, float, int]:
     import tempfile
 
@@ -171,6 +217,8 @@ def main() -> None:
     ap.add_argument("--attribution", action="store_true",
                     help="time the attribution of every wing instead")
     ap.add_argument("--jobs-only", action="store_true", help="only the Snakemake job table")
+    ap.add_argument("--expansion", action="store_true",
+                    help="check the wing table expansion of --wing against an exact table")
     args = ap.parse_args()
     rows = job_times()
     if not rows:
@@ -211,7 +259,9 @@ def main() -> None:
         dims = sum(len(b.drawn) for b in blocks)
         print(f"sampler: {len(draws)} draws of {len(blocks)} blocks ({dims} dimensions) "
               f"in {dt * 1000:.1f} ms")
-    if args.attribution:
+    if args.expansion:
+        check_expansion(args.wing)
+    elif args.attribution:
         time_attribution(args.processes)
     elif not args.jobs_only:
         time_design(args.wing, tuple(args.design) if args.design else None, args.full,

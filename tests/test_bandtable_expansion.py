@@ -15,8 +15,12 @@ import numpy as np
 import pytest
 
 from fwav_ident.simulation import tradespace
-from fwav_ident.simulation.cyclecache import NUMERIC_FIELDS
-from fwav_ident.uncertainty.wingtable import build_expansion, stepped, wing_values
+from fwav_ident.uncertainty.wingtable import (
+    build_expansion,
+    stepped,
+    table_differences,
+    wing_values,
+)
 
 #: Stand-in relative standard deviations of the wing parameters.
 SD = {"GJ_Nm2": 0.03, "gk_k2": 0.05}
@@ -45,23 +49,6 @@ def expansion(vehicle_ctx):
     return ctx, drawn, exp, fresh, table
 
 
-def _errors(fresh, table, keys):
-    err = {c: 0.0 for c in (*TOL, "thrust_N")}
-    for k in keys:
-        a, b = fresh._points[k], table._points[k]
-        err["v_sat"] = max(err["v_sat"], abs(b.v_sat / a.v_sat - 1))
-        for v in (table.reference_V, max(a.v_sat, b.v_sat) + 0.5):
-            fa, fb = fresh(k, {}, v), table(k, {}, v)
-            assert fa.feasible == fb.feasible and fa.converged == fb.converged, (k, v)
-            for c in NUMERIC_FIELDS:
-                x, y = getattr(fa, c), getattr(fb, c)
-                if c in ("thrust_N", "drag_N"):
-                    err["thrust_N"] = max(err["thrust_N"], abs(y - x) / abs(fa.lift_N))
-                elif c in err:
-                    err[c] = max(err[c], abs(y / x - 1) if x else abs(y))
-    return err
-
-
 def test_expanded_table_matches_a_fresh_one_two_sd_away(expansion):
     ctx, drawn, exp, fresh, table = expansion
     keys = [k for k, _ in tradespace.nodes(ctx.grid)]
@@ -70,8 +57,10 @@ def test_expanded_table_matches_a_fresh_one_two_sd_away(expansion):
     for k in keys:                       # the points left out are solved exactly
         table.entry(k, ctx.grid.point(k))
     assert table.n_solves == len(keys) - table.n_expanded
-    err = _errors(fresh, table, [k for k in keys if np.isfinite(fresh._points[k].v_sat)])
+    err = table_differences(fresh, table)
+    assert err["flags"] == 0
     print("expansion errors at +2/-2 sd:", {c: f"{e:.2e}" for c, e in err.items()})
+    err = {c: e for c, e in err.items() if c in (*TOL, "thrust_N")}
     for c, tol in TOL.items():
         assert err[c] <= tol, (c, err[c])
     assert err["thrust_N"] <= 1.5e-3

@@ -128,3 +128,38 @@ def expansion_for(sampler_blocks: Sequence[Block], wing: str, step_sd: float = 1
     (``{}`` when the wing has no block: it is held)."""
     b = next((b for b in sampler_blocks if b.key == f"wing/{wing}"), None)
     return {} if b is None else step_parameters(b, step_sd)
+
+
+def table_differences(reference: BandwidthTable, other: BandwidthTable, keys=None,
+                      voltage_offset_V: float = 0.5) -> dict[str, float]:
+    """Largest differences of ``other`` from ``reference`` over their unsaturated points.
+
+    At the reference voltage and ``voltage_offset_V`` above the larger saturation voltage of
+    each point: the relative difference of every average (thrust and drag relative to the lift,
+    their convergence scale) and of ``V_sat``, and ``flags``, the number of lookups whose
+    feasible or converged flag differs; ``compared``, the points compared. ``keys`` defaults to
+    the reference's points with a finite ``V_sat``; a key ``other`` lacks (a point left out of an
+    expansion, solved exactly when needed) is skipped.
+    """
+    from fwav_ident.simulation.cyclecache import NUMERIC_FIELDS
+
+    keys = [k for k, p in reference._points.items() if np.isfinite(p.v_sat)] \
+        if keys is None else list(keys)
+    err = {c: 0.0 for c in (*NUMERIC_FIELDS, "v_sat")}
+    err["flags"] = err["compared"] = 0
+    for k in keys:
+        a, b = reference._points[k], other._points.get(k)
+        if b is None:
+            continue
+        err["compared"] += 1
+        err["v_sat"] = max(err["v_sat"], abs(b.v_sat / a.v_sat - 1))
+        for v in (reference.reference_V, max(a.v_sat, b.v_sat) + voltage_offset_V):
+            fa, fb = reference(k, {}, v), other(k, {}, v)
+            if (fa.feasible, fa.converged) != (fb.feasible, fb.converged):
+                err["flags"] += 1
+            for c in NUMERIC_FIELDS:
+                x, y = getattr(fa, c), getattr(fb, c)
+                d = (abs(y - x) / abs(fa.lift_N) if c in ("thrust_N", "drag_N")
+                     else abs(y / x - 1) if x else abs(y))
+                err[c] = max(err[c], float(d))
+    return err
