@@ -294,5 +294,6 @@ def test_wing_drawn_with_the_servo():
         Design(2, 3, 2, ("B",), (400,), ("max_lift",), wing_with_servo=True)
     cfg = {"mission": {"tradespace": {"wings": ["B"], "capacities_mAh": [400],
                                       "objectives": ["max_lift"]}},
-           "uncertainty": {"propagation": {"draws_wing": 0, "wing_with_servo": True}}}
-    assert Design.from_config(cfg).wing_with_servo
+           "uncertainty": {"propagation": {"wing_with_servo": True}}}
+    d = Design.from_config(cfg)
+    assert d.wing_with_servo and d.draws_wing == 0

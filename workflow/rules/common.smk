@@ -308,7 +308,7 @@ def propagation_files():
     draws_wing: 0)."""
     p = (config.get("uncertainty") or {}).get("propagation") or {}
     wings = p.get("wings", config["mission"]["tradespace"]["wings"])
-    w_ = 0 if p.get("wing_with_servo", False) else int(p.get("draws_wing", 4))
+    w_ = int(p.get("draws_wing", 0 if p.get("wing_with_servo", False) else 4))
     return [f"results/sim/uncertainty/draws/{w}_{m}.csv" for w in wings
             for m in range(max(w_, 1))]
 

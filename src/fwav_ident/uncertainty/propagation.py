@@ -256,15 +256,15 @@ class Design:
             raise ValueError("uncertainty.propagation.draws_wing_servo: replaced by draws_wing "
                              "(cycle tables) and draws_servo (re-derived tables, trim curves)")
         ts = dict((config.get("mission") or {}).get("tradespace") or {})
-        w, s, k = (int(p.get(n, d)) for n, d in (("draws_wing", 4), ("draws_servo", 2),
-                                                  ("draws_battery", 8)))
+        ws = bool(p.get("wing_with_servo", False))
+        w, s, k = (int(p.get(n, d)) for n, d in (("draws_wing", 0 if ws else 4),
+                                                  ("draws_servo", 2), ("draws_battery", 8)))
         if w < 0 or s < 1 or k < 1:
             raise ValueError(f"uncertainty.propagation: draws_wing ({w}) must be >= 0, "
                              f"draws_servo ({s}) and draws_battery ({k}) >= 1")
         return cls(w, s, k, tuple(str(x) for x in p.get("wings", ts.get("wings", ()))),
                    tuple(int(q) for q in p.get("capacities_mAh", ts.get("capacities_mAh", ()))),
-                   tuple(str(o) for o in p.get("objectives", ts.get("objectives", ()))),
-                   bool(p.get("wing_with_servo", False)))
+                   tuple(str(o) for o in p.get("objectives", ts.get("objectives", ()))), ws)
 
 
 def nested_draws(sampler: JointSampler, wing: str, design: Design,
