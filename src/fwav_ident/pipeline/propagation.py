@@ -130,7 +130,7 @@ def propagation_job(wing: str, m: int, servo_path, geartrain_path, battery_path,
     table = expansion = None
     if design.draws_wing == 0 and table_path:
         table = load_table(table_path, ctx, wing)
-        if table.n_rederivable < table.n_points:
+        if table.n_rederivable == 0:
             log.warning("cycle table %s was saved without the arrays a re-derivation needs: "
                         "building it again", table_path)
         elif design.wing_with_servo and steps_path:
@@ -342,7 +342,7 @@ def attribution_job(wing: str, servo_path, geartrain_path, battery_path, wing_pa
     a = dict((config.get("uncertainty") or {}).get("attribution") or {})
     q, obj = attribution_case(config, wing)
     table = load_table(table_path, ctx, wing) if table_path else None
-    if table is not None and table.n_rederivable < table.n_points:
+    if table is not None and table.n_rederivable == 0:
         table = None
     expansion = load_expansion(table, steps_path) if table is not None and steps_path else None
     evaluate = fast_path_evaluator(ctx, wing, [(q, obj)], table=table, expansion=expansion)

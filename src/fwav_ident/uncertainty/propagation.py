@@ -306,7 +306,9 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
     solves, full, n_exp = 0, 0, 0
     if design.wing_with_servo and expansion is not None:
         table = expansion.nominal
-    elif table is None or table.n_rederivable < table.n_points:
+    elif table is None or table.n_rederivable == 0:
+        # a table saved without the arrays of its references; one that has them for its
+        # unsaturated feasible references re-derives those and solves the others on demand
         table = tradespace.build_table(wctx, wing)
         solves = int(table.n_solves)
     batteries = [d.get("battery", {}) for d in battery_draws]
