@@ -177,11 +177,12 @@ def check_expansion(wing: str) -> None:
           "expanded")
     err = table_differences(fresh, table)
     moved = table_differences(fresh, exp.nominal)
-    print("  expanded vs exact: " + ", ".join(f"{k} {v:.2e}" for k, v in err.items()
-                                              if k not in ("flags", "compared"))
+    print("  expanded vs exact (largest over the points): "
+          + ", ".join(f"{k} {v:.2e}" for k, v in err.items() if k not in ("flags", "compared"))
           + f"; flags differing {err['flags']} of {2 * err['compared']} lookups")
     print("  nominal vs exact (what the draw moves): "
-          + ", ".join(f"{k} {moved[k]:.2e}" for k in ("lift_N", "mean_current_A", "v_sat")))
+          + ", ".join(f"{k} {moved[k]:.2e}" for k in ("lift_N", "lift_N_median",
+                                                       "mean_current_A", "v_sat")))
 
 
 def _attribution_job(wing: str) -> tuple[str, float, float, int]:

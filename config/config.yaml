@@ -63,8 +63,10 @@ uncertainty:
     draws_battery: 2
     bootstrap: 999
   # The wing's step tables, shared by the propagation's expansion and the attribution's forward
-  # differences (step in standard deviations of each wing parameter).
-  wing_steps: {step_sd: 1.0}
+  # differences (step in standard deviations of each wing parameter). 4 rather than 1: on the
+  # shipped fits (relative sd 0.2-0.5 %) a 1-sd step's difference is near the cycle solver's
+  # convergence tolerance, and the expansion's largest error 2.7x larger (docs/uncertainty.md).
+  wing_steps: {step_sd: 4.0}
   # Variance attribution (grouped Sobol' indices of a linearised surrogate of one case per wing,
   # docs/uncertainty.md section 5): 12 trim curves per wing on the trade space's table and the
   # wing's step tables, no cycle table of its own (benchmarks/bench_uncertainty.py --attribution

@@ -137,7 +137,10 @@ def table_differences(reference: BandwidthTable, other: BandwidthTable, keys=Non
     At the reference voltage and ``voltage_offset_V`` above the larger saturation voltage of
     each point: the relative difference of every average (thrust and drag relative to the lift,
     their convergence scale) and of ``V_sat``, and ``flags``, the number of lookups whose
-    feasible or converged flag differs; ``compared``, the points compared. ``keys`` defaults to
+    feasible or converged flag differs; ``compared``, the points compared; ``lift_N_median``, the
+    median over the points of the lift's relative difference at the reference voltage (the
+    maxima sit at a few points where the cycle solver's iteration ended elsewhere inside its
+    tolerance). ``keys`` defaults to
     the reference's points with a finite ``V_sat``; a key ``other`` lacks (a point left out of an
     expansion, solved exactly when needed) is skipped.
     """
@@ -147,11 +150,13 @@ def table_differences(reference: BandwidthTable, other: BandwidthTable, keys=Non
         if keys is None else list(keys)
     err = {c: 0.0 for c in (*NUMERIC_FIELDS, "v_sat")}
     err["flags"] = err["compared"] = 0
+    lift = []
     for k in keys:
         a, b = reference._points[k], other._points.get(k)
         if b is None:
             continue
         err["compared"] += 1
+        lift.append(abs(b.ref.lift_N / a.ref.lift_N - 1))
         err["v_sat"] = max(err["v_sat"], abs(b.v_sat / a.v_sat - 1))
         for v in (reference.reference_V, max(a.v_sat, b.v_sat) + voltage_offset_V):
             fa, fb = reference(k, {}, v), other(k, {}, v)
@@ -162,4 +167,5 @@ def table_differences(reference: BandwidthTable, other: BandwidthTable, keys=Non
                 d = (abs(y - x) / abs(fa.lift_N) if c in ("thrust_N", "drag_N")
                      else abs(y / x - 1) if x else abs(y))
                 err[c] = max(err[c], float(d))
+    err["lift_N_median"] = float(np.median(lift)) if lift else float("nan")
     return err
