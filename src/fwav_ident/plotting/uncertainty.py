@@ -93,8 +93,9 @@ def history_band(bands: dict, out_png) -> None:
     and their 90 % band (5-95 % quantiles at common times), one panel per wing.
 
     ``bands`` maps ``(wing, capacity_mAh)`` to the frame of
-    :func:`fwav_ident.pipeline.propagation.history_band`; the number of draws still discharging is
-    shown where it falls below all of them.
+    :func:`fwav_ident.pipeline.propagation.history_band`; the time where the first draw's
+    discharge ends is marked. The band's width ``q95 - q05`` [mN] is drawn on a second axis
+    (dashed): on tightly determined fits the band is far narrower than the line.
     """
     plt = _pyplot()
     keys = sorted(bands)
@@ -114,6 +115,11 @@ def history_band(bands: dict, out_png) -> None:
                 t0 = float(b.loc[short, "t_s"].iloc[0])
                 ax.axvline(t0, color="grey", ls=":", lw=0.8,
                            label="first draw's discharge ends")
+            tw = ax.twinx()
+            tw.plot(b["t_s"], 1e3 * (b["q95"] - b["q05"]), color="grey", ls="--", lw=0.9)
+            tw.set_ylabel("band width q95 - q05 [mN] (dashed)", fontsize=7, color="grey")
+            tw.tick_params(axis="y", labelsize=7, colors="grey")
+            tw.set_ylim(bottom=0.0)
         ax.axhline(0.0, color="k", lw=0.6)
         ax.set_title(f"wing {wing}, {q} mAh (max_lift trims)")
         ax.set_xlabel("time [s]")

@@ -128,8 +128,9 @@ CAPTIONS: dict[tuple[str, str], str] = {
     ("uncertainty", "net_lift_discharge_bands"): (
         "Net lift (lift minus weight) over the discharge of one max_lift case per wing: the "
         "median of the parameter draws and their 90 % band (5-95 % quantiles at common times; "
-        "the draws vary the wing, servo, geartrain and battery). Look at where the band crosses "
-        "zero: the spread of that time is the endurance's spread."),
+        "the draws vary the wing, servo, geartrain and battery), its width on the right axis "
+        "(dashed, mN). Look at where the band crosses zero: the spread of that time is the "
+        "endurance's spread."),
     ("uncertainty", "variance_attribution"): (
         "Grouped total Sobol' index of each sub-model's parameters (servo, geartrain, battery, "
         "wing) for one case per wing, on a linearised surrogate of the fast path. Look at the "
