@@ -84,10 +84,10 @@ def run_case(ctx, wing, q, obj, direct_step, out):
     p(f"== {wing} {q} mAh {obj} ==")
     with _Clock() as t_tab:
         table = tradespace.build_table(ctx, wing)
-    sur = tradespace.surrogate(ctx, table)
-    p(f"  table: {ctx.grid.shape} nodes, {table.n_solves} cycle solves, wall {t_tab.wall:.1f} s "
-      f"cpu {t_tab.cpu:.1f} s (shared by the 30 cases of the wing: {t_tab.cpu / 30:.2f} s cpu "
-      "each)")
+    sur = tradespace.surrogate(ctx, table, wing)
+    p(f"  table: {ctx.wing_grid(wing).shape} nodes, {table.n_solves} cycle solves, "
+      f"wall {t_tab.wall:.1f} s cpu {t_tab.cpu:.1f} s (shared by the 30 cases of the wing: "
+      f"{t_tab.cpu / 30:.2f} s cpu each)")
     # fast path, as the trade space runs it
     with _Clock() as t_curve:
         volts, curves = tradespace.wing_curves(ctx, wing, sur, [q], [obj])
@@ -187,7 +187,8 @@ def main() -> None:
     out = Tee(sys.stdout, fh) if fh else sys.stdout
     print(f"# bench_mission_paths --box {args.box} --cases {args.cases} --direct-step "
           f"{args.direct_step}; trim box {ctx.mission['trim']['airspeed_m_s']} m/s ...; grid "
-          f"{ctx.grid.shape} {ctx.mission['surrogate']['method']}; dt {ctx.mission['dt_s']} s",
+          f"{ctx.wing_grid(args.cases.split(':')[0]).shape} {ctx.mission['surrogate']['method']}; "
+          f"dt {ctx.mission['dt_s']} s",
           file=out)
     for spec in args.cases.split(","):
         w, q, o = spec.split(":")

@@ -58,7 +58,7 @@ def main() -> None:
     caps = [int(c) for c in args.capacities.split(",")]
     objs = ["max_lift", "endurance"]
     t0 = time.perf_counter()
-    sur = tradespace.surrogate(ctx, tradespace.build_table(ctx, args.wing))
+    sur = tradespace.surrogate(ctx, tradespace.build_table(ctx, args.wing), args.wing)
     volts, curves = tradespace.wing_curves(ctx, args.wing, sur, caps, objs)
     setup = time.perf_counter() - t0
     print(f"== wing {args.wing} ({args.box} box): table and trim curves {setup:.1f} s wall "

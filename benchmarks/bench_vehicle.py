@@ -31,6 +31,8 @@ from __future__ import annotations
 
 import argparse
 import copy
+import dataclasses
+import io
 import json
 import shutil
 import subprocess
@@ -95,35 +97,93 @@ def bench_cycle(ctx) -> None:
 def filled_table(ctx, wing):
     t0, c0 = time.perf_counter(), time.process_time()
     table = tradespace.build_table(ctx, wing)
-    print(f"  table of wing {wing}: {ctx.grid.size} grid nodes, {table.n_solves} cycle solves, "
+    print(f"  table of wing {wing}: {ctx.wing_grid(wing).size} grid nodes "
+          f"{ctx.wing_grid(wing).shape}, {table.n_solves} cycle solves, "
           f"wall {time.perf_counter() - t0:.1f} s, cpu {time.process_time() - c0:.1f} s")
     return table
 
 
-def bench_surrogate_error(ctx, sur, wing: str, n: int) -> None:
-    """The surrogate against direct solves at ``n`` random points and voltages."""
-    direct = tradespace.direct_points(ctx, wing)
-    rng = np.random.default_rng(20261217)
-    X = ctx.bounds.unscale(rng.random((n, 4)))
-    lo, hi = tradespace.voltage_range(ctx)
-    V = rng.uniform(lo, hi, n)
-    rows = []
+#: The previous release's shipped grid (airspeed axis, 5 x 4 x 4 x 4 over U 3-12 m/s, f 3-8 Hz):
+#: its table cost is printed beside the current one's (``--box config``).
+PREVIOUS_GRID = {"surrogate": {"nodes": {"airspeed_m_s": 5, "body_angle_rad": 4,
+                                         "flap_frequency_Hz": 4, "amplitude_rad": 4},
+                               "airspeed_axis": "airspeed"},
+                 "flap_frequency_Hz": {"lo": 3.0, "hi": 8.0}}
+
+
+def previous_table_cost(ctx, wing) -> None:
+    """CPU time of the previous release's table of ``wing`` (:data:`PREVIOUS_GRID`)."""
+    m = copy.deepcopy(dict(ctx.mission))
+    m["surrogate"].update(copy.deepcopy(PREVIOUS_GRID["surrogate"]))
+    m["trim"]["flap_frequency_Hz"] = dict(PREVIOUS_GRID["flap_frequency_Hz"])
+    old = dataclasses.replace(ctx, mission=m)
+    c0 = time.process_time()
+    table = tradespace.build_table(old, wing, stream=io.StringIO())
+    print(f"  previous grid {old.wing_grid(wing).shape} (airspeed axis, f 3-8 Hz) of wing {wing}: "
+          f"{table.n_solves} cycle solves, cpu {time.process_time() - c0:.1f} s")
+
+
+def _compare(ctx, sur, direct, X, V):
+    """Direct and surrogate values at rows ``X`` and voltages ``V``."""
+    rows = {"d": [], "s": []}
     for x, v in zip(X, V, strict=True):
-        d, f = direct(x[None], v), sur(x[None], v)
-        rows.append([d[k][0] for k in ("lift_N", "thrust_N", "drag_N", "mean_current_A", "ok")]
-                    + [f[k][0] for k in ("lift_N", "thrust_N", "mean_current_A", "ok")])
-    r = np.array(rows, dtype=float)
-    ok = (r[:, 4] > 0) & (r[:, 8] > 0)
-    eL = np.abs(r[ok, 5] - r[ok, 0]) / np.abs(r[ok, 0])
-    eT = np.abs(r[ok, 6] - r[ok, 1]) / np.abs(r[ok, 0])
-    eTD = np.abs(r[ok, 6] - r[ok, 1]) / np.abs(r[ok, 2])
-    eI = np.abs(r[ok, 7] - r[ok, 3]) / np.abs(r[ok, 3])
-    print(f"== surrogate vs direct, wing {wing}, {n} random points ({ok.sum()} feasible in both, "
-          f"{int(np.sum((r[:, 4] > 0) != (r[:, 8] > 0)))} disagree on feasibility), grid "
-          f"{ctx.grid.shape} {ctx.mission['surrogate'].get('method', 'linear')} ==")
-    for name, e in (("lift", eL), ("thrust / lift", eT), ("thrust / drag", eTD), ("current", eI)):
-        print(f"   {name:14s}: max {e.max() * 100:6.2f} %, 95th percentile "
-              f"{np.percentile(e, 95) * 100:6.2f} %, median {np.median(e) * 100:6.2f} %")
+        rows["d"].append(direct(x[None], v))
+        rows["s"].append(sur(x[None], v))
+    return tuple({k: np.array([r[k][0] for r in rows[w]]) for k in rows[w][0]} for w in "ds")
+
+
+def bench_surrogate_error(ctx, sur, wing: str, n: int) -> None:
+    """The surrogate against direct solves at ``n`` random points and voltages.
+
+    Points uniform in the trim box, voltages uniform between the cutoff and full charge; the
+    error is taken where both evaluators admit the command (converged feasible cycle and margin
+    >= 0 at the voltage). On a Strouhal axis the surrogate admits nothing outside its domain, so
+    the points are also drawn uniformly in the box and kept inside the domain (rejection); both
+    figures are printed.
+    """
+    direct = tradespace.direct_points(ctx, wing)
+    grid = sur.grid
+    rng = np.random.default_rng(20261217)
+    X = ctx.bounds.unscale(rng.random((40 * n, 4)))
+    lo, hi = tradespace.voltage_range(ctx)
+    V = rng.uniform(lo, hi, len(X))
+    sets = [("uniform in the box", np.arange(n))]
+    if grid.excursion_m is not None:
+        st = X[:, 2] * grid.excursion_m * np.sin(X[:, 3]) / X[:, 0]
+        inside = np.flatnonzero((st >= grid.axes[0][0]) & (st <= grid.axes[0][-1]))
+        sets.append((f"uniform in the box, kept inside the Strouhal domain "
+                     f"{grid.axes[0][0]:.2f}-{grid.axes[0][-1]:.2f}", inside[:n]))
+    band = ctx.strouhal_bounds
+    for label, rows in sets:
+        d, f = _compare(ctx, sur, direct, X[rows], V[rows])
+        ad, af = d["ok"] & (d["margin"] >= 0), f["ok"] & (f["margin"] >= 0)
+        both = ad & af
+        in_band = (d["strouhal"] >= band[0]) & (d["strouhal"] <= band[1])
+        print(f"== surrogate vs direct, wing {wing}, {len(rows)} random points {label}, voltages "
+              f"uniform {lo:.2f}-{hi:.2f} V; grid {grid.shape} "
+              f"{ctx.mission['surrogate'].get('method', 'linear')} ==")
+        print(f"   admitted (converged, feasible, margin >= 0): direct {ad.sum()}, surrogate "
+              f"{af.sum()}, both {both.sum()}; admitted by the direct cycle only: "
+              f"{int(np.sum(ad & ~af))} ({int(np.sum(ad & ~af & in_band))} with St in the trim's "
+              f"band {band[0]}-{band[1]}); by the surrogate only: {int(np.sum(af & ~ad))}")
+        if not both.any():
+            continue
+        L = np.abs(d["lift_N"][both])
+        errs = (("lift", np.abs(f["lift_N"] - d["lift_N"])[both] / L),
+                ("thrust / lift", np.abs(f["thrust_N"] - d["thrust_N"])[both] / L),
+                ("thrust / drag", np.abs(f["thrust_N"] - d["thrust_N"])[both]
+                 / np.abs(d["drag_N"][both])),
+                ("current", np.abs(f["mean_current_A"] - d["mean_current_A"])[both]
+                 / np.abs(d["mean_current_A"][both])))
+        for name, e in errs:
+            print(f"   {name:14s}: max {e.max() * 100:6.2f} %, 95th percentile "
+                  f"{np.percentile(e, 95) * 100:6.2f} %, median {np.median(e) * 100:6.2f} %")
+        vs_d = V[rows] * (1 - d["bandwidth_margin"])
+        vs_f = V[rows] * (1 - f["bandwidth_margin"])
+        ok = d["ok"] & f["ok"]
+        print(f"   V_sat (where both converge, {ok.sum()} points): max |error| "
+              f"{np.max(np.abs(vs_f - vs_d)[ok]):.3f} V, interpolated below the true one by up to "
+              f"{max(0.0, float(np.max((vs_d - vs_f)[ok]))):.3f} V")
 
 
 def _summary(rec):
@@ -287,7 +347,9 @@ def main() -> None:
     bench_cycle(ctx)
     cases = [(w, int(q), o) for w, q, o in (c.split(":") for c in args.cases.split(","))]
     print("== per-wing tables ==")
-    sur = {w: tradespace.surrogate(ctx, filled_table(ctx, w)) for w in sorted({c[0] for c in cases})}
+    sur = {w: tradespace.surrogate(ctx, filled_table(ctx, w), w) for w in sorted({c[0] for c in cases})}
+    if args.box == "config":
+        previous_table_cost(ctx, cases[0][0])
     bench_surrogate_error(ctx, sur[cases[0][0]], cases[0][0], args.points)
     if not args.skip_missions:
         records = bench_missions(ctx, sur, cases, args.max_time, args.direct_time)

@@ -71,7 +71,7 @@ def lift_curve(vehicle_ctx):
     m = dict(ctx.mission)
     m["trim_curve"] = {**m.get("trim_curve", {}), "voltage_step_V": 0.1}  # one coarse curve
     ctx = dataclasses.replace(ctx, mission=m)
-    sur = tradespace.surrogate(ctx, tradespace.build_table(ctx, "C"))
+    sur = tradespace.surrogate(ctx, tradespace.build_table(ctx, "C"), "C")
     volts, curves = tradespace.wing_curves(ctx, "C", sur, [], ["max_lift"])
     return ctx, volts, curves[("max_lift", None)]
 

@@ -65,22 +65,35 @@ def test_grid_and_nodes_are_reproduced_exactly(vehicle_ctx):
 
 @pytest.mark.slow
 def test_surrogate_within_stated_error_at_200_random_points(vehicle_ctx):
-    """200 random points inside the reduced box at the full-charge voltage: cubic interpolation
-    (not-a-knot ends) on 7 x 4 x 4 x 4 nodes of the within-bandwidth table (exact unsaturated
-    cycles and their saturation voltages) against each point's own cycle. Thrust crosses zero
-    along the steady-flight manifold, so its error is normalised by the lift: that is the error
-    of the force balance ``T = D`` and ``L`` the trim solves (relative to the drag it is printed
-    by the benchmark). Measured: lift 0.27 %, thrust/lift 0.20 %, current 0.21 % at the worst
-    point; natural end conditions gave 0.54 % in lift, from the 4-node body-angle axis."""
+    """200 random points of the reduced box inside the surrogate's Strouhal domain, at the
+    full-charge voltage: cubic interpolation (not-a-knot ends) on a commanded-Strouhal axis
+    (4 x 4 x 4 x 4 nodes, force-like fields normalised by ``(f sin A)^2``) of the
+    within-bandwidth table against each point's own exact unsaturated cycle. Points are drawn
+    uniformly in the box and kept where the commanded Strouhal number lies in the domain (every
+    admissible trim does: the achieved Strouhal number of an unsaturated cycle is the commanded
+    one). Thrust crosses zero along the steady-flight manifold, so its error is normalised by the
+    lift: that is the error of the force balance ``T = D`` and ``L`` the trim solves (relative to
+    the drag it is printed by the benchmark)."""
     ctx = _ctx(vehicle_ctx, REDUCED_SURROGATE_STATED["nodes"], REDUCED_SURROGATE_STATED["method"])
-    assert ctx.grid.shape == (7, 4, 4, 4)
-    table = _references(ctx)
-    sur = tradespace.surrogate(ctx, table)
+    m = copy.deepcopy(dict(ctx.mission))
+    m["surrogate"].update(copy.deepcopy(REDUCED_SURROGATE_STATED))
+    ctx = dataclasses.replace(ctx, mission=m)
+    grid = ctx.wing_grid("C")
+    assert grid.shape == (4, 4, 4, 4) and grid.excursion_m == pytest.approx(2 * 0.56)
+    table = tradespace.new_table(ctx, ctx.wing("C"))
+    for key, point in tradespace.nodes(grid):
+        table.entry(key, point)
+    sur = tradespace.surrogate(ctx, table, "C")
     direct = tradespace.direct_points(ctx, "C")
-    X = ctx.bounds.unscale(np.random.default_rng(20261217).random((200, 4)))
+    X = ctx.bounds.unscale(np.random.default_rng(20261217).random((2000, 4)))
+    st = X[:, 2] * grid.excursion_m * np.sin(X[:, 3]) / X[:, 0]
+    X = X[(st >= grid.axes[0][0]) & (st <= grid.axes[0][-1])][:200]
+    assert len(X) == 200
     v = tradespace.voltage_range(ctx)[1] - 0.05
     d, s = direct(X, v), sur(X, v)
     assert np.array_equal(d["ok"], s["ok"])
+    # outside the Strouhal domain the surrogate admits nothing
+    assert not sur(X[:1] * [[2.0, 1, 1, 1]], v)["ok"][0]
     # the within-bandwidth surrogate's values are the exact unsaturated cycles: compare where
     # both are admissible at v (the servo follows the command), and the margin itself
     ok = d["ok"] & (d["margin"] >= 0) & (s["margin"] >= 0)
@@ -91,3 +104,6 @@ def test_surrogate_within_stated_error_at_200_random_points(vehicle_ctx):
            "current": np.abs(s["mean_current_A"] - d["mean_current_A"]) / d["mean_current_A"]}
     for name, tol in TOL.items():
         assert np.max(err[name][ok]) < tol, (name, np.max(err[name][ok]))
+    # the achieved Strouhal number is the commanded one (unsaturated cycles)
+    assert np.allclose(s["strouhal"][ok], (X[:, 2] * grid.excursion_m * np.sin(X[:, 3])
+                                           / X[:, 0])[ok], rtol=1e-9)

@@ -20,7 +20,7 @@ def test_warm_endurance_curves_equal_the_full_ones(vehicle_ctx):
     ctx = dataclasses.replace(vehicle_ctx, servo={**vehicle_ctx.servo,
                                                   "i0": vehicle_ctx.servo["i0"] * 1.05,
                                                   "k_tau": vehicle_ctx.servo["k_tau"] * 0.97})
-    sur = tradespace.surrogate(ctx, tradespace.build_table(ctx, "B"))
+    sur = tradespace.surrogate(ctx, tradespace.build_table(ctx, "B"), "B")
     volts = tradespace.curve_nodes(ctx)[::4]
     lift = solve_curve(sur, ctx.bounds, ctx.constraints("max_lift", ctx.weight_N("B", 1000)),
                        volts, K2=ctx.K2)

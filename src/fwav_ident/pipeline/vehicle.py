@@ -93,7 +93,7 @@ def case(wing: str, capacity_mAh: int, objective: str, table_path, servo_path, g
     """Run one trade-space case and write its record (summary, initial trim, history)."""
     ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     path = ctx.mission.get("path", "fast")
-    evaluator = (tradespace.surrogate(ctx, load_table(table_path, ctx, wing)) if path == "fast"
+    evaluator = (tradespace.surrogate(ctx, load_table(table_path, ctx, wing), wing) if path == "fast"
                  else None)
     rec = tradespace.run_case(ctx, wing, int(capacity_mAh), objective, evaluator=evaluator)
     rec["path"] = path
@@ -121,7 +121,7 @@ def wing_cases(wing: str, table_path, servo_path, geartrain_path, battery_path, 
             case(wing, q, o, table_path, servo_path, geartrain_path, battery_path, config,
                  by_name[f"{wing}_{q}_{o}.json"], wing_paths)
         return
-    sur = tradespace.surrogate(ctx, load_table(table_path, ctx, wing))
+    sur = tradespace.surrogate(ctx, load_table(table_path, ctx, wing), wing)
     caps = sorted({q for q, _ in want})
     objs = [o for o in ts["objectives"] if any(o == w for _, w in want)]
     bar = Progress(len(want), f"trade space wing {wing}", unit="cases")
@@ -168,7 +168,7 @@ def strouhal_sweep(table_path, servo_path, geartrain_path, battery_path, config,
     wing = s.get("wing", "C")
     t = s.get("targets", {})
     targets = np.linspace(float(t.get("lo", 0.30)), float(t.get("hi", 0.40)), int(t.get("n", 41)))
-    df = tradespace.strouhal_sweep(ctx, tradespace.surrogate(ctx, load_table(table_path, ctx, wing)),
+    df = tradespace.strouhal_sweep(ctx, tradespace.surrogate(ctx, load_table(table_path, ctx, wing), wing),
                                    wing, s.get("capacity_mAh", 850), targets)
     _write_csv(out_csv, df)
 
@@ -179,7 +179,7 @@ def bending(table_path, servo_path, geartrain_path, battery_path, config, out_pa
     ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
     b = ctx.mission.get("bending", {})
     wing = b.get("wing", "C")
-    runs = tradespace.bending_cases(ctx, tradespace.surrogate(ctx, load_table(table_path, ctx, wing)),
+    runs = tradespace.bending_cases(ctx, tradespace.surrogate(ctx, load_table(table_path, ctx, wing), wing),
                                     wing,
                                     b.get("capacity_mAh", 850), float(b.get("strouhal", 0.32)),
                                     b.get("stiffness_factors", [1.0, 0.1]))
@@ -211,7 +211,7 @@ def published_sensitivity(table_paths, servo_path, geartrain_path, battery_path,
 
     cpu0 = time.process_time()
     ctx = load_context(servo_path, geartrain_path, battery_path, config, wing_paths)
-    evaluators = {Path(p).stem: tradespace.surrogate(ctx, load_table(p, ctx, Path(p).stem))
+    evaluators = {Path(p).stem: tradespace.surrogate(ctx, load_table(p, ctx, Path(p).stem), Path(p).stem)
                   for p in table_paths}
     settings = dict(ctx.mission.get("sensitivity", {}))
     paper = {published.KEYS[k]: v for k, v in published.PAPER.items()}

@@ -43,28 +43,54 @@ class Grid:
     Attributes
     ----------
     axes : tuple of tuple of float
-        Ascending node coordinates of :data:`~fwav_ident.simulation.trim.VARIABLES`.
+        Ascending node coordinates of :data:`~fwav_ident.simulation.trim.VARIABLES`; with
+        ``excursion_m`` the first axis is the commanded Strouhal number instead of the airspeed.
     fixed : dict
         Values of the fixed cycle inputs. [rad]
+    excursion_m : float or None
+        ``e = 2 R cos(phi_mean)``, the peak-to-peak tip excursion per ``sin(A)`` of the wing
+        (:func:`~fwav_ident.models.kinematics.strouhal_number`). [m] When set, the first grid
+        coordinate of a trim vector ``(U, body angle, f, A)`` is the *commanded* Strouhal number
+        ``St_c = f e sin(A) / U`` and a node's airspeed is ``U = f e sin(A) / St_c``: the grid
+        spans only the Strouhal numbers an admissible trim can reach, at every frequency and
+        amplitude (docs/mission.md, "Fast path").
     """
 
     axes: tuple[tuple[float, ...], ...]
     fixed: Mapping[str, float]
+    excursion_m: float | None = None
 
     def __post_init__(self):
         if len(self.axes) != 4 or any(len(a) < 2 or np.any(np.diff(a) <= 0) for a in self.axes):
             raise ValueError(f"surrogate grid: need 4 ascending axes of >= 2 nodes, "
                              f"got {self.axes}")
+        if self.excursion_m is not None and not (self.excursion_m > 0 and self.axes[0][0] > 0):
+            raise ValueError(f"surrogate grid: Strouhal axis needs excursion_m > 0 and St > 0, "
+                             f"got {self.excursion_m}, {self.axes[0]}")
 
     def __hash__(self):
-        return hash((self.axes, tuple(sorted(self.fixed.items()))))
+        return hash((self.axes, tuple(sorted(self.fixed.items())), self.excursion_m))
 
     @classmethod
-    def from_config(cls, bounds: TrimBounds, nodes: Mapping[str, int]) -> Grid:
-        """Uniform axes over the trim bounds with ``nodes[variable]`` points each."""
-        axes = tuple(tuple(float(x) for x in np.linspace(lo, hi, int(nodes[n])))
-                     for n, lo, hi in zip(VARIABLES, bounds.lo, bounds.hi, strict=True))
-        return cls(axes, dict(bounds.fixed))
+    def from_config(cls, bounds: TrimBounds, nodes: Mapping[str, int],
+                    strouhal: tuple[float, float] | None = None,
+                    excursion_m: float | None = None) -> Grid:
+        """Uniform axes over the trim bounds with ``nodes[variable]`` points each.
+
+        With ``strouhal = (lo, hi)`` and ``excursion_m`` the first axis spans the commanded
+        Strouhal number ``lo .. hi`` with ``nodes["strouhal"]`` points (``nodes["airspeed_m_s"]``
+        if absent) instead of the airspeed bounds.
+        """
+        spans = list(zip(bounds.lo, bounds.hi, strict=True))
+        counts = [int(nodes[n]) for n in VARIABLES[1:]]
+        if strouhal is None:
+            counts.insert(0, int(nodes["airspeed_m_s"]))
+        else:
+            spans[0] = (float(strouhal[0]), float(strouhal[1]))
+            counts.insert(0, int(nodes.get("strouhal", nodes.get("airspeed_m_s", 0))))
+        axes = tuple(tuple(float(x) for x in np.linspace(lo, hi, n))
+                     for (lo, hi), n in zip(spans, counts, strict=True))
+        return cls(axes, dict(bounds.fixed), None if strouhal is None else float(excursion_m))
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -76,12 +102,62 @@ class Grid:
         return tuple(itertools.product(*[range(n) for n in self.shape]))
 
     def point(self, key) -> dict[str, float]:
-        return {**{n: self.axes[d][k] for d, (n, k) in enumerate(zip(VARIABLES, key, strict=True))},
+        q = [self.axes[d][k] for d, k in enumerate(key)]
+        if self.excursion_m is not None:
+            q[0] = q[2] * self.excursion_m * float(np.sin(q[3])) / q[0]
+        return {**dict(zip(VARIABLES, (float(x) for x in q), strict=True)),
                 **{k: float(self.fixed.get(k, 0.0)) for k in FIXED}}
+
+    def to_grid(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Grid coordinates of trim vectors ``X`` (rows ``(U, body angle, f, A)``) and, on a
+        Strouhal axis, the derivatives of the first coordinate with respect to ``X`` (``(n,
+        4)``; ``None`` on an airspeed axis, where the coordinates are ``X`` itself)."""
+        if self.excursion_m is None:
+            return X, None
+        Q = X.copy()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            st = X[:, 2] * self.excursion_m * np.sin(X[:, 3]) / X[:, 0]
+            d = np.stack([-st / X[:, 0], np.zeros_like(st), st / X[:, 2],
+                          st / np.tan(X[:, 3])], 1)
+        Q[:, 0] = st
+        return Q, d
 
     @property
     def size(self) -> int:
         return int(np.prod(self.shape))
+
+
+#: Normalisation of each interpolated field: the node values are divided by
+#: ``U^a f^b sin(A)^c`` (exponents ``(a, b, c)``) before interpolation and the interpolant is
+#: multiplied back (``log``: the logarithm of the normalised value is interpolated). The
+#: achieved Strouhal number over ``f sin(A) / U`` (the excursion ``e``, exactly, for an
+#: unsaturated cycle), the achieved amplitude over ``sin(A)`` (1 for an unsaturated cycle) and the
+#: drag (body and tail, quadratic in the airspeed) over ``U^2`` are constant or nearly so, so
+#: they interpolate exactly. The other fields are interpolated as they are: dividing lift,
+#: thrust or current by the quasi-steady scale ``(f sin A)^2`` made them worse on the shipped box
+#: (the flexible wing's lift grows as about ``f^1.2`` at fixed Strouhal number, body angle and
+#: amplitude), and ``V_sat`` interpolates to 0.06 V as it is (normalised by ``f sin(A)``, or its
+#: logarithm, no better); measured by benchmarks/bench_surrogate_norm.py (docs/mission.md,
+#: "Stated error").
+NORMALISATION: dict[str, tuple[tuple[float, float, float], bool]] = {
+    "strouhal": ((-1, 1, 1), False),
+    "achieved_amplitude_rad": ((0, 0, 1), False),
+    "drag_N": ((2, 0, 0), False),
+}
+
+
+def _scales(X: np.ndarray, names, norm) -> tuple[np.ndarray, np.ndarray]:
+    """Normalising scale ``U^a f^b sin(A)^c`` of every field at rows ``X`` (``(n, fields)``)
+    and its logarithmic derivative with respect to ``X`` (``(n, 4, fields)``)."""
+    e = np.array([norm[n][0] for n in names], dtype=float)             # (fields, 3)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        logs = np.stack([np.log(X[:, 0]), np.log(X[:, 2]), np.log(np.sin(X[:, 3]))], 1)
+        s = np.exp(logs @ e.T)
+        dlog = np.zeros((X.shape[0], 4, len(names)))
+        dlog[:, 0] = e[None, :, 0] / X[:, 0, None]
+        dlog[:, 2] = e[None, :, 1] / X[:, 2, None]
+        dlog[:, 3] = e[None, :, 2] / np.tan(X[:, 3])[:, None]
+    return s, dlog
 
 
 class Surrogate:
@@ -104,6 +180,11 @@ class Surrogate:
         needs only its reference cycles (solved at a supply voltage above every admissible one,
         :func:`fwav_ident.simulation.tradespace.new_table`), every value is the exact unsaturated
         cycle with the current at ``V``, and the admissible set shrinks as the voltage falls.
+    normalisation : dict, optional
+        ``{field: ((a, b, c), log)}``: interpolate ``y / (U^a f^b sin(A)^c)`` (its logarithm
+        with ``log``) and multiply back, exact derivatives included. Default
+        :data:`NORMALISATION` on a Strouhal grid (``grid.excursion_m``), none on an airspeed
+        grid; fields absent from the mapping are not normalised.
 
     Notes
     -----
@@ -113,7 +194,8 @@ class Surrogate:
     """
 
     def __init__(self, table: BandwidthTable, grid: Grid, servo: Mapping[str, float],
-                 min_ratio: float = 0.5, method: str = "linear", within_bandwidth: bool = False):
+                 min_ratio: float = 0.5, method: str = "linear", within_bandwidth: bool = False,
+                 normalisation: Mapping | None = None):
         if method not in ("linear", "cubic"):
             raise ValueError(f"surrogate method {method!r}: expected 'linear' or 'cubic'")
         self.table, self.grid, self.method = table, grid, method
@@ -131,6 +213,16 @@ class Surrogate:
                             for a, h in zip(self._axes, self._h, strict=True))
         if method == "cubic" and not self._uniform:
             raise ValueError("surrogate method 'cubic': needs uniformly spaced grid axes")
+        if normalisation is None:
+            normalisation = NORMALISATION if grid.excursion_m is not None else {}
+        self._names = NUMERIC_FIELDS + (("v_sat",) if self.within_bandwidth else ())
+        self._norm = {n: (tuple(float(x) for x in normalisation.get(n, ((0, 0, 0), False))[0]),
+                          bool(normalisation.get(n, ((0, 0, 0), False))[1])) for n in self._names}
+        self._log = np.array([self._norm[n][1] for n in self._names], dtype=bool)
+        self._scaled = self._log.any() or any(any(self._norm[n][0]) for n in self._names)
+        if self._scaled:
+            X = np.array([[grid.point(k)[n] for n in VARIABLES] for k in grid.keys])
+            self._node_scales = _scales(X, self._names, self._norm)[0]
         self.n_calls = 0
 
     @property
@@ -142,11 +234,19 @@ class Surrogate:
         if v != self._v:
             vals, ok = (self._unsaturated(v) if self.within_bandwidth
                         else self.table.batch(self.grid, v))
-            names = NUMERIC_FIELDS + (("v_sat",) if self.within_bandwidth else ())
-            arr = np.stack([vals[c] for c in names], -1).reshape(*self.grid.shape, -1)
-            # infeasible nodes keep finite values (their cells are masked by ``ok``)
+            arr = np.stack([vals[c] for c in self._names], -1)
+            if self._scaled:
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    arr = arr / self._node_scales
+                    arr[:, self._log] = np.log(arr[:, self._log])
+            arr = arr.reshape(*self.grid.shape, -1)
+            # infeasible nodes keep finite values (their cells are masked by ``ok``); for the
+            # cubic (whose coefficients couple every node of an axis) a smooth extension of the
+            # feasible nodes' values, not the values of a diverged or stalled cycle
             arr = np.where(np.isfinite(arr), arr, 0.0)
             okg = ok.reshape(self.grid.shape)
+            if self.method == "cubic":
+                arr = _smooth_fill(arr, okg)
             # a cell is feasible where all 16 of its corners are
             cell = np.ones(tuple(n - 1 for n in self.grid.shape), dtype=bool)
             for k in _CORNERS:
@@ -176,6 +276,20 @@ class Surrogate:
         fill = float(np.max(v_sat[finite])) if finite.any() else self.table.reference_V
         out["v_sat"] = np.where(finite, v_sat, fill)
         return out, ok
+
+    def coarse(self, bounds: TrimBounds) -> np.ndarray:
+        """The trim's coarse scan (:func:`~fwav_ident.simulation.trim.coarse_points`): the starts
+        of ``bounds``, and on a Strouhal axis each start's airspeeds those of ``airspeed_scan``
+        commanded Strouhal numbers evenly over the grid's domain (ascending airspeeds; an
+        airspeed scan over the box puts only one or two points inside the domain at the low
+        frequencies). Points outside the airspeed bounds are not roots of the scan."""
+        X = bounds.coarse()
+        e = self.grid.excursion_m
+        if e is None:
+            return X
+        st = np.linspace(self._hi[0], self._lo[0], X.shape[1])
+        X[:, :, 0] = X[:, :, 2] * e * np.sin(X[:, :, 3]) / st[None, :]
+        return X
 
     def _cells(self, X: np.ndarray):
         """Lower-corner indices, local coordinates and cell widths of the rows of ``X`` (clipped
@@ -215,7 +329,11 @@ class Surrogate:
     def _evaluate(self, X, v: float, grad: bool):
         X = np.atleast_2d(np.asarray(X, dtype=float))
         arr, cell, cubic = self._at_voltage(v)
-        idx, loc, width = self._cells(X)
+        Q, dq = self.grid.to_grid(X)
+        bad = ~np.all(np.isfinite(Q), axis=1)
+        if bad.any():
+            Q = np.where(bad[:, None], self._lo - 1.0, Q)
+        idx, loc, width = self._cells(Q)
         if cubic is None:
             corner = idx[:, None, :] + _CORNERS[None, :, :]        # (n, 16, 4)
             c = tuple(corner[..., d] for d in range(4))
@@ -233,6 +351,21 @@ class Surrogate:
             y, dy = _spline_values(cubic, idx, loc, width)
         else:
             y = _spline_values(cubic, idx, loc)
+        if grad and dq is not None:
+            # chain rule: the first grid coordinate is St_c(U, f, A)
+            d0 = dy[:, 0].copy()
+            dy[:, 0] = 0.0
+            dy += d0[:, None, :] * np.where(bad[:, None], 0.0, dq)[:, :, None]
+        if self._scaled:
+            sc, dlog = _scales(X, self._names, self._norm)
+            lg = self._log
+            if grad:
+                dy = np.where(lg[None, None, :], dy + dlog, dy * sc[:, None, :]
+                              + y[:, None, :] * sc[:, None, :] * dlog)
+            y = np.where(lg[None, :], np.exp(np.where(lg[None, :], y, 0.0)), y) * sc
+            if grad:
+                dy = np.where(lg[None, None, :], dy * y[:, None, :], dy)
+            y = np.where(np.isfinite(y), y, 0.0)
         nf = len(NUMERIC_FIELDS)
         out = {name: y[:, n] for n, name in enumerate(NUMERIC_FIELDS)}
         g = {name: dy[:, :, n] for n, name in enumerate(NUMERIC_FIELDS)} if grad else {}
@@ -241,7 +374,7 @@ class Surrogate:
             out["bandwidth_margin"] = (v - y[:, nf]) / v
             if grad:
                 g["bandwidth_margin"] = -dy[:, :, nf] / v
-        inside = np.all((X >= self._lo - 1e-12) & (X <= self._hi + 1e-12), axis=1)
+        inside = np.all((Q >= self._lo - 1e-12) & (Q <= self._hi + 1e-12), axis=1) & ~bad
         out["ok"] = cell[idx[:, 0], idx[:, 1], idx[:, 2], idx[:, 3]] & inside
         ts = float(stall_torque(v, self.a0, self.a1))
         m = actuator_margin(out["achieved_amplitude_rad"], X[:, 3], out["torque_peak_Nm"], ts,
@@ -310,6 +443,45 @@ class DirectWithinBandwidth:
                        out["bandwidth_margin"])
         out["margin"] = np.where(out["ok"], m, np.minimum(m, -1e-3))
         return out
+
+
+def _smooth_fill(arr: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """Node values ``arr`` (grid shape + fields) with every node where ``ok`` is false replaced
+    by the smoothest extension of the others: the values that minimise the sum of squared second
+    differences along every axis (a linear trend along an axis is continued; one linear solve,
+    the operator cached per mask)."""
+    if ok.all() or not ok.any():
+        return arr
+    miss = np.flatnonzero(~ok.ravel())
+    M = _fill_operator(ok.shape, ok.tobytes())
+    flat = arr.reshape(ok.size, -1).copy()
+    flat[miss] = M @ flat[ok.ravel()]
+    return flat.reshape(arr.shape)
+
+
+@functools.lru_cache(maxsize=32)
+def _fill_operator(shape: tuple[int, ...], mask: bytes) -> np.ndarray:
+    """``(missing, known)`` matrix of :func:`_smooth_fill` for an ``ok`` mask of ``shape``."""
+    ok = np.frombuffer(mask, dtype=bool).reshape(shape).ravel()
+    n = ok.size
+    idx = np.arange(n).reshape(shape)
+    rows = []
+    for ax in range(len(shape)):
+        a = np.moveaxis(idx, ax, 0)
+        if a.shape[0] >= 3:
+            for i, j, k in zip(a[:-2].ravel(), a[1:-1].ravel(), a[2:].ravel(), strict=True):
+                r = np.zeros(n)
+                r[[i, j, k]] = (1.0, -2.0, 1.0)
+                rows.append(r)
+        for i, j in zip(a[:-1].ravel(), a[1:].ravel(), strict=True):
+            # a faint first-difference term: a unique answer where second differences leave
+            # a node free (an axis of 2 nodes)
+            r = np.zeros(n)
+            r[[i, j]] = (1e-3, -1e-3)
+            rows.append(r)
+    D = np.array(rows)
+    Dm, Dk = D[:, ~ok], D[:, ok]
+    return -np.linalg.solve(Dm.T @ Dm, Dm.T @ Dk)
 
 
 def _axis_matrix(n: int) -> np.ndarray:

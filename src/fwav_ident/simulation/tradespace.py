@@ -87,8 +87,35 @@ class Context:
         return TrimBounds.from_config(self.mission["trim"])
 
     @property
+    def strouhal_axis(self) -> tuple[float, float] | None:
+        """The surrogate's commanded-Strouhal domain (``mission.surrogate.strouhal_domain`` with
+        ``airspeed_axis: strouhal``), ``None`` for an airspeed axis. [-]"""
+        s = self.mission["surrogate"]
+        if str(s.get("airspeed_axis", "airspeed")) != "strouhal":
+            return None
+        lo, hi = s["strouhal_domain"]
+        return float(lo), float(hi)
+
+    @property
     def grid(self) -> Grid:
+        """The surrogate grid of an airspeed axis (the same for every wing); a Strouhal axis
+        depends on the wing (:meth:`wing_grid`)."""
+        if self.strouhal_axis is not None:
+            raise ValueError("surrogate grid on a Strouhal axis: it depends on the wing's "
+                             "semispan, use Context.wing_grid(wing)")
         return Grid.from_config(self.bounds, self.mission["surrogate"]["nodes"])
+
+    def wing_grid(self, name: str | None) -> Grid:
+        """The surrogate grid of wing ``name`` (:class:`Grid`; on a Strouhal axis its nodes'
+        airspeeds follow the wing's tip excursion ``2 R cos(phi_mean)``)."""
+        st = self.strouhal_axis
+        if st is None:
+            return self.grid
+        if name is None:
+            raise ValueError("surrogate grid on a Strouhal axis: the wing is needed")
+        mean = float(self.bounds.fixed.get("mean_angle_rad", 0.0))
+        e = 2.0 * float(self.wing(name).semispan_m) * float(np.cos(mean))
+        return Grid.from_config(self.bounds, self.mission["surrogate"]["nodes"], st, e)
 
     @property
     def K2(self) -> float:
@@ -226,18 +253,19 @@ def build_table(ctx: Context, wing_name: str, *, stream=None) -> BandwidthTable:
     the reference cycles goes to ``stream`` (default: standard error, i.e. the job's log)."""
     table = new_table(ctx, ctx.wing(wing_name))
     if within_bandwidth(ctx):
-        points = list(nodes(ctx.grid))
+        points = list(nodes(ctx.wing_grid(wing_name)))
         for key, point in progress(points, f"cycle table wing {wing_name}", unit="cycles",
                                    stream=stream):
             table.entry(key, point)
     else:
-        table.fill(nodes(ctx.grid), voltage_range(ctx)[0] - ctx.voltage_step_V)
+        table.fill(nodes(ctx.wing_grid(wing_name)), voltage_range(ctx)[0] - ctx.voltage_step_V)
     return table
 
 
-def surrogate(ctx: Context, table: BandwidthTable) -> Surrogate:
-    """The surrogate of a wing's table on the configured grid."""
-    return Surrogate(table, ctx.grid, ctx.servo, ctx.min_ratio,
+def surrogate(ctx: Context, table: BandwidthTable, wing_name: str | None = None) -> Surrogate:
+    """The surrogate of a wing's table on the configured grid (``wing_name`` needed on a
+    Strouhal axis, :meth:`Context.wing_grid`)."""
+    return Surrogate(table, ctx.wing_grid(wing_name), ctx.servo, ctx.min_ratio,
                      str(ctx.mission["surrogate"].get("method", "linear")),
                      within_bandwidth=within_bandwidth(ctx))
 

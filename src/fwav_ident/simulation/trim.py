@@ -86,12 +86,14 @@ REDUCED_TRIM = {
 #: 7 x 4 x 4 x 4 (448 nodes, about 38 s of CPU per table); 4 x 4 x 4 x 4 misses it (thrust/lift
 #: 0.82 %), so the invariant tests keep the stand-in (docs/mission.md, "Stated error").
 REDUCED_SURROGATE = {"nodes": {"airspeed_m_s": 7, "body_angle_rad": 2, "flap_frequency_Hz": 3,
-                               "amplitude_rad": 2}, "method": "linear"}
-#: Cubic grid of the reduced box that meets the stated error (tests/test_surrogate.py: lift
-#: 0.27 %, thrust/lift 0.20 %, current 0.21 % at the worst of 200 random points).
-REDUCED_SURROGATE_STATED = {"nodes": {"airspeed_m_s": 7, "body_angle_rad": 4,
+                               "amplitude_rad": 2}, "method": "linear",
+                     "airspeed_axis": "airspeed"}
+#: Cubic grid of the reduced box on the commanded-Strouhal axis (tests/test_surrogate.py, the
+#: stated error at 200 random points of the box inside the Strouhal domain; docs/mission.md).
+REDUCED_SURROGATE_STATED = {"nodes": {"strouhal": 4, "body_angle_rad": 4,
                                       "flap_frequency_Hz": 4, "amplitude_rad": 4},
-                            "method": "cubic"}
+                            "method": "cubic", "airspeed_axis": "strouhal",
+                            "strouhal_domain": [0.28, 0.42]}
 
 
 @dataclass(frozen=True)
@@ -357,11 +359,14 @@ class _Problem:
         return hit
 
 
-def _roots(X: np.ndarray, v: Mapping[str, np.ndarray]):
-    """Steady-flight roots of every start's airspeed scan: rows ``(x, weight, k)`` per root."""
+def _roots(X: np.ndarray, v: Mapping[str, np.ndarray], bounds: TrimBounds):
+    """Steady-flight roots of every start's airspeed scan inside the box: rows ``(x, weight,
+    k)`` per root."""
     n_s, n_u = X.shape[:2]
     g = (v["thrust_N"] - v["drag_N"]).reshape(n_s, n_u)
-    ok = (np.asarray(v["ok"], dtype=bool) & (v["margin"] >= 0)).reshape(n_s, n_u)
+    z = bounds.scale(X.reshape(-1, 4))
+    inside = np.all((z >= -1e-12) & (z <= 1 + 1e-12), axis=1)
+    ok = (np.asarray(v["ok"], dtype=bool) & (v["margin"] >= 0) & inside).reshape(n_s, n_u)
     out = []
     for s in range(n_s):
         for k in range(n_u - 1):
@@ -421,12 +426,21 @@ def _refine(p: _Problem, z0: np.ndarray, maxiter: int) -> np.ndarray:
     return np.clip(res.x, 0.0, 1.0)
 
 
+def coarse_points(evaluate: PointsEvaluator, bounds: TrimBounds) -> np.ndarray:
+    """The coarse scan of a trim on ``evaluate``, shape ``(starts, airspeed_scan, 4)``: the
+    evaluator's own (``evaluate.coarse(bounds)``, e.g. a surrogate on a Strouhal axis scans the
+    airspeeds of its Strouhal domain) or :meth:`TrimBounds.coarse`; airspeeds ascending."""
+    own = getattr(evaluate, "coarse", None)
+    return own(bounds) if own is not None else bounds.coarse()
+
+
 def coarse_scan(evaluate: PointsEvaluator, bounds: TrimBounds, voltage_V: float
                 ) -> dict[str, np.ndarray]:
-    """The evaluator's values on the coarse scan of ``bounds`` at ``voltage_V`` (the ``scan``
-    argument of :func:`trim`)."""
+    """The evaluator's values on the coarse scan (:func:`coarse_points`) at ``voltage_V`` (the
+    ``scan`` argument of :func:`trim`)."""
     # through scale/unscale, bit for bit the points trim() evaluates itself
-    return evaluate(bounds.unscale(bounds.scale(bounds.coarse().reshape(-1, 4))), float(voltage_V))
+    X = coarse_points(evaluate, bounds).reshape(-1, 4)
+    return evaluate(bounds.unscale(bounds.scale(X)), float(voltage_V))
 
 
 def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstraints,
@@ -474,11 +488,11 @@ def trim(evaluate: PointsEvaluator, bounds: TrimBounds, constraints: TrimConstra
     """
     c, V = constraints, float(voltage_V)
     objective = c.objective
-    X = bounds.coarse()
+    X = coarse_points(evaluate, bounds)
     p = _Problem(evaluate, bounds, c, objective, V, fd_step)
     flatX = X.reshape(-1, 4)
     v = p.values(bounds.scale(flatX)) if scan is None else scan
-    roots = _roots(X, v)
+    roots = _roots(X, v, bounds)
     if not roots:
         g = np.where(np.asarray(v["ok"], dtype=bool), v["thrust_N"] - v["drag_N"], -np.inf)
         i = int(np.argmax(g)) if np.isfinite(g).any() else 0

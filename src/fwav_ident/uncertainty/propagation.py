@@ -120,7 +120,7 @@ def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
     from fwav_ident.uncertainty.warmcurve import warm_curve
 
     table = tradespace.build_table(ctx, wing) if table is None else table
-    sur = tradespace.surrogate(ctx, table)
+    sur = tradespace.surrogate(ctx, table, wing)
     lo, hi = tradespace.voltage_range(ctx)
     step = float(ctx.mission.get("trim_curve", {}).get("voltage_step_V", 0.05))
     hi = max(hi, float(v_top)) if v_top is not None else hi
