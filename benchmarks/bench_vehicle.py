@@ -186,6 +186,28 @@ def bench_surrogate_error(ctx, sur, wing: str, n: int) -> None:
               f"{max(0.0, float(np.max((vs_d - vs_f)[ok]))):.3f} V")
 
 
+def bench_frequency_floor(ctx, sur, wing: str, freqs=(2.0, 2.25, 2.5, 2.75, 3.0)) -> None:
+    """The best lift at full charge with the frequency held at each of ``freqs`` (the trim box
+    otherwise; the 50 deg stroke, the Strouhal band and steady flight apply) against the wing's
+    lightest trade-space weight: below the frequency where it falls under that weight no trim of
+    the wing flies, so a frequency bound there is not an active limit of a flying trim."""
+    q = min(ctx.mission["tradespace"]["capacities_mAh"])
+    w = ctx.weight_N(wing, q)
+    v = tradespace.voltage_range(ctx)[1]
+    c = ctx.constraints("max_lift", w)
+    print(f"== frequency floor, wing {wing}: best lift at {v:.2f} V with f held, against the "
+          f"{q} mAh weight {w:.3f} N ==")
+    for f0 in freqs:
+        b = ctx.bounds
+        lo, hi = list(b.lo), list(b.hi)
+        lo[2], hi[2] = f0, f0 + 1e-3
+        bb = dataclasses.replace(b, lo=tuple(lo), hi=tuple(hi))
+        r = trim(sur, bb, c, v, K2=ctx.K2)
+        print(f"  f {f0:.2f} Hz: lift {r.averages.lift_N:.3f} N ({r.status}), U "
+              f"{r.point['airspeed_m_s']:.2f} m/s, A {r.point['amplitude_rad']:.3f} rad, St "
+              f"{r.averages.strouhal:.3f}; {'+'.join(r.active)}")
+
+
 def _summary(rec):
     h = rec["history"]
     fly = np.asarray(h["flying"], dtype=bool)
@@ -337,6 +359,8 @@ def main() -> None:
                     help="truncate the direct missions to this time [s] (0: skip them)")
     ap.add_argument("--skip-tradespace", action="store_true")
     ap.add_argument("--skip-missions", action="store_true")
+    ap.add_argument("--frequency-floor", action="store_true",
+                    help="the best lift at fixed low frequencies (the frequency bound's reason)")
     ap.add_argument("--only-tradespace", action="store_true",
                     help="run section 5 alone (the whole trade space through Snakemake)")
     args = ap.parse_args()
@@ -351,6 +375,8 @@ def main() -> None:
     if args.box == "config":
         previous_table_cost(ctx, cases[0][0])
     bench_surrogate_error(ctx, sur[cases[0][0]], cases[0][0], args.points)
+    if args.frequency_floor:
+        bench_frequency_floor(ctx, sur[cases[0][0]], cases[0][0])
     if not args.skip_missions:
         records = bench_missions(ctx, sur, cases, args.max_time, args.direct_time)
         bench_invariants(ctx, sur, records)

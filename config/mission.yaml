@@ -40,22 +40,34 @@ mission:
     airspeed_m_s: {lo: 3.0, hi: 12.0}       # the T = D roots of the admissible trims lie inside
     body_angle_rad: {lo: 0.1, hi: 0.6}      # 0.35 rad in the flight test [Roberts2019]; the
                                             # optimum lies inside (docs/mission.md)
-    flap_frequency_Hz: {lo: 3.0, hi: 8.0}   # 8 Hz: the commanded rate 2 pi f A at the 50 deg
-                                            # stroke exceeds the servo's free speed at full charge
+    flap_frequency_Hz: {lo: 2.0, hi: 8.0}   # hi: the commanded rate 2 pi f A at the 50 deg
+                                            # stroke exceeds the servo's free speed at full charge;
+                                            # lo: below the lowest frequency at which any wing
+                                            # holds its lightest weight in steady flight with the
+                                            # 50 deg stroke and St >= 0.3 (docs/mission.md, "Bounds")
     amplitude_rad: {lo: 0.2, hi: 0.436}     # hi: the 50 deg stroke of the mechanism [Roberts2019]
     tail_angle_rad: {value: 0.0}
     mean_angle_rad: {value: 0.0}
     search:                                 # coarse multi-start, then SLSQP (simulation/trim.py)
-      starts: {body_angle_rad: 3, flap_frequency_Hz: 4, amplitude_rad: 3}
+      starts: {body_angle_rad: 5, flap_frequency_Hz: 4, amplitude_rad: 3}   # 5 body angles: on
+                                            # the Strouhal scan of the surrogate, 3 left wing D's
+                                            # best max-lift trim (8 Hz, 0.28 rad) unseen
       airspeed_scan: 10
       n_starts: 1
 
   # ---- fast path: surrogate over the trim box (simulation/surrogate.py) ----
   surrogate:
-    # cubic needs >= 4 nodes per axis; 7 x 4 x 4 x 4 over the reduced box of the tests met the
-    # stated error at full charge (docs/mission.md); 5 x 4 x 4 x 4 here keeps the table cost
-    # near that of the old lattice
-    nodes: {airspeed_m_s: 5, body_angle_rad: 4, flap_frequency_Hz: 4, amplitude_rad: 4}
+    # airspeed_axis: strouhal: the grid's first axis is the commanded Strouhal number
+    # St_c = f 2R cos(phi_mean) sin(A) / U over strouhal_domain (a node's airspeed follows from it
+    # and the wing's semispan); every admissible trim has St_c = St (an unsaturated cycle reaches
+    # its command) in strouhal_bounds, so the domain is the band with a margin for the trim's
+    # iterates (outside it the surrogate admits nothing; the margin has a smooth domain term). The frequency dependence left
+    # at fixed St_c is the wing's structural response and the servo: smooth, few nodes needed.
+    # cubic needs >= 4 nodes per axis (docs/mission.md, "Stated error": the nodes chosen by
+    # measurement, benchmarks/bench_vehicle.py --box config prints the error and the table cost)
+    airspeed_axis: strouhal
+    strouhal_domain: [0.25, 0.42] # the sensitivity's Strouhal floor sweep reaches 0.26
+    nodes: {strouhal: 4, body_angle_rad: 6, flap_frequency_Hz: 6, amplitude_rad: 5}
     method: cubic               # cubic | linear tensor-product interpolation of the node values
     # within_bandwidth: the trim admits only commands the servo follows at the pack voltage
     # (V >= V_sat(x)); each node is one exact unsaturated cycle, solved at reference_factor x the

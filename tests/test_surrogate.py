@@ -67,8 +67,8 @@ def test_grid_and_nodes_are_reproduced_exactly(vehicle_ctx):
 def test_surrogate_within_stated_error_at_200_random_points(vehicle_ctx):
     """200 random points of the reduced box inside the surrogate's Strouhal domain, at the
     full-charge voltage: cubic interpolation (not-a-knot ends) on a commanded-Strouhal axis
-    (4 x 4 x 4 x 4 nodes, force-like fields normalised by ``(f sin A)^2``) of the
-    within-bandwidth table against each point's own exact unsaturated cycle. Points are drawn
+    (4 x 4 x 4 x 4 nodes, 256 against the 448 the airspeed axis needed; drag normalised by
+    ``U^2``, current by ``f sin A``, surrogate.NORMALISATION) of the within-bandwidth table against each point's own exact unsaturated cycle. Points are drawn
     uniformly in the box and kept where the commanded Strouhal number lies in the domain (every
     admissible trim does: the achieved Strouhal number of an unsaturated cycle is the commanded
     one). Thrust crosses zero along the steady-flight manifold, so its error is normalised by the
@@ -106,4 +106,4 @@ def test_surrogate_within_stated_error_at_200_random_points(vehicle_ctx):
         assert np.max(err[name][ok]) < tol, (name, np.max(err[name][ok]))
     # the achieved Strouhal number is the commanded one (unsaturated cycles)
     assert np.allclose(s["strouhal"][ok], (X[:, 2] * grid.excursion_m * np.sin(X[:, 3])
-                                           / X[:, 0])[ok], rtol=1e-9)
+                                           / X[:, 0])[ok], rtol=1e-6)

@@ -133,16 +133,20 @@ class Grid:
 #: achieved Strouhal number over ``f sin(A) / U`` (the excursion ``e``, exactly, for an
 #: unsaturated cycle), the achieved amplitude over ``sin(A)`` (1 for an unsaturated cycle) and the
 #: drag (body and tail, quadratic in the airspeed) over ``U^2`` are constant or nearly so, so
-#: they interpolate exactly. The other fields are interpolated as they are: dividing lift,
-#: thrust or current by the quasi-steady scale ``(f sin A)^2`` made them worse on the shipped box
+#: they interpolate exactly. The current (and the power, and the mean square current by the
+#: square) divided by ``f sin(A)`` halved the current's error on the shipped box. Lift and thrust
+#: are interpolated as they are: divided by the quasi-steady scale ``(f sin A)^2`` they were worse
 #: (the flexible wing's lift grows as about ``f^1.2`` at fixed Strouhal number, body angle and
-#: amplitude), and ``V_sat`` interpolates to 0.06 V as it is (normalised by ``f sin(A)``, or its
-#: logarithm, no better); measured by benchmarks/bench_surrogate_norm.py (docs/mission.md,
+#: amplitude); ``V_sat`` interpolates to 0.06 V as it is (normalised by ``f sin(A)``, or its
+#: logarithm, no better). Measured by benchmarks/bench_surrogate_norm.py (docs/mission.md,
 #: "Stated error").
 NORMALISATION: dict[str, tuple[tuple[float, float, float], bool]] = {
     "strouhal": ((-1, 1, 1), False),
     "achieved_amplitude_rad": ((0, 0, 1), False),
     "drag_N": ((2, 0, 0), False),
+    "mean_current_A": ((0, 1, 1), False),
+    "mean_power_W": ((0, 1, 1), False),
+    "mean_current_sq_A2": ((0, 2, 2), False),
 }
 
 
@@ -253,7 +257,7 @@ class Surrogate:
                 cell &= okg[tuple(slice(o, o + n - 1) for o, n in zip(k, self.grid.shape,
                                                                         strict=True))]
             cubic = _spline_coefficients(arr) if self.method == "cubic" else None
-            self._interp = (arr, cell, cubic)
+            self._interp = (arr, cell, cubic, okg.astype(float))
             self._v = v
         return self._interp
 
@@ -280,14 +284,17 @@ class Surrogate:
     def coarse(self, bounds: TrimBounds) -> np.ndarray:
         """The trim's coarse scan (:func:`~fwav_ident.simulation.trim.coarse_points`): the starts
         of ``bounds``, and on a Strouhal axis each start's airspeeds those of ``airspeed_scan``
-        commanded Strouhal numbers evenly over the grid's domain (ascending airspeeds; an
-        airspeed scan over the box puts only one or two points inside the domain at the low
-        frequencies). Points outside the airspeed bounds are not roots of the scan."""
+        commanded Strouhal numbers evenly over the grid's domain widened by one node spacing
+        each side (ascending airspeeds; an airspeed scan over the box puts only one or two points
+        inside the domain at the low frequencies). Points outside the airspeed bounds are not
+        roots of the scan; points outside the domain are (``scan_ok``, extrapolated values), as
+        starts of the refinement only."""
         X = bounds.coarse()
         e = self.grid.excursion_m
         if e is None:
             return X
-        st = np.linspace(self._hi[0], self._lo[0], X.shape[1])
+        st = np.linspace(self._hi[0] + self._h[0], max(self._lo[0] - self._h[0], 0.5 * self._lo[0]),
+                         X.shape[1])
         X[:, :, 0] = X[:, :, 2] * e * np.sin(X[:, :, 3]) / st[None, :]
         return X
 
@@ -297,7 +304,12 @@ class Surrogate:
         if self._uniform:
             u = (X - self._lo) / self._h
             idx = np.minimum(np.maximum(np.floor(u).astype(int), 0), self._nmax)
-            return idx, np.minimum(np.maximum(u - idx, 0.0), 1.0), np.broadcast_to(self._h, X.shape)
+            loc = np.minimum(np.maximum(u - idx, 0.0), 1.0)
+            if self.grid.excursion_m is not None:
+                # beyond the Strouhal domain the end cell's polynomial is extrapolated (up to a
+                # cell): values and derivatives stay smooth for a trim's iterate outside it
+                loc[:, 0] = np.clip(u[:, 0] - idx[:, 0], -1.0, 2.0)
+            return idx, loc, np.broadcast_to(self._h, X.shape)
         idx, loc, width = [], [], []
         for d, ax in enumerate(self._axes):
             i = np.clip(np.searchsorted(ax, X[:, d], side="right") - 1, 0, ax.size - 2)
@@ -328,7 +340,7 @@ class Surrogate:
 
     def _evaluate(self, X, v: float, grad: bool):
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        arr, cell, cubic = self._at_voltage(v)
+        arr, cell, cubic, okf = self._at_voltage(v)
         Q, dq = self.grid.to_grid(X)
         bad = ~np.all(np.isfinite(Q), axis=1)
         if bad.any():
@@ -374,14 +386,36 @@ class Surrogate:
             out["bandwidth_margin"] = (v - y[:, nf]) / v
             if grad:
                 g["bandwidth_margin"] = -dy[:, :, nf] / v
-        inside = np.all((Q >= self._lo - 1e-12) & (Q <= self._hi + 1e-12), axis=1) & ~bad
-        out["ok"] = cell[idx[:, 0], idx[:, 1], idx[:, 2], idx[:, 3]] & inside
+        st_axis = self.grid.excursion_m is not None
+        first = 1 if st_axis else 0
+        inside = np.all((Q[:, first:] >= self._lo[first:] - 1e-12)
+                        & (Q[:, first:] <= self._hi[first:] + 1e-12), axis=1) & ~bad
+        cell_ok = cell[idx[:, 0], idx[:, 1], idx[:, 2], idx[:, 3]] & inside
         ts = float(stall_torque(v, self.a0, self.a1))
         m = actuator_margin(out["achieved_amplitude_rad"], X[:, 3], out["torque_peak_Nm"], ts,
                             self.min_ratio)
         if self.within_bandwidth:
             m = np.minimum(m, out["bandwidth_margin"])
-        out["margin"] = np.where(out["ok"], m, np.minimum(m, -1e-3))
+        if st_axis:
+            # the coarse scan's roots may lie up to a cell outside the domain (extrapolated
+            # values; a start for the refinement, whose Strouhal constraint brings it inside)
+            out["scan_ok"] = cell_ok & (m >= 0)
+            # the Strouhal domain is a smooth term of the margin (a trim's iterate that leaves it
+            # is pushed back by its gradient; the values are the end cells' cubics extrapolated)
+            span = self._hi[0] - self._lo[0]
+            dom = np.minimum(Q[:, 0] - self._lo[0], self._hi[0] - Q[:, 0]) / span
+            m = np.minimum(m, dom)
+            cell_ok &= dom >= -1.0
+            out["ok"] = cell_ok & (dom >= -1e-12)
+        else:
+            out["ok"] = cell_ok
+        # in a cell with an infeasible corner: the margin at most ``ind - 1 - 1e-3`` (``ind`` the
+        # multilinear interpolant of the corners' feasibility, 1 at a feasible node), so that a
+        # trim's iterate there has a gradient back towards the feasible cells
+        masked = ~cell_ok & inside & ~bad
+        ind, dind = _indicator(okf, idx, np.clip(loc, 0.0, 1.0), width, grad)
+        m_masked = np.minimum(m, ind - 1.0 - 1e-3)
+        out["margin"] = np.where(cell_ok, m, np.where(masked, m_masked, np.minimum(m, -1e-3)))
         if grad:
             # the margin's derivative is its smallest term's (actuator_margin's two terms, then
             # the bandwidth margin)
@@ -393,9 +427,19 @@ class Surrogate:
             terms = [amp, stall] + ([out["bandwidth_margin"]] if self.within_bandwidth else [])
             dterms = [d_amp, -g["torque_peak_Nm"] / ts] + (
                 [g["bandwidth_margin"]] if self.within_bandwidth else [])
+            if st_axis:
+                terms.append(dom)
+                dterms.append(np.where((Q[:, 0] - self._lo[0] <= self._hi[0] - Q[:, 0])[:, None],
+                                       dq, -dq) / span)
             k = np.argmin(np.stack(terms), 0)
             dm = np.stack(dterms)[k, np.arange(k.size)]
-            g["margin"] = np.where((out["ok"] | (m < -1e-3))[:, None], dm, 0.0)
+            if dq is not None:
+                d0 = dind[:, 0].copy()
+                dind[:, 0] = 0.0
+                dind += d0[:, None] * np.where(bad[:, None], 0.0, dq)
+            use_ind = masked & (ind - 1.0 - 1e-3 < m)
+            dm = np.where(use_ind[:, None], dind, dm)
+            g["margin"] = np.where((cell_ok | masked | (m < -1e-3))[:, None], dm, 0.0)
         return out, g
 
 
@@ -443,6 +487,24 @@ class DirectWithinBandwidth:
                        out["bandwidth_margin"])
         out["margin"] = np.where(out["ok"], m, np.minimum(m, -1e-3))
         return out
+
+
+def _indicator(okf: np.ndarray, idx: np.ndarray, loc: np.ndarray, width: np.ndarray,
+               grad: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    """Multilinear interpolant of the nodes' feasibility ``okf`` (1 or 0) at cells ``idx``,
+    local coordinates ``loc``, and (``grad``) its derivatives in the grid coordinates."""
+    corner = idx[:, None, :] + _CORNERS[None, :, :]
+    vals = okf[tuple(corner[..., d] for d in range(4))]                # (n, 16)
+    f = np.where(_CORNERS[None, :, :] == 1, loc[:, None, :], 1 - loc[:, None, :])
+    ind = np.einsum("nk,nk->n", np.prod(f, -1), vals)
+    if not grad:
+        return ind, None
+    d = np.empty((len(ind), 4))
+    for a in range(4):
+        fd = f.copy()
+        fd[..., a] = np.where(_CORNERS[None, :, a] == 1, 1.0, -1.0)
+        d[:, a] = np.einsum("nk,nk->n", np.prod(fd, -1), vals) / width[:, a]
+    return ind, d
 
 
 def _smooth_fill(arr: np.ndarray, ok: np.ndarray) -> np.ndarray:

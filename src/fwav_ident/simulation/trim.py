@@ -361,12 +361,15 @@ class _Problem:
 
 def _roots(X: np.ndarray, v: Mapping[str, np.ndarray], bounds: TrimBounds):
     """Steady-flight roots of every start's airspeed scan inside the box: rows ``(x, weight,
-    k)`` per root."""
+    k)`` per root (where the evaluator's ``scan_ok`` says so if it has one, else where it is
+    ``ok`` with a margin >= 0)."""
     n_s, n_u = X.shape[:2]
     g = (v["thrust_N"] - v["drag_N"]).reshape(n_s, n_u)
     z = bounds.scale(X.reshape(-1, 4))
     inside = np.all((z >= -1e-12) & (z <= 1 + 1e-12), axis=1)
-    ok = (np.asarray(v["ok"], dtype=bool) & (v["margin"] >= 0) & inside).reshape(n_s, n_u)
+    ok = (np.asarray(v["scan_ok"], dtype=bool) if "scan_ok" in v
+          else np.asarray(v["ok"], dtype=bool) & (v["margin"] >= 0))
+    ok = (ok & inside).reshape(n_s, n_u)
     out = []
     for s in range(n_s):
         for k in range(n_u - 1):
