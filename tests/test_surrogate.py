@@ -68,12 +68,14 @@ def test_surrogate_within_stated_error_at_200_random_points(vehicle_ctx):
     """200 random points of the reduced box inside the surrogate's Strouhal domain, at the
     full-charge voltage: cubic interpolation (not-a-knot ends) on a commanded-Strouhal axis
     (4 x 4 x 4 x 4 nodes, 256 against the 448 the airspeed axis needed; drag normalised by
-    ``U^2``, current by ``f sin A``, surrogate.NORMALISATION) of the within-bandwidth table against each point's own exact unsaturated cycle. Points are drawn
-    uniformly in the box and kept where the commanded Strouhal number lies in the domain (every
-    admissible trim does: the achieved Strouhal number of an unsaturated cycle is the commanded
-    one). Thrust crosses zero along the steady-flight manifold, so its error is normalised by the
-    lift: that is the error of the force balance ``T = D`` and ``L`` the trim solves (relative to
-    the drag it is printed by the benchmark)."""
+    ``U^2``, current by ``f sin A``, surrogate.NORMALISATION) of the within-bandwidth table
+    against each point's own exact unsaturated cycle. Points are drawn uniformly in the box and
+    kept where the commanded Strouhal number lies in the domain (every admissible trim does: the
+    achieved Strouhal number of an unsaturated cycle is the commanded one). Thrust crosses zero
+    along the steady-flight manifold, so its error is normalised by the lift: that is the error
+    of the force balance ``T = D`` and ``L`` the trim solves (relative to the drag it is printed
+    by the benchmark). Measured: lift 0.11 %, thrust/lift 0.06 %, current 0.21 % at the worst
+    of the 199 admitted points (the airspeed axis on 7 x 4 x 4 x 4 nodes: 0.27 / 0.20 / 0.21 %)."""
     ctx = _ctx(vehicle_ctx, REDUCED_SURROGATE_STATED["nodes"], REDUCED_SURROGATE_STATED["method"])
     m = copy.deepcopy(dict(ctx.mission))
     m["surrogate"].update(copy.deepcopy(REDUCED_SURROGATE_STATED))
