@@ -200,9 +200,57 @@ def surrogate_shipped(ctx):
     import dataclasses
 
     shipped = load_yaml("mission.yaml")["mission"]["surrogate"]
-    sur = {**ctx.mission["surrogate"], "nodes": dict(shipped["nodes"]), "method": shipped["method"]}
+    keys = ("nodes", "method", "airspeed_axis", "strouhal_domain")
+    sur = {**ctx.mission["surrogate"], **{k: copy.deepcopy(shipped[k]) for k in keys if k in shipped}}
     c = dataclasses.replace(ctx, mission={**ctx.mission, "surrogate": sur})
-    return tradespace.surrogate(c, tradespace.build_table(c, "C"))
+    return tradespace.surrogate(c, tradespace.build_table(c, "C"), "C")
+
+
+@pytest.mark.parametrize("method", ["linear", "cubic"])
+def test_strouhal_axis_jacobian_is_the_derivative_of_its_values(ctx, method):
+    """On the commanded-Strouhal axis (chain rule from ``(U, f, A)`` to ``St_c``, normalised
+    fields): the derivatives are central differences of the values, inside the domain and up to
+    a cell outside it (where the margin's domain term brings a trim's iterate back), and a node
+    is reproduced exactly."""
+    import dataclasses
+
+    from fwav_ident.simulation.surrogate import Surrogate
+
+    m = copy.deepcopy(dict(ctx.mission))
+    m["surrogate"].update({"airspeed_axis": "strouhal", "strouhal_domain": [0.28, 0.42],
+                           "nodes": {"strouhal": 4, "body_angle_rad": 2, "flap_frequency_Hz": 3,
+                                     "amplitude_rad": 2}})
+    c = dataclasses.replace(ctx, mission=m)
+    grid = c.wing_grid("C")
+    table = tradespace.build_table(c, "C")
+    sur = Surrogate(table, grid, c.servo, c.min_ratio, method, within_bandwidth=True)
+    v = 8.3
+    key = grid.keys[37]
+    x = np.array([[grid.point(key)[n] for n in ("airspeed_m_s", "body_angle_rad",
+                                                   "flap_frequency_Hz", "amplitude_rad")]])
+    a = table(key, grid.point(key), v)
+    assert sur(x, v)["lift_N"][0] == pytest.approx(a.lift_N, rel=1e-9)
+    assert sur(x, v)["mean_current_A"][0] == pytest.approx(a.mean_current_A, rel=1e-9)
+    rng = np.random.default_rng(11)
+    Z = rng.uniform(0.05, 0.95, (40, 4))
+    Z[:, 0] = rng.uniform(0.23, 0.47, 40)       # St_c, a cell beyond each end of the domain
+    X = ctx.bounds.unscale(Z)
+    X[:, 0] = X[:, 2] * grid.excursion_m * np.sin(X[:, 3]) / Z[:, 0]
+    vals, grad = sur.jacobian(X, v)
+    outside = (Z[:, 0] < 0.28) | (Z[:, 0] > 0.42)
+    assert outside.any() and not vals["ok"][outside].any()
+    assert np.all(vals["margin"][outside] < 0)
+    for d in range(4):
+        h = 1e-6 * abs(X[:, d]).max()
+        up, dn = X.copy(), X.copy()
+        up[:, d] += h
+        dn[:, d] -= h
+        p, q = sur(up, v), sur(dn, v)
+        for k in ("lift_N", "thrust_N", "drag_N", "mean_current_A", "strouhal", "margin"):
+            fd = (p[k] - q[k]) / (2 * h)
+            tol = 1e-5 * np.max(np.abs(fd)) + 1e-6 * np.max(np.abs(vals[k])) / abs(X[:, d]).max()
+            err = np.abs(grad[k][:, d] - fd)
+            assert np.median(err) <= tol and np.mean(err <= tol) >= 0.9, (k, d, err.max(), tol)
 
 
 @pytest.mark.slow
