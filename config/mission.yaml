@@ -42,16 +42,16 @@ mission:
                                             # optimum lies inside (docs/mission.md)
     flap_frequency_Hz: {lo: 2.0, hi: 8.0}   # hi: the commanded rate 2 pi f A at the 50 deg
                                             # stroke exceeds the servo's free speed at full charge;
-                                            # lo: below the lowest frequency at which any wing
-                                            # holds its lightest weight in steady flight with the
-                                            # 50 deg stroke and St >= 0.3 (docs/mission.md, "Bounds")
+                                            # lo: below every full-charge trim (the lowest, wing
+                                            # D 400 mAh endurance, 2.6 Hz: stroke + St floor +
+                                            # L = W active; docs/mission.md, "Bounds")
     amplitude_rad: {lo: 0.2, hi: 0.436}     # hi: the 50 deg stroke of the mechanism [Roberts2019]
     tail_angle_rad: {value: 0.0}
     mean_angle_rad: {value: 0.0}
     search:                                 # coarse multi-start, then SLSQP (simulation/trim.py)
       starts: {body_angle_rad: 5, flap_frequency_Hz: 4, amplitude_rad: 3}   # 5 body angles: on
-                                            # the Strouhal scan of the surrogate, 3 left wing D's
-                                            # best max-lift trim (8 Hz, 0.28 rad) unseen
+                                            # the surrogate's Strouhal scan 3 gave too few roots
+                                            # (docs/mission.md, "Trim")
       airspeed_scan: 10
       n_starts: 1
 
