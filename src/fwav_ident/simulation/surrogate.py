@@ -23,6 +23,7 @@ docs/mission.md ("Fast path"); design.md "Two time scales".
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 from collections.abc import Mapping
@@ -289,10 +290,12 @@ class Surrogate:
         inside the domain at the low frequencies). Points outside the airspeed bounds are not
         roots of the scan; points outside the domain are (``scan_ok``, extrapolated values), as
         starts of the refinement only."""
-        X = bounds.coarse()
         e = self.grid.excursion_m
         if e is None:
-            return X
+            return bounds.coarse()
+        # three times the airspeed scan's points (surrogate evaluations are cheap): at a low
+        # voltage the admissible part of each start's scan is short
+        X = dataclasses.replace(bounds, airspeed_scan=3 * bounds.airspeed_scan).coarse()
         st = np.linspace(self._hi[0] + self._h[0], max(self._lo[0] - self._h[0], 0.5 * self._lo[0]),
                          X.shape[1])
         X[:, :, 0] = X[:, :, 2] * e * np.sin(X[:, :, 3]) / st[None, :]
