@@ -189,8 +189,11 @@ def bench_surrogate_error(ctx, sur, wing: str, n: int) -> None:
 def bench_frequency_floor(ctx, sur, wing: str, freqs=(2.0, 2.25, 2.5, 2.75, 3.0)) -> None:
     """The best lift at full charge with the frequency held at each of ``freqs`` (the trim box
     otherwise; the 50 deg stroke, the Strouhal band and steady flight apply) against the wing's
-    lightest trade-space weight: below the frequency where it falls under that weight no trim of
-    the wing flies, so a frequency bound there is not an active limit of a flying trim."""
+    lightest trade-space weight: meant as the lower frequency bound's reason (below the frequency
+    where it falls under that weight no trim of the wing flies). Caveat, measured: the
+    held-frequency trim misses the optimum (wing D: 2.28 N at 2.5 Hz, while the free endurance
+    trim of the shipped run holds 2.917 N at 2.59 Hz), so its numbers are a lower bound of the
+    best lift, not the reason (docs/mission.md, "Bounds")."""
     q = min(ctx.mission["tradespace"]["capacities_mAh"])
     w = ctx.weight_N(wing, q)
     v = tradespace.voltage_range(ctx)[1]
