@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import copy
 import dataclasses
+import io
 import time
 
 import numpy as np
@@ -105,7 +106,7 @@ def main() -> None:
     ctx = dataclasses.replace(ctx, mission=m)
     grid = ctx.wing_grid(args.wing)
     c0 = time.process_time()
-    table = tradespace.build_table(ctx, args.wing, stream=open("/dev/null", "w"))
+    table = tradespace.build_table(ctx, args.wing, stream=io.StringIO())
     c_tab = time.process_time() - c0
     print(f"== wing {args.wing}: grid {grid.shape} ({grid.size} nodes) axis "
           f"{s.get('airspeed_axis', 'airspeed')} {grid.axes[0][0]:.3f}-{grid.axes[0][-1]:.3f}, "
