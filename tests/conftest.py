@@ -2,10 +2,26 @@
 
 from __future__ import annotations
 
+import os
+import sys
 from pathlib import Path
 
-import numpy as np
-import pytest
+# One BLAS/OpenMP thread in every test process and in the subprocesses the tests start (Snakemake,
+# Sphinx), as in the workflow's jobs (Snakefile) unless the caller chose otherwise. Set before
+# numpy is imported: OpenBLAS reads it once at load time. The cycle solver's Anderson step solves
+# many small least-squares problems (1056 x 5); with two OpenBLAS threads per process (two xdist
+# workers on two cores) the hand-offs cost more than the work: 60 cycle solves of wing C took
+# 2.05 s of CPU with the default threads and 0.85-0.92 s with one, the same lift to the last bit.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
+             "VECLIB_MAXIMUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+if "numpy" in sys.modules:   # a plugin imported it first: limit the loaded BLAS instead
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=int(os.environ["OPENBLAS_NUM_THREADS"]), user_api="blas")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 TESTS = Path(__file__).resolve().parent
 REPO = TESTS.parent
