@@ -7,12 +7,15 @@ fixture of tests/conftest.py).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
 
 from fwav_ident.models.cycle import saturation_voltage
 from fwav_ident.simulation import tradespace
 from fwav_ident.simulation.bandtable import BandwidthTable
+from fwav_ident.simulation.surrogate import Grid
 from fwav_ident.synth.dynamometer import TRUTH as SERVO
 
 # one xdist worker runs this module (make test: --dist loadgroup), so its module-scoped
@@ -108,13 +111,53 @@ def test_answers_do_not_depend_on_call_order(ctx, wing):
     assert first == again
 
 
+@dataclass(frozen=True)
+class _Rows:
+    """Some nodes of a grid, in the given order: the ``space`` argument of
+    :meth:`BandwidthTable.batch` (its keys and their points), a subset of the grid's rows."""
+
+    grid: Grid
+    keys: tuple[tuple[int, ...], ...]
+
+    def point(self, key) -> dict[str, float]:
+        return self.grid.point(key)
+
+
+#: Nodes of the stand-in grid (indices of airspeed, body angle, frequency, amplitude) that cover
+#: every branch of :meth:`BandwidthTable.batch` at each voltage of the test (measured over all
+#: 84 nodes: the whole grid adds no branch, no saturated node is infeasible at 8.1 V and no
+#: reference is infeasible).
+#: Exact (v >= V_sat, the vectorised rows): (0,0,0,0) and (0,1,0,0) at every voltage, (0,0,0,1)
+#: and (5,1,1,0) down to 6.6 V, (0,0,2,1) and (5,1,1,1) at 8.1 V.
+#: Saturated, interpolated between nodes: (0,0,2,1) below 8.1 V, (5,1,1,1) at 7.3 and 6.1 V,
+#: (0,0,0,1) at 6.1 V.
+#: Saturated and infeasible: (6,1,2,1) at 7.3 V, (5,1,1,1) at 6.6 V, (5,1,2,1) at 6.6 and 6.1 V,
+#: (5,1,1,0) at 6.1 V.
+#: Saturated already at the reference voltage (V_sat = inf): (6,1,2,1) and (5,1,2,1).
+#: Not sorted, so a mix-up of rows shows. 42 cycle solves instead of 373 for the whole grid.
+BATCH_ROWS = ((5, 1, 1, 1), (0, 0, 0, 0), (6, 1, 2, 1), (0, 0, 2, 1), (5, 1, 1, 0), (0, 1, 0, 0),
+              (5, 1, 2, 1), (0, 0, 0, 1))
+
+
 def test_batch_equals_pointwise(ctx, table):
+    """The batch path (vectorised where exact, the pointwise lookup elsewhere) gives the
+    pointwise answers bit for bit on rows that cover each of its branches at every voltage:
+    exact, saturated and interpolated, saturated and infeasible, saturated at the reference
+    (:data:`BATCH_ROWS`)."""
+    rows = _Rows(ctx.grid, BATCH_ROWS)
     for v in (8.1, 7.3, 6.6, 6.1):
-        vals, ok = table.batch(ctx.grid, v)
-        for r, key in enumerate(ctx.grid.keys):
-            a = table(key, ctx.grid.point(key), v)
+        vals, ok = table.batch(rows, v)
+        exact = []
+        for r, key in enumerate(rows.keys):
+            a = table(key, rows.point(key), v)
             assert vals["lift_N"][r] == a.lift_N and vals["mean_current_A"][r] == a.mean_current_A
             assert ok[r] == (a.feasible and a.converged)
+            exact.append(v >= table.entry(key, rows.point(key)).v_sat)
+        # the rows still cover every branch (a change of the cycle model may move them)
+        exact = np.array(exact)
+        assert exact.sum() >= 2 and (~exact & ok).any(), (v, exact, ok)
+        assert v > 8.0 or (~exact & ~ok).any(), (v, exact, ok)
+    assert sum(np.isinf(table.entry(k, rows.point(k)).v_sat) for k in rows.keys) >= 2
 
 
 def test_round_trip_through_arrays(ctx, table):
