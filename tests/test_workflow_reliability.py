@@ -169,9 +169,13 @@ def test_incremental_reruns_plan_only_what_a_new_log_changes(tmp_path):
         shutil.copytree(REPO / d, proj / d)
     for kind in ("discharge", "dynamometer", "geartrain_sweep", "driveline_sweep", "flight"):
         shutil.copytree(REPO / "raw_data" / kind, proj / "raw_data" / kind)
-    # mark every output up to date without computing it, then plan against that state
+    # mark every output up to date without computing it, then plan against that state; the
+    # flight case below starts from a copy of this state (copy2: file times kept), not from a
+    # second --summary/--touch after the discharge log is taken out again
     _mark_done(proj)
     assert _dry_jobs(proj) == {}
+    done = tmp_path / "done"
+    shutil.copytree(proj, done, symlinks=True)
 
     folder = proj / "raw_data" / "discharge"
     src = folder / "example-turnigy-2s-370_flap-2.0A"
@@ -189,9 +193,7 @@ def test_incremental_reruns_plan_only_what_a_new_log_changes(tmp_path):
         assert rule not in jobs, jobs
     assert jobs.get("ingest_inventory") == 1 and jobs.get("report") == 1
 
-    for p in (folder / "added_pack.csv", folder / "added_pack.yaml"):
-        p.unlink()
-    _mark_done(proj)
+    proj = done
     flight = proj / "raw_data" / "flight" / "rr2_example_f1"
     time.sleep(1.1)
     shutil.copy(flight.with_suffix(".tlog"), flight.with_name("added_flight.tlog"))
