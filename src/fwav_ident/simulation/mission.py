@@ -421,8 +421,13 @@ def flying_time(history: Mapping[str, list], discharge_time_s: float, dt_s: floa
     if t.size == 0:
         return 0.0
     end = discharge_time_s if math.isfinite(discharge_time_s) else t[-1] + dt_s
-    durations = np.diff(np.append(t, max(end, t[-1])))
-    return float(np.sum(durations[np.asarray(history["flying"], dtype=bool)]))
+    edges = np.append(t, max(end, t[-1]))       # step k lasts from edges[k] to edges[k + 1]
+    # each run of flying steps counts as its end minus its start, not as a sum of step lengths:
+    # a vehicle that flies from t = 0 to the cutoff (or to its first grounded step) is credited
+    # with exactly that time, whatever the rounding of the steps in between
+    flips = np.diff(np.concatenate(([0], np.asarray(history["flying"], dtype=bool).astype(np.int8),
+                                     [0])))
+    return float(np.sum(edges[flips == -1] - edges[flips == 1]))
 
 
 def step_settings(settings: MissionSettings, mission: Mapping[str, Any]) -> MissionSettings:
