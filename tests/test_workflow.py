@@ -26,7 +26,10 @@ from fwav_ident.nomenclature import MODELS
 from fwav_ident.pipeline.config import load_schema
 from fwav_ident.pipeline.fit import FORM_UNITS
 
-pytestmark = pytest.mark.slow
+# one xdist worker runs this module (make test: --dist loadgroup): both tests copy the session's
+# ingested project, so on two workers the second would sit idle on run_once's lock while the
+# first builds it
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("workflow_ingested")]
 
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
 
