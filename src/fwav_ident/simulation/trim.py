@@ -328,10 +328,16 @@ class _Problem:
         dineq = np.stack([dst, -dst, g["margin"][0] * span])
         return df, deq, dineq
 
-    def at(self, z):
-        """Objective, eq, ineq at ``z`` and their Jacobians: the evaluator's exact derivatives
-        when it has them (``evaluate.jacobian``, the surrogate), else forward differences (one
-        batch of 5 points)."""
+    def at(self, z, derivatives: bool = True):
+        """Objective, eq, ineq at ``z`` and, with ``derivatives``, their Jacobians: the
+        evaluator's exact derivatives when it has them (``evaluate.jacobian``, the surrogate),
+        else forward differences.
+
+        The forward differences (4 more points) are evaluated only when a Jacobian is asked
+        for: SLSQP's line search asks for the values alone at most of its trial points (136 of
+        165 points of a direct-path trim of wing C). The evaluators are row by row, so the
+        numbers are the same as from one batch of 5 points.
+        """
         z = np.clip(np.asarray(z, dtype=float), 0.0, 1.0)
         key = z.tobytes()
         hit = self._cache.get(key)
@@ -345,15 +351,15 @@ class _Problem:
                 hit = {"f": float(f[0]), "eq": eq[:, 0], "ineq": ineq[:, 0],
                        "df": df, "deq": deq, "dineq": dineq}
             else:
-                steps = np.where(z + self.h <= 1.0, self.h, -self.h)
-                Z = np.vstack([z, z + np.diag(steps)])
-                v = self.values(Z)
-                f, eq, ineq = self._f(v)
-                d = steps[None, :]
-                hit = {"f": float(f[0]), "eq": eq[:, 0], "ineq": ineq[:, 0],
-                       "df": (f[1:] - f[0]) / steps, "deq": (eq[:, 1:] - eq[:, :1]) / d,
-                       "dineq": (ineq[:, 1:] - ineq[:, :1]) / d}
+                f, eq, ineq = self._f(self.values(z[None]))
+                hit = {"f": float(f[0]), "eq": eq[:, 0], "ineq": ineq[:, 0]}
             self._cache = {key: hit}
+        if derivatives and "df" not in hit:
+            steps = np.where(z + self.h <= 1.0, self.h, -self.h)
+            f, eq, ineq = self._f(self.values(z + np.diag(steps)))
+            d = steps[None, :]
+            hit.update(df=(f - hit["f"]) / steps, deq=(eq - hit["eq"][:, None]) / d,
+                       dineq=(ineq - hit["ineq"][:, None]) / d)
         return hit
 
 
@@ -413,9 +419,15 @@ def _polish_airspeed(p: _Problem, x: np.ndarray, bracket: tuple[float, float]) -
 
 
 def _refine(p: _Problem, z0: np.ndarray, maxiter: int) -> np.ndarray:
-    cons = [{"type": "eq", "fun": lambda z: p.at(z)["eq"], "jac": lambda z: p.at(z)["deq"]},
-            {"type": "ineq", "fun": lambda z: p.at(z)["ineq"], "jac": lambda z: p.at(z)["dineq"]}]
-    res = minimize(lambda z: p.at(z)["f"], z0, jac=lambda z: p.at(z)["df"], method="SLSQP",
+    def value(name):
+        return lambda z: p.at(z, derivatives=False)[name]
+
+    def derivative(name):
+        return lambda z: p.at(z)[name]
+
+    cons = [{"type": "eq", "fun": value("eq"), "jac": derivative("deq")},
+            {"type": "ineq", "fun": value("ineq"), "jac": derivative("dineq")}]
+    res = minimize(value("f"), z0, jac=derivative("df"), method="SLSQP",
                    bounds=[(0.0, 1.0)] * 4, constraints=cons,
                    options={"maxiter": maxiter, "ftol": 1e-9})
     return np.clip(res.x, 0.0, 1.0)
