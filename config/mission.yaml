@@ -38,8 +38,8 @@ mission:
   thrust_tol_N: 1.0e-3          # steady level flight |T - D| (and |L - W| for endurance)
   trim:
     airspeed_m_s: {lo: 3.0, hi: 12.0}       # the T = D roots of the admissible trims lie inside
-    body_angle_rad: {lo: 0.1, hi: 0.6}      # 0.35 rad in the flight test [Roberts2019]; the
-                                            # optimum lies inside (docs/mission.md)
+    body_angle_rad: {lo: 0.1, hi: 0.5}      # 0.35 rad in the flight test [Roberts2019]; the trims
+                                            # lie at 0.30-0.37 rad, never at the bound (docs/mission.md)
     flap_frequency_Hz: {lo: 2.0, hi: 8.0}   # hi: the commanded rate 2 pi f A at the 50 deg
                                             # stroke exceeds the servo's free speed at full charge;
                                             # lo: below every full-charge trim (the lowest, wing
