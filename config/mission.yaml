@@ -78,6 +78,9 @@ mission:
     voltage_step_V: 0.3         # node spacing below each grid point's saturation voltage
     verify: true                # direct solve of the trimmed point at each accepted trim change
     verify_move: 0.05           # ... i.e. a move of > 5 % of a range, or a new active set
+    correct: false              # a verification beyond the stated error re-trims on the surrogate
+                                # shifted to the exact values there (docs/mission.md,
+                                # "Verification"); off: not yet measured on a shipped run
 
   # ---- trims tabulated over the voltage (simulation/trimtable.py) ----
   # The trade space trims at voltage nodes from the full-charge open-circuit voltage to below the

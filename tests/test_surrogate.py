@@ -109,3 +109,37 @@ def test_surrogate_within_stated_error_at_200_random_points(vehicle_ctx):
     # the achieved Strouhal number is the commanded one (unsaturated cycles)
     assert np.allclose(s["strouhal"][ok], (X[:, 2] * grid.excursion_m * np.sin(X[:, 3])
                                            / X[:, 0])[ok], rtol=1e-6)
+
+
+def test_corrected_surrogate_takes_the_exact_values_at_its_point(vehicle_ctx):
+    """Zeroth-order model management (surrogate.Corrected, the fast path's re-trim at a failed
+    verification): shifted by the exact-minus-surrogate differences at a point, the surrogate
+    returns the exact within-bandwidth values there (lift, current, a lower saturation margin),
+    its derivatives are the surrogate's, and elsewhere it moves by the same constants."""
+    from fwav_ident.simulation.surrogate import Corrected, DirectWithinBandwidth, correction
+
+    ctx = _ctx(vehicle_ctx, {"airspeed_m_s": 2, "body_angle_rad": 2, "flap_frequency_Hz": 2,
+                             "amplitude_rad": 2}, "linear")
+    sur = tradespace.surrogate(ctx, tradespace.build_table(ctx, "C"))
+    exact = DirectWithinBandwidth(sur.table, ctx.servo, ctx.bounds.fixed, ctx.min_ratio)
+    v = tradespace.voltage_range(ctx)[1] - 0.05
+    X = ctx.bounds.unscale(np.random.default_rng(7).random((40, 4)))
+    s, d = sur(X, v), exact(X, v)
+    i = int(np.flatnonzero(s["ok"] & d["ok"])[0])
+    x = X[i:i + 1]
+    shift = correction(sur, exact, x, v)
+    cor = Corrected(sur, shift)
+    c = cor(x, v)
+    for name in ("lift_N", "thrust_N", "mean_current_A", "mean_power_W"):
+        assert c[name][0] == pytest.approx(d[name][i], rel=1e-12, abs=1e-12)
+        assert abs(s[name][i] - d[name][i]) > 0  # the linear 16-node surrogate is off there
+    if shift["bandwidth_margin"] < 0:
+        assert c["bandwidth_margin"][0] == pytest.approx(d["bandwidth_margin"][i], abs=1e-12)
+    assert c["margin"][0] <= s["margin"][i] + 1e-15
+    other = X[i + 1:i + 2]
+    assert cor(other, v)["lift_N"][0] == pytest.approx(sur(other, v)["lift_N"][0]
+                                                       + shift["lift_N"], rel=1e-12)
+    vals, grads = cor.jacobian(x, v)
+    _, g0 = sur.jacobian(x, v)
+    assert vals["lift_N"][0] == pytest.approx(c["lift_N"][0], rel=1e-12)
+    assert np.array_equal(grads["lift_N"], g0["lift_N"])

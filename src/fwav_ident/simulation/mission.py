@@ -62,7 +62,8 @@ HISTORY_FIELDS = ("t_s", "soc", "v_p_V", "voltage_V", "mean_current_A", "rate_te
                   "lift_N", "thrust_N", "drag_N", "net_lift_N", "mean_power_W", "strouhal",
                   "achieved_amplitude_rad", "airspeed_m_s", "body_angle_rad", "tail_angle_rad",
                   "flap_frequency_Hz", "amplitude_rad", "flying", "status", "active",
-                  "verified", "verify_lift_rel", "verify_current_rel")
+                  "verified", "verify_lift_rel", "verify_current_rel", "corrected",
+                  "first_verify_lift_rel", "first_verify_current_rel")
 
 
 #: Relative change of the first step's loaded voltage at which its passes stop, and their
@@ -134,6 +135,9 @@ class MissionSettings:
     verify_move : float
         Scaled move of the trimmed point (fraction of each variable's range) beyond which the
         fast path's ``verify`` solver re-solves it. [-]
+    verify_tol : tuple of float
+        Lift and current relative differences of a verification beyond which a ``corrector``
+        re-trims (the surrogate's stated error, docs/mission.md). [-]
     max_dV_frac : float or None
         Largest change of the loaded pack voltage from one step to the next, as a fraction of
         the voltage (``None``: uniform steps of ``dt_s``); the default is config/mission.yaml's
@@ -150,6 +154,7 @@ class MissionSettings:
     max_time_s: float = 7200.0
     bench: bool = False
     verify_move: float = 0.05
+    verify_tol: tuple[float, float] = (0.005, 0.01)
     max_dV_frac: float | None = 0.002
     min_dt_s: float = 0.1
     max_dL_frac: float | None = 0.005
@@ -203,7 +208,7 @@ class MissionResult:
 
 
 def _record(h: dict[str, list], t, soc, v_p, V, a: CycleAverages | None, g_mean, point, weight_N,
-            flying, status="", active=(), check=None):
+            flying, status="", active=(), check=None, corrected=False, first=None):
     nan = float("nan")
     vals = {"t_s": t, "soc": soc, "v_p_V": v_p, "voltage_V": V,
             "mean_current_A": a.mean_current_A if a else nan, "rate_term_mean_V": g_mean,
@@ -217,15 +222,18 @@ def _record(h: dict[str, list], t, soc, v_p, V, a: CycleAverages | None, g_mean,
         vals[name] = point.get(name, nan) if point else nan
     vals.update(status=status, active="+".join(active), verified=check is not None,
                 verify_lift_rel=check[0] if check else nan,
-                verify_current_rel=check[1] if check else nan)
+                verify_current_rel=check[1] if check else nan, corrected=bool(corrected),
+                first_verify_lift_rel=first[0] if first else nan,
+                first_verify_current_rel=first[1] if first else nan)
     for k in HISTORY_FIELDS:
-        h[k].append(vals[k] if k in ("flying", "status", "active", "verified") else float(vals[k]))
+        h[k].append(vals[k] if k in ("flying", "status", "active", "verified", "corrected")
+                    else float(vals[k]))
 
 
 def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
                 constraints: TrimConstraints, settings: MissionSettings,
                 bench_point: Mapping[str, float] | None = None, verify=None,
-                trimmer=None) -> MissionResult:
+                trimmer=None, corrector=None) -> MissionResult:
     """March one mission from full charge to the voltage cutoff.
 
     Parameters
@@ -251,6 +259,14 @@ def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
         ``trimmer(voltage_V) -> TrimResult`` in place of a trim on ``evaluate`` at every step
         (a :class:`~fwav_ident.simulation.trimtable.CurveTrimmer`: trims tabulated over the
         voltage); ``evaluate`` is then not used in trim mode.
+    corrector : object, optional
+        With ``verify``: ``corrector.shift(point, voltage_V)`` (the exact-minus-surrogate
+        differences at a point) and ``corrector.trim(voltage_V, shift, start) -> TrimResult`` (the
+        trim on the surrogate shifted by them, :class:`~fwav_ident.simulation.surrogate.Corrected`).
+        A verification beyond ``settings.verify_tol`` re-trims there on the shifted surrogate and
+        verifies that trim again; the shift then holds (each step trimmed on the shifted
+        surrogate from the last point) until the next verification (docs/mission.md,
+        "Verification").
 
     Returns
     -------
@@ -275,6 +291,7 @@ def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
     V_last = None
     initial = None
     last_verified: tuple[np.ndarray, tuple] | None = None
+    held_shift = None     # the corrector's shift since the last failed verification
     bench_key = ("bench",) + tuple(sorted((bench_point or {}).items()))
 
     def solve_step(V):
@@ -282,8 +299,12 @@ def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
         if settings.bench:
             n_eval += 1
             return evaluate(bench_key, bench_point, V), dict(bench_point), True, "bench", ()
-        res = (trimmer(V) if trimmer is not None
-               else trim(evaluate, bounds, constraints, V, K2=pack.K2))
+        if held_shift is not None:
+            res = corrector.trim(V, held_shift[0], held_shift[1])
+            held_shift[1] = res.point
+        else:
+            res = (trimmer(V) if trimmer is not None
+                   else trim(evaluate, bounds, constraints, V, K2=pack.K2))
         n_eval += res.n_evals
         return res.averages, res.point, res.flying, res.status, res.active
 
@@ -300,6 +321,10 @@ def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
         d = verify(point, V)
         return (float((a.lift_N - d.lift_N) / d.lift_N),
                 float((a.mean_current_A - d.mean_current_A) / d.mean_current_A))
+
+    def beyond(chk):
+        return chk is not None and (abs(chk[0]) > settings.verify_tol[0]
+                                    or abs(chk[1]) > settings.verify_tol[1])
 
     while t <= settings.max_time_s + 1e-9:
         V = pack.voltage(soc, v_p, i_prev)
@@ -330,8 +355,28 @@ def run_mission(evaluate, pack: BatterySpec, bounds: TrimBounds | None,
         if not flying and endurance is None and not settings.bench:
             endurance = t
         g_mean = a.rate_term_mean(pack.Q_Ah, pack.K1)
+        chk = check(point, a, active, V)
+        first = None
+        if chk is not None and held_shift is not None and not beyond(chk):
+            held_shift = None    # a new verification within the stated error: back to the curve
+        if corrector is not None and beyond(chk):
+            # model management: shift the surrogate by the exact-minus-surrogate differences at
+            # the point, re-trim there once, verify that trim; the shift holds until the next
+            # verification
+            shift = corrector.shift(point, V)
+            res = corrector.trim(V, shift, point)
+            n_eval += res.n_evals
+            first = chk
+            a, point, flying, status, active = (res.averages, res.point, res.flying, res.status,
+                                                res.active)
+            last_verified = None
+            chk = check(point, a, active, V)
+            held_shift = [shift, point]
+            g_mean = a.rate_term_mean(pack.Q_Ah, pack.K1)
+            if not flying and endurance is None and not settings.bench:
+                endurance = t
         _record(h, t, soc, v_p, V, a, g_mean, point, constraints.weight_N, flying, status,
-                active, check(point, a, active, V))
+                active, chk, first is not None, first)
         dt, soc, v_p = next_step(pack, settings, soc, v_p, V, a.mean_current_A, g_mean,
                                  _lift_sensitivity(h))
         i_prev, V_last = a.mean_current_A, V

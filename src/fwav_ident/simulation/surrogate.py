@@ -648,3 +648,53 @@ def _gather_layout(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
 _CORNERS = np.array(list(itertools.product((0, 1), repeat=4)), dtype=int)
 #: The 256 coefficient offsets of a cell's cubic B-spline (0..3 per axis, C order).
 _OFFSETS = np.array(list(itertools.product(range(4), repeat=4)), dtype=int)
+
+
+class Corrected:
+    """A points evaluator shifted by constant differences (zeroth-order model management).
+
+    ``Corrected(base, shift)(X, V)`` is ``base(X, V)`` with ``shift[name]`` added to each field
+    named in ``shift``; a negative ``bandwidth_margin`` shift also lowers ``margin`` (the margin is
+    the smallest of its terms, so a lower bandwidth term can only lower it; a positive shift is
+    not applied, the correction never admits more than the interpolated saturation voltage does).
+    The gradients are the base's (a constant shift), the margin's that of the bandwidth term
+    where the shifted term is the smallest. Used by the fast path at a verified trim whose direct
+    solve differs from the surrogate beyond the stated error (docs/mission.md, "Verification").
+    """
+
+    def __init__(self, base, shift: Mapping[str, float]):
+        self.base = base
+        self.shift = {k: float(v) for k, v in shift.items()
+                      if k != "bandwidth_margin" or float(v) < 0.0}
+
+    def _apply(self, out, g=None):
+        out = {k: np.array(v, copy=True) for k, v in out.items()}
+        for k, dv in self.shift.items():
+            if k in out:
+                out[k] = out[k] + dv
+        if "bandwidth_margin" in self.shift and "margin" in out:
+            low = out["bandwidth_margin"] < out["margin"]
+            out["margin"] = np.where(low, out["bandwidth_margin"], out["margin"])
+            if g is not None and "bandwidth_margin" in g:
+                g = dict(g)
+                g["margin"] = np.where(low[:, None], g["bandwidth_margin"], g["margin"])
+        return out, g
+
+    def __call__(self, X, voltage_V: float) -> dict[str, np.ndarray]:
+        return self._apply(self.base(X, voltage_V))[0]
+
+    def jacobian(self, X, voltage_V: float):
+        """Values and derivatives (:meth:`Surrogate.jacobian`) of the shifted evaluator."""
+        return self._apply(*self.base.jacobian(X, voltage_V))
+
+    def coarse(self, bounds: TrimBounds) -> np.ndarray:
+        return self.base.coarse(bounds)
+
+
+def correction(base, exact, x, voltage_V: float) -> dict[str, float]:
+    """``exact(x) - base(x)`` for every numeric field and the bandwidth margin at one trim vector
+    ``x`` and voltage (the shift of :class:`Corrected`). [field units]"""
+    x = np.atleast_2d(np.asarray(x, dtype=float))
+    b, e = base(x, voltage_V), exact(x, voltage_V)
+    names = NUMERIC_FIELDS + (("bandwidth_margin",) if "bandwidth_margin" in b else ())
+    return {k: float(e[k][0] - b[k][0]) for k in names if k in e}

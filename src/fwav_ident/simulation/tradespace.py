@@ -40,8 +40,14 @@ from fwav_ident.simulation.cyclecache import (
     averages_from_result,
 )
 from fwav_ident.simulation.mission import BatterySpec, MissionSettings, run_mission, step_settings
-from fwav_ident.simulation.surrogate import DirectWithinBandwidth, Grid, Surrogate
-from fwav_ident.simulation.trim import TrimBounds, TrimConstraints, trim
+from fwav_ident.simulation.surrogate import (
+    Corrected,
+    DirectWithinBandwidth,
+    Grid,
+    Surrogate,
+    correction,
+)
+from fwav_ident.simulation.trim import VARIABLES, TrimBounds, TrimConstraints, trim
 from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve, voltage_nodes
 from fwav_ident.vehicle_config import empty_weight_N, wing_from_config
 
@@ -299,8 +305,27 @@ def direct_points(ctx: Context, wing_name: str):
                         ctx.min_ratio)
 
 
+class Corrector:
+    """Model management of the fast path at a failed verification (:func:`run_mission`,
+    ``corrector``): the shift of the wing's surrogate to the exact within-bandwidth values at a
+    point (one cycle solve, its exact ``V_sat``), and the trim on the shifted surrogate."""
+
+    def __init__(self, ctx: Context, evaluator, constraints: TrimConstraints):
+        self.ctx, self.ev, self.c = ctx, evaluator, constraints
+        self.exact = DirectWithinBandwidth(evaluator.table, ctx.servo, ctx.bounds.fixed,
+                                           ctx.min_ratio)
+
+    def shift(self, point: Mapping[str, float], voltage_V: float) -> dict[str, float]:
+        return correction(self.ev, self.exact, [point[n] for n in VARIABLES], voltage_V)
+
+    def trim(self, voltage_V: float, shift: Mapping[str, float], start: Mapping[str, float]):
+        return trim(Corrected(self.ev, shift), self.ctx.bounds, self.c, voltage_V, K2=self.ctx.K2,
+                    starts=[[start[n] for n in VARIABLES]])
+
+
 def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
-             evaluator=None, max_time_s: float | None = None, trimmer=None) -> dict[str, Any]:
+             evaluator=None, max_time_s: float | None = None, trimmer=None,
+             corrector_evaluator=None) -> dict[str, Any]:
     """Run one trade-space case and return its record (summary, history, initial trim).
 
     Parameters
@@ -320,6 +345,10 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
     trimmer : callable, optional
         Trims tabulated over the voltage (:class:`~fwav_ident.simulation.trimtable.CurveTrimmer`,
         see :func:`wing_cases`) in place of a trim on ``evaluator`` at every step.
+    corrector_evaluator : Surrogate, optional
+        With ``trimmer``: the surrogate the curves were trimmed on; a verification beyond the
+        stated error then re-trims on it shifted to the exact values (:class:`Corrector`,
+        ``mission.surrogate.correct``).
     """
     weight = ctx.weight_N(wing_name, capacity_mAh)
     verify = None
@@ -336,9 +365,13 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
         # at moves of more than mission.trim_curve.verify_move of a range
         settings = dataclasses.replace(settings, verify_move=float(
             ctx.mission.get("trim_curve", {}).get("verify_move", 0.25)))
+    corrector = None
+    if (verify is not None and corrector_evaluator is not None
+            and ctx.mission.get("surrogate", {}).get("correct", False)):
+        corrector = Corrector(ctx, corrector_evaluator, ctx.constraints(objective, weight))
     res = run_mission(evaluator, ctx.pack(capacity_mAh), ctx.bounds,
                       ctx.constraints(objective, weight), settings,
-                      verify=verify, trimmer=trimmer)
+                      verify=verify, trimmer=trimmer, corrector=corrector)
     h = res.history
     checked = np.asarray(h["verified"], dtype=bool)
     ver = {"n_verified": int(checked.sum()),
@@ -420,7 +453,7 @@ def wing_cases(ctx: Context, wing_name: str, evaluator, capacities, objectives,
             c = ctx.constraints(obj, ctx.weight_N(wing_name, q))
             res = curves[(obj, None if obj == "max_lift" else int(q))]
             rec = run_case(ctx, wing_name, q, obj, max_time_s=max_time_s,
-                           trimmer=CurveTrimmer(volts, res, c))
+                           trimmer=CurveTrimmer(volts, res, c), corrector_evaluator=evaluator)
             rec.update(trim_curve_nodes=len(volts), trim_curve_step_V=step,
                        cycle_solves=getattr(evaluator, "n_solves", None))
             records.append(rec)
