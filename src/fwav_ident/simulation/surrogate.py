@@ -688,6 +688,7 @@ class Corrected:
         return self._apply(*self.base.jacobian(X, voltage_V))
 
     def coarse(self, bounds: TrimBounds) -> np.ndarray:
+        """The base evaluator's coarse scan (:meth:`Surrogate.coarse`)."""
         return self.base.coarse(bounds)
 
 

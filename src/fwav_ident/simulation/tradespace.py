@@ -306,7 +306,7 @@ def direct_points(ctx: Context, wing_name: str):
 
 
 class Corrector:
-    """Model management of the fast path at a failed verification (:func:`run_mission`,
+    """Model management of the fast path at a failed verification (``run_mission``,
     ``corrector``): the shift of the wing's surrogate to the exact within-bandwidth values at a
     point (one cycle solve, its exact ``V_sat``), and the trim on the shifted surrogate."""
 
@@ -316,9 +316,11 @@ class Corrector:
                                            ctx.min_ratio)
 
     def shift(self, point: Mapping[str, float], voltage_V: float) -> dict[str, float]:
+        """Exact-minus-surrogate differences at ``point`` and ``voltage_V`` [V]."""
         return correction(self.ev, self.exact, [point[n] for n in VARIABLES], voltage_V)
 
     def trim(self, voltage_V: float, shift: Mapping[str, float], start: Mapping[str, float]):
+        """The trim at ``voltage_V`` [V] on the surrogate shifted by ``shift``, from ``start``."""
         return trim(Corrected(self.ev, shift), self.ctx.bounds, self.c, voltage_V, K2=self.ctx.K2,
                     starts=[[start[n] for n in VARIABLES]])
 
