@@ -350,13 +350,13 @@ def distribution_inputs(wildcards):
     return files + wing_param_files(models.get("wing"))
 
 
-def propagation_files():
-    """Draw tables of the sampled propagation: one per wing x wing draw (one for a held wing,
-    draws_wing: 0)."""
+def propagation_files(kind="draws"):
+    """Draw tables (``kind="draws"``) or step histories (``"histories"``) of the sampled
+    propagation: one per wing x wing draw (one for a held wing, draws_wing: 0)."""
     p = (config.get("uncertainty") or {}).get("propagation") or {}
     wings = p.get("wings", config["mission"]["tradespace"]["wings"])
     w_ = int(p.get("draws_wing", 0 if p.get("wing_with_servo", False) else 4))
-    return [f"results/sim/uncertainty/draws/{w}_{m}.csv" for w in wings
+    return [f"results/sim/uncertainty/{kind}/{w}_{m}.csv" for w in wings
             for m in range(max(w_, 1))]
 
 

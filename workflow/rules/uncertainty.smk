@@ -103,7 +103,7 @@ rule uncertainty_propagation:
 rule uncertainty_tradespace:
     input:
         draws=propagation_files(),
-        histories=[f.replace("/draws/", "/histories/") for f in propagation_files()],
+        histories=propagation_files("histories"),
         tradespace="results/sim/tradespace.csv",
     output:
         csv="results/sim/tradespace_uncertainty.csv",
