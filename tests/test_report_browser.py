@@ -107,7 +107,8 @@ def _uncertainty_and_flight_band(page):
     assert "wing" in att.first.inner_text()
     widths = page.evaluate("() => Array.from(document.querySelectorAll('section#uncertainty img'))"
                            ".map(i => i.naturalWidth)")
-    assert len(widths) == 3 and min(widths) > 0                          # the three band figures
+    # the three band figures (endurance, net lift, net lift over the discharge) and the attribution
+    assert len(widths) == 4 and min(widths) > 0
     fisher = page.locator(".fisher-check[data-identifiable='false']")
     assert fisher.count() == 1 and fisher.first.is_visible()
     assert "second C-rate" in fisher.first.inner_text()
