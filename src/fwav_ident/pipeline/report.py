@@ -368,7 +368,7 @@ def _sensitivity(inputs: ReportInputs, store) -> dict:
         ranges.append({"item": item, "quantity": quantity, "unit": g["unit"].iloc[0],
                        "parameter": parameter, "fixed": str(method).startswith("cycle of"),
                        "baseline": ctx.fmt(base.iloc[0]) if len(base) else "–",
-                       "values": vals, "paper": ctx.fmt(g["paper"].iloc[0])})
+                       "sweep": vals, "paper": ctx.fmt(g["paper"].iloc[0])})
     flagged = []
     if comparison:
         comp = pd.read_csv(comparison)
