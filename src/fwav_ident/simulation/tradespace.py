@@ -367,12 +367,12 @@ def run_case(ctx: Context, wing_name: str, capacity_mAh: float, objective: str,
         # at moves of more than mission.trim_curve.verify_move of a range
         settings = dataclasses.replace(settings, verify_move=float(
             ctx.mission.get("trim_curve", {}).get("verify_move", 0.25)))
+    constraints = ctx.constraints(objective, weight)
     corrector = None
     if (verify is not None and corrector_evaluator is not None
             and ctx.mission.get("surrogate", {}).get("correct", False)):
-        corrector = Corrector(ctx, corrector_evaluator, ctx.constraints(objective, weight))
-    res = run_mission(evaluator, ctx.pack(capacity_mAh), ctx.bounds,
-                      ctx.constraints(objective, weight), settings,
+        corrector = Corrector(ctx, corrector_evaluator, constraints)
+    res = run_mission(evaluator, ctx.pack(capacity_mAh), ctx.bounds, constraints, settings,
                       verify=verify, trimmer=trimmer, corrector=corrector)
     h = res.history
     checked = np.asarray(h["verified"], dtype=bool)
