@@ -134,14 +134,20 @@ def run_case(ctx, wing, q, obj, direct_step, out):
         fo, do = _objective(f, obj), _objective(d, obj)
         both = f.status == d.status == "ok" or (obj == "max_lift" and f.status in (
             "ok", "below_weight") and d.status in ("ok", "below_weight"))
-        r = fo / do - 1 if both else np.nan
+        # a subsample node below the fast curve's last node (one step below the cutoff) is
+        # never flown; the curve trimmer would return its last node there, not a trim
+        inside = v >= volts[-1] - 1e-9
+        r = fo / do - 1 if both and inside else np.nan
         rel.append(r)
+        note = "" if inside else "  (below the fast curve and the cutoff: not compared)"
         p(f"    {v:5.2f} V: fast {fo:8.4f} ({f.status}, {'+'.join(f.active)}) direct {do:8.4f} "
-          f"({d.status}, {'+'.join(d.active)}){'' if not both else f'  {r * 100:+.3f} %'}")
+          f"({d.status}, {'+'.join(d.active)}){'' if np.isnan(r) else f'  {r * 100:+.3f} %'}"
+          f"{note}")
     rel = np.asarray(rel)
     worst = np.nanmax(np.abs(rel)) if np.isfinite(rel).any() else np.nan
     p(f"    largest |fast/direct - 1| in {name}: {worst * 100:.3f} % over "
-      f"{int(np.isfinite(rel).sum())} of {len(sub)} nodes where both trims are admissible")
+      f"{int(np.isfinite(rel).sum())} of {len(sub)} nodes where both trims are admissible "
+      f"and the fast curve reaches")
     # end times: the fast mission, the direct mission on the subsample, the fast on the subsample
     dm = _mission(ctx, wing, q, obj, sub, dcurve)
     fcurve = solve_curve(sur, ctx.bounds, c, sub, K2=ctx.K2)
