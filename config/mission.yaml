@@ -68,6 +68,9 @@ mission:
     airspeed_axis: strouhal
     strouhal_domain: [0.25, 0.42] # the sensitivity's Strouhal floor sweep reaches 0.26
     nodes: {strouhal: 4, body_angle_rad: 6, flap_frequency_Hz: 6, amplitude_rad: 5}
+    frequency_power: 0.5        # frequency nodes uniform in sqrt(f): 2, 2.88, 3.92, 5.12, 6.48,
+                                # 8 Hz (closer at low f, where the lift has most structure: wing
+                                # D's trims at 2.6-2.9 Hz; 1 = uniform, 0 = geometric; docs/mission.md)
     method: cubic               # cubic | linear tensor-product interpolation of the node values
     # within_bandwidth: the trim admits only commands the servo follows at the pack voltage
     # (V >= V_sat(x)); each node is one exact unsaturated cycle, solved at reference_factor x the
@@ -78,9 +81,9 @@ mission:
     voltage_step_V: 0.3         # node spacing below each grid point's saturation voltage
     verify: true                # direct solve of the trimmed point at each accepted trim change
     verify_move: 0.05           # ... i.e. a move of > 5 % of a range, or a new active set
-    correct: false              # a verification beyond the stated error re-trims on the surrogate
+    correct: true               # a verification beyond the stated error re-trims on the surrogate
                                 # shifted to the exact values there (docs/mission.md,
-                                # "Verification"); off: not yet measured on a shipped run
+                                # "Verification"): on the shipped run 2 wing D cases
 
   # ---- trims tabulated over the voltage (simulation/trimtable.py) ----
   # The trade space trims at voltage nodes from the full-charge open-circuit voltage to below the

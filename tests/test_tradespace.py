@@ -200,7 +200,7 @@ def surrogate_shipped(ctx):
     import dataclasses
 
     shipped = load_yaml("mission.yaml")["mission"]["surrogate"]
-    keys = ("nodes", "method", "airspeed_axis", "strouhal_domain")
+    keys = ("nodes", "method", "airspeed_axis", "strouhal_domain", "frequency_power")
     sur = {**ctx.mission["surrogate"], **{k: copy.deepcopy(shipped[k]) for k in keys if k in shipped}}
     c = dataclasses.replace(ctx, mission={**ctx.mission, "surrogate": sur})
     return tradespace.surrogate(c, tradespace.build_table(c, "C"), "C")

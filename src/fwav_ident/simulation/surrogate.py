@@ -55,11 +55,29 @@ class Grid:
         ``St_c = f e sin(A) / U`` and a node's airspeed is ``U = f e sin(A) / St_c``: the grid
         spans only the Strouhal numbers an admissible trim can reach, at every frequency and
         amplitude (docs/mission.md, "Fast path").
+    frequency_power : float
+        The third grid coordinate is ``f^p`` (``p = 1``: the frequency itself; ``0 < p < 1``: nodes
+        uniform in ``f^p`` are closer together at low frequency; ``p = 0``: ``ln f``, geometric
+        nodes). ``axes[2]`` holds the nodes' coordinates, a node's frequency is the inverse.
     """
 
     axes: tuple[tuple[float, ...], ...]
     fixed: Mapping[str, float]
     excursion_m: float | None = None
+    frequency_power: float = 1.0
+
+    def f_to_grid(self, f):
+        """The third grid coordinate of frequencies ``f`` [Hz] and its derivative in ``f``."""
+        p = self.frequency_power
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if p == 0:
+                return np.log(f), 1.0 / f
+            return f ** p, p * f ** (p - 1)
+
+    def f_from_grid(self, q):
+        """The frequency [Hz] of third grid coordinates ``q``."""
+        p = self.frequency_power
+        return np.exp(q) if p == 0 else q ** (1.0 / p)
 
     def __post_init__(self):
         if len(self.axes) != 4 or any(len(a) < 2 or np.any(np.diff(a) <= 0) for a in self.axes):
@@ -70,18 +88,23 @@ class Grid:
                              f"got {self.excursion_m}, {self.axes[0]}")
 
     def __hash__(self):
-        return hash((self.axes, tuple(sorted(self.fixed.items())), self.excursion_m))
+        return hash((self.axes, tuple(sorted(self.fixed.items())), self.excursion_m,
+                     self.frequency_power))
 
     @classmethod
     def from_config(cls, bounds: TrimBounds, nodes: Mapping[str, int],
                     strouhal: tuple[float, float] | None = None,
-                    excursion_m: float | None = None) -> Grid:
+                    excursion_m: float | None = None, frequency_power: float = 1.0) -> Grid:
         """Uniform axes over the trim bounds with ``nodes[variable]`` points each.
 
         With ``strouhal = (lo, hi)`` and ``excursion_m`` the first axis spans the commanded
         Strouhal number ``lo .. hi`` with ``nodes["strouhal"]`` points (``nodes["airspeed_m_s"]``
-        if absent) instead of the airspeed bounds.
+        if absent) instead of the airspeed bounds. The frequency nodes are uniform in ``f^p``
+        (``p = frequency_power``, ``ln f`` for 0) over the same bounds.
         """
+        p = float(frequency_power)
+        if not 0 <= p <= 1:
+            raise ValueError(f"surrogate frequency_power {frequency_power!r}: expected 0 <= p <= 1")
         spans = list(zip(bounds.lo, bounds.hi, strict=True))
         counts = [int(nodes[n]) for n in VARIABLES[1:]]
         if strouhal is None:
@@ -89,9 +112,11 @@ class Grid:
         else:
             spans[0] = (float(strouhal[0]), float(strouhal[1]))
             counts.insert(0, int(nodes.get("strouhal", nodes.get("airspeed_m_s", 0))))
+        if p != 1:
+            spans[2] = tuple(float(np.log(x) if p == 0 else x ** p) for x in spans[2])
         axes = tuple(tuple(float(x) for x in np.linspace(lo, hi, n))
                      for (lo, hi), n in zip(spans, counts, strict=True))
-        return cls(axes, dict(bounds.fixed), None if strouhal is None else float(excursion_m))
+        return cls(axes, dict(bounds.fixed), None if strouhal is None else float(excursion_m), p)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -104,6 +129,8 @@ class Grid:
 
     def point(self, key) -> dict[str, float]:
         q = [self.axes[d][k] for d, k in enumerate(key)]
+        if self.frequency_power != 1:
+            q[2] = float(self.f_from_grid(q[2]))
         if self.excursion_m is not None:
             q[0] = q[2] * self.excursion_m * float(np.sin(q[3])) / q[0]
         return {**dict(zip(VARIABLES, (float(x) for x in q), strict=True)),
@@ -112,10 +139,13 @@ class Grid:
     def to_grid(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Grid coordinates of trim vectors ``X`` (rows ``(U, body angle, f, A)``) and, on a
         Strouhal axis, the derivatives of the first coordinate with respect to ``X`` (``(n,
-        4)``; ``None`` on an airspeed axis, where the coordinates are ``X`` itself)."""
-        if self.excursion_m is None:
-            return X, None
+        4)``; ``None`` on an airspeed axis). The third coordinate is ``f^p``
+        (:attr:`frequency_power`; its derivative is applied by the caller)."""
         Q = X.copy()
+        if self.frequency_power != 1:
+            Q[:, 2] = self.f_to_grid(X[:, 2])[0]
+        if self.excursion_m is None:
+            return Q, None
         with np.errstate(divide="ignore", invalid="ignore"):
             st = X[:, 2] * self.excursion_m * np.sin(X[:, 3]) / X[:, 0]
             d = np.stack([-st / X[:, 0], np.zeros_like(st), st / X[:, 2],
@@ -366,6 +396,9 @@ class Surrogate:
             y, dy = _spline_values(cubic, idx, loc, width)
         else:
             y = _spline_values(cubic, idx, loc)
+        if grad and self.grid.frequency_power != 1:
+            # chain rule: the third grid coordinate is f^p (ln f)
+            dy[:, 2] *= self.grid.f_to_grid(X[:, 2])[1][:, None]
         if grad and dq is not None:
             # chain rule: the first grid coordinate is St_c(U, f, A)
             d0 = dy[:, 0].copy()
@@ -436,6 +469,8 @@ class Surrogate:
                                        dq, -dq) / span)
             k = np.argmin(np.stack(terms), 0)
             dm = np.stack(dterms)[k, np.arange(k.size)]
+            if self.grid.frequency_power != 1:
+                dind[:, 2] *= self.grid.f_to_grid(X[:, 2])[1]
             if dq is not None:
                 d0 = dind[:, 0].copy()
                 dind[:, 0] = 0.0

@@ -113,7 +113,8 @@ class Context:
         if self.strouhal_axis is not None:
             raise ValueError("surrogate grid on a Strouhal axis: it depends on the wing's "
                              "semispan, use Context.wing_grid(wing)")
-        return Grid.from_config(self.bounds, self.mission["surrogate"]["nodes"])
+        return Grid.from_config(self.bounds, self.mission["surrogate"]["nodes"],
+                                frequency_power=self.frequency_power)
 
     def wing_grid(self, name: str | None) -> Grid:
         """The surrogate grid of wing ``name`` (:class:`Grid`; on a Strouhal axis its nodes'
@@ -125,7 +126,15 @@ class Context:
             raise ValueError("surrogate grid on a Strouhal axis: the wing is needed")
         mean = float(self.bounds.fixed.get("mean_angle_rad", 0.0))
         e = 2.0 * float(self.wing(name).semispan_m) * float(np.cos(mean))
-        return Grid.from_config(self.bounds, self.mission["surrogate"]["nodes"], st, e)
+        return Grid.from_config(self.bounds, self.mission["surrogate"]["nodes"], st, e,
+                                frequency_power=self.frequency_power)
+
+    @property
+    def frequency_power(self) -> float:
+        """``p`` of ``mission.surrogate.frequency_power`` (default 1): the surrogate's frequency
+        nodes uniform in ``f^p`` (``ln f`` for 0), closer together at low frequency for
+        ``p < 1``. [-]"""
+        return float(self.mission.get("surrogate", {}).get("frequency_power", 1.0))
 
     @property
     def K2(self) -> float:
