@@ -63,6 +63,29 @@ def test_grid_and_nodes_are_reproduced_exactly(vehicle_ctx):
         Surrogate(table, grid, ctx.servo, method="spline")
 
 
+def test_frequency_nodes_uniform_in_a_power_of_the_frequency(vehicle_ctx):
+    """``frequency_power`` p: the frequency nodes are uniform in ``f^p`` (``ln f`` for 0) over the
+    same bounds, a node's point carries its frequency in Hz, ``to_grid`` inverts it, and the
+    shipped p = 0.5 puts the nodes closer together at low frequency."""
+    b = vehicle_ctx.bounds
+    nodes = {"airspeed_m_s": 2, "body_angle_rad": 2, "flap_frequency_Hz": 6, "amplitude_rad": 2}
+    lo, hi = b.lo[2], b.hi[2]
+    for p, coord in ((1.0, lambda f: f), (0.5, np.sqrt), (0.0, np.log)):
+        grid = Grid.from_config(b, nodes, frequency_power=p)
+        f = np.array([grid.point((0, 0, k, 0))["flap_frequency_Hz"] for k in range(6)])
+        assert f[0] == pytest.approx(lo, rel=1e-12) and f[-1] == pytest.approx(hi, rel=1e-12)
+        assert np.allclose(np.diff(coord(f)), (coord(hi) - coord(lo)) / 5, rtol=1e-9)
+        X = np.array([[grid.point(k)[n] for n in ("airspeed_m_s", "body_angle_rad",
+                                                     "flap_frequency_Hz", "amplitude_rad")]
+                      for k in grid.keys])
+        Q, _ = grid.to_grid(X)
+        assert np.allclose(Q[:, 2], [grid.axes[2][k[2]] for k in grid.keys], rtol=1e-12)
+        if p < 1:
+            assert np.all(np.diff(np.diff(f)) > 0)      # node spacing grows with the frequency
+    with pytest.raises(ValueError, match="frequency_power"):
+        Grid.from_config(b, nodes, frequency_power=1.5)
+
+
 @pytest.mark.slow
 def test_surrogate_within_stated_error_at_200_random_points(vehicle_ctx):
     """200 random points of the reduced box inside the surrogate's Strouhal domain, at the

@@ -206,12 +206,13 @@ def surrogate_shipped(ctx):
     return tradespace.surrogate(c, tradespace.build_table(c, "C"), "C")
 
 
-@pytest.mark.parametrize("method", ["linear", "cubic"])
-def test_strouhal_axis_jacobian_is_the_derivative_of_its_values(ctx, method):
+@pytest.mark.parametrize("method,power", [("linear", 1.0), ("cubic", 1.0), ("cubic", 0.5),
+                                          ("linear", 0.0)])
+def test_strouhal_axis_jacobian_is_the_derivative_of_its_values(ctx, method, power):
     """On the commanded-Strouhal axis (chain rule from ``(U, f, A)`` to ``St_c``, normalised
-    fields): the derivatives are central differences of the values, inside the domain and up to
-    a cell outside it (where the margin's domain term brings a trim's iterate back), and a node
-    is reproduced exactly."""
+    fields) and frequency nodes uniform in ``f^power`` (chain rule from ``f``): the derivatives
+    are central differences of the values, inside the domain and up to a cell outside it (where
+    the margin's domain term brings a trim's iterate back), and a node is reproduced exactly."""
     import dataclasses
 
     from fwav_ident.simulation.surrogate import Surrogate
@@ -219,7 +220,7 @@ def test_strouhal_axis_jacobian_is_the_derivative_of_its_values(ctx, method):
     m = copy.deepcopy(dict(ctx.mission))
     m["surrogate"].update({"airspeed_axis": "strouhal", "strouhal_domain": [0.28, 0.42],
                            "nodes": {"strouhal": 4, "body_angle_rad": 2, "flap_frequency_Hz": 3,
-                                     "amplitude_rad": 2}})
+                                     "amplitude_rad": 2}, "frequency_power": power})
     c = dataclasses.replace(ctx, mission=m)
     grid = c.wing_grid("C")
     table = tradespace.build_table(c, "C")
