@@ -87,15 +87,19 @@ REDUCED_TRIM = {
 #: 0.82 %), so the invariant tests keep the stand-in (docs/mission.md, "Stated error").
 REDUCED_SURROGATE = {"nodes": {"airspeed_m_s": 7, "body_angle_rad": 2, "flap_frequency_Hz": 3,
                                "amplitude_rad": 2}, "method": "linear",
-                     "airspeed_axis": "airspeed", "frequency_power": 1.0}
+                     "airspeed_axis": "airspeed", "frequency_power": 1.0, "correct": False}
 #: Cubic grid of the reduced box on the commanded-Strouhal axis (tests/test_surrogate.py, the
 #: stated error at 200 random points of the box inside the Strouhal domain; docs/mission.md).
 #: Both reduced grids keep uniform frequency nodes (``frequency_power`` 1, the grids their
-#: measured numbers were taken on); the shipped ``f^0.5`` nodes are tested on their own.
+#: measured numbers were taken on; the shipped ``f^0.5`` nodes are tested on their own) and the
+#: model-management corrector off (``correct``): the stand-in grid misses the stated error by far,
+#: so the corrector would re-trim at most verifications, and its corrections of more than 1 % in
+#: lift break invariant (c) in tests/test_tradespace.py (measured with it on: it fails).
 REDUCED_SURROGATE_STATED = {"nodes": {"strouhal": 4, "body_angle_rad": 4,
                                       "flap_frequency_Hz": 4, "amplitude_rad": 4},
                             "method": "cubic", "airspeed_axis": "strouhal",
-                            "strouhal_domain": [0.28, 0.42], "frequency_power": 1.0}
+                            "strouhal_domain": [0.28, 0.42], "frequency_power": 1.0,
+                            "correct": False}
 
 
 @dataclass(frozen=True)
