@@ -168,8 +168,9 @@ class Grid:
 #: square) divided by ``f sin(A)`` halved the current's error on the shipped box. Lift and thrust
 #: are interpolated as they are: divided by the quasi-steady scale ``(f sin A)^2`` they were worse
 #: (the flexible wing's lift grows as about ``f^1.2`` at fixed Strouhal number, body angle and
-#: amplitude); ``V_sat`` interpolates to 0.06 V as it is (normalised by ``f sin(A)``, or its
-#: logarithm, no better). Measured by benchmarks/bench_surrogate_norm.py (docs/mission.md,
+#: amplitude); ``V_sat`` interpolates to 0.06 V as it is on uniform frequency nodes, 0.12 V on
+#: the shipped ``sqrt(f)`` nodes (normalised by ``f sin(A)``, or its logarithm, no better on
+#: uniform nodes). Measured by benchmarks/bench_surrogate_norm.py (docs/mission.md,
 #: "Stated error").
 NORMALISATION: dict[str, tuple[tuple[float, float, float], bool]] = {
     "strouhal": ((-1, 1, 1), False),
