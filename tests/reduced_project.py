@@ -47,6 +47,8 @@ mission:
   surrogate:   # the tests' 84-node stand-in grid (simulation.trim.REDUCED_SURROGATE), 320 shipped
     nodes: {airspeed_m_s: 7, body_angle_rad: 2, flap_frequency_Hz: 3, amplitude_rad: 2}
     method: linear
+    frequency_power: 1.0
+    correct: false
 uncertainty:   # one propagation job (1 wing-and-servo x 2 battery draws on the wing's expanded
   # table: its 2 step tables of 84 cycles, no cycle solve per draw); the attribution off (its cost)
   propagation: {draws_wing: 0, wing_with_servo: true, draws_servo: 1, draws_battery: 2}
