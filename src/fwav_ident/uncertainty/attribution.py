@@ -29,7 +29,7 @@ from fwav_ident.uncertainty.propagation import (
     build_outer,
     context_with,
     outer_keys,
-    run_inner,
+    run_inners,
 )
 
 #: Groups of the attribution: a block key's group (``wing/<w>`` -> ``wing``).
@@ -52,7 +52,8 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
     wing values (built when absent and there is no expansion). One that changes the servo or
     geartrain re-derives the table of its wing values without cycle solves
     (:meth:`~fwav_ident.simulation.bandtable.BandwidthTable.rederive`); either solves its own trim
-    curves. One that changes only the battery runs the missions on the last outer model built for
+    curves. One that changes only the battery runs the missions (marched together,
+    :func:`~fwav_ident.uncertainty.propagation.run_inners`) on the last outer model built for
     the same outer values (the nominal one, in a finite-difference sweep). The curves' top node
     sits ``v_margin_V`` above the nominal full-charge voltage.
     ``evaluate(draw, only=[...])`` runs a subset of the cases (capacities of ``max_lift``
@@ -97,10 +98,11 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
                 cache.pop(next(k for k in cache if k != next(iter(cache))))
             cache[okey] = om
             evaluate.n_outer += 1
+        todo = [(int(q), obj) for q, obj in (cases if only is None else only)]
         out = {}
-        for q, obj in cases if only is None else only:
-            r = run_inner(om, draw.get("battery") or {}, int(q), obj)
-            out.update({f"{int(q)}_{obj}:{k}": v for k, v in r.items()})
+        for (q, obj), r in zip(todo, run_inners(om, [draw.get("battery") or {}], todo),
+                               strict=True):
+            out.update({f"{q}_{obj}:{k}": v for k, v in r.items()})
         return out
 
     evaluate.n_outer = 0

@@ -173,6 +173,51 @@ def run_inner(outer: OuterModel, battery: Mapping[str, float], capacity_mAh: int
     return out
 
 
+def run_inners(outer: OuterModel, batteries: Sequence[Mapping[str, float]],
+               cases: Sequence[tuple[int, str]], histories: list | None = None
+               ) -> list[dict[str, float]]:
+    """:func:`run_inner` of every battery draw x case on an outer draw's curves, marched
+    together (:func:`fwav_ident.uncertainty.curvemarch.march`): one dict per pair, battery-major
+    (the draws of ``batteries`` in order, each with the cases ``(capacity_mAh, objective)`` in
+    order). With ``histories`` (a list), the ``(t_s, net_lift_N)`` arrays of every pair's
+    mission are appended to it in the same order."""
+    from fwav_ident.uncertainty.curvemarch import Curves, march
+
+    keys = list(dict.fromkeys((o, None if o == "max_lift" else int(q)) for q, o in cases))
+    curves = Curves.from_results(outer.volts, [outer.curves[k] for k in keys])
+    index = {k: i for i, k in enumerate(keys)}
+    packs, cons, which, dt_s, settings = [], [], [], None, None
+    for b in batteries:
+        ctx = tradespace.without_verification(context_with(outer.ctx, {"battery": b},
+                                                           outer.wing))
+        s = ctx.settings()
+        if settings is not None and s != settings:
+            raise ValueError("run_inners: the battery draws must share the mission settings")
+        settings, dt_s = s, s.dt_s
+        for q, obj in cases:
+            packs.append(ctx.pack(int(q)))
+            cons.append(ctx.constraints(obj, ctx.weight_N(outer.wing, int(q))))
+            which.append(index[(obj, None if obj == "max_lift" else int(q))])
+    if not packs:
+        return []
+    res = march(curves, which, packs, cons, settings)
+    out = []
+    for i in range(len(packs)):
+        h = res.mission_history(i)
+        net = h["net_lift_N"]
+        finite = np.isfinite(net)
+        r = {"max_net_lift_N": float(np.max(net[finite])) if finite.any() else float("nan"),
+             "discharge_time_s": float(res.discharge_time_s[i])}
+        r["endurance_s"] = interpolated_endurance(h, r["discharge_time_s"], dt_s)
+        r["flies"] = float(np.isfinite(r["endurance_s"]) and r["endurance_s"] > 0)
+        r.update({k: float(res.initial[f][i]) if res.initial else float("nan")
+                  for k, f in _TRIM_FIELDS.items()})
+        out.append(r)
+        if histories is not None:
+            histories.append((np.asarray(h["t_s"], dtype=float), np.asarray(net, dtype=float)))
+    return out
+
+
 def interpolated_endurance(history: Mapping[str, Sequence], discharge_time_s: float,
                            dt_s: float) -> float:
     """Flight endurance resolved inside a step: :func:`~fwav_ident.simulation.mission.flying_time`
@@ -331,20 +376,23 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
                             table=t)
         solves += model.cycle_solves
         full += model.full_trims
-        for k, b in enumerate(batteries):
-            for q in design.capacities:
-                for obj in design.objectives:
-                    d = (w * design.draws_servo + s) * design.draws_battery + k
-                    hist = [] if histories is not None and obj == "max_lift" else None
-                    rows.append({"wing": wing, "capacity_mAh": int(q), "objective": obj,
-                                 "draw": d, "wing_draw": s if design.wing_with_servo else w,
-                                 "servo_draw": s, "inner": k,
-                                 **run_inner(model, b, q, obj, history=hist)})
-                    for t_s, net in hist or []:
-                        histories.extend({"wing": wing, "capacity_mAh": int(q),
-                                          "objective": obj, "draw": d, "t_s": float(a),
-                                          "net_lift_N": float(b_)}
-                                         for a, b_ in zip(t_s, net, strict=True))
+        cases = [(int(q), obj) for q in design.capacities for obj in design.objectives]
+        hist: list | None = [] if histories is not None else None
+        outs = iter(run_inners(model, batteries, cases, histories=hist))
+        hists = iter(hist or [])
+        for k in range(len(batteries)):
+            for q, obj in cases:
+                d = (w * design.draws_servo + s) * design.draws_battery + k
+                rows.append({"wing": wing, "capacity_mAh": q, "objective": obj,
+                             "draw": d, "wing_draw": s if design.wing_with_servo else w,
+                             "servo_draw": s, "inner": k, **next(outs)})
+                if histories is None:
+                    continue
+                t_s, net = next(hists)
+                if obj == "max_lift":
+                    histories.extend({"wing": wing, "capacity_mAh": q, "objective": obj,
+                                      "draw": d, "t_s": float(a), "net_lift_N": float(b_)}
+                                     for a, b_ in zip(t_s, net, strict=True))
     return rows, {"cycle_solves": solves, "full_trims": full, "expanded_points": n_exp}
 
 
