@@ -54,6 +54,7 @@ _F = {f: i for i, f in enumerate(NUMERIC_FIELDS)}
 #: Status codes of the march (index into this tuple).
 STATUSES = ("ok", "below_weight", "lift_above_weight", "strouhal_infeasible", "no_steady_flight")
 _OK, _BELOW, _ABOVE = 0, 1, 2
+assert STATUSES[:3] == ADMISSIBLE      # the admissible statuses are the codes <= _ABOVE
 
 
 @dataclass
