@@ -10,7 +10,7 @@ import pytest
 
 from fwav_ident.simulation import tradespace
 from fwav_ident.simulation.trimtable import CurveTrimmer, solve_curve
-from fwav_ident.uncertainty.warmcurve import FastCurveTrimmer, warm_curve
+from fwav_ident.uncertainty.warmcurve import FastCurveTrimmer, warm_curve, warm_lift_curve
 
 pytestmark = pytest.mark.slow
 
@@ -50,3 +50,33 @@ def test_warm_endurance_curves_equal_the_full_ones(vehicle_ctx):
         for v in np.linspace(volts[0] + 0.1, volts[-1] - 0.1, 157):
             assert fast(v) == slow(v), v
         assert fast.n_calls == slow.n_calls
+
+
+def test_warm_lift_curve_of_a_draw_from_the_nominal_curve_equals_its_full_curve(vehicle_ctx):
+    # the reference: the nominal context's max_lift curve; the draw: the servo's current and
+    # torque terms moved by a few per cent (its table, surrogate and full curve of its own)
+    ctx = vehicle_ctx
+    volts = tradespace.curve_nodes(ctx)[::3]
+    c = ctx.constraints("max_lift", ctx.weight_N("B", 1000))
+    nominal = solve_curve(tradespace.surrogate(ctx, tradespace.build_table(ctx, "B"), "B"),
+                          ctx.bounds, c, volts, K2=ctx.K2)
+    draw = dataclasses.replace(ctx, servo={**ctx.servo, "i0": ctx.servo["i0"] * 1.04,
+                                           "k_tau": ctx.servo["k_tau"] * 0.98})
+    sur = tradespace.surrogate(draw, tradespace.build_table(draw, "B"), "B")
+    full = solve_curve(sur, draw.bounds, c, volts, K2=draw.K2)
+    warm, n_full = warm_lift_curve(sur, draw.bounds, c, volts, nominal, K2=draw.K2)
+    assert n_full <= 2, n_full
+    n_adm = 0
+    for a, b in zip(warm, full, strict=True):
+        assert (a.status, a.objective, a.flying) == (b.status, b.objective, b.flying)
+        if b.status in ("ok", "below_weight"):
+            n_adm += 1
+            assert abs(a.averages.thrust_N - a.averages.drag_N) <= c.thrust_tol_N
+            # never below the full curve's optimum; above it at most by the trim's stopping
+            # tolerance (the warm start can end nearer the optimum than the coarse starts)
+            rel = a.averages.lift_N / b.averages.lift_N - 1.0
+            assert -1e-6 <= rel <= 2e-3, rel
+    assert n_adm > 5
+    assert sum(r.n_evals for r in warm) < 0.5 * sum(r.n_evals for r in full)
+    with pytest.raises(ValueError, match="one reference trim per node"):
+        warm_lift_curve(sur, draw.bounds, c, volts[1:], nominal)

@@ -52,7 +52,9 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
     wing values (built when absent and there is no expansion). One that changes the servo or
     geartrain re-derives the table of its wing values without cycle solves
     (:meth:`~fwav_ident.simulation.bandtable.BandwidthTable.rederive`); either solves its own trim
-    curves. One that changes only the battery runs the missions (marched together,
+    curves (the ``max_lift`` curve warm-started from the first model's,
+    :func:`~fwav_ident.uncertainty.warmcurve.warm_lift_curve`). One that changes only the
+    battery runs the missions (marched together,
     :func:`~fwav_ident.uncertainty.propagation.run_inners`) on the last outer model built for
     the same outer values (the nominal one, in a finite-difference sweep). The curves' top node
     sits ``v_margin_V`` above the nominal full-charge voltage.
@@ -66,6 +68,7 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
     v_top = tradespace.voltage_range(ctx)[1] + float(v_margin_V)
     cache: dict = {}
     tables: dict = {}
+    reference: list = []
     if expansion is not None:
         table = expansion.nominal
     if table is not None:
@@ -93,7 +96,12 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
                     tables[wkey] = tradespace.build_table(octx, wing)
                     evaluate.n_tables += 1
             table = tables[wkey].rederive(octx.servo, octx.geartrain, solver)
-            om = build_outer(octx, wing, caps, objs, v_top=v_top, table=table)
+            # the first outer model's (the nominal one's) max_lift curve in full, the others
+            # warm-started from it
+            om = build_outer(octx, wing, caps, objs, v_top=v_top, table=table,
+                             lift_reference=reference[0] if reference else None)
+            if not reference:
+                reference.append(om.curves[("max_lift", None)])
             if len(cache) >= 2:              # the nominal and the current one
                 cache.pop(next(k for k in cache if k != next(iter(cache))))
             cache[okey] = om

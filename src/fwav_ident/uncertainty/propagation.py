@@ -97,6 +97,8 @@ class OuterModel:
         Cycle solves of the table.
     full_trims : int
         Endurance nodes trimmed in full (the others warm-started).
+    lift_full_trims : int
+        ``max_lift`` nodes trimmed in full (all of them without a reference curve).
     """
 
     ctx: tradespace.Context
@@ -105,11 +107,13 @@ class OuterModel:
     curves: dict
     cycle_solves: int
     full_trims: int = 0
+    lift_full_trims: int = 0
 
 
 def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
                 objectives: Sequence[str], v_top: float | None = None,
-                table: BandwidthTable | None = None, warm: bool = True) -> OuterModel:
+                table: BandwidthTable | None = None, warm: bool = True,
+                lift_reference: Sequence | None = None) -> OuterModel:
     """Surrogate and trim curves of one outer draw (``ctx`` carries its values).
 
     ``table`` is the draw's cycle table (e.g. a wing draw's table re-derived for the draw's servo
@@ -117,9 +121,11 @@ def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
     above the context's full-charge open-circuit voltage (the battery draws' packs may start
     higher); the nodes keep the trade space's step ``mission.trim_curve.voltage_step_V`` and reach
     one step below the cutoff. ``warm`` solves the endurance curves by warm starts along the curve
-    (:func:`~fwav_ident.uncertainty.warmcurve.warm_curve`; the ``max_lift`` curve always in full).
+    (:func:`~fwav_ident.uncertainty.warmcurve.warm_curve`); the ``max_lift`` curve is solved in
+    full, or with ``warm`` and ``lift_reference`` (another draw's ``max_lift`` curve on the same
+    nodes) warm-started from it (:func:`~fwav_ident.uncertainty.warmcurve.warm_lift_curve`).
     """
-    from fwav_ident.uncertainty.warmcurve import warm_curve
+    from fwav_ident.uncertainty.warmcurve import warm_curve, warm_lift_curve
 
     table = tradespace.build_table(ctx, wing) if table is None else table
     sur = tradespace.surrogate(ctx, table, wing)
@@ -128,7 +134,10 @@ def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
     hi = max(hi, float(v_top)) if v_top is not None else hi
     volts = voltage_nodes(hi, lo - step, step)
     c = ctx.constraints("max_lift", ctx.weight_N(wing, tradespace.REFERENCE_CAPACITY_mAh))
-    lift = solve_curve(sur, ctx.bounds, c, volts, K2=ctx.K2)
+    if warm and lift_reference is not None and len(lift_reference) == len(volts):
+        lift, n_lift = warm_lift_curve(sur, ctx.bounds, c, volts, lift_reference, K2=ctx.K2)
+    else:
+        lift, n_lift = solve_curve(sur, ctx.bounds, c, volts, K2=ctx.K2), len(volts)
     curves: dict = {("max_lift", None): lift}
     n_full = 0
     if "endurance" in objectives:
@@ -144,7 +153,8 @@ def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
                 res = solve_curve(sur, ctx.bounds, c, volts, K2=ctx.K2, lift_curve=lift)
             curves[("endurance", int(q))] = res
     return OuterModel(ctx=ctx, wing=wing, volts=volts, curves=curves,
-                      cycle_solves=int(table.n_solves), full_trims=n_full)
+                      cycle_solves=int(table.n_solves), full_trims=n_full,
+                      lift_full_trims=n_lift)
 
 
 def run_inner(outer: OuterModel, battery: Mapping[str, float], capacity_mAh: int,
@@ -345,7 +355,9 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
     built per draw), re-derived for its servo. With ``histories`` (a list), the net lift over
     the discharge of every ``max_lift`` case and draw is appended to it as rows
     ``{wing, capacity_mAh, objective, draw, t_s, net_lift_N}``. Also returns the counts
-    ``cycle_solves``, ``full_trims`` and ``expanded_points``."""
+    ``cycle_solves``, ``full_trims`` (endurance nodes), ``lift_full_trims`` (``max_lift``
+    nodes: the first draw's curve in full, the others warm-started from it) and
+    ``expanded_points``."""
     key = f"wing/{wing}"
     wctx = context_with(ctx, {key: wing_draw[key]} if key in wing_draw else {}, wing)
     solves, full, n_exp = 0, 0, 0
@@ -359,6 +371,7 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
     batteries = [d.get("battery", {}) for d in battery_draws]
     v_top = full_charge_voltage(wctx, batteries)
     rows = []
+    reference, lift_full = None, 0
     for s, sd in enumerate(servo_draws):
         own = (*OUTER_BLOCKS, key) if design.wing_with_servo else OUTER_BLOCKS
         octx = context_with(wctx, {k: sd[k] for k in own if k in sd}, wing)
@@ -372,10 +385,13 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
                 wt = tradespace.build_table(octx, wing)
                 solves += int(wt.n_solves)
         t = wt.rederive(octx.servo, octx.geartrain, solver)
+        # the first draw's max_lift curve solved in full, the others warm-started from it
         model = build_outer(octx, wing, design.capacities, design.objectives, v_top=v_top,
-                            table=t)
+                            table=t, lift_reference=reference)
+        reference = model.curves[("max_lift", None)] if reference is None else reference
         solves += model.cycle_solves
         full += model.full_trims
+        lift_full += model.lift_full_trims
         cases = [(int(q), obj) for q in design.capacities for obj in design.objectives]
         hist: list | None = [] if histories is not None else None
         outs = iter(run_inners(model, batteries, cases, histories=hist))
@@ -393,7 +409,8 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
                     histories.extend({"wing": wing, "capacity_mAh": q, "objective": obj,
                                       "draw": d, "t_s": float(a), "net_lift_N": float(b_)}
                                      for a, b_ in zip(t_s, net, strict=True))
-    return rows, {"cycle_solves": solves, "full_trims": full, "expanded_points": n_exp}
+    return rows, {"cycle_solves": solves, "full_trims": full, "expanded_points": n_exp,
+                  "lift_full_trims": lift_full}
 
 
 # ---- linearised propagation ---------------------------------------------------------------

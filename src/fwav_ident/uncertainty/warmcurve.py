@@ -127,6 +127,62 @@ def warm_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints,
     return out, n_full
 
 
+def warm_lift_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints,
+                    volts: Sequence[float], reference: Sequence[TrimResult], K2: float = 1.0
+                    ) -> tuple[list[TrimResult], int]:
+    """A ``max_lift`` curve on the nodes ``volts`` (descending) warm-started from a reference
+    curve on the same nodes (another draw's, solved in full by
+    :func:`~fwav_ident.simulation.trimtable.solve_curve`).
+
+    Each node is refined (:func:`warm_trim`) from the reference's trim at the node and from the
+    node above on this curve, the better kept (:func:`~fwav_ident.simulation.trimtable._better`);
+    a node where the reference is not admissible in steady flight (``ok`` or ``below_weight``),
+    or neither warm start meets every constraint, is trimmed in full (the multi-start, the warm
+    starts as further starts). Then the up sweep of ``solve_curve``: a node beaten by the node
+    below it (more lift, or admissible where it is not) is refined from the lower node's trim
+    and keeps the better.
+    The draw moves the parameters by a fraction of a per cent, so the reference's trims lie in
+    the basins of the draw's: the warm curve finds the same optima unless another branch of the
+    trim box becomes the best inside that change (tests/test_uncertainty_warmcurve.py compares it
+    with the full curve).
+
+    Returns
+    -------
+    (list of TrimResult, int)
+        One trim per node, and how many nodes were trimmed in full.
+    """
+    if constraints.objective != "max_lift" or len(reference) != len(volts):
+        raise ValueError("warm_lift_curve: a max_lift curve with one reference trim per node")
+    c = constraints
+    out: list[TrimResult] = []
+    n_full = 0
+    for k, v in enumerate(float(x) for x in volts):
+        starts = [reference[k].x] + ([out[-1].x] if out and out[-1].status in ADMISSIBLE
+                                     else [])
+        r = None
+        if reference[k].status in ("ok", "below_weight"):
+            for x0 in starts:
+                w = warm_trim(evaluate, bounds, c, v, x0, K2=K2)
+                if w is not None and (r is None or _better(w, r, "max_lift")):
+                    r = w
+        if r is None:
+            n_full += 1
+            r = trim(evaluate, bounds, c, v, K2=K2, starts=starts)
+        out.append(r)
+    for k in range(len(out) - 2, -1, -1):
+        lower, here = out[k + 1], out[k]
+        if lower.averages.lift_N > here.averages.lift_N or (
+                here.status not in ADMISSIBLE and lower.status in ADMISSIBLE) or (
+                here.status != "ok" and lower.status == "ok"):
+            r = warm_trim(evaluate, bounds, c, float(volts[k]), lower.x, K2=K2)
+            if r is None:
+                n_full += 1
+                r = trim(evaluate, bounds, c, float(volts[k]), K2=K2, starts=[lower.x])
+            if _better(r, here, "max_lift"):
+                out[k] = r
+    return out, n_full
+
+
 class FastCurveTrimmer(CurveTrimmer):
     """:class:`~fwav_ident.simulation.trimtable.CurveTrimmer` with the node values held as
     plain lists: the same trims (the same floating-point operations, ``(1-w)*a + w*b`` per
