@@ -53,15 +53,17 @@ uncertainty:
   # draws_wing: 0) draws the wing together with each servo-and-geartrain draw, its table the
   # first-order expansion of the trade space's table and the wing's step tables (rule
   # uncertainty_wing_steps, one standard deviation per wing parameter): M = draws_servo
-  # wing-and-servo draws x K battery draws, no cycle solve per draw. The full design is
-  # 4 x 2 x 8 = n_draws of the whole trade space (benchmarks/bench_uncertainty.py --full); the
-  # shipped run covers every case with 2 x 2 draws, to keep CI cheap (4 jobs).
+  # wing-and-servo draws x K battery draws, no cycle solve per draw. The shipped run: M x K = 8 x 8 = n_draws of every case of the trade space (4 jobs, one per
+  # wing; benchmarks/bench_uncertainty.py --full times it). 8 x 8 rather than 16 x 4: a
+  # wing-and-servo draw costs its table expansion and trim curves, a battery draw only its
+  # missions (marched together on those curves), so the design with fewer outer draws is the
+  # cheaper one for the same N (docs/uncertainty.md, "Cost").
   propagation:
     enabled: true
     draws_wing: 0
     wing_with_servo: true
-    draws_servo: 2
-    draws_battery: 2
+    draws_servo: 8
+    draws_battery: 8
     bootstrap: 999
   # The wing's step tables, shared by the propagation's expansion and the attribution's forward
   # differences (step in standard deviations of each wing parameter). 4 rather than 1: on the
