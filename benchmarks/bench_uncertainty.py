@@ -9,10 +9,12 @@ joint distribution of the selected parameter files. Asserts nothing.
 
 The propagation (docs/uncertainty.md section 4): the jobs ``propagation/<wing>_<m>`` and
 ``attribution/<wing>`` appear in the job table when the workflow ran them. Then one wing draw of
-the full design (``--design W S K``, default 4 x 2 x 8 = 64 draws of all 120 cases) is timed
-in-process (wing ``--wing``, default C: its cycle table, re-derived for each of the ``S``
-servo-and-geartrain draws with their trim curves, then the missions of all 30 cases for each of
-the ``K`` battery draws), with the per-draw cost and the extrapolation to the full design;
+the design (the shipped ``uncertainty.propagation``, 8 x 8 = 64 wing-and-servo x battery draws
+of all 120 cases; ``--design W S K`` another) is timed in-process (wing ``--wing``, default C:
+its table, expanded and re-derived for each of the ``S`` wing-and-servo draws with their trim
+curves, then the missions of all 30 cases for each of the ``K`` battery draws, marched
+together), split into tables, trim curves and missions, with the per-draw cost and the
+extrapolation to the full design;
 ``--full`` runs the whole design instead, one process per wing draw on ``--processes`` workers
 (default 2), and prints its wall and CPU time. ``--attribution`` times the variance attribution of
 every wing's representative case the same way (its own 10-minute budget), on the trade space's
@@ -62,25 +64,41 @@ def _setup():
     return cfg, ctx, blocks
 
 
-def _wing_draw_job(args) -> tuple[str, int, float, float, int, int]:
-    """One wing draw of the design in a worker: ``(wing, w, cpu, wall, rows, cycle solves)``."""
+def _wing_draw_job(args) -> tuple[str, int, float, float, int, dict]:
+    """One wing draw of the design in a worker: ``(wing, w, cpu, wall, rows, counts)``; as the
+    workflow's propagation job, on the run's trade-space table and (wing drawn with the servo)
+    the wing's step tables when present."""
     wing, w, design = args
+    from fwav_ident.pipeline.propagation import load_expansion
+    from fwav_ident.pipeline.vehicle import load_table
     from fwav_ident.uncertainty.propagation import nested_draws, propagate_wing
     from fwav_ident.uncertainty.sampler import JointSampler
 
     t0, c0 = time.perf_counter(), time.process_time()
     cfg, ctx, blocks = _setup()
-    sampler = JointSampler(blocks, seed=int(cfg["uncertainty"]["seed"]))
+    u = cfg["uncertainty"]
+    sampler = JointSampler(blocks, seed=int(u["seed"]), method=str(u.get("method", "sobol")))
     wings, servos, batteries = nested_draws(sampler, wing, design)
-    rows, counts = propagate_wing(ctx, wing, w, wings[w], servos, batteries, design)
-    return (wing, w, time.process_time() - c0, time.perf_counter() - t0, len(rows),
-            counts["cycle_solves"])
+    table_p = REPO / f"results/sim/tables/{wing}.npz"
+    steps_p = REPO / f"results/sim/uncertainty/wing_steps/{wing}.npz"
+    table = expansion = None
+    if design.draws_wing == 0 and table_p.is_file():
+        table = load_table(table_p, ctx, wing)
+        if design.wing_with_servo and steps_p.is_file() and table.n_rederivable:
+            expansion = load_expansion(table, steps_p)
+    rows, counts = propagate_wing(ctx, wing, w, wings[w], servos, batteries, design,
+                                  table=table, expansion=expansion, histories=[])
+    return wing, w, time.process_time() - c0, time.perf_counter() - t0, len(rows), counts
 
 
 def time_design(wing: str, design_wsk: tuple[int, int, int] | None, full: bool,
                 processes: int) -> None:
     """The full design (``--full``: every wing draw of every wing, ``processes`` workers) or one
-    wing draw of wing ``wing`` extrapolated to it, with the per-draw cost."""
+    wing draw of wing ``wing`` extrapolated to it, with the per-draw cost. The design is the
+    shipped one (config ``uncertainty.propagation``) unless ``design_wsk`` gives ``W S K``
+    (``W = 0`` keeps the shipped ``wing_with_servo``)."""
+    import dataclasses
+    import resource
     from concurrent.futures import ProcessPoolExecutor
 
     from fwav_ident.uncertainty.propagation import Design
@@ -90,12 +108,16 @@ def time_design(wing: str, design_wsk: tuple[int, int, int] | None, full: bool,
         print("no fitted parameter files (run the workflow first)")
         return
     cfg = setup[0]
-    ts = cfg["mission"]["tradespace"]
-    w_, s_, k_ = design_wsk or (4, 2, 8)
-    design = Design(w_, s_, k_, tuple(ts["wings"]), tuple(ts["capacities_mAh"]),
-                    tuple(ts["objectives"]))
+    design = Design.from_config(cfg)
+    if design_wsk:
+        w_, s_, k_ = design_wsk
+        design = dataclasses.replace(design, draws_wing=w_, draws_servo=s_, draws_battery=k_,
+                                     wing_with_servo=design.wing_with_servo and w_ == 0)
     n_cases = len(design.wings) * len(design.capacities) * len(design.objectives)
     todo = [(w, m, design) for w in design.wings for m in range(design.n_wing_tables)]
+    import os
+
+    load = f"{os.getloadavg()[0]:.2f}" if hasattr(os, "getloadavg") else "?"
     t0 = time.perf_counter()
     if full:
         with ProcessPoolExecutor(max_workers=processes) as ex:
@@ -103,21 +125,28 @@ def time_design(wing: str, design_wsk: tuple[int, int, int] | None, full: bool,
     else:
         done = [_wing_draw_job((wing, 0, design))]
     wall = time.perf_counter() - t0
-    for w, m, cpu, jw, n, solves in done:
-        print(f"wing {w} draw {m}: {cpu:.1f} s CPU, {jw:.1f} s wall, {n} case-draws, "
-              f"{solves} cycle solves")
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    for w, m, cpu, jw, n, c in done:
+        print(f"wing {w} draw {m}: {cpu:.1f} s CPU (tables {c['cpu_tables_s']:.1f}, trim curves "
+              f"{c['cpu_curves_s']:.1f}, missions {c['cpu_missions_s']:.1f}), {jw:.1f} s wall, "
+              f"{n} case-draws, {c['cycle_solves']} cycle solves")
     cpu = sum(d[2] for d in done)
     n_rows = sum(d[4] for d in done)
     per_job = cpu / len(done)
     total = cpu if full else per_job * len(todo)
     label = "measured" if full else "extrapolated from one wing draw"
     print(f"design {design.label} = {design.n_draws} draws x {n_cases} cases, "
-          f"{len(todo)} jobs ({design.n_wing_tables} per wing)")
-    print(f"per case-draw: {total / (design.n_draws * n_cases) * 1000:.0f} ms CPU "
-          f"({n_rows} case-draws run)")
-    print(f"full design: {label} {total:.0f} s CPU, >= {total / CORES / 60:.1f} min on {CORES} "
-          f"cores" + (f"; wall {wall:.0f} s with {processes} processes "
-                      f"({wall / 60:.1f} min; budget 10 min)" if full else " (budget 10 min)"))
+          f"{len(todo)} jobs ({design.n_wing_tables} per wing); load average {load} at the start")
+    print(f"per draw (all {n_cases} cases): {total / design.n_draws:.2f} s CPU; per case-draw: "
+          f"{total / (design.n_draws * n_cases) * 1000:.1f} ms CPU ({n_rows} case-draws run)")
+    if full:
+        print(f"full design: measured {total:.0f} s CPU in the jobs "
+              f"({children.ru_utime + children.ru_stime:.0f} s CPU of the worker processes, "
+              f"imports included), wall {wall:.0f} s with {processes} processes "
+              f"({wall / 60:.1f} min; budget 10 min on {CORES} cores)")
+    else:
+        print(f"full design: {label} {total:.0f} s CPU, >= {total / CORES / 60:.1f} min on "
+              f"{CORES} cores (budget 10 min)")
 
 
 def time_attribution(processes: int) -> None:
@@ -212,7 +241,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--wing", default="C")
     ap.add_argument("--design", type=int, nargs=3, metavar=("W", "S", "K"),
-                    help="wing x servo-geartrain x battery draws (default 4 2 8 = 64)")
+                    help="wing x servo-geartrain x battery draws (default: the shipped config)")
     ap.add_argument("--full", action="store_true", help="run the whole design (not one wing draw)")
     ap.add_argument("--processes", type=int, default=CORES)
     ap.add_argument("--attribution", action="store_true",

@@ -146,10 +146,13 @@ def propagation_job(wing: str, m: int, servo_path, geartrain_path, battery_path,
     if histories_csv:
         _write_csv(histories_csv, pd.DataFrame(histories, columns=list(HISTORY_COLUMNS)))
     log.info("wing %s draw %d (%s): %d cases x %d draws, %d cycle solves, %d expanded table "
-             "points, %d endurance nodes trimmed in full, %.1f s CPU", wing, m, design.label,
+             "points, %d endurance and %d max_lift nodes trimmed in full, %.1f s CPU (tables "
+             "%.1f s, trim curves %.1f s, missions %.1f s)", wing, m, design.label,
              len(design.capacities) * len(design.objectives),
              design.draws_servo * design.draws_battery, counts["cycle_solves"],
-             counts.get("expanded_points", 0), counts["full_trims"], time.process_time() - t0)
+             counts.get("expanded_points", 0), counts["full_trims"], counts["lift_full_trims"],
+             time.process_time() - t0, counts["cpu_tables_s"], counts["cpu_curves_s"],
+             counts["cpu_missions_s"])
     return df
 
 

@@ -28,6 +28,7 @@ Everything here is pure computation on loaded parameters and configuration;
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -356,8 +357,9 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
     the discharge of every ``max_lift`` case and draw is appended to it as rows
     ``{wing, capacity_mAh, objective, draw, t_s, net_lift_N}``. Also returns the counts
     ``cycle_solves``, ``full_trims`` (endurance nodes), ``lift_full_trims`` (``max_lift``
-    nodes: the first draw's curve in full, the others warm-started from it) and
-    ``expanded_points``."""
+    nodes: the first draw's curve in full, the others warm-started from it),
+    ``expanded_points`` and the CPU time [s] of the draws' tables (expansion and re-derivation),
+    trim curves and missions, ``cpu_tables_s``, ``cpu_curves_s``, ``cpu_missions_s``."""
     key = f"wing/{wing}"
     wctx = context_with(ctx, {key: wing_draw[key]} if key in wing_draw else {}, wing)
     solves, full, n_exp = 0, 0, 0
@@ -372,10 +374,12 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
     v_top = full_charge_voltage(wctx, batteries)
     rows = []
     reference, lift_full = None, 0
+    cpu = {"tables": 0.0, "curves": 0.0, "missions": 0.0}
     for s, sd in enumerate(servo_draws):
         own = (*OUTER_BLOCKS, key) if design.wing_with_servo else OUTER_BLOCKS
         octx = context_with(wctx, {k: sd[k] for k in own if k in sd}, wing)
         solver = tradespace.make_result_solver(octx, octx.wing(wing))
+        c0 = time.process_time()
         wt = table
         if design.wing_with_servo and key in sd:
             if expansion is not None:
@@ -385,9 +389,11 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
                 wt = tradespace.build_table(octx, wing)
                 solves += int(wt.n_solves)
         t = wt.rederive(octx.servo, octx.geartrain, solver)
+        c1 = time.process_time()
         # the first draw's max_lift curve solved in full, the others warm-started from it
         model = build_outer(octx, wing, design.capacities, design.objectives, v_top=v_top,
                             table=t, lift_reference=reference)
+        c2 = time.process_time()
         reference = model.curves[("max_lift", None)] if reference is None else reference
         solves += model.cycle_solves
         full += model.full_trims
@@ -395,6 +401,10 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
         cases = [(int(q), obj) for q in design.capacities for obj in design.objectives]
         hist: list | None = [] if histories is not None else None
         outs = iter(run_inners(model, batteries, cases, histories=hist))
+        c3 = time.process_time()
+        cpu["tables"] += c1 - c0
+        cpu["curves"] += c2 - c1
+        cpu["missions"] += c3 - c2
         hists = iter(hist or [])
         for k in range(len(batteries)):
             for q, obj in cases:
@@ -410,7 +420,7 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
                                       "draw": d, "t_s": float(a), "net_lift_N": float(b_)}
                                      for a, b_ in zip(t_s, net, strict=True))
     return rows, {"cycle_solves": solves, "full_trims": full, "expanded_points": n_exp,
-                  "lift_full_trims": lift_full}
+                  "lift_full_trims": lift_full, **{f"cpu_{k}_s": v for k, v in cpu.items()}}
 
 
 # ---- linearised propagation ---------------------------------------------------------------
