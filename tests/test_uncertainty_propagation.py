@@ -297,3 +297,20 @@ def test_wing_drawn_with_the_servo():
            "uncertainty": {"propagation": {"wing_with_servo": True}}}
     d = Design.from_config(cfg)
     assert d.wing_with_servo and d.draws_wing == 0
+
+
+def test_the_shipped_run_propagates_64_draws_of_every_trade_space_case():
+    import yaml
+
+    cfg: dict = {}
+    for f in ("config.yaml", "mission.yaml"):
+        cfg.update(yaml.safe_load((Path(__file__).resolve().parents[1] / "config" / f)
+                                  .read_text(encoding="utf-8")))
+    d = Design.from_config(cfg)
+    assert d.n_draws == 64 == int(cfg["uncertainty"]["n_draws"])
+    assert (d.wing_with_servo, d.draws_wing, d.draws_servo, d.draws_battery) == (True, 0, 8, 8)
+    ts = cfg["mission"]["tradespace"]
+    assert (d.wings, d.capacities, d.objectives) == (tuple(ts["wings"]),
+                                                     tuple(ts["capacities_mAh"]),
+                                                     tuple(ts["objectives"]))
+    assert len(d.wings) * len(d.capacities) * len(d.objectives) == 120
