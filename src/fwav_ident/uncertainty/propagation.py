@@ -7,12 +7,15 @@ Two ways that check each other (docs/uncertainty.md, "Propagation"):
   servo-and-geartrain draw re-derives that table without solving a cycle
   (:meth:`~fwav_ident.simulation.bandtable.BandwidthTable.rederive`: the unsaturated reference
   cycles do not depend on the servo, and the geartrain's acceleration power is electrical only)
-  and solves its own trim curves (the ``max_lift`` curve in full, the endurance curves warm-started
-  along the curve, :mod:`fwav_ident.uncertainty.warmcurve`); a battery draw changes only the
-  mission's discharge, so its missions run on those curves. ``W = 0`` holds the wing at its
-  fitted values (one table: the trade space's), or, with ``wing_with_servo``, draws the wing
-  together with every servo-and-geartrain draw (``M = S`` wing-and-servo draws) on the wing's
-  first-order table expansion (:mod:`fwav_ident.uncertainty.wingtable`: no cycle solve);
+  and solves its own trim curves (the ``max_lift`` curve in full for a job's first draw and
+  warm-started from it for the others, the endurance curves warm-started along the curve,
+  :mod:`fwav_ident.uncertainty.warmcurve`); a battery draw changes only the mission's discharge,
+  so its missions run on those curves, all battery draws x cases of one set of curves marched
+  together (:mod:`fwav_ident.uncertainty.curvemarch`; :func:`run_inner` is the scalar
+  reference). ``W = 0`` holds the wing at its fitted values (one table: the trade space's),
+  or, with ``wing_with_servo``, draws the wing together with every servo-and-geartrain draw
+  (``M = S`` wing-and-servo draws) on the wing's first-order table expansion
+  (:mod:`fwav_ident.uncertainty.wingtable`: no cycle solve);
 - **linearised**: finite-difference sensitivities of each output to each drawn parameter on the
   same fast path, combined with the covariance, ``var = g^T C g``.
 
