@@ -224,7 +224,8 @@ def run_inners(outer: OuterModel, batteries: Sequence[Mapping[str, float]],
              "discharge_time_s": float(res.discharge_time_s[i])}
         r["endurance_s"] = interpolated_endurance(h, r["discharge_time_s"], dt_s)
         r["flies"] = float(np.isfinite(r["endurance_s"]) and r["endurance_s"] > 0)
-        r.update({k: float(res.initial[f][i]) if res.initial else float("nan")
+        started = bool(res.initial) and res.n_steps[i] > 0     # else discharged at the start
+        r.update({k: float(res.initial[f][i]) if started else float("nan")
                   for k, f in _TRIM_FIELDS.items()})
         out.append(r)
         if histories is not None:
