@@ -121,3 +121,17 @@ def test_march_rejects_bench_mode_and_mismatched_inputs(outer):
         march(curves, [0, 0], [ctx.pack(600)], [c], ctx.settings())
     with pytest.raises(ValueError, match="one trim per voltage node"):
         Curves.from_results(model.volts[1:], [model.curves[("max_lift", None)]])
+
+
+def test_a_pack_below_its_cutoff_at_the_start_ends_at_once_as_in_run_mission(outer):
+    model, _ = outer
+    ctx = model.ctx
+    curves = Curves.from_results(model.volts, [model.curves[("max_lift", None)]])
+    c = ctx.constraints("max_lift", ctx.weight_N("B", 600))
+    empty, full = dataclasses.replace(ctx.pack(600), soc0=0.0), ctx.pack(600)
+    ref = run_mission(None, empty, ctx.bounds, c, ctx.settings(),
+                      trimmer=FastCurveTrimmer(model.volts, model.curves[("max_lift", None)], c))
+    res = march(curves, [0, 0], [empty, full], [c, c], ctx.settings())
+    assert ref.n_steps == 0 == int(res.n_steps[0]) and int(res.n_steps[1]) > 50
+    assert res.discharge_time_s[0] == ref.discharge_time_s == 0.0
+    assert res.endurance_s[0] == ref.endurance_s == 0.0
