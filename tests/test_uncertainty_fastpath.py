@@ -5,7 +5,8 @@ of the endurance within 25 %; at a wing C pack just above the heaviest that flie
 because a part of the draws flies and the rest does not (the linearisation at the means sees
 only the nominal side), and the sampled band is the one reported.
 
-The draws here are of the battery block only (relative standard deviations of a few per cent,
+Each comparison takes 64 draws, the shipped design's number per case. The draws here are of
+the battery block only (relative standard deviations of a few per cent,
 wider than the shipped fit's so that the spread is well above the solvers' tolerances), so every
 draw runs on one cycle table per wing: the outer blocks are held, which is the nested design with
 one outer draw. The near-edge pack is the lightest (25 mA h steps) with which the nominal model
@@ -35,7 +36,7 @@ def battery_block(values):
                  mean=np.array([values[n] for n in names]), cov=np.diag(sd**2))
 
 
-def compare(ctx, wing, capacity, n=32, evaluate=None):
+def compare(ctx, wing, capacity, n=64, evaluate=None):
     block = battery_block(ctx.battery)
     evaluate = evaluate or fast_path_evaluator(ctx, wing, [(capacity, "max_lift")])
     key = f"{capacity}_max_lift:endurance_s"
