@@ -7,12 +7,15 @@ Two ways that check each other (docs/uncertainty.md, "Propagation"):
   servo-and-geartrain draw re-derives that table without solving a cycle
   (:meth:`~fwav_ident.simulation.bandtable.BandwidthTable.rederive`: the unsaturated reference
   cycles do not depend on the servo, and the geartrain's acceleration power is electrical only)
-  and solves its own trim curves (the ``max_lift`` curve in full, the endurance curves warm-started
-  along the curve, :mod:`fwav_ident.uncertainty.warmcurve`); a battery draw changes only the
-  mission's discharge, so its missions run on those curves. ``W = 0`` holds the wing at its
-  fitted values (one table: the trade space's), or, with ``wing_with_servo``, draws the wing
-  together with every servo-and-geartrain draw (``M = S`` wing-and-servo draws) on the wing's
-  first-order table expansion (:mod:`fwav_ident.uncertainty.wingtable`: no cycle solve);
+  and solves its own trim curves (the ``max_lift`` curve in full for a job's first draw and
+  warm-started from it for the others, the endurance curves warm-started along the curve,
+  :mod:`fwav_ident.uncertainty.warmcurve`); a battery draw changes only the mission's discharge,
+  so its missions run on those curves, all battery draws x cases of one set of curves marched
+  together (:mod:`fwav_ident.uncertainty.curvemarch`; :func:`run_inner` is the scalar
+  reference). ``W = 0`` holds the wing at its fitted values (one table: the trade space's),
+  or, with ``wing_with_servo``, draws the wing together with every servo-and-geartrain draw
+  (``M = S`` wing-and-servo draws) on the wing's first-order table expansion
+  (:mod:`fwav_ident.uncertainty.wingtable`: no cycle solve);
 - **linearised**: finite-difference sensitivities of each output to each drawn parameter on the
   same fast path, combined with the covariance, ``var = g^T C g``.
 
@@ -28,6 +31,7 @@ Everything here is pure computation on loaded parameters and configuration;
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -97,6 +101,8 @@ class OuterModel:
         Cycle solves of the table.
     full_trims : int
         Endurance nodes trimmed in full (the others warm-started).
+    lift_full_trims : int
+        ``max_lift`` nodes trimmed in full (all of them without a reference curve).
     """
 
     ctx: tradespace.Context
@@ -105,11 +111,13 @@ class OuterModel:
     curves: dict
     cycle_solves: int
     full_trims: int = 0
+    lift_full_trims: int = 0
 
 
 def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
                 objectives: Sequence[str], v_top: float | None = None,
-                table: BandwidthTable | None = None, warm: bool = True) -> OuterModel:
+                table: BandwidthTable | None = None, warm: bool = True,
+                lift_reference: Sequence | None = None) -> OuterModel:
     """Surrogate and trim curves of one outer draw (``ctx`` carries its values).
 
     ``table`` is the draw's cycle table (e.g. a wing draw's table re-derived for the draw's servo
@@ -117,9 +125,11 @@ def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
     above the context's full-charge open-circuit voltage (the battery draws' packs may start
     higher); the nodes keep the trade space's step ``mission.trim_curve.voltage_step_V`` and reach
     one step below the cutoff. ``warm`` solves the endurance curves by warm starts along the curve
-    (:func:`~fwav_ident.uncertainty.warmcurve.warm_curve`; the ``max_lift`` curve always in full).
+    (:func:`~fwav_ident.uncertainty.warmcurve.warm_curve`); the ``max_lift`` curve is solved in
+    full, or with ``warm`` and ``lift_reference`` (another draw's ``max_lift`` curve on the same
+    nodes) warm-started from it (:func:`~fwav_ident.uncertainty.warmcurve.warm_lift_curve`).
     """
-    from fwav_ident.uncertainty.warmcurve import warm_curve
+    from fwav_ident.uncertainty.warmcurve import warm_curve, warm_lift_curve
 
     table = tradespace.build_table(ctx, wing) if table is None else table
     sur = tradespace.surrogate(ctx, table, wing)
@@ -128,7 +138,10 @@ def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
     hi = max(hi, float(v_top)) if v_top is not None else hi
     volts = voltage_nodes(hi, lo - step, step)
     c = ctx.constraints("max_lift", ctx.weight_N(wing, tradespace.REFERENCE_CAPACITY_mAh))
-    lift = solve_curve(sur, ctx.bounds, c, volts, K2=ctx.K2)
+    if warm and lift_reference is not None and len(lift_reference) == len(volts):
+        lift, n_lift = warm_lift_curve(sur, ctx.bounds, c, volts, lift_reference, K2=ctx.K2)
+    else:
+        lift, n_lift = solve_curve(sur, ctx.bounds, c, volts, K2=ctx.K2), len(volts)
     curves: dict = {("max_lift", None): lift}
     n_full = 0
     if "endurance" in objectives:
@@ -144,7 +157,8 @@ def build_outer(ctx: tradespace.Context, wing: str, capacities: Sequence[int],
                 res = solve_curve(sur, ctx.bounds, c, volts, K2=ctx.K2, lift_curve=lift)
             curves[("endurance", int(q))] = res
     return OuterModel(ctx=ctx, wing=wing, volts=volts, curves=curves,
-                      cycle_solves=int(table.n_solves), full_trims=n_full)
+                      cycle_solves=int(table.n_solves), full_trims=n_full,
+                      lift_full_trims=n_lift)
 
 
 def run_inner(outer: OuterModel, battery: Mapping[str, float], capacity_mAh: int,
@@ -170,6 +184,52 @@ def run_inner(outer: OuterModel, battery: Mapping[str, float], capacity_mAh: int
                                                 ctx.settings().dt_s)
     out["flies"] = float(np.isfinite(out["endurance_s"]) and out["endurance_s"] > 0)
     out.update({k: float(t.get(f, np.nan)) for k, f in _TRIM_FIELDS.items()})
+    return out
+
+
+def run_inners(outer: OuterModel, batteries: Sequence[Mapping[str, float]],
+               cases: Sequence[tuple[int, str]], histories: list | None = None
+               ) -> list[dict[str, float]]:
+    """:func:`run_inner` of every battery draw x case on an outer draw's curves, marched
+    together (:func:`fwav_ident.uncertainty.curvemarch.march`): one dict per pair, battery-major
+    (the draws of ``batteries`` in order, each with the cases ``(capacity_mAh, objective)`` in
+    order). With ``histories`` (a list), the ``(t_s, net_lift_N)`` arrays of every pair's
+    mission are appended to it in the same order."""
+    from fwav_ident.uncertainty.curvemarch import Curves, march
+
+    keys = list(dict.fromkeys((o, None if o == "max_lift" else int(q)) for q, o in cases))
+    curves = Curves.from_results(outer.volts, [outer.curves[k] for k in keys])
+    index = {k: i for i, k in enumerate(keys)}
+    packs, cons, which, dt_s, settings = [], [], [], None, None
+    for b in batteries:
+        ctx = tradespace.without_verification(context_with(outer.ctx, {"battery": b},
+                                                           outer.wing))
+        s = ctx.settings()
+        if settings is not None and s != settings:
+            raise ValueError("run_inners: the battery draws must share the mission settings")
+        settings, dt_s = s, s.dt_s
+        for q, obj in cases:
+            packs.append(ctx.pack(int(q)))
+            cons.append(ctx.constraints(obj, ctx.weight_N(outer.wing, int(q))))
+            which.append(index[(obj, None if obj == "max_lift" else int(q))])
+    if not packs:
+        return []
+    res = march(curves, which, packs, cons, settings)
+    out = []
+    for i in range(len(packs)):
+        h = res.mission_history(i)
+        net = h["net_lift_N"]
+        finite = np.isfinite(net)
+        r = {"max_net_lift_N": float(np.max(net[finite])) if finite.any() else float("nan"),
+             "discharge_time_s": float(res.discharge_time_s[i])}
+        r["endurance_s"] = interpolated_endurance(h, r["discharge_time_s"], dt_s)
+        r["flies"] = float(np.isfinite(r["endurance_s"]) and r["endurance_s"] > 0)
+        started = bool(res.initial) and res.n_steps[i] > 0     # else discharged at the start
+        r.update({k: float(res.initial[f][i]) if started else float("nan")
+                  for k, f in _TRIM_FIELDS.items()})
+        out.append(r)
+        if histories is not None:
+            histories.append((np.asarray(h["t_s"], dtype=float), np.asarray(net, dtype=float)))
     return out
 
 
@@ -300,7 +360,10 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
     built per draw), re-derived for its servo. With ``histories`` (a list), the net lift over
     the discharge of every ``max_lift`` case and draw is appended to it as rows
     ``{wing, capacity_mAh, objective, draw, t_s, net_lift_N}``. Also returns the counts
-    ``cycle_solves``, ``full_trims`` and ``expanded_points``."""
+    ``cycle_solves``, ``full_trims`` (endurance nodes), ``lift_full_trims`` (``max_lift``
+    nodes: the first draw's curve in full, the others warm-started from it),
+    ``expanded_points`` and the CPU time [s] of the draws' tables (expansion and re-derivation),
+    trim curves and missions, ``cpu_tables_s``, ``cpu_curves_s``, ``cpu_missions_s``."""
     key = f"wing/{wing}"
     wctx = context_with(ctx, {key: wing_draw[key]} if key in wing_draw else {}, wing)
     solves, full, n_exp = 0, 0, 0
@@ -314,10 +377,13 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
     batteries = [d.get("battery", {}) for d in battery_draws]
     v_top = full_charge_voltage(wctx, batteries)
     rows = []
+    reference, lift_full = None, 0
+    cpu = {"tables": 0.0, "curves": 0.0, "missions": 0.0}
     for s, sd in enumerate(servo_draws):
         own = (*OUTER_BLOCKS, key) if design.wing_with_servo else OUTER_BLOCKS
         octx = context_with(wctx, {k: sd[k] for k in own if k in sd}, wing)
         solver = tradespace.make_result_solver(octx, octx.wing(wing))
+        c0 = time.process_time()
         wt = table
         if design.wing_with_servo and key in sd:
             if expansion is not None:
@@ -327,25 +393,38 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
                 wt = tradespace.build_table(octx, wing)
                 solves += int(wt.n_solves)
         t = wt.rederive(octx.servo, octx.geartrain, solver)
+        c1 = time.process_time()
+        # the first draw's max_lift curve solved in full, the others warm-started from it
         model = build_outer(octx, wing, design.capacities, design.objectives, v_top=v_top,
-                            table=t)
+                            table=t, lift_reference=reference)
+        c2 = time.process_time()
+        reference = model.curves[("max_lift", None)] if reference is None else reference
         solves += model.cycle_solves
         full += model.full_trims
-        for k, b in enumerate(batteries):
-            for q in design.capacities:
-                for obj in design.objectives:
-                    d = (w * design.draws_servo + s) * design.draws_battery + k
-                    hist = [] if histories is not None and obj == "max_lift" else None
-                    rows.append({"wing": wing, "capacity_mAh": int(q), "objective": obj,
-                                 "draw": d, "wing_draw": s if design.wing_with_servo else w,
-                                 "servo_draw": s, "inner": k,
-                                 **run_inner(model, b, q, obj, history=hist)})
-                    for t_s, net in hist or []:
-                        histories.extend({"wing": wing, "capacity_mAh": int(q),
-                                          "objective": obj, "draw": d, "t_s": float(a),
-                                          "net_lift_N": float(b_)}
-                                         for a, b_ in zip(t_s, net, strict=True))
-    return rows, {"cycle_solves": solves, "full_trims": full, "expanded_points": n_exp}
+        lift_full += model.lift_full_trims
+        cases = [(int(q), obj) for q in design.capacities for obj in design.objectives]
+        hist: list | None = [] if histories is not None else None
+        outs = iter(run_inners(model, batteries, cases, histories=hist))
+        c3 = time.process_time()
+        cpu["tables"] += c1 - c0
+        cpu["curves"] += c2 - c1
+        cpu["missions"] += c3 - c2
+        hists = iter(hist or [])
+        for k in range(len(batteries)):
+            for q, obj in cases:
+                d = (w * design.draws_servo + s) * design.draws_battery + k
+                rows.append({"wing": wing, "capacity_mAh": q, "objective": obj,
+                             "draw": d, "wing_draw": s if design.wing_with_servo else w,
+                             "servo_draw": s, "inner": k, **next(outs)})
+                if histories is None:
+                    continue
+                t_s, net = next(hists)
+                if obj == "max_lift":
+                    histories.extend({"wing": wing, "capacity_mAh": q, "objective": obj,
+                                      "draw": d, "t_s": float(a), "net_lift_N": float(b_)}
+                                     for a, b_ in zip(t_s, net, strict=True))
+    return rows, {"cycle_solves": solves, "full_trims": full, "expanded_points": n_exp,
+                  "lift_full_trims": lift_full, **{f"cpu_{k}_s": v for k, v in cpu.items()}}
 
 
 # ---- linearised propagation ---------------------------------------------------------------
