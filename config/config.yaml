@@ -53,8 +53,9 @@ uncertainty:
   # draws_wing: 0) draws the wing together with each servo-and-geartrain draw, its table the
   # first-order expansion of the trade space's table and the wing's step tables (rule
   # uncertainty_wing_steps, one standard deviation per wing parameter): M = draws_servo
-  # wing-and-servo draws x K battery draws, no cycle solve per draw. The shipped run: M x K = 8 x 8 = n_draws of every case of the trade space (4 jobs, one per
-  # wing; benchmarks/bench_uncertainty.py --full times it). 8 x 8 rather than 16 x 4: a
+  # wing-and-servo draws x K battery draws, no cycle solve per draw. The shipped run:
+  # M x K = 8 x 8 = n_draws of every case of the trade space (4 jobs, one per wing;
+  # benchmarks/bench_uncertainty.py --full times it). 8 x 8 rather than 16 x 4: a
   # wing-and-servo draw costs its table expansion and trim curves, a battery draw only its
   # missions (marched together on those curves), so the design with fewer outer draws is the
   # cheaper one for the same N (docs/uncertainty.md, "Cost").
