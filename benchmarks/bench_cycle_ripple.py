@@ -23,7 +23,8 @@ Inputs: config/vehicle.yaml and config/mission.yaml (``cycle_overrides``), the f
 (``results/params``, else the synthetic lab's truths). The voltage is high (30 V) so the servo
 never saturates: an unsaturated cycle does not depend on the voltage.
 
-Run:  .venv/bin/python benchmarks/bench_cycle_ripple.py [--wing D] [--step 0.025] [--only base,rigid]
+Run:  .venv/bin/python benchmarks/bench_cycle_ripple.py [--wing D] [--step 0.025]
+      [--only base,rigid] [--show-residuals]
 """
 
 from __future__ import annotations
