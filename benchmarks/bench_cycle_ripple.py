@@ -23,8 +23,13 @@ Inputs: config/vehicle.yaml and config/mission.yaml (``cycle_overrides``), the f
 (``results/params``, else the synthetic lab's truths). The voltage is high (30 V) so the servo
 never saturates: an unsaturated cycle does not depend on the voltage.
 
+With ``--steps-convergence F1,F2`` it prints instead the cycle-mean lift at those frequencies
+for 32-512 steps per cycle (every harmonic up to ``n_steps/4`` carried, as shipped, and capped
+at 8), tolerance 1e-5, with the CPU per solve: the lift of the flexible, stalled cycle is not
+converged at the mission's 32 steps where the ripple is.
+
 Run:  .venv/bin/python benchmarks/bench_cycle_ripple.py [--wing D] [--step 0.025]
-      [--only base,rigid] [--show-residuals]
+      [--only base,rigid] [--show-residuals] [--steps-convergence 2.5,3.2]
 """
 
 from __future__ import annotations
@@ -96,6 +101,24 @@ def ripple_measures(freqs, lift, wing, st, amp):
     return float(np.max(np.abs(res))), float(np.sum(np.abs(np.diff(slope)))), res
 
 
+def steps_convergence(freqs, wing, opts, fine, servo, gear, args) -> None:
+    """Cycle-mean lift vs steps per cycle at each frequency, relative to 512 steps."""
+    print(f"{'f Hz':>6}{'harmonics':>11}" + "".join(f"{n:>23}" for n in (32, 64, 128, 256, 512)))
+    for f in freqs:
+        for h_max, label in ((None, "n/4"), (8, "<= 8")):
+            rows = []
+            for n in (32, 64, 128, 256, 512):
+                lift, ok, cpu = sweep([f], wing, opts(n_steps=n, **fine), servo, gear,
+                                      st=args.strouhal, body=args.body, amp=args.amplitude,
+                                      voltage=30.0, h_max=h_max)
+                rows.append((float(lift[0]), bool(ok[0]), cpu))
+            ref = rows[-1][0]
+            cells = "".join(f"{lift:.4f} {100 * (lift / ref - 1):+.2f}%{'' if ok else '!'} "
+                            f"{1e3 * cpu:.0f}ms".rjust(23) for lift, ok, cpu in rows)
+            print(f"{f:>6g}{label:>11}{cells}", flush=True)
+    print("cells: lift N, change from 512 steps, CPU per solve ('!' = not converged)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--wing", default="D")
@@ -108,6 +131,8 @@ def main() -> None:
     ap.add_argument("--body", type=float, default=0.325)
     ap.add_argument("--amplitude", type=float, default=0.436)
     ap.add_argument("--only", default="", help="comma-separated knob names")
+    ap.add_argument("--steps-convergence", default="",
+                    help="comma-separated frequencies [Hz]: lift vs steps per cycle instead")
     ap.add_argument("--show-residuals", action="store_true",
                     help="print the base sweep's residual every 0.1 Hz")
     args = ap.parse_args()
@@ -127,6 +152,10 @@ def main() -> None:
         return opt
 
     fine = {"tolerance": 1e-5, "max_iter": 300}
+    if args.steps_convergence:
+        steps_convergence([float(x) for x in args.steps_convergence.split(",")], wing, opts,
+                          fine, servo, gear, args)
+        return
     R = dataclasses.replace
     knobs = {
         "base": (wing, opts(), None),
