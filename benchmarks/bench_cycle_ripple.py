@@ -15,7 +15,8 @@ the converged count and the CPU per cycle solve (``time.process_time``).
 Knobs: solver tolerance, strips, steps per cycle, the number of structural harmonics carried
 (``structure._unresolved`` patched for this run only), rigid wing, stall switched off
 (``alpha* = 10 rad``), the GK steepness ``a1`` and lags ``k1``, ``k2``, the torsional and bending
-stiffness and the Kelvin-Voigt damping.
+stiffness and the Kelvin-Voigt damping; and, as a diagnostic only, the stall lag's rate
+``alpha_e_dot`` low-passed to harmonics <= 2 inside ``aero.gk_periodic`` (patched for the run).
 
 Inputs: config/vehicle.yaml and config/mission.yaml (``cycle_overrides``), the fitted wing file
 (``--wing-file``, default ``results/params/wing/<wing>.json``: its ``GJ_Nm2``, ``EI_Nm2`` and
@@ -44,7 +45,7 @@ from unittest import mock
 import numpy as np
 import yaml
 
-from fwav_ident.models import structure
+from fwav_ident.models import aero, structure
 from fwav_ident.models.cycle import CycleInput, cycle_options_from_config, solve_cycle
 from fwav_ident.vehicle_config import wing_from_config
 
@@ -74,14 +75,31 @@ def _harmonics(h_max):
     return unresolved
 
 
-def sweep(freqs, wing, opt, servo, gear, *, st, body, amp, voltage, h_max=None):
+def _gk_lowpass(h_max):
+    """A replacement of ``aero.gk_periodic`` whose stall-lag rate ``alpha_e_dot`` keeps only the
+    harmonics ``<= h_max`` (a diagnostic of what the lag term ``tau2 alpha_e_dot`` feeds the
+    steep separation law; not a model option)."""
+    gk = aero.gk_periodic
+
+    def lowpassed(alpha_e, alpha_e_dot, *args):
+        spec = np.fft.rfft(alpha_e_dot, axis=0)
+        spec[h_max + 1:] = 0.0
+        return gk(alpha_e, np.fft.irfft(spec, alpha_e_dot.shape[0], axis=0), *args)
+    return lowpassed
+
+
+def sweep(freqs, wing, opt, servo, gear, *, st, body, amp, voltage, h_max=None,
+          gk_lowpass=None):
     """Cycle-mean lift [N] and convergence over ``freqs`` [Hz]; CPU seconds of the sweep."""
     patch = (mock.patch.object(structure, "_unresolved", _harmonics(h_max))
              if h_max is not None else mock.patch.object(structure, "_unresolved",
                                                          structure._unresolved))
+    patch_gk = (mock.patch.object(aero, "gk_periodic", _gk_lowpass(gk_lowpass))
+                if gk_lowpass is not None else mock.patch.object(aero, "gk_periodic",
+                                                                 aero.gk_periodic))
     lift, conv = [], []
     t0 = time.process_time()
-    with patch, np.errstate(all="ignore"):
+    with patch, patch_gk, np.errstate(all="ignore"):
         for f in freqs:
             u = f * 2.0 * wing.semispan_m * np.sin(amp) / st
             inp = CycleInput(airspeed_m_s=u, body_angle_rad=body, flap_frequency_Hz=f,
@@ -165,14 +183,15 @@ def main() -> None:
         "steps 128": (wing, opts(n_steps=128, **fine), None),
         "harmonics <= 2": (wing, opts(**fine), 2),
         "harmonics <= 4": (wing, opts(**fine), 4),
-        "steps 64, harm <= 8": (wing, opts(n_steps=64, **fine), 8),
-        "steps 128, harm <= 8": (wing, opts(n_steps=128, **fine), 8),
+        "steps 64 harm <= 8": (wing, opts(n_steps=64, **fine), 8),
+        "steps 128 harm <= 8": (wing, opts(n_steps=128, **fine), 8),
         "rigid": (wing, opts(structure="rigid"), None),
         "no stall": (wing, opts({"gk_alpha_star_rad": 10.0}, **fine), None),
         "a1 10": (wing, opts({"gk_a1_per_rad": 10.0}, **fine), None),
         "a1 40": (wing, opts({"gk_a1_per_rad": 40.0}, **fine), None),
         "k1 1.5": (wing, opts({"gk_k1": 1.5}, **fine), None),
         "k1 6": (wing, opts({"gk_k1": 6.0}, **fine), None),
+        "k2 0": (wing, opts({"gk_k2": 0.0}, **fine), None),
         "k2 1": (wing, opts({"gk_k2": 1.0}, **fine), None),
         "k2 5": (wing, opts({"gk_k2": 5.0}, **fine), None),
         "GJ x0.8": (R(wing, GJ_Nm2=0.8 * wing.GJ_Nm2), opts(**fine), None),
@@ -181,6 +200,9 @@ def main() -> None:
         "EI x1.25": (R(wing, EI_root_Nm2=1.25 * wing.EI_root_Nm2), opts(**fine), None),
         "Kelvin-Voigt x5": (R(wing, kelvin_voigt_s=5 * wing.kelvin_voigt_s), opts(**fine), None),
     }
+    lowpass = {"steps 32 GK rate <= 2": (wing, opts(**fine), None, 2),
+               "steps 128 GK rate <= 2": (wing, opts(n_steps=128, **fine), None, 2)}
+    knobs = {**{k: (*v, None) for k, v in knobs.items()}, **lowpass}
     only = [k.strip() for k in args.only.split(",") if k.strip()]
     freqs = np.round(np.arange(args.fmin, args.fmax + 0.5 * args.step, args.step), 6)
     print(f"wing {args.wing}: GJ {wing.GJ_Nm2:.4g} N m^2, EI {wing.EI_root_Nm2:.4g} N m^2, "
@@ -189,11 +211,11 @@ def main() -> None:
           f"({freqs.size} solves per knob), mission cycle options")
     print(f"{'knob':<22}{'cubic res max %':>16}{'TV slope 1/Hz':>15}{'ok':>8}"
           f"{'CPU ms/solve':>14}")
-    for name, (w, opt, h_max) in knobs.items():
+    for name, (w, opt, h_max, gk_h) in knobs.items():
         if only and name not in only:
             continue
         lift, ok, cpu = sweep(freqs, w, opt, servo, gear, st=args.strouhal, body=args.body,
-                              amp=args.amplitude, voltage=30.0, h_max=h_max)
+                              amp=args.amplitude, voltage=30.0, h_max=h_max, gk_lowpass=gk_h)
         r_max, tv, res = ripple_measures(freqs, lift, w, args.strouhal, args.amplitude)
         print(f"{name:<22}{100 * r_max:>16.3f}{tv:>15.3f}{int(ok.sum()):>5}/{ok.size:<3}"
               f"{1e3 * cpu / freqs.size:>13.1f}", flush=True)
