@@ -98,7 +98,7 @@ mission:
 
   # Overrides of config/vehicle.yaml's vehicle.cycle for the mission and trade space (speed):
   # 8 strips x 32 steps change lift and current by < 1 % against 16 x 64 (bench_vehicle.py prints it)
-  # at the trims; wing D's max net lift moves by 1.4-2.0 % at 64 steps, its endurance by <= 0.5 %
+  # at the trims; the max net lift moves by 0.9-2.0 % at 64 steps (C, D), the times by <= 0.5 %
   # (benchmarks/bench_cycle_steps.py; docs/mission.md, "Cycle resolution of the trade space").
   cycle_overrides:
     n_strips: 8
