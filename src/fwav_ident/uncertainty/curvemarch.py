@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwav_ident.models.battery import open_circuit_voltage
+from fwav_ident.models import battery
 from fwav_ident.simulation.cyclecache import NUMERIC_FIELDS
 from fwav_ident.simulation.mission import (
     FIRST_STEP_PASSES,
@@ -49,7 +49,8 @@ from fwav_ident.simulation.trimtable import ADMISSIBLE
 
 _OCV_KEYS = ("ocv_e0", "ocv_e1", "ocv_c0", "ocv_c1", "ocv_c2", "ocv_c3")
 _OCV_DEFAULTS = {k: float(p.default) for k, p in
-                 inspect.signature(open_circuit_voltage).parameters.items() if k in _OCV_KEYS}
+                 inspect.signature(battery.open_circuit_voltage).parameters.items()
+                 if k in _OCV_KEYS}
 _F = {f: i for i, f in enumerate(NUMERIC_FIELDS)}
 #: Status codes of the march (index into this tuple).
 STATUSES = ("ok", "below_weight", "lift_above_weight", "strouhal_infeasible", "no_steady_flight")
@@ -154,10 +155,9 @@ def _packs(packs: Sequence[BatterySpec]) -> dict[str, np.ndarray]:
 
 
 def _voltage(p: Mapping[str, np.ndarray], soc, v_p, current):
-    """:func:`fwav_ident.models.battery.terminal_voltage`, the same operations. [V]"""
-    ocv = (-p["ocv_e0"] * np.exp(-p["ocv_e1"] * soc) + p["ocv_c0"]
-           + soc * (p["ocv_c1"] + soc * (p["ocv_c2"] + soc * p["ocv_c3"])))
-    return p["n_s"] * (ocv - (p["r0"] / p["Q_Ah"]) * current - v_p)
+    """:func:`fwav_ident.models.battery.terminal_voltage` of every mission's pack. [V]"""
+    return battery.terminal_voltage(soc, v_p, current, p["Q_Ah"], p["n_s"], p["r0"],
+                                    **{k: p[k] for k in _OCV_KEYS})
 
 
 def _trim(cv: Curves, curve: np.ndarray, V: np.ndarray, weight: np.ndarray, tol: np.ndarray,
@@ -312,9 +312,7 @@ def march(curves: Curves, curve: Sequence[int], packs: Sequence[BatterySpec],
 def _next_step(p, settings: MissionSettings, soc, v_p, V, current, g_mean, sens):
     """:func:`fwav_ident.simulation.mission.next_step` per mission: ``dt, soc, v_p``."""
     def advance(dt):
-        s = soc - current * dt / (3600.0 * p["Q_Ah"])
-        a = np.exp(-dt / p["tau_b"])
-        vp = a * v_p + (1.0 - a) * g_mean
+        s, vp = battery.step(soc, v_p, dt, current, g_mean, p["Q_Ah"], p["tau_b"])
         return s, vp, np.abs(_voltage(p, s, vp, current) - V)
 
     dt = np.full(soc.shape, float(settings.dt_s))
