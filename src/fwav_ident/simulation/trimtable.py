@@ -36,7 +36,7 @@ docs/mission.md ("Trim over the voltage"); [Roberts2019, sec. Results] (trade sp
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,6 +73,22 @@ def _better(a: TrimResult, b: TrimResult, objective: str) -> bool:
     if objective == "max_lift" or a.objective != b.objective:
         return a.averages.lift_N > b.averages.lift_N + 1e-12
     return a.averages.mean_power_W < b.averages.mean_power_W - 1e-12
+
+
+def up_sweep(out: list[TrimResult], objective: str,
+             refine: Callable[[int, np.ndarray], TrimResult | None]) -> None:
+    """The up sweep of a trim curve, in place: from the lowest node up, a node beaten by the node
+    below it (``max_lift``: more lift; either objective: admissible, or ``ok``, where it is not)
+    is trimmed again by ``refine(k, x)`` from the lower node's trim ``x`` and keeps the better
+    (:func:`_better`; a refinement that returns ``None`` keeps the node)."""
+    for k in range(len(out) - 2, -1, -1):
+        lower, here = out[k + 1], out[k]
+        if (objective == "max_lift" and lower.averages.lift_N > here.averages.lift_N) or (
+                here.status not in ADMISSIBLE and lower.status in ADMISSIBLE) or (
+                here.status != "ok" and lower.status == "ok"):
+            r = refine(k, lower.x)
+            if r is not None and _better(r, here, objective):
+                out[k] = r
 
 
 def solve_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints, volts: Sequence[float],
@@ -134,14 +150,7 @@ def solve_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints, volt
             continue
         starts = [out[-1].x] if out and out[-1].objective == obj else []
         out.append(solve(k, starts))
-    for k in range(len(volts) - 2, -1, -1):
-        lower, here = out[k + 1], out[k]
-        if (obj == "max_lift" and lower.averages.lift_N > here.averages.lift_N) or (
-                here.status not in ADMISSIBLE and lower.status in ADMISSIBLE) or (
-                here.status != "ok" and lower.status == "ok"):
-            r = solve(k, [lower.x])
-            if _better(r, here, obj):
-                out[k] = r
+    up_sweep(out, obj, lambda k, x: solve(k, [x]))
     return out
 
 

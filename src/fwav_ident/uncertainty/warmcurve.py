@@ -42,7 +42,13 @@ from fwav_ident.simulation.trim import (
     row_averages,
     trim,
 )
-from fwav_ident.simulation.trimtable import ADMISSIBLE, CurveTrimmer, _better, flying_status
+from fwav_ident.simulation.trimtable import (
+    ADMISSIBLE,
+    CurveTrimmer,
+    _better,
+    flying_status,
+    up_sweep,
+)
 
 
 def warm_trim(evaluate, bounds: TrimBounds, constraints: TrimConstraints, voltage_V: float,
@@ -116,14 +122,12 @@ def warm_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints,
         start = r.x if r.objective == "endurance" and r.status == "ok" else None
     # the up sweep of solve_curve: a node that is not ok while the node below it is gets trimmed
     # again from that node's trim (a warm chain can lose the admissible set at one node)
-    for k in range(len(out) - 2, -1, -1):
-        lower, here = out[k + 1], out[k]
-        if (here.status not in ADMISSIBLE and lower.status in ADMISSIBLE) or (
-                here.status != "ok" and lower.status == "ok"):
-            n_full += 1
-            r = trim(evaluate, bounds, c, float(volts[k]), K2=K2, starts=[lower.x])
-            if _better(r, here, "endurance"):
-                out[k] = r
+    def refine(k, x0):
+        nonlocal n_full
+        n_full += 1
+        return trim(evaluate, bounds, c, float(volts[k]), K2=K2, starts=[x0])
+
+    up_sweep(out, "endurance", refine)
     return out, n_full
 
 
@@ -169,17 +173,15 @@ def warm_lift_curve(evaluate, bounds: TrimBounds, constraints: TrimConstraints,
             n_full += 1
             r = trim(evaluate, bounds, c, v, K2=K2, starts=starts)
         out.append(r)
-    for k in range(len(out) - 2, -1, -1):
-        lower, here = out[k + 1], out[k]
-        if lower.averages.lift_N > here.averages.lift_N or (
-                here.status not in ADMISSIBLE and lower.status in ADMISSIBLE) or (
-                here.status != "ok" and lower.status == "ok"):
-            r = warm_trim(evaluate, bounds, c, float(volts[k]), lower.x, K2=K2)
-            if r is None:
-                n_full += 1
-                r = trim(evaluate, bounds, c, float(volts[k]), K2=K2, starts=[lower.x])
-            if _better(r, here, "max_lift"):
-                out[k] = r
+    def refine(k, x0):
+        nonlocal n_full
+        r = warm_trim(evaluate, bounds, c, float(volts[k]), x0, K2=K2)
+        if r is None:
+            n_full += 1
+            r = trim(evaluate, bounds, c, float(volts[k]), K2=K2, starts=[x0])
+        return r
+
+    up_sweep(out, "max_lift", refine)
     return out, n_full
 
 
@@ -187,8 +189,10 @@ class FastCurveTrimmer(CurveTrimmer):
     """:class:`~fwav_ident.simulation.trimtable.CurveTrimmer` with the node values held as
     plain lists: the same trims (the same floating-point operations, ``(1-w)*a + w*b`` per
     average and trim variable), built without ``dataclasses.replace`` or numpy calls on scalars.
-    The propagation runs thousands of missions of hundreds of steps on the same curves, where
-    the lookup was half of a mission's cost. Tested equal to the parent's answers
+    It made the propagation's scalar missions cheaper (the lookup was half of a mission's
+    cost); the propagation now marches its missions together
+    (:mod:`fwav_ident.uncertainty.curvemarch`) and this trimmer serves the scalar reference,
+    :func:`~fwav_ident.uncertainty.propagation.run_inner`. Tested equal to the parent's answers
     (tests/test_uncertainty_warmcurve.py)."""
 
     def __post_init__(self):
