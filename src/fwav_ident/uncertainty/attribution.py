@@ -31,6 +31,7 @@ from fwav_ident.uncertainty.propagation import (
     outer_keys,
     run_inners,
 )
+from fwav_ident.uncertainty.wingtable import wing_values
 
 #: Groups of the attribution: a block key's group (``wing/<w>`` -> ``wing``).
 GROUPS = ("servo", "geartrain", "battery", "wing")
@@ -72,8 +73,6 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
     if expansion is not None:
         table = expansion.nominal
     if table is not None:
-        from fwav_ident.uncertainty.wingtable import wing_values
-
         tables[tuple(sorted(wing_values(ctx, wing).items()))] = table
 
     def evaluate(draw: Mapping[str, Mapping[str, float]],
@@ -84,8 +83,6 @@ def fast_path_evaluator(ctx: tradespace.Context, wing: str, cases: Sequence[tupl
         if om is None:
             octx = context_with(ctx, {k: draw[k] for k in keys}, wing)
             # one cycle table per wing value; a servo or geartrain change re-derives it
-            from fwav_ident.uncertainty.wingtable import wing_values
-
             wkey = tuple(sorted(wing_values(octx, wing).items()))
             solver = tradespace.make_result_solver(octx, octx.wing(wing))
             if wkey not in tables:

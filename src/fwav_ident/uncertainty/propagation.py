@@ -379,6 +379,7 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
     rows = []
     reference, lift_full = None, 0
     cpu = {"tables": 0.0, "curves": 0.0, "missions": 0.0}
+    cases = [(int(q), obj) for q in design.capacities for obj in design.objectives]
     for s, sd in enumerate(servo_draws):
         own = (*OUTER_BLOCKS, key) if design.wing_with_servo else OUTER_BLOCKS
         octx = context_with(wctx, {k: sd[k] for k in own if k in sd}, wing)
@@ -402,7 +403,6 @@ def propagate_wing(ctx: tradespace.Context, wing: str, w: int, wing_draw: Mappin
         solves += model.cycle_solves
         full += model.full_trims
         lift_full += model.lift_full_trims
-        cases = [(int(q), obj) for q in design.capacities for obj in design.objectives]
         hist: list | None = [] if histories is not None else None
         outs = iter(run_inners(model, batteries, cases, histories=hist))
         c3 = time.process_time()
