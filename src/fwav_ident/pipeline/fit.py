@@ -59,13 +59,19 @@ def load_runs(qc_paths: list[str], table_paths: list[str]) -> tuple[list[RunData
     return runs, records
 
 
+def provenance(sources, cfg_hash: str) -> dict[str, Any]:
+    """A parameter file's ``provenance``: its source logs (``{path, sha256}``), the package
+    version, the configuration digest and the creation time (UTC)."""
+    return {"sources": list(sources), "package_version": __version__,
+            "config_sha256": cfg_hash,
+            "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")}
+
+
 def _finish(d: dict[str, Any], model: str, group: str, runs: list[RunData], cfg_hash: str) -> dict:
     d = dict(d)
     d["model"], d["group"] = model, group
     d["runs"] = [r.run_id for r in runs]
-    d["provenance"] = {"sources": [{"path": r.path, "sha256": r.sha256} for r in runs],
-                       "package_version": __version__, "config_sha256": cfg_hash,
-                       "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")}
+    d["provenance"] = provenance([{"path": r.path, "sha256": r.sha256} for r in runs], cfg_hash)
     return d
 
 

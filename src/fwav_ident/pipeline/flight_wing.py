@@ -30,7 +30,6 @@ keeps the wing's config values (``wing_not_identified``), and so does its flight
 
 from __future__ import annotations
 
-import datetime as _dt
 import json
 import logging
 from pathlib import Path
@@ -109,20 +108,13 @@ def _stderr_gj(gj: float, items, predict, r0: np.ndarray) -> tuple[float | None,
 
 def _failed(wing: str, reason: str, cfg_hash: str, sources, runs, constants=None) -> dict:
     from fwav_ident.fitting.wing import FORM, UNITS
+    from fwav_ident.pipeline.fit import provenance
 
     d = failed("wing", FORM, UNITS, reason, code="no_data", constants=constants)
     d.update(group=str(wing), runs=list(runs), basis="flight_calibrated",
              calibration={"combine": "joint", "segments": [], "failed": reason},
-             provenance=_provenance(sources, cfg_hash))
+             provenance=provenance(sources, cfg_hash))
     return d
-
-
-def _provenance(sources, cfg_hash: str) -> dict:
-    from fwav_ident import __version__
-
-    return {"sources": list(sources), "package_version": __version__,
-            "config_sha256": cfg_hash,
-            "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")}
 
 
 def calibrate_wing_from_flights(wing: str, flight_paths: list[str], qc_paths: list[str],
@@ -167,7 +159,7 @@ def calibrate_wing_from_flights(wing: str, flight_paths: list[str], qc_paths: li
     from fwav_ident.fitting.wing import DEFAULT_OPTIONS as WING_OPTIONS
     from fwav_ident.fitting.wing import FORM
     from fwav_ident.pipeline.discover import sanitize_group
-    from fwav_ident.pipeline.fit import config_sha256
+    from fwav_ident.pipeline.fit import config_sha256, provenance
     from fwav_ident.pipeline.flight import segment_run, usable_segments
     from fwav_ident.progress import Progress
     from fwav_ident.simulation.flight_conditions import run_vehicle_model
@@ -298,7 +290,7 @@ def calibrate_wing_from_flights(wing: str, flight_paths: list[str], qc_paths: li
                         "success": True, "residual": "relative lift and pack current [-]",
                         "n_segments": len(items), "n_logs": len(runs)},
          "correlation": {}, "flags": flags, "comparison": [], "runs": runs,
-         "provenance": _provenance(sources, cfg_hash),
+         "provenance": provenance(sources, cfg_hash),
          "basis": "flight_calibrated",
          "calibration": {"combine": "joint", "segments": seg_rows, "cost": res["cost"],
                          "evaluations": res["evaluations"], "at_bound": res["at_bound"],
